@@ -49,6 +49,7 @@ add_subdirectory(core)
 add_subdirectory(meshing)
 add_subdirectory(formfactor)
 add_subdirectory(radiosity)
+add_subdirectory(pathtrace)
 add_subdirectory(cli)
 
 if(LAMBERT_BUILD_TESTS)

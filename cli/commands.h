@@ -13,6 +13,7 @@ void register_scenes(CLI::App &app);
 void register_mesh(CLI::App &app);
 void register_formfactor(CLI::App &app);
 void register_radiosity(CLI::App &app);
+void register_pathtrace(CLI::App &app);
 
 /// Common to every command that writes output.
 struct CommonOptions {

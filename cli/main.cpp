@@ -3,6 +3,7 @@
 //   0 success · 1 bad input (InputError: "where: error: what was expected") · 2 internal error
 #include "cli/commands.h"
 #include "core/error.h"
+#include "core/film.h"
 #include "core/progress.h"
 
 #include <cstdio>
@@ -27,6 +28,7 @@ int main(int argc, char **argv) {
     lambert::cli::register_mesh(app);
     lambert::cli::register_formfactor(app);
     lambert::cli::register_radiosity(app);
+    lambert::cli::register_pathtrace(app);
     try {
         app.parse(argc, argv);
     } catch (const CLI::ParseError &e) {
@@ -34,6 +36,9 @@ int main(int argc, char **argv) {
     } catch (const lambert::InputError &e) {
         std::fprintf(stderr, "%s\n", e.what());
         return 1;
+    } catch (const lambert::NumericError &e) {
+        std::fprintf(stderr, "lambert: numerical error: %s\n", e.what());
+        return 2;
     } catch (const lambert::ResourceError &e) {
         std::fprintf(stderr, "lambert: error: %s\n", e.what());
         return 1;

@@ -8,7 +8,9 @@
 #include <tbb/parallel_for.h>
 #include <tbb/task_arena.h>
 
+#include <chrono>
 #include <cmath>
+#include <cstdio>
 
 namespace lambert {
 
@@ -34,56 +36,157 @@ Filter make_filter(const std::string &name, double radius, double sigma) {
     return f;
 }
 
-Image render_film(int width, int height, int spp, const Filter &filter, std::uint64_t seed, const RadianceFn &radiance, int threads,
-                  bool show_progress) {
-    const int k = std::max(1, static_cast<int>(std::lround(std::sqrt(static_cast<double>(spp)))));
-    const int n = k * k;  // spp rounded to a square, for k × k strata
-    struct Sample {
-        float x, y;
-        float L[3];
-    };
-    std::vector<Sample> samples(static_cast<std::size_t>(width) * height * n);
-    tbb::task_arena arena(threads > 0 ? threads : tbb::task_arena::automatic);
-    Progress progress("rendering", static_cast<std::uint64_t>(height), show_progress);
-    arena.execute([&] {
-        tbb::parallel_for(0, height, [&](int y) {
-            std::vector<Point2> u;
-            for (int x = 0; x < width; ++x) {
-                Rng rng(seed, hash(x, y));
-                warp::stratified_2d(k, k, rng, u);
-                for (int s = 0; s < n; ++s) {
-                    const Point2 film{x + u[s].x, y + u[s].y};
-                    const RGB L = radiance(film, x, y, s, rng);
-                    samples[(static_cast<std::size_t>(y) * width + x) * n + s] = {
-                        static_cast<float>(film.x), static_cast<float>(film.y),
-                        {static_cast<float>(L.x), static_cast<float>(L.y), static_cast<float>(L.z)}};
+BatchLayout batch_layout(const FilmOptions &o) {
+    BatchLayout b;
+    b.per_batch = std::max(1, o.spp / std::max(1, o.batches));
+    // The most nearly square nx × ny = per_batch.
+    b.nx = static_cast<int>(std::sqrt(static_cast<double>(b.per_batch)));
+    while (b.per_batch % b.nx != 0) --b.nx;
+    b.ny = b.per_batch / b.nx;
+    return b;
+}
+
+namespace {
+constexpr std::uint64_t kPositionStream = 0x706f73;  // "pos"
+
+/// The samples of pixel (x, y) in one batch, in order.
+template <class Visit>
+void pixel_batch(const FilmOptions &o, const BatchLayout &layout, int x, int y, int batch, std::vector<Point2> &u, Visit &&visit) {
+    Rng positions(o.seed, hash(x, y, batch, kPositionStream));
+    if (o.stratified) {
+        warp::stratified_2d(layout.nx, layout.ny, positions, u);
+    } else {
+        u.resize(static_cast<std::size_t>(layout.per_batch));
+        for (Point2 &p : u) p = {positions.uniform(), positions.uniform()};
+    }
+    FilmSample s;
+    s.x = x, s.y = y, s.batch = batch, s.strata = layout.per_batch;
+    s.pixel_key = hash(o.seed, x, y, batch);
+    for (int k = 0; k < layout.per_batch; ++k) {
+        s.film = {x + u[k].x, y + u[k].y};
+        s.stratum = k;
+        s.index = batch * layout.per_batch + k;
+        Rng rng(o.seed, hash(x, y, s.index));
+        visit(s, rng);
+    }
+}
+
+/// Σ w·L and Σ w per pixel.
+struct Accumulator {
+    double L[3] = {0, 0, 0};
+    double w = 0;
+};
+}  // namespace
+
+void visit_pixel_samples(const FilmOptions &o, int x, int y, const std::function<void(const FilmSample &, Rng &)> &visit) {
+    const BatchLayout layout = batch_layout(o);
+    std::vector<Point2> u;
+    for (int b = 0; b < std::max(1, o.batches); ++b) pixel_batch(o, layout, x, y, b, u, visit);
+}
+
+FilmResult render_film(const FilmOptions &o, const SampleFn &sample_fn) {
+    const auto start = std::chrono::steady_clock::now();
+    const int W = o.width, H = o.height;
+    const BatchLayout layout = batch_layout(o);
+    const bool timed = o.time_limit > 0;
+    const int planned = timed ? 0 : std::max(1, o.batches);
+
+    // Bands of rows, each with its own accumulators over its rows plus the filter's reach above
+    // and below; merged band by band in a fixed order.
+    constexpr int kBandRows = 4;
+    const int halo = static_cast<int>(std::ceil(o.filter.radius + 0.5));
+    const int bands = (H + kBandRows - 1) / kBandRows;
+    auto band_first = [&](int b) { return std::max(0, b * kBandRows - halo); };
+    auto band_last = [&](int b) { return std::min(H, (b + 1) * kBandRows + halo); };  // exclusive
+    std::vector<std::vector<Accumulator>> band_sums(static_cast<std::size_t>(bands));
+
+    // Welford's mean and M2 over the batch images, per pixel and channel.
+    std::vector<double> mean(static_cast<std::size_t>(W) * H * 3, 0.0), m2(mean.size(), 0.0);
+
+    tbb::task_arena arena(o.threads > 0 ? o.threads : tbb::task_arena::automatic);
+    Progress progress(o.label, timed ? 0 : static_cast<std::uint64_t>(planned) * bands, o.progress);
+    progress.show_rate("samples", static_cast<double>(kBandRows) * W * layout.per_batch);
+    int batch = 0;
+    auto elapsed = [&] { return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count(); };
+    while (timed ? (batch < 2 || elapsed() < o.time_limit) : batch < planned) {
+        arena.execute([&] {
+            tbb::parallel_for(0, bands, [&](int b) {
+                const int first = band_first(b), last = band_last(b);
+                std::vector<Accumulator> &acc = band_sums[static_cast<std::size_t>(b)];
+                acc.assign(static_cast<std::size_t>(last - first) * W, Accumulator{});
+                std::vector<Point2> u;
+                for (int y = b * kBandRows; y < std::min(H, (b + 1) * kBandRows); ++y)
+                    for (int x = 0; x < W; ++x)
+                        pixel_batch(o, layout, x, y, batch, u, [&](const FilmSample &s, Rng &rng) {
+                            const RGB L = sample_fn(s, rng);
+                            if (!std::isfinite(L.x) || !std::isfinite(L.y) || !std::isfinite(L.z)) {
+                                char message[200];
+                                std::snprintf(message, sizeof message,
+                                              "pixel (%d, %d) sample %d gave radiance (%g, %g, %g): replay it with --debug-pixel %d,%d",
+                                              s.x, s.y, s.index, L.x, L.y, L.z, s.x, s.y);
+                                throw NumericError(message);
+                            }
+                            // Splat into every pixel whose centre the filter reaches.
+                            const int qx0 = std::max(0, static_cast<int>(std::ceil(s.film.x - 0.5 - o.filter.radius)));
+                            const int qx1 = std::min(W - 1, static_cast<int>(std::floor(s.film.x - 0.5 + o.filter.radius)));
+                            const int qy0 = std::max(first, static_cast<int>(std::ceil(s.film.y - 0.5 - o.filter.radius)));
+                            const int qy1 = std::min(last - 1, static_cast<int>(std::floor(s.film.y - 0.5 + o.filter.radius)));
+                            for (int qy = qy0; qy <= qy1; ++qy)
+                                for (int qx = qx0; qx <= qx1; ++qx) {
+                                    const double w = o.filter.weight(s.film.x - (qx + 0.5), s.film.y - (qy + 0.5));
+                                    if (w == 0) continue;
+                                    Accumulator &a = acc[static_cast<std::size_t>(qy - first) * W + qx];
+                                    a.L[0] += w * L.x, a.L[1] += w * L.y, a.L[2] += w * L.z;
+                                    a.w += w;
+                                }
+                        });
+                progress.advance();
+            });
+            // Merge: each pixel sums the bands that reach it, in band order, then joins the batch statistics.
+            const double n = batch + 1;
+            tbb::parallel_for(0, H, [&](int y) {
+                const int b0 = std::max(0, (y - halo) / kBandRows), b1 = std::min(bands - 1, (y + halo) / kBandRows);
+                for (int x = 0; x < W; ++x) {
+                    Accumulator sum;
+                    for (int b = b0; b <= b1; ++b) {
+                        if (y < band_first(b) || y >= band_last(b)) continue;
+                        const Accumulator &a = band_sums[static_cast<std::size_t>(b)][static_cast<std::size_t>(y - band_first(b)) * W + x];
+                        for (int c = 0; c < 3; ++c) sum.L[c] += a.L[c];
+                        sum.w += a.w;
+                    }
+                    for (int c = 0; c < 3; ++c) {
+                        const std::size_t i = (static_cast<std::size_t>(y) * W + x) * 3 + c;
+                        const double value = sum.w > 0 ? sum.L[c] / sum.w : 0.0;
+                        const double delta = value - mean[i];
+                        mean[i] += delta / n;
+                        m2[i] += delta * (value - mean[i]);
+                    }
                 }
-            }
-            progress.advance();
+            });
         });
-    });
+        ++batch;
+    }
     progress.finish();
-    // Reconstruction: gather from every pixel within the filter's reach, in a fixed order.
-    const int reach = static_cast<int>(std::ceil(filter.radius - 0.5 + 1e-12));
-    Image image(width, height, 3);
-    arena.execute([&] {
-        tbb::parallel_for(0, height, [&](int y) {
-            for (int x = 0; x < width; ++x) {
-                double sum[3] = {0, 0, 0}, weight = 0;
-                for (int qy = std::max(0, y - reach); qy <= std::min(height - 1, y + reach); ++qy)
-                    for (int qx = std::max(0, x - reach); qx <= std::min(width - 1, x + reach); ++qx)
-                        for (int s = 0; s < n; ++s) {
-                            const Sample &smp = samples[(static_cast<std::size_t>(qy) * width + qx) * n + s];
-                            const double w = filter.weight(smp.x - (x + 0.5), smp.y - (y + 0.5));
-                            if (w == 0) continue;
-                            for (int c = 0; c < 3; ++c) sum[c] += w * smp.L[c];
-                            weight += w;
-                        }
-                for (int c = 0; c < 3; ++c) image.at(x, y, c) = weight > 0 ? static_cast<float>(sum[c] / weight) : 0.f;
-            }
-        });
-    });
-    return image;
+
+    FilmResult r;
+    r.batches = batch;
+    r.spp = batch * layout.per_batch;
+    r.image = Image(W, H, 3);
+    for (std::size_t i = 0; i < mean.size(); ++i) r.image.pixels[i] = static_cast<float>(mean[i]);
+    if (batch >= 2) {
+        r.variance = Image(W, H, 3);
+        for (std::size_t i = 0; i < m2.size(); ++i) r.variance.pixels[i] = static_cast<float>(m2[i] / (static_cast<double>(batch) * (batch - 1)));
+    }
+    r.seconds = elapsed();
+    return r;
+}
+
+Image render_film(int width, int height, int spp, const Filter &filter, std::uint64_t seed, const RadianceFn &radiance, int threads,
+                  bool progress) {
+    FilmOptions o;
+    o.width = width, o.height = height, o.spp = spp, o.batches = 1;
+    o.filter = filter, o.seed = seed, o.threads = threads, o.progress = progress;
+    return render_film(o, [&](const FilmSample &s, Rng &rng) { return radiance(s.film, s.x, s.y, s.index, rng); }).image;
 }
 
 }  // namespace lambert

@@ -6,15 +6,21 @@
 // over samples x_k from every pixel the filter reaches (filters wider than a pixel share
 // samples between neighbours). Pixel (i, j) covers [i, i+1) × [j, j+1) in film coordinates,
 // x to the right and y down; its centre is (i + ½, j + ½).
+//
+// Error bars: the samples are drawn in B independent batches, each a complete stratified
+// (jittered) image with spp/B samples per pixel. The image is the mean of the B batch images
+// and its per-pixel variance is the batch images' sample variance over B, an unbiased estimate
+// of the variance of that mean (the batches are independent, each stratified on its own).
 #pragma once
 
 #include "core/image.h"
 #include "core/math.h"
 #include "core/rng.h"
 
+#include <cstdint>
 #include <functional>
+#include <stdexcept>
 #include <string>
-#include <vector>
 
 namespace lambert {
 
@@ -29,11 +35,62 @@ struct Filter {
 /// "box" or "gaussian"; the Gaussian default is radius 1.5 px, σ 0.5 px.
 Filter make_filter(const std::string &name, double radius = 0, double sigma = 0);
 
-/// Renders an image: for every pixel, spp stratified (jittered) sample positions inside it
-/// (Rng(seed, hash(i, j)), so any pixel can be replayed alone), radiance(x, y, sample, rng)
-/// for each, then the filter-weighted reconstruction. Both passes run in parallel over rows
-/// and sum in a fixed order: the image does not depend on the thread count.
-/// `radiance` returns linear RGB radiance in W/(m²·sr).
+/// One sample as the film hands it to the renderer.
+struct FilmSample {
+    Point2 film;          // film position, pixels
+    int x = 0, y = 0;     // the pixel it was drawn in
+    int batch = 0;        // which batch
+    int index = 0;        // sample index in the pixel over all batches: batch · per_batch + stratum
+    int stratum = 0;      // its cell among the batch's `strata` jittered cells of the pixel
+    int strata = 1;
+    std::uint64_t pixel_key = 0;  // hash(seed, x, y, batch): seeds permutations of further stratified dimensions
+};
+
+/// Linear RGB radiance in W/(m²·sr) for one sample; `rng` is seeded by (seed, x, y, index) alone.
+using SampleFn = std::function<RGB(const FilmSample &sample, Rng &rng)>;
+
+struct FilmOptions {
+    int width = 0, height = 0;
+    int spp = 16;            // samples per pixel over all batches (rounded down to a multiple of batches)
+    int batches = 1;         // ≥ 2 gives per-pixel variance
+    double time_limit = 0;   // > 0: render batches until this many seconds have passed (at least 2)
+    bool stratified = true;  // false: independent uniform positions (for comparison)
+    Filter filter;
+    std::uint64_t seed = 0;
+    int threads = 0;          // 0: all cores
+    bool progress = true;
+    std::string label = "rendering";
+};
+
+struct FilmResult {
+    Image image;     // the mean of the batch images
+    Image variance;  // per pixel and channel, the variance of `image` (empty with one batch)
+    int spp = 0, batches = 0;
+    double seconds = 0;
+};
+
+/// A sample returned NaN or ±∞ radiance; the message names the pixel and sample that replay it.
+class NumericError : public std::runtime_error {
+  public:
+    using std::runtime_error::runtime_error;
+};
+
+/// Renders an image (see the header comment). Parallel over bands of rows, summed in a fixed
+/// order: the result does not depend on the thread count. Throws NumericError on the first
+/// non-finite sample.
+FilmResult render_film(const FilmOptions &options, const SampleFn &sample);
+
+/// Samples per batch and the strata nx × ny they are jittered in, as render_film uses them.
+struct BatchLayout {
+    int per_batch = 1, nx = 1, ny = 1;
+};
+BatchLayout batch_layout(const FilmOptions &options);
+
+/// Calls `visit` for every sample of pixel (x, y), exactly as render_film draws them.
+void visit_pixel_samples(const FilmOptions &options, int x, int y,
+                         const std::function<void(const FilmSample &, Rng &)> &visit);
+
+/// The radiosity renderer's form: one batch; radiance(film, x, y, sample, rng).
 using RadianceFn = std::function<RGB(Point2 film, int pixel_x, int pixel_y, int sample, Rng &rng)>;
 Image render_film(int width, int height, int spp, const Filter &filter, std::uint64_t seed, const RadianceFn &radiance,
                   int threads = 0, bool progress = true);

@@ -34,9 +34,14 @@ void Progress::draw(std::uint64_t done, bool final) {
     const double elapsed = ns_since(start_) * 1e-9;
     const double fraction = total_ ? static_cast<double>(done) / total_ : 1.0;
     const double eta = fraction > 0 ? elapsed * (1.0 - fraction) / fraction : 0.0;
-    std::fprintf(stderr, "\r%s: %3.0f%% (%llu/%llu), %.1f s", label_.c_str(), 100.0 * fraction,
-                 static_cast<unsigned long long>(done), static_cast<unsigned long long>(total_), elapsed);
-    if (!final) std::fprintf(stderr, ", eta %.1f s   ", eta);
+    if (total_)
+        std::fprintf(stderr, "\r%s: %3.0f%% (%llu/%llu), %.1f s", label_.c_str(), 100.0 * fraction,
+                     static_cast<unsigned long long>(done), static_cast<unsigned long long>(total_), elapsed);
+    else
+        std::fprintf(stderr, "\r%s: %llu done, %.1f s", label_.c_str(), static_cast<unsigned long long>(done), elapsed);
+    if (!rate_unit_.empty() && elapsed > 0)
+        std::fprintf(stderr, ", %.3g M %s/s", done * rate_per_step_ / elapsed * 1e-6, rate_unit_.c_str());
+    if (!final && total_) std::fprintf(stderr, ", eta %.1f s   ", eta);
     else std::fprintf(stderr, "            \n");
     std::fflush(stderr);
     shown_ = true;

@@ -1,4 +1,5 @@
-// Progress: one line on stderr for long work ("meshing: 45% (450/1000), 1.2 s, eta 1.5 s"),
+// Progress: one line on stderr for long work ("meshing: 45% (450/1000), 1.2 s, eta 1.5 s"; with
+// no known total, "rendering: 450 done, 1.2 s"),
 // shown only once the work has run for a second, redrawn at most ten times a second, silent
 // when set_quiet(true). Safe to advance from many threads.
 #pragma once
@@ -19,12 +20,18 @@ class Progress {
     Progress(std::string label, std::uint64_t total, bool enabled = true);
     ~Progress();
     void advance(std::uint64_t n = 1);
+    /// Also show a rate: each step is `per_step` of `unit` ("samples": "2.1 M samples/s").
+    void show_rate(std::string unit, double per_step) {
+        rate_unit_ = std::move(unit);
+        rate_per_step_ = per_step;
+    }
     /// Ends the line (prints the final state if anything was shown).
     void finish();
 
   private:
     void draw(std::uint64_t done, bool final);
-    std::string label_;
+    std::string label_, rate_unit_;
+    double rate_per_step_ = 0;
     std::uint64_t total_;
     std::atomic<std::uint64_t> done_{0};
     std::chrono::steady_clock::time_point start_;

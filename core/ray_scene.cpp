@@ -3,6 +3,7 @@
 
 #include <embree3/rtcore.h>
 
+#include <algorithm>
 #include <mutex>
 #include <vector>
 #include <stdexcept>
@@ -59,7 +60,7 @@ QueryContext make_context(std::uint32_t a, std::uint32_t b) {
 
 constexpr std::size_t kStream = 256;  // rays per rtcIntersect1M / rtcOccluded1M call
 
-void set_ray(RTCRay &ray, const Point3 &o, const Vector3 &d, float tnear, float tfar, unsigned id) {
+void set_ray(RTCRay &ray, const Point3 &o, const Vector3 &d, float tnear, float tfar, unsigned id, float time) {
     ray.org_x = static_cast<float>(o.x);
     ray.org_y = static_cast<float>(o.y);
     ray.org_z = static_cast<float>(o.z);
@@ -68,7 +69,7 @@ void set_ray(RTCRay &ray, const Point3 &o, const Vector3 &d, float tnear, float 
     ray.dir_z = static_cast<float>(d.z);
     ray.tnear = tnear;
     ray.tfar = tfar;
-    ray.time = 0.f;
+    ray.time = time;
     ray.mask = 0xFFFFFFFFu;
     ray.id = id;
     ray.flags = 0;
@@ -90,10 +91,30 @@ struct RayScene::Impl {
     }
 };
 
-RayScene::RayScene(std::span<const Point3> vertices, std::span<const std::array<std::uint32_t, 4>> patches)
+bool Motion::moving() const {
+    if (!(close > open)) return false;
+    for (const Vector3 &v : vertex_velocity)
+        if (v != Vector3(0.0)) return true;
+    return false;
+}
+
+float RayScene::embree_time(double seconds) const {
+    return static_cast<float>(std::clamp((seconds - open_) * inverse_duration_, 0.0, 1.0));
+}
+
+RayScene::RayScene(std::span<const Point3> vertices, std::span<const std::array<std::uint32_t, 4>> patches, const Motion &motion)
     : impl_(std::make_unique<Impl>()), patch_count_(patches.size()) {
+    const bool moving = motion.moving();
+    if (moving && motion.vertex_velocity.size() != vertices.size())
+        throw std::invalid_argument("RayScene: one velocity per vertex expected");
+    auto position = [&](std::size_t i, double t) { return moving ? vertices[i] + t * motion.vertex_velocity[i] : vertices[i]; };
     Point3 lo(std::numeric_limits<double>::infinity()), hi(-std::numeric_limits<double>::infinity());
-    for (const Point3 &v : vertices) lo = glm::min(lo, v), hi = glm::max(hi, v);
+    for (std::size_t i = 0; i < vertices.size(); ++i)
+        for (const double t : {motion.open, motion.close}) {
+            const Point3 v = position(i, t);
+            lo = glm::min(lo, v), hi = glm::max(hi, v);
+        }
+    if (moving) open_ = motion.open, inverse_duration_ = 1.0 / (motion.close - motion.open);
     epsilon_ = vertices.empty() ? 1e-9 : std::max(1e-5 * glm::length(hi - lo), 1e-30);
 
     impl_->device = rtcNewDevice(nullptr);
@@ -105,16 +126,23 @@ RayScene::RayScene(std::span<const Point3> vertices, std::span<const std::array<
     rtcSetSceneFlags(impl_->scene, RTC_SCENE_FLAG_CONTEXT_FILTER_FUNCTION | RTC_SCENE_FLAG_ROBUST);
 
     RTCGeometry geometry = rtcNewGeometry(impl_->device, RTC_GEOMETRY_TYPE_QUAD);
-    auto *vb = static_cast<float *>(rtcSetNewGeometryBuffer(geometry, RTC_BUFFER_TYPE_VERTEX, 0,
-                                                            RTC_FORMAT_FLOAT3, 3 * sizeof(float), vertices.size()));
+    const unsigned steps = moving ? 2 : 1;  // motion: the geometry at the shutter's open and close
+    if (moving) rtcSetGeometryTimeStepCount(geometry, steps);
+    for (unsigned step = 0; step < steps; ++step) {
+        auto *vb = static_cast<float *>(rtcSetNewGeometryBuffer(geometry, RTC_BUFFER_TYPE_VERTEX, step,
+                                                                RTC_FORMAT_FLOAT3, 3 * sizeof(float), vertices.size()));
+        impl_->throw_if_error();
+        const double t = moving ? (step == 0 ? motion.open : motion.close) : 0.0;
+        for (std::size_t i = 0; i < vertices.size(); ++i) {
+            const Point3 v = position(i, t);
+            vb[3 * i + 0] = static_cast<float>(v.x);
+            vb[3 * i + 1] = static_cast<float>(v.y);
+            vb[3 * i + 2] = static_cast<float>(v.z);
+        }
+    }
     auto *ib = static_cast<std::uint32_t *>(rtcSetNewGeometryBuffer(
         geometry, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT4, 4 * sizeof(std::uint32_t), patches.size()));
     impl_->throw_if_error();
-    for (std::size_t i = 0; i < vertices.size(); ++i) {
-        vb[3 * i + 0] = static_cast<float>(vertices[i].x);
-        vb[3 * i + 1] = static_cast<float>(vertices[i].y);
-        vb[3 * i + 2] = static_cast<float>(vertices[i].z);
-    }
     for (std::size_t i = 0; i < patches.size(); ++i)
         for (int k = 0; k < 4; ++k) ib[4 * i + k] = patches[i][k];
     rtcCommitGeometry(geometry);
@@ -127,11 +155,11 @@ RayScene::RayScene(std::span<const Point3> vertices, std::span<const std::array<
 RayScene::~RayScene() = default;
 
 std::optional<Hit> RayScene::intersect(const Point3 &origin, const Vector3 &direction, double t_max,
-                                       std::uint32_t ignore) const {
+                                       std::uint32_t ignore, double time) const {
     QueryContext query = make_context(ignore, kNoPatch);
     RTCRayHit rh;
     set_ray(rh.ray, origin, direction, ignore == kNoPatch ? static_cast<float>(epsilon_) : 0.f,  // see the header
-            static_cast<float>(t_max), 0);
+            static_cast<float>(t_max), 0, embree_time(time));
     rh.hit.geomID = RTC_INVALID_GEOMETRY_ID;
     rh.hit.instID[0] = RTC_INVALID_GEOMETRY_ID;
     rtcIntersect1(impl_->scene, &query.context, &rh);
@@ -140,14 +168,15 @@ std::optional<Hit> RayScene::intersect(const Point3 &origin, const Vector3 &dire
     return Hit{rh.hit.primID, t, origin + t * direction};
 }
 
-bool RayScene::occluded(const Point3 &from, const Point3 &to, std::uint32_t from_patch, std::uint32_t to_patch) const {
+bool RayScene::occluded(const Point3 &from, const Point3 &to, std::uint32_t from_patch, std::uint32_t to_patch,
+                        double time) const {
     const Vector3 d = to - from;
     const double length = glm::length(d);
     if (length <= 2.0 * epsilon_) return false;
     QueryContext query = make_context(from_patch, to_patch);
     RTCRay ray;
     set_ray(ray, from, d / length, from_patch == kNoPatch ? static_cast<float>(epsilon_) : 0.f,  // see the header
-            static_cast<float>(to_patch == kNoPatch ? length - epsilon_ : length), 0);
+            static_cast<float>(to_patch == kNoPatch ? length - epsilon_ : length), 0, embree_time(time));
     rtcOccluded1(impl_->scene, &query.context, &ray);
     return ray.tfar < 0.f;  // Embree sets tfar to −∞ on a hit
 }
@@ -165,7 +194,7 @@ void RayScene::closest_hits(std::span<const Ray> rays, std::span<Hit> out) const
         for (std::size_t k = 0; k < n; ++k) {
             const Ray &r = rays[base + k];
             set_ray(stream[k].ray, r.origin, r.direction, r.from_patch == kNoPatch ? static_cast<float>(epsilon_) : 0.f,
-                    std::numeric_limits<float>::infinity(), static_cast<unsigned>(k));
+                    std::numeric_limits<float>::infinity(), static_cast<unsigned>(k), embree_time(r.time));
             stream[k].hit.geomID = RTC_INVALID_GEOMETRY_ID;
             stream[k].hit.instID[0] = RTC_INVALID_GEOMETRY_ID;
             ignore[2 * k] = r.from_patch;
@@ -205,7 +234,7 @@ void RayScene::occluded(std::span<const Segment> segments, std::span<std::uint8_
             const Vector3 dir = active[k] ? d / length : Vector3(0, 0, 1);
             const float tnear = s.from_patch == kNoPatch ? static_cast<float>(epsilon_) : 0.f;
             const float tfar = active[k] ? static_cast<float>(s.to_patch == kNoPatch ? length - epsilon_ : length) : -1.f;
-            set_ray(stream[k], s.from, dir, tnear, tfar, static_cast<unsigned>(k));
+            set_ray(stream[k], s.from, dir, tnear, tfar, static_cast<unsigned>(k), embree_time(s.time));
             ignore[2 * k] = s.from_patch;
             ignore[2 * k + 1] = s.to_patch;
             named |= s.from_patch != kNoPatch || s.to_patch != kNoPatch;

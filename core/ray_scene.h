@@ -2,6 +2,11 @@
 // vertex repeats the third), with closest-hit and occlusion queries that return patch ids.
 // This header and ray_scene.cpp are the only places that know Embree.
 //
+// Motion blur: given per-vertex velocities and a shutter interval, the patches move linearly
+// (vertex v at time t is v + t·velocity) and every query carries its time; Embree interpolates
+// between the geometry at the shutter's open and close (two time steps, Embree's motion-blur
+// geometry). Without motion, the time is ignored.
+//
 // Precision: Embree works in float32, so every query skips the first and last `epsilon()` of
 // its segment, epsilon() = 1e-5 × the scene's bounding-box diagonal. That offset is not enough
 // for grazing rays, whose float error along the ray grows as 1/sin(angle): a shadow ray that
@@ -32,6 +37,7 @@ inline constexpr std::uint32_t kNoPatch = 0xFFFFFFFFu;
 struct Segment {
     Point3 from, to;
     std::uint32_t from_patch = kNoPatch, to_patch = kNoPatch;
+    double time = 0;  // seconds, for moving geometry
 };
 
 /// A ray from a point of patch `from_patch` (whose hits are ignored); direction of unit length.
@@ -39,6 +45,14 @@ struct Ray {
     Point3 origin;
     Vector3 direction;
     std::uint32_t from_patch = kNoPatch;
+    double time = 0;  // seconds, for moving geometry
+};
+
+/// Linear motion of the vertices over the shutter interval [open, close] (seconds).
+struct Motion {
+    std::span<const Vector3> vertex_velocity;  // empty: static; else one per vertex
+    double open = 0, close = 0;
+    bool moving() const;
 };
 
 struct Hit {
@@ -65,7 +79,9 @@ class Visibility {
 class RayScene final : public Visibility {
   public:
     /// vertices: #V points; patches: #P index quads (a triangle repeats its third index).
-    RayScene(std::span<const Point3> vertices, std::span<const std::array<std::uint32_t, 4>> patches);
+    /// `vertices` are the positions at time 0.
+    RayScene(std::span<const Point3> vertices, std::span<const std::array<std::uint32_t, 4>> patches,
+             const Motion &motion = {});
     ~RayScene() override;
     RayScene(const RayScene &) = delete;
     RayScene &operator=(const RayScene &) = delete;
@@ -74,11 +90,11 @@ class RayScene final : public Visibility {
     /// counting patch `ignore` (the one the origin lies on).
     std::optional<Hit> intersect(const Point3 &origin, const Vector3 &direction,
                                  double t_max = std::numeric_limits<double>::infinity(),
-                                 std::uint32_t ignore = kNoPatch) const;
+                                 std::uint32_t ignore = kNoPatch, double time = 0) const;
     /// Whether the segment (from, to) is blocked, ε trimmed from both ends, not counting the
     /// patches the ends lie on.
     bool occluded(const Point3 &from, const Point3 &to, std::uint32_t from_patch = kNoPatch,
-                  std::uint32_t to_patch = kNoPatch) const;
+                  std::uint32_t to_patch = kNoPatch, double time = 0) const;
     void occluded(std::span<const Segment> segments, std::span<std::uint8_t> out) const override;
     void closest_hits(std::span<const Ray> rays, std::span<Hit> out) const override;
 
@@ -88,8 +104,10 @@ class RayScene final : public Visibility {
   private:
     struct Impl;
     std::unique_ptr<Impl> impl_;
+    float embree_time(double seconds) const;
     double epsilon_ = 0;
     std::size_t patch_count_ = 0;
+    double open_ = 0, inverse_duration_ = 0;  // time → Embree's [0, 1]
 };
 
 }  // namespace lambert

@@ -185,4 +185,37 @@ void stratified_2d(int nx, int ny, Rng &rng, std::vector<Point2> &out) {
         }
 }
 
+std::uint32_t permute(std::uint32_t i, std::uint32_t n, std::uint32_t p) {
+    if (n <= 1) return 0;
+    std::uint32_t w = n - 1;  // a mask covering n − 1; cycle-walk until inside [0, n)
+    w |= w >> 1, w |= w >> 2, w |= w >> 4, w |= w >> 8, w |= w >> 16;
+    do {
+        i ^= p;
+        i *= 0xe170893du;
+        i ^= p >> 16;
+        i ^= (i & w) >> 4;
+        i ^= p >> 8;
+        i *= 0x0929eb3fu;
+        i ^= p >> 23;
+        i ^= (i & w) >> 1;
+        i *= 1u | p >> 27;
+        i *= 0x6935fa69u;
+        i ^= (i & w) >> 11;
+        i *= 0x74dcb303u;
+        i ^= (i & w) >> 2;
+        i *= 0x9e501cc3u;
+        i ^= (i & w) >> 2;
+        i *= 0xc860a3dfu;
+        i &= w;
+        i ^= i >> 5;
+    } while (i >= n);
+    return (i + p) % n;
+}
+
+Point2 permuted_stratum(int stratum, int nx, int ny, std::uint32_t key, Rng &rng) {
+    const std::uint32_t cell = permute(static_cast<std::uint32_t>(stratum), static_cast<std::uint32_t>(nx * ny), key);
+    const double jx = rng.uniform(), jy = rng.uniform();
+    return {(static_cast<int>(cell % nx) + jx) / nx, (static_cast<int>(cell / nx) + jy) / ny};
+}
+
 }  // namespace lambert::warp

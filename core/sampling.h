@@ -66,4 +66,13 @@ inline double square_to_uniform_polygon_pdf(std::span<const Point3> polygon) { r
 /// cells in row-major order. Draws 2·nx·ny numbers from rng.
 void stratified_2d(int nx, int ny, Rng &rng, std::vector<Point2> &out);
 
+/// Element i of a pseudo-random permutation of [0, n) chosen by `key` (Kensler, "Correlated
+/// Multi-Jittered Sampling", 2013): decorrelates one stratified dimension from another.
+std::uint32_t permute(std::uint32_t i, std::uint32_t n, std::uint32_t key);
+
+/// A jittered point in cell permute(stratum, nx·ny, key) of an nx × ny grid over [0,1)²: a
+/// further stratified 2-D dimension of sample `stratum` of nx·ny (the pixel's own strata
+/// are the film's). Draws two numbers.
+Point2 permuted_stratum(int stratum, int nx, int ny, std::uint32_t key, Rng &rng);
+
 }  // namespace lambert::warp

@@ -1,0 +1,183 @@
+// `lambert pathtrace SCENE [--spp N | --time SECONDS] [--integrator I] [--filter F] [--seed S]
+//   [--threads T] -o image.exr`: renders the scene through its camera and writes image.exr
+//   (R, G, B and the per-pixel variance of each as variance.R, variance.G, variance.B),
+//   image.png (tone-mapped) and image.json (what was rendered, how long it took). With
+//   --patch-estimates, also patches.csv beside them: each patch's B with its standard error.
+#include "cli/commands.h"
+#include "core/csv.h"
+#include "core/error.h"
+#include "core/image.h"
+#include "core/output_file.h"
+#include "pathtrace/render.h"
+
+#include <nlohmann/json.hpp>
+
+#include <chrono>
+#include <cstdio>
+#include <sstream>
+
+namespace lambert::cli {
+
+namespace {
+struct PathtraceOptions {
+    std::string scene;
+    MeshFlags mesh;
+    std::string integrator = "path";
+    int spp = 64, batches = 8, max_depth = 0;
+    double time_limit = 0;
+    std::string filter = "box";
+    double filter_radius = 0, filter_sigma = 0;
+    std::uint64_t seed = 0;
+    int threads = 0;
+    std::vector<int> resolution, debug_pixel;
+    bool patch_estimates = false, independent = false;
+    int patch_samples = 256;
+    std::string output;
+    CommonOptions common;
+};
+
+std::filesystem::path beside(const std::filesystem::path &image, const std::string &extension) {
+    std::filesystem::path p = image;
+    return p.replace_extension(extension);
+}
+
+void write_patch_csv(const std::filesystem::path &path, const PatchMesh &mesh, const std::vector<pathtrace::PatchEstimate> &est) {
+    std::ostringstream csv;
+    csv.precision(12);
+    csv << "id,surface,area,B_r,B_g,B_b,E_r,E_g,E_b,rho_r,rho_g,rho_b,stderr_r,stderr_g,stderr_b\n";
+    for (std::size_t i = 0; i < est.size(); ++i) {
+        const Patch &p = mesh.patches[i];
+        const PatchSurface &s = mesh.surfaces[p.surface];
+        const RGB E = s.obstruction_only ? RGB(0.0) : s.material.E, rho = s.obstruction_only ? RGB(0.0) : s.material.rho;
+        csv << i << "," << csv_field(s.name) << "," << p.area;
+        for (int c = 0; c < 3; ++c) csv << "," << est[i].B[c];
+        for (int c = 0; c < 3; ++c) csv << "," << E[c];
+        for (int c = 0; c < 3; ++c) csv << "," << rho[c];
+        for (int c = 0; c < 3; ++c) csv << "," << est[i].stderr_[c];
+        csv << "\n";
+    }
+    write_text_file(path, csv.str());
+}
+
+void run(const PathtraceOptions &o) {
+    const auto start = std::chrono::steady_clock::now();
+    const Scene scene = load_scene(o.scene);
+    if (!scene.camera && !o.patch_estimates)
+        throw InputError(scene.source, "the scene has no camera (expected a \"camera\" object; --patch-estimates works without one)");
+    if (!scene.has_emitter()) throw InputError(scene.source, "no surface emits light (expected a material with E > 0): the image would be black");
+    const std::filesystem::path image_path(o.output);
+    if (o.output.empty() && o.debug_pixel.empty()) throw InputError("pathtrace", "expected -o image.exr (the output image)");
+    if (o.debug_pixel.empty() && image_path.extension() != ".exr") throw InputError(o.output, "expected an .exr output name (image.png and image.json are written beside it)");
+    const PatchMesh mesh = mesh_scene(scene, o.mesh.meshing());
+    const Camera camera = scene.camera.value_or(Camera{});
+    const pathtrace::TraceScene trace(mesh, camera.shutter_open, camera.shutter_close);
+
+    pathtrace::RenderOptions ro;
+    ro.integrator.integrator = *pathtrace::parse_integrator(o.integrator);
+    ro.integrator.max_depth = o.max_depth;
+    FilmOptions &film = ro.film;
+    film.width = o.resolution.empty() ? camera.width : o.resolution[0];
+    film.height = o.resolution.empty() ? camera.height : o.resolution[1];
+    film.spp = o.spp;
+    film.batches = std::min(o.batches, o.spp);
+    film.time_limit = o.time_limit;
+    film.stratified = !o.independent;
+    film.filter = make_filter(o.filter, o.filter_radius, o.filter_sigma);
+    film.seed = o.seed;
+    film.threads = o.threads;
+    film.progress = !o.common.quiet;
+    film.label = "pathtrace " + o.integrator;
+
+    if (!o.debug_pixel.empty()) {
+        const int x = o.debug_pixel[0], y = o.debug_pixel[1];
+        if (x < 0 || y < 0 || x >= film.width || y >= film.height)
+            throw InputError("--debug-pixel", "pixel (" + std::to_string(x) + ", " + std::to_string(y) + ") is outside the " +
+                                                  std::to_string(film.width) + " × " + std::to_string(film.height) + " image");
+        pathtrace::debug_pixel(trace, camera, ro, x, y, stdout);
+        return;
+    }
+
+    nlohmann::json j;
+    j["scene"] = scene.source;
+    j["integrator"] = o.integrator;
+    j["seed"] = o.seed;
+    j["max_depth"] = o.max_depth;
+    if (scene.camera) {
+        const pathtrace::RenderResult r = pathtrace::render(trace, camera, ro);
+        Image out(r.film.image.width, r.film.image.height, r.film.variance.width > 0 ? 6 : 3);
+        for (std::size_t p = 0; p < r.film.image.pixels.size() / 3; ++p)
+            for (int c = 0; c < 3; ++c) {
+                out.pixels[p * out.channels + c] = r.film.image.pixels[p * 3 + c];
+                if (out.channels == 6) out.pixels[p * out.channels + 3 + c] = r.film.variance.pixels[p * 3 + c];
+            }
+        if (out.channels == 6) out.channel_names = {"R", "G", "B", "variance.R", "variance.G", "variance.B"};
+        write_image(image_path, out);
+        write_image(beside(image_path, ".png"), r.film.image);
+        const double samples = static_cast<double>(r.film.spp) * film.width * film.height;
+        j["image"] = {{"width", film.width}, {"height", film.height}, {"spp", r.film.spp}, {"batches", r.film.batches},
+                      {"filter", o.filter}, {"stratified", !o.independent}, {"variance_channels", out.channels == 6}};
+        j["render_seconds"] = r.film.seconds;
+        j["samples_per_second"] = samples / r.film.seconds;
+        j["rays"] = r.rays;
+        j["rays_per_second"] = static_cast<double>(r.rays) / r.film.seconds;
+        if (!o.common.quiet)
+            std::fprintf(stderr, "%s: %d x %d, %d spp (%d batches), %s: %.2f s, %.3g M samples/s, %.3g M rays/s\n", scene.source.c_str(),
+                         film.width, film.height, r.film.spp, r.film.batches, o.integrator.c_str(), r.film.seconds, samples / r.film.seconds * 1e-6,
+                         static_cast<double>(r.rays) / r.film.seconds * 1e-6);
+        if (r.film.batches < 2 && !o.common.quiet)
+            std::fprintf(stderr, "  note: one batch, so no per-pixel variance (use --batches 2 or more)\n");
+    }
+    if (o.patch_estimates) {
+        pathtrace::PatchEstimateOptions po;
+        po.integrator = ro.integrator;
+        po.samples = o.patch_samples;
+        po.shutter_open = camera.shutter_open;
+        po.shutter_close = camera.shutter_close;
+        po.seed = o.seed;
+        po.threads = o.threads;
+        po.progress = !o.common.quiet;
+        const auto t0 = std::chrono::steady_clock::now();
+        const auto estimates = pathtrace::patch_estimates(trace, po);
+        const std::filesystem::path csv = image_path.parent_path() / "patches.csv";
+        write_patch_csv(csv, mesh, estimates);
+        j["patch_estimates"] = {{"patches", estimates.size()}, {"samples_per_patch", o.patch_samples},
+                                {"seconds", std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count()},
+                                {"file", csv.filename().string()}};
+    }
+    j["total_seconds"] = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    write_text_file(beside(image_path, ".json"), j.dump(2) + "\n");
+}
+}  // namespace
+
+void register_pathtrace(CLI::App &app) {
+    auto o = std::make_shared<PathtraceOptions>();
+    auto *cmd = app.add_subcommand("pathtrace", "Path-trace the scene through its camera (image with per-pixel variance; per-patch estimates)");
+    cmd->add_option("scene", o->scene, "Built-in scene name or scene file")->required();
+    cmd->add_option("--integrator", o->integrator,
+                    "path (default): the lecture's, one light sample per bounce, Russian roulette; path-mis: light and BRDF "
+                    "sampling by MIS; naive: no light sampling; bdpt: bidirectional with MIS")
+        ->check(CLI::IsMember(pathtrace::integrator_names()));
+    auto *spp = cmd->add_option("--spp", o->spp, "Samples per pixel (default 64), stratified within each batch")->check(CLI::PositiveNumber);
+    auto *time = cmd->add_option("--time", o->time_limit, "Render batches until this many seconds have passed")->check(CLI::PositiveNumber);
+    spp->excludes(time);
+    cmd->add_option("--batches", o->batches, "Independent batches, for the per-pixel variance (default 8; with --time: samples per batch = spp/batches)")
+        ->check(CLI::PositiveNumber);
+    cmd->add_option("--max-depth", o->max_depth, "At most this many bounces (biased; default: until absorbed)")->check(CLI::NonNegativeNumber);
+    cmd->add_option("--filter", o->filter, "Reconstruction filter box (1 px, default) or gaussian")->check(CLI::IsMember({"box", "gaussian"}));
+    cmd->add_option("--filter-radius", o->filter_radius, "Filter radius in pixels (box 0.5, gaussian 1.5)")->check(CLI::PositiveNumber);
+    cmd->add_option("--filter-sigma", o->filter_sigma, "Gaussian filter σ in pixels (0.5)")->check(CLI::PositiveNumber);
+    cmd->add_flag("--independent", o->independent, "Independent uniform pixel samples instead of stratified ones (for comparison)");
+    cmd->add_option("--seed", o->seed, "Random seed (default 0)");
+    cmd->add_option("--threads", o->threads, "Threads (default: all cores)")->check(CLI::NonNegativeNumber);
+    cmd->add_option("--resolution", o->resolution, "Image size W H (default: the camera's)")->expected(2)->check(CLI::PositiveNumber);
+    cmd->add_option("--debug-pixel", o->debug_pixel, "Replay the samples of pixel x,y and print them (no files written)")
+        ->expected(2)->delimiter(',')->check(CLI::NonNegativeNumber);
+    cmd->add_flag("--patch-estimates", o->patch_estimates, "Also estimate every patch's B with its standard error: patches.csv beside the image");
+    cmd->add_option("--patch-samples", o->patch_samples, "Points per patch for --patch-estimates (default 256)")->check(CLI::PositiveNumber);
+    add_mesh_flags(*cmd, o->mesh, " (for --patch-estimates; default: faces as they are)");
+    cmd->add_option("-o,--output", o->output, "Output image, .exr (image.png and image.json are written beside it); required unless --debug-pixel");
+    add_common(*cmd, o->common);
+    cmd->callback([o] { run(*o); });
+}
+
+}  // namespace lambert::cli
