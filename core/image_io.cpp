@@ -37,6 +37,8 @@ void write_image(const std::filesystem::path &path, const Image &image, const To
     OIIO::ImageSpec spec(image.width, image.height, channels, png ? OIIO::TypeDesc::UINT8 : OIIO::TypeDesc::FLOAT);
     if (!png && !hdr && !image.channel_names.empty()) spec.channelnames = image.channel_names;
     if (ext == ".exr") spec.attribute("compression", "zip");
+    // No DateTime (OpenImageIO would stamp the current time): the same result, the same bytes.
+    spec.attribute("DateTime", "");
     if (!writer->open(out.temp_path().string(), spec))
         throw InputError(path.string(), "cannot open for writing: " + writer->geterror());
 

@@ -13,6 +13,8 @@
 namespace lambert::pathtrace {
 
 namespace {
+double power_heuristic(double a, double b) { return a * a / (a * a + b * b); }
+
 RGB camera_sample(const TraceScene &scene, const CameraModel &camera, const IntegratorOptions &io, const FilmSample &s,
                   const BatchLayout &layout, Rng &rng) {
     const Point2 lens{rng.uniform(), rng.uniform()};
@@ -100,13 +102,20 @@ std::vector<PatchEstimate> patch_estimates(const TraceScene &scene, const PatchE
                 x.p = scene.sample_patch(i, u, time);
                 x.n = P.normal;
                 x.patch = i;
+                // Direct light: one light sample (path: alone, the lecture's; path-mis and bdpt:
+                // weighed by MIS against the cosine-distributed direction below finding the
+                // light, which keeps the weights bounded next to an emitter's edge).
                 RGB H(0.0);
                 const bool naive = o.integrator.integrator == Integrator::naive;
+                const bool mis = o.integrator.integrator == Integrator::path_mis || o.integrator.integrator == Integrator::bdpt;
                 if (!naive) {
                     DirectSample ds;
                     const Point2 ul = s < k * k ? warp::permuted_stratum(s, k, k, static_cast<std::uint32_t>(hash(o.seed, i)), rng)
                                                 : Point2(rng.uniform(), rng.uniform());
-                    if (sample_direct(scene, x, time, ul, rng.uniform(), ds)) H += ds.Le_G_over_pdf;  // ∫ Le cos dω
+                    if (sample_direct(scene, x, time, ul, rng.uniform(), ds)) {  // ∫ Le cos dω
+                        const double cos_pdf = glm::dot(ds.wi, x.n) * kInvPi;
+                        H += ds.Le_G_over_pdf * (mis ? power_heuristic(ds.pdf_solid_angle, cos_pdf) : 1.0);
+                    }
                 }
                 PathStart start;
                 start.origin = x.p + scene.epsilon() * x.n;
@@ -114,6 +123,16 @@ std::vector<PatchEstimate> patch_estimates(const TraceScene &scene, const PatchE
                 start.time = time;
                 start.from_patch = i;
                 start.count_direct_emission = naive;
+                if (mis) {
+                    SurfacePoint y;
+                    if (scene.intersect(start.origin, start.direction, i, time, y) && glm::dot(start.direction, y.n) < 0 &&
+                        scene.Le(y.patch) != RGB(0.0)) {
+                        const double r2 = glm::dot(y.p - x.p, y.p - x.p);
+                        const double light_pdf = scene.light_pdf(y.patch) * r2 / -glm::dot(start.direction, y.n);
+                        const double cos_pdf = glm::dot(start.direction, x.n) * kInvPi;
+                        H += kPi * scene.Le(y.patch) * power_heuristic(cos_pdf, light_pdf);
+                    }
+                }
                 H += kPi * incident_radiance(scene, o.integrator, start, rng);  // ∫ L cos dω = π E[L] for cosine directions
                 const RGB B = E + rho * H;
                 sum += B, sum2 += B * B;

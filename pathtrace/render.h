@@ -46,7 +46,8 @@ struct PatchEstimateOptions {
 
 /// B_i = E_i + ρ_i·H for each radiating patch i, H the irradiance at points stratified over the
 /// patch: H = (direct light by one light sample) + π·L_i along a cosine-distributed direction
-/// with the direct emission left out (naive: π·L_i with it, and no light sample). Each patch
+/// with the direct emission left out (naive: π·L_i with it, and no light sample; path-mis and
+/// bdpt: the direct light from both, weighed by MIS). Each patch
 /// draws from Rng(seed, hash(i, k)) for its k-th point; standard errors from the samples'
 /// variance. (For glossy patches this is the diffuse radiosity ρ_d·H, as radiosity models.)
 std::vector<PatchEstimate> patch_estimates(const TraceScene &scene, const PatchEstimateOptions &options);

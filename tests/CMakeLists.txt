@@ -1,5 +1,5 @@
 lambert_add_test(core
-  SOURCES core/rng_test.cpp core/sampling_test.cpp core/ray_scene_test.cpp core/image_test.cpp
+  SOURCES core/rng_test.cpp core/sampling_test.cpp core/ray_scene_test.cpp core/image_test.cpp core/film_test.cpp
   DEPS lambert::meshing lambert::core)
 lambert_add_test(meshing
   SOURCES meshing/scene_test.cpp meshing/patch_mesh_test.cpp
@@ -12,6 +12,10 @@ lambert_add_test(formfactor
 lambert_add_test(radiosity
   SOURCES radiosity/radiosity_test.cpp radiosity/render_test.cpp radiosity/convergence_test.cpp
   DEPS lambert::radiosity lambert::formfactor lambert::meshing lambert::core)
+
+lambert_add_test(pathtrace
+  SOURCES pathtrace/brdf_test.cpp pathtrace/pathtrace_test.cpp
+  DEPS lambert::pathtrace lambert::meshing lambert::core)
 
 # Bad-input corpus: one CTest per file, run through the lambert executable (exit status, the
 # one-line message, and no output file left behind). tests/bad_input/expected.txt says what
@@ -26,3 +30,4 @@ endforeach()
 # The lambert executable end to end.
 add_test(NAME "cli: formfactor" COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/formfactor_cli.sh $<TARGET_FILE:lambert>)
 add_test(NAME "cli: radiosity" COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/radiosity_cli.sh $<TARGET_FILE:lambert>)
+add_test(NAME "cli: pathtrace" COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/pathtrace_cli.sh $<TARGET_FILE:lambert>)
