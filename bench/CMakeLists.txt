@@ -11,3 +11,6 @@ target_link_libraries(bench_formfactor PRIVATE lambert_bench_common lambert::for
 add_executable(bench_radiosity bench_radiosity.cpp)
 target_link_libraries(bench_radiosity PRIVATE lambert::radiosity lambert::formfactor lambert::meshing lambert::core nlohmann_json::nlohmann_json TBB::tbb lambert_warnings)
 target_include_directories(bench_radiosity PRIVATE ${PROJECT_SOURCE_DIR})
+
+add_executable(bench_pathtrace bench_pathtrace.cpp)
+target_link_libraries(bench_pathtrace PRIVATE lambert_bench_common lambert::pathtrace nlohmann_json::nlohmann_json lambert_warnings)

@@ -21,6 +21,19 @@ double Filter::weight(double dx, double dy) const {
     return g(dx) * g(dy);
 }
 
+double Filter::integral() const {
+    if (type == Type::box) return 4 * radius * radius;
+    // Separable: (∫ g)², by the midpoint rule, fine enough for 1e-9.
+    const int n = 20000;
+    double sum = 0;
+    for (int k = 0; k < n; ++k) {
+        const double d = -radius + (k + 0.5) * 2 * radius / n;
+        sum += std::max(0.0, std::exp(-d * d / (2 * sigma * sigma)) - std::exp(-radius * radius / (2 * sigma * sigma)));
+    }
+    const double g = sum * 2 * radius / n;
+    return g * g;
+}
+
 Filter make_filter(const std::string &name, double radius, double sigma) {
     Filter f;
     if (name == "box") {
@@ -49,9 +62,17 @@ BatchLayout batch_layout(const FilmOptions &o) {
 namespace {
 constexpr std::uint64_t kPositionStream = 0x706f73;  // "pos"
 
+[[noreturn]] void throw_non_finite(const FilmSample &s, const RGB &L, const char *what) {
+    char message[240];
+    std::snprintf(message, sizeof message, "pixel (%d, %d) sample %d gave a non-finite %s (%g, %g, %g): replay it with --debug-pixel %d,%d",
+                  s.x, s.y, s.index, what, L.x, L.y, L.z, s.x, s.y);
+    throw NumericError(message);
+}
+
 /// The samples of pixel (x, y) in one batch, in order.
 template <class Visit>
-void pixel_batch(const FilmOptions &o, const BatchLayout &layout, int x, int y, int batch, std::vector<Point2> &u, Visit &&visit) {
+void pixel_batch(const FilmOptions &o, const BatchLayout &layout, int x, int y, int batch, std::vector<Point2> &u, SplatSink *splats,
+                 Visit &&visit) {
     Rng positions(o.seed, hash(x, y, batch, kPositionStream));
     if (o.stratified) {
         warp::stratified_2d(layout.nx, layout.ny, positions, u);
@@ -62,6 +83,17 @@ void pixel_batch(const FilmOptions &o, const BatchLayout &layout, int x, int y, 
     FilmSample s;
     s.x = x, s.y = y, s.batch = batch, s.strata = layout.per_batch;
     s.pixel_key = hash(o.seed, x, y, batch);
+    // Splats are checked as the sample's radiance is: a non-finite one names its sample.
+    struct Checked final : SplatSink {
+        SplatSink *inner;
+        const FilmSample *sample;
+        Checked(SplatSink *i, const FilmSample *s) : inner(i), sample(s) {}
+        void add(Point2 film, const RGB &v) override {
+            if (!std::isfinite(v.x) || !std::isfinite(v.y) || !std::isfinite(v.z)) throw_non_finite(*sample, v, "splat");
+            inner->add(film, v);
+        }
+    } checked(splats, &s);
+    s.splats = splats ? &checked : nullptr;
     for (int k = 0; k < layout.per_batch; ++k) {
         s.film = {x + u[k].x, y + u[k].y};
         s.stratum = k;
@@ -76,12 +108,44 @@ struct Accumulator {
     double L[3] = {0, 0, 0};
     double w = 0;
 };
+
+/// A whole-film buffer of Σ C·w/∫w, one per group of bands.
+class SplatBuffer final : public SplatSink {
+  public:
+    SplatBuffer(int width, int height, const Filter &filter)
+        : width_(width), height_(height), filter_(filter), inverse_integral_(1.0 / filter.integral()),
+          sums_(static_cast<std::size_t>(width) * height * 3, 0.0) {}
+    void add(Point2 film, const RGB &value) override {
+        const int qx0 = std::max(0, static_cast<int>(std::ceil(film.x - 0.5 - filter_.radius)));
+        const int qx1 = std::min(width_ - 1, static_cast<int>(std::floor(film.x - 0.5 + filter_.radius)));
+        const int qy0 = std::max(0, static_cast<int>(std::ceil(film.y - 0.5 - filter_.radius)));
+        const int qy1 = std::min(height_ - 1, static_cast<int>(std::floor(film.y - 0.5 + filter_.radius)));
+        for (int qy = qy0; qy <= qy1; ++qy)
+            for (int qx = qx0; qx <= qx1; ++qx) {
+                const double w = filter_.weight(film.x - (qx + 0.5), film.y - (qy + 0.5)) * inverse_integral_;
+                if (w == 0) continue;
+                double *p = &sums_[(static_cast<std::size_t>(qy) * width_ + qx) * 3];
+                p[0] += w * value.x, p[1] += w * value.y, p[2] += w * value.z;
+            }
+    }
+    void clear() { std::fill(sums_.begin(), sums_.end(), 0.0); }
+    double at(std::size_t pixel, int c) const { return sums_[pixel * 3 + c]; }
+
+  private:
+    int width_, height_;
+    Filter filter_;
+    double inverse_integral_;
+    std::vector<double> sums_;
+};
 }  // namespace
 
 void visit_pixel_samples(const FilmOptions &o, int x, int y, const std::function<void(const FilmSample &, Rng &)> &visit) {
     const BatchLayout layout = batch_layout(o);
     std::vector<Point2> u;
-    for (int b = 0; b < std::max(1, o.batches); ++b) pixel_batch(o, layout, x, y, b, u, visit);
+    struct Discard final : SplatSink {
+        void add(Point2, const RGB &) override {}
+    } discard;
+    for (int b = 0; b < std::max(1, o.batches); ++b) pixel_batch(o, layout, x, y, b, u, o.splats ? &discard : nullptr, visit);
 }
 
 FilmResult render_film(const FilmOptions &o, const SampleFn &sample_fn) {
@@ -99,6 +163,13 @@ FilmResult render_film(const FilmOptions &o, const SampleFn &sample_fn) {
     auto band_first = [&](int b) { return std::max(0, b * kBandRows - halo); };
     auto band_last = [&](int b) { return std::min(H, (b + 1) * kBandRows + halo); };  // exclusive
     std::vector<std::vector<Accumulator>> band_sums(static_cast<std::size_t>(bands));
+    // Splats: groups of consecutive bands, each group run by one task in band order, with one
+    // splat buffer, summed group by group.
+    const int groups = o.splats ? std::min(bands, 16) : bands;
+    auto group_first_band = [&](int g) { return static_cast<int>(static_cast<long long>(g) * bands / groups); };
+    std::vector<SplatBuffer> splat_buffers;
+    if (o.splats)
+        for (int g = 0; g < groups; ++g) splat_buffers.emplace_back(W, H, o.filter);
 
     // Welford's mean and M2 over the batch images, per pixel and channel.
     std::vector<double> mean(static_cast<std::size_t>(W) * H * 3, 0.0), m2(mean.size(), 0.0);
@@ -110,22 +181,19 @@ FilmResult render_film(const FilmOptions &o, const SampleFn &sample_fn) {
     auto elapsed = [&] { return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count(); };
     while (timed ? (batch < 2 || elapsed() < o.time_limit) : batch < planned) {
         arena.execute([&] {
-            tbb::parallel_for(0, bands, [&](int b) {
+            tbb::parallel_for(0, groups, [&](int g) {
+              SplatBuffer *splats = o.splats ? &splat_buffers[static_cast<std::size_t>(g)] : nullptr;
+              if (splats) splats->clear();
+              for (int b = group_first_band(g); b < group_first_band(g + 1); ++b) {
                 const int first = band_first(b), last = band_last(b);
                 std::vector<Accumulator> &acc = band_sums[static_cast<std::size_t>(b)];
                 acc.assign(static_cast<std::size_t>(last - first) * W, Accumulator{});
                 std::vector<Point2> u;
                 for (int y = b * kBandRows; y < std::min(H, (b + 1) * kBandRows); ++y)
                     for (int x = 0; x < W; ++x)
-                        pixel_batch(o, layout, x, y, batch, u, [&](const FilmSample &s, Rng &rng) {
+                        pixel_batch(o, layout, x, y, batch, u, splats, [&](const FilmSample &s, Rng &rng) {
                             const RGB L = sample_fn(s, rng);
-                            if (!std::isfinite(L.x) || !std::isfinite(L.y) || !std::isfinite(L.z)) {
-                                char message[200];
-                                std::snprintf(message, sizeof message,
-                                              "pixel (%d, %d) sample %d gave radiance (%g, %g, %g): replay it with --debug-pixel %d,%d",
-                                              s.x, s.y, s.index, L.x, L.y, L.z, s.x, s.y);
-                                throw NumericError(message);
-                            }
+                            if (!std::isfinite(L.x) || !std::isfinite(L.y) || !std::isfinite(L.z)) throw_non_finite(s, L, "radiance");
                             // Splat into every pixel whose centre the filter reaches.
                             const int qx0 = std::max(0, static_cast<int>(std::ceil(s.film.x - 0.5 - o.filter.radius)));
                             const int qx1 = std::min(W - 1, static_cast<int>(std::floor(s.film.x - 0.5 + o.filter.radius)));
@@ -141,9 +209,11 @@ FilmResult render_film(const FilmOptions &o, const SampleFn &sample_fn) {
                                 }
                         });
                 progress.advance();
-            });
+              }
+            }, tbb::simple_partitioner());
             // Merge: each pixel sums the bands that reach it, in band order, then joins the batch statistics.
             const double n = batch + 1;
+            const double per_splat = 1.0 / (static_cast<double>(W) * H * layout.per_batch);
             tbb::parallel_for(0, H, [&](int y) {
                 const int b0 = std::max(0, (y - halo) / kBandRows), b1 = std::min(bands - 1, (y + halo) / kBandRows);
                 for (int x = 0; x < W; ++x) {
@@ -154,9 +224,13 @@ FilmResult render_film(const FilmOptions &o, const SampleFn &sample_fn) {
                         for (int c = 0; c < 3; ++c) sum.L[c] += a.L[c];
                         sum.w += a.w;
                     }
+                    const std::size_t pixel = static_cast<std::size_t>(y) * W + x;
+                    double splat[3] = {0, 0, 0};
+                    for (const SplatBuffer &buffer : splat_buffers)
+                        for (int c = 0; c < 3; ++c) splat[c] += buffer.at(pixel, c);
                     for (int c = 0; c < 3; ++c) {
-                        const std::size_t i = (static_cast<std::size_t>(y) * W + x) * 3 + c;
-                        const double value = sum.w > 0 ? sum.L[c] / sum.w : 0.0;
+                        const std::size_t i = pixel * 3 + c;
+                        const double value = (sum.w > 0 ? sum.L[c] / sum.w : 0.0) + splat[c] * per_splat;
                         const double delta = value - mean[i];
                         mean[i] += delta / n;
                         m2[i] += delta * (value - mean[i]);

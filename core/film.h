@@ -7,6 +7,12 @@
 // samples between neighbours). Pixel (i, j) covers [i, i+1) × [j, j+1) in film coordinates,
 // x to the right and y down; its centre is (i + ½, j + ½).
 //
+// Splats: a sample may also add light to the film anywhere (bidirectional path tracing's
+// light-tracing strategy, a light subpath joined to the camera). A splat of value C at film
+// point x adds C·w(x − p)/∫w to pixel p, and the image adds Σ splats / (samples in the batch):
+// C is an estimate of the radiance arriving through x per unit film area (pixels²), and every
+// sample of the batch had one chance to make it.
+//
 // Error bars: the samples are drawn in B independent batches, each a complete stratified
 // (jittered) image with spp/B samples per pixel. The image is the mean of the B batch images
 // and its per-pixel variance is the batch images' sample variance over B, an unbiased estimate
@@ -31,9 +37,18 @@ struct Filter {
     /// Weight at offset (dx, dy) pixels: box 1 inside the radius; Gaussian
     /// exp(−d²/2σ²) − exp(−r²/2σ²) per axis (pbrt's, shifted to reach 0 at the radius).
     double weight(double dx, double dy) const;
+    /// ∫∫ weight over the plane (pixels²).
+    double integral() const;
 };
 /// "box" or "gaussian"; the Gaussian default is radius 1.5 px, σ 0.5 px.
 Filter make_filter(const std::string &name, double radius = 0, double sigma = 0);
+
+/// Where a sample's splats go (see the header comment).
+class SplatSink {
+  public:
+    virtual ~SplatSink() = default;
+    virtual void add(Point2 film, const RGB &value) = 0;
+};
 
 /// One sample as the film hands it to the renderer.
 struct FilmSample {
@@ -44,6 +59,7 @@ struct FilmSample {
     int stratum = 0;      // its cell among the batch's `strata` jittered cells of the pixel
     int strata = 1;
     std::uint64_t pixel_key = 0;  // hash(seed, x, y, batch): seeds permutations of further stratified dimensions
+    SplatSink *splats = nullptr;  // set when FilmOptions::splats
 };
 
 /// Linear RGB radiance in W/(m²·sr) for one sample; `rng` is seeded by (seed, x, y, index) alone.
@@ -55,6 +71,7 @@ struct FilmOptions {
     int batches = 1;         // ≥ 2 gives per-pixel variance
     double time_limit = 0;   // > 0: render batches until this many seconds have passed (at least 2)
     bool stratified = true;  // false: independent uniform positions (for comparison)
+    bool splats = false;     // the samples splat (FilmSample::splats is set)
     Filter filter;
     std::uint64_t seed = 0;
     int threads = 0;          // 0: all cores

@@ -1,18 +1,17 @@
 // Bidirectional path tracing (Veach & Guibas 1995; Veach's thesis ch. 10; pbrt-v3 §16.3).
 //
-// A camera subpath z₀ z₁ … (z₀ the camera or the start point, z₁ its first hit) and a light
-// subpath y₀ y₁ … (y₀ on a light chosen by power, y₁ along a cosine-distributed direction) are
-// traced to absorption; then every pair (s light vertices, t camera vertices) with t ≥ 2 is
-// joined by a shadow ray between z_{t−1} and y_{s−1} (s = 0: z_{t−1} lies on a light). Each
-// joined path x₀ … x_k (k = s + t − 1) is weighed by the power heuristic over the strategies
-// that could have made it, from the densities of its vertices sampled from either side (area
-// measure): p_fwd(x_i) from x_{i−1}, p_rev(x_i) from x_{i+1}.
-//
-// Left out: the strategies with one camera vertex (t = 1, light tracing splatted onto the film),
-// which would need a film that accepts samples anywhere. On the diffuse and glossy scenes here
-// they would only add a further way to find paths the other strategies already find; every
-// path with k ≥ 1 keeps at least one strategy (s = 0, t = k + 1), so the estimator is unbiased
-// and the MIS weights sum to one over the strategies that remain.
+// A camera subpath z₀ z₁ … (z₀ the lens point or the start point, z₁ its first hit) and a
+// light subpath y₀ y₁ … (y₀ on a light chosen by power, y₁ along a cosine-distributed
+// direction) are traced to absorption; then every pair (s light vertices, t camera vertices)
+// is joined by a shadow ray between z_{t−1} and y_{s−1}: s = 0 when z_{t−1} lies on a light,
+// t = 1 when y_{s−1} is joined to the lens point z₀ (light tracing: the contribution lands on
+// another pixel, so it is splatted onto the film). Each joined path x₀ … x_k (k = s + t − 1) is
+// weighed by the power heuristic over the strategies that could have made it, from the
+// densities of its vertices sampled from either side (area measure): p_fwd(x_i) from x_{i−1},
+// p_rev(x_i) from x_{i+1}. The lens point is drawn the same way by every strategy, so its own
+// density cancels; the camera's density of x₁ is that of a uniform film point, mapped through
+// dA_film/dω = d_f²/cos³θ (CameraModel::project). A path that starts on a surface (per-patch
+// estimates) has no film to splat on: there the strategies need t ≥ 2.
 #include "core/frame.h"
 #include "core/sampling.h"
 #include "pathtrace/integrator.h"
@@ -86,9 +85,23 @@ RGB radiance_bdpt(const TraceScene &scene, const IntegratorOptions &o, const Pat
     // z₀: the camera (or the start point); its own density never enters a weight (t ≥ 2).
     Vertex z0;
     z0.x.p = start.origin;
+    z0.x.n = start.camera ? Normal3(0.0) : Normal3(0.0, 0.0, 1.0);  // a lens point is not lifted off anything
     z0.x.patch = start.from_patch;
     camera.push_back(z0);
     random_walk(scene, o, camera, start.origin, start.direction, start.from_patch, 0.0, RGB(1.0), start.time, rng, false);
+    const CameraModel *lens = start.splats ? start.camera : nullptr;
+    const double film_density = lens ? 1.0 / lens->film_area() : 0.0;
+    // The camera's area density of z₁: a uniform film point, through dA_film/dω and dω/dA.
+    auto camera_density = [&](const Vertex &x) {
+        Point2 film;
+        double J = 0;
+        if (!lens || !lens->project(x.x.p, z0.x.p, film, J)) return 0.0;
+        const Vector3 d = x.x.p - z0.x.p;
+        const double r2 = glm::dot(d, d);
+        return film_density * J * std::abs(glm::dot(x.x.n, d)) / (r2 * std::sqrt(r2));
+    };
+    if (lens && camera.size() > 1) camera[1].pdf_fwd = camera_density(camera[1]);
+    const int min_camera_vertex = lens ? 1 : 2;  // the lowest t' another strategy may have
 
     // y₀ on a light, by power; y₁ along a cosine-distributed direction.
     if (scene.has_lights()) {
@@ -112,8 +125,8 @@ RGB radiance_bdpt(const TraceScene &scene, const IntegratorOptions &o, const Pat
     RGB L(0.0);
     const int n_camera = static_cast<int>(camera.size()), n_light = static_cast<int>(light.size());
     thread_local std::vector<double> pf, pr;  // per vertex of the joined path x₀ … x_k
-    for (int t = 2; t <= n_camera; ++t) {
-        for (int s = 0; s <= n_light; ++s) {
+    for (int t = lens ? 1 : 2; t <= n_camera; ++t) {
+        for (int s = t == 1 ? 1 : 0; s <= n_light; ++s) {
             const int k = s + t - 1;
             if (o.max_depth > 0 && k > o.max_depth) continue;
             if (s == 0 && t == 2 && !start.count_direct_emission) continue;
@@ -121,7 +134,21 @@ RGB radiance_bdpt(const TraceScene &scene, const IntegratorOptions &o, const Pat
             RGB C(0.0);
             Vector3 w(0.0);  // z → y
             double dist2 = 0;
-            if (s == 0) {
+            Point2 splat_at;
+            if (t == 1) {
+                // Light tracing: y_{s−1} seen through the lens point z₀.
+                const Vertex &y = light[s - 1];
+                double J = 0;
+                if (!lens->project(y.x.p, z.x.p, splat_at, J)) continue;
+                const Vector3 d = y.x.p - z.x.p;
+                dist2 = glm::dot(d, d);
+                w = d / std::sqrt(dist2);
+                const double cos_y = -glm::dot(y.x.n, w);
+                if (cos_y <= 0) continue;
+                const RGB fy = s == 1 ? scene.Le(y.x.patch) : brdf_eval(scene, y, y.wo, -w);
+                C = fy * y.beta * (cos_y / dist2 * J);
+                if (C == RGB(0.0) || !scene.visible(z.x, y.x, start.time)) continue;
+            } else if (s == 0) {
                 C = z.beta * scene.Le(z.x.patch);
             } else {
                 const Vertex &y = light[s - 1];
@@ -143,7 +170,11 @@ RGB radiance_bdpt(const TraceScene &scene, const IntegratorOptions &o, const Pat
             pr.assign(k + 1, 0.0);
             for (int i = 0; i < t; ++i) pf[i] = camera[i].pdf_fwd, pr[i] = camera[i].pdf_rev;
             for (int i = t; i <= k; ++i) pf[i] = light[k - i].pdf_rev, pr[i] = light[k - i].pdf_fwd;
-            if (s == 0) {
+            if (t == 1) {
+                const Vertex &y = light[s - 1];
+                pf[1] = camera_density(y);
+                if (s >= 2) pf[2] = to_area(brdf_pdf(scene, y, -w, y.wo), y, light[s - 2]);
+            } else if (s == 0) {
                 pr[k] = scene.light_pdf(z.x.patch);
                 if (t >= 3) {
                     const Vertex &before = camera[t - 2];
@@ -159,7 +190,7 @@ RGB radiance_bdpt(const TraceScene &scene, const IntegratorOptions &o, const Pat
             }
             // Power heuristic: Σ over the other strategies of (p_other / p_this)².
             double sum = 0, r = 1;
-            for (int i = t - 1; i >= 2; --i) {  // x_i joins the light subpath (t' = i ≥ 2)
+            for (int i = t - 1; i >= min_camera_vertex; --i) {  // x_i joins the light subpath (t' = i)
                 r *= pf[i] > 0 ? pr[i] / pf[i] : 0.0;
                 sum += r * r;
             }
@@ -168,7 +199,8 @@ RGB radiance_bdpt(const TraceScene &scene, const IntegratorOptions &o, const Pat
                 r *= pr[i] > 0 ? pf[i] / pr[i] : 0.0;
                 sum += r * r;
             }
-            L += C / (1 + sum);
+            if (t == 1) start.splats->add(splat_at, C / (1 + sum));
+            else L += C / (1 + sum);
         }
     }
     return L;

@@ -7,11 +7,13 @@
 //             (power heuristic), the BRDF sampled as a mixture of its lobes.
 //   naive     no light sampling: emission counted where a path hits it. Independent of the
 //             light sampler, for cross-checks.
-//   bdpt      bidirectional path tracing with MIS (Veach & Guibas 1995) over the strategies
-//             with at least two camera vertices (see bdpt.cpp).
+//   bdpt      bidirectional path tracing with MIS (Veach & Guibas 1995) over every strategy,
+//             light tracing (light subpaths joined to the camera, splatted) included.
 #pragma once
 
+#include "core/film.h"
 #include "core/rng.h"
+#include "meshing/camera.h"
 #include "pathtrace/trace_scene.h"
 
 #include <optional>
@@ -40,6 +42,10 @@ struct PathStart {
     bool count_direct_emission = true;
     /// A stratified 2-D sample for the first light sample (the pixel's strata), if any.
     std::optional<Point2> light_u;
+    /// The camera, when the start is a camera ray: bdpt then joins light subpaths to it and
+    /// splats them onto the film.
+    const CameraModel *camera = nullptr;
+    SplatSink *splats = nullptr;
 };
 
 /// Hard limit on path length, a guard against surfaces that absorb nothing (ρ + ρ_s = 1).

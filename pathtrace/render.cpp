@@ -25,12 +25,15 @@ RGB camera_sample(const TraceScene &scene, const CameraModel &camera, const Inte
     start.direction = ray.direction;
     start.time = ray.time;
     start.light_u = warp::permuted_stratum(s.stratum, layout.nx, layout.ny, static_cast<std::uint32_t>(s.pixel_key), rng);
+    start.camera = &camera;
+    start.splats = s.splats;
     return incident_radiance(scene, io, start, rng);
 }
 
-FilmOptions with_camera(FilmOptions f, const Camera &camera) {
+FilmOptions with_camera(FilmOptions f, const Camera &camera, Integrator integrator) {
     if (f.width <= 0) f.width = camera.width;
     if (f.height <= 0) f.height = camera.height;
+    f.splats = integrator == Integrator::bdpt;  // light tracing
     return f;
 }
 
@@ -42,7 +45,7 @@ Camera resized(Camera camera, const FilmOptions &f) {
 }  // namespace
 
 RenderResult render(const TraceScene &scene, const Camera &cam, const RenderOptions &o) {
-    const FilmOptions film = with_camera(o.film, cam);
+    const FilmOptions film = with_camera(o.film, cam, o.integrator.integrator);
     const CameraModel camera(resized(cam, film));
     const BatchLayout layout = batch_layout(film);
     const std::uint64_t rays_before = scene.rays_traced();
@@ -53,7 +56,7 @@ RenderResult render(const TraceScene &scene, const Camera &cam, const RenderOpti
 }
 
 void debug_pixel(const TraceScene &scene, const Camera &cam, const RenderOptions &o, int x, int y, std::FILE *out) {
-    const FilmOptions film = with_camera(o.film, cam);
+    const FilmOptions film = with_camera(o.film, cam, o.integrator.integrator);
     const CameraModel camera(resized(cam, film));
     const BatchLayout layout = batch_layout(film);
     std::fprintf(out, "pixel (%d, %d), integrator %s, seed %llu: %d batches of %d samples (%d x %d strata)\n", x, y,
@@ -72,7 +75,8 @@ void debug_pixel(const TraceScene &scene, const Camera &cam, const RenderOptions
     const RGB se = glm::sqrt(glm::max(var, RGB(0.0)) / double(n));
     std::fprintf(out, "mean of the pixel's own samples: %.8g %.8g %.8g, standard error %.3g %.3g %.3g\n", mean.x, mean.y, mean.z, se.x,
                  se.y, se.z);
-    std::fprintf(out, "(the image pixel is the filter-weighted mean over every pixel the filter reaches, batch by batch)\n");
+    std::fprintf(out, "(the image pixel is the filter-weighted mean over every pixel the filter reaches, batch by batch%s)\n",
+                 film.splats ? ", plus the light subpaths of every pixel's samples splatted onto it (bdpt's light tracing), not replayed here" : "");
 }
 
 std::vector<PatchEstimate> patch_estimates(const TraceScene &scene, const PatchEstimateOptions &o) {

@@ -288,7 +288,7 @@ TEST_CASE("pathtrace: the same seed gives the same image for 1 and 2 threads, an
         REQUIRE(one.variance.pixels == two.variance.pixels);
     }
     // One batch and a one-pixel box filter: the pixel is the mean of its own samples.
-    RenderOptions o = options(Integrator::bdpt, 24, 24, 9, 1);
+    RenderOptions o = options(Integrator::path_mis, 24, 24, 9, 1);
     const FilmResult r = render(*f.trace, *f.scene.camera, o).film;
     char text[1 << 14];
     std::FILE *out = fmemopen(text, sizeof text, "w");
