@@ -187,7 +187,7 @@ void run(const RadiosityOptions &o) {
         render.seed = o.ff.seed;
         render.threads = o.ff.threads;
         render.progress = !o.common.quiet;
-        const Image image = radiosity::render_solution(mesh, rays, *scene.camera, solution.B, render);
+        const Image image = radiosity::render_solution(mesh, rays, *scene.camera, solution.B, render).image;
         write_image(dir / "image.exr", image);
         write_image(dir / "image.png", image);
         images = ", image.exr, image.png";

@@ -255,12 +255,4 @@ FilmResult render_film(const FilmOptions &o, const SampleFn &sample_fn) {
     return r;
 }
 
-Image render_film(int width, int height, int spp, const Filter &filter, std::uint64_t seed, const RadianceFn &radiance, int threads,
-                  bool progress) {
-    FilmOptions o;
-    o.width = width, o.height = height, o.spp = spp, o.batches = 1;
-    o.filter = filter, o.seed = seed, o.threads = threads, o.progress = progress;
-    return render_film(o, [&](const FilmSample &s, Rng &rng) { return radiance(s.film, s.x, s.y, s.index, rng); }).image;
-}
-
 }  // namespace lambert

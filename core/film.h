@@ -10,8 +10,9 @@
 // Splats: a sample may also add light to the film anywhere (bidirectional path tracing's
 // light-tracing strategy, a light subpath joined to the camera). A splat of value C at film
 // point x adds C·w(x − p)/∫w to pixel p, and the image adds Σ splats / (samples in the batch):
-// C is an estimate of the radiance arriving through x per unit film area (pixels²), and every
-// sample of the batch had one chance to make it.
+// C·w(x − p)/∫w is one sample's unbiased estimate of pixel p's value (C = the radiance through x
+// over the density, per pixel², with which x was reached), and every sample of the batch had
+// one chance to make it.
 //
 // Error bars: the samples are drawn in B independent batches, each a complete stratified
 // (jittered) image with spp/B samples per pixel. The image is the mean of the B batch images
@@ -106,10 +107,5 @@ BatchLayout batch_layout(const FilmOptions &options);
 /// Calls `visit` for every sample of pixel (x, y), exactly as render_film draws them.
 void visit_pixel_samples(const FilmOptions &options, int x, int y,
                          const std::function<void(const FilmSample &, Rng &)> &visit);
-
-/// The radiosity renderer's form: one batch; radiance(film, x, y, sample, rng).
-using RadianceFn = std::function<RGB(Point2 film, int pixel_x, int pixel_y, int sample, Rng &rng)>;
-Image render_film(int width, int height, int spp, const Filter &filter, std::uint64_t seed, const RadianceFn &radiance,
-                  int threads = 0, bool progress = true);
 
 }  // namespace lambert

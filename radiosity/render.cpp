@@ -61,19 +61,27 @@ Eigen::RowVector3d interpolate(const PatchMesh &mesh, std::uint32_t patch, const
     return (1 - u) * (1 - v) * c[0] + u * (1 - v) * c[1] + u * v * c[2] + (1 - u) * v * c[3];
 }
 
-Image render_solution(const PatchMesh &mesh, const RayScene &scene, const Camera &camera, const Radiosity &B,
-                      const RenderOptions &o) {
+FilmResult render_solution(const PatchMesh &mesh, const RayScene &scene, const Camera &cam, const Radiosity &B,
+                           const RenderOptions &o) {
+    Camera camera = cam;
+    if (o.width > 0) camera.width = o.width;
+    if (o.height > 0) camera.height = o.height;
     const CameraModel model(camera);
     const std::vector<std::array<Eigen::RowVector3d, 4>> corners = o.smooth ? corner_radiosity(mesh, B) : decltype(corners){};
     const auto radiating = static_cast<std::uint32_t>(B.rows());
-    const RadianceFn radiance = [&](Point2 film, int, int, int, Rng &rng) -> RGB {
-        const CameraRay ray = model.generate(film, {rng.uniform(), rng.uniform()}, rng.uniform());
+    const SampleFn radiance = [&](const FilmSample &s, Rng &rng) -> RGB {
+        const CameraRay ray = model.generate(s.film, {rng.uniform(), rng.uniform()}, rng.uniform());
         const auto hit = scene.intersect(ray.origin, ray.direction);
         if (!hit || hit->patch >= radiating || glm::dot(ray.direction, mesh.patches[hit->patch].normal) >= 0) return RGB(0.0);
         const Eigen::RowVector3d b = o.smooth ? interpolate(mesh, hit->patch, hit->p, corners[hit->patch]) : Eigen::RowVector3d(B.row(hit->patch));
         return RGB(b(0), b(1), b(2)) * kInvPi;
     };
-    return render_film(camera.width, camera.height, o.spp, o.filter, o.seed, radiance, o.threads, o.progress);
+    FilmOptions film;
+    film.width = camera.width, film.height = camera.height;
+    film.spp = o.spp, film.batches = o.batches;
+    film.filter = o.filter, film.seed = o.seed, film.threads = o.threads, film.progress = o.progress;
+    film.label = "rendering the radiosity solution";
+    return render_film(film, radiance);
 }
 
 }  // namespace lambert::radiosity

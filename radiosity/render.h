@@ -24,6 +24,8 @@ Eigen::RowVector3d interpolate(const PatchMesh &mesh, std::uint32_t patch, const
 
 struct RenderOptions {
     int spp = 16;
+    int batches = 1;  // ≥ 2: per-pixel variance of the pixel sampling (core/film.h)
+    int width = 0, height = 0;  // 0: the camera's
     Filter filter;
     bool smooth = false;
     std::uint64_t seed = 0;
@@ -32,7 +34,7 @@ struct RenderOptions {
 };
 
 /// Linear radiance image (W/(m²·sr)). Misses, back faces and obstruction-only patches are black.
-Image render_solution(const PatchMesh &mesh, const RayScene &scene, const Camera &camera, const Radiosity &B,
-                      const RenderOptions &options);
+FilmResult render_solution(const PatchMesh &mesh, const RayScene &scene, const Camera &camera, const Radiosity &B,
+                           const RenderOptions &options);
 
 }  // namespace lambert::radiosity

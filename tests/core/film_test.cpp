@@ -6,6 +6,7 @@
 #include <catch2/catch.hpp>
 
 #include <cmath>
+#include <functional>
 
 using namespace lambert;
 
@@ -94,4 +95,43 @@ TEST_CASE("film: batches are stratified, and a pixel's samples replay alone", "[
         return RGB(0.0);
     });
     REQUIRE(in_render == draws);
+}
+
+namespace {
+Image render(int w, int h, int spp, const Filter &f, std::uint64_t seed, const std::function<RGB(Point2)> &L) {
+    FilmOptions o;
+    o.width = w, o.height = h, o.spp = spp, o.filter = f, o.seed = seed, o.progress = false;
+    return render_film(o, [&](const FilmSample &s, Rng &) { return L(s.film); }).image;
+}
+}  // namespace
+
+TEST_CASE("film: box pixels average their own samples, a Gaussian wider than a pixel mixes neighbours", "[film]") {
+    // L = film x: with k × k jittered samples the mean x of a pixel is within 1/(2k) of its centre.
+    const Image ramp = render(8, 4, 16, make_filter("box"), 1, [](Point2 p) { return RGB(p.x); });
+    for (int y = 0; y < 4; ++y)
+        for (int x = 0; x < 8; ++x) REQUIRE(std::abs(ramp.at(x, y, 0) - (x + 0.5)) <= 1.0 / 8 + 1e-6);
+    // A step in x becomes a ramp.
+    const Image step = render(6, 1, 16, make_filter("gaussian", 1.5, 0.5), 3, [](Point2 p) { return RGB(p.x < 3 ? 0.0 : 1.0); });
+    REQUIRE(step.at(2, 0, 0) > 0.0f);
+    REQUIRE(step.at(3, 0, 0) < 1.0f);
+    REQUIRE(step.at(0, 0, 0) == 0.0f);
+    REQUIRE(step.at(5, 0, 0) == 1.0f);
+    REQUIRE_THROWS(make_filter("mitchell"));
+}
+
+TEST_CASE("film: splats of radiance over film density add that radiance to the pixels they cover", "[film]") {
+    // Each sample splats 2/p(x) at a uniformly random film point x (density p = 1/(16·8) per
+    // pixel²): pixel p gets Σ C·w̄/N, whose expectation is 2 (w̄ integrates to 1), here within
+    // 5σ of the batch variance.
+    for (const Filter f : {make_filter("box"), make_filter("gaussian")}) {
+        FilmOptions o;
+        o.width = 16, o.height = 8, o.spp = 64, o.batches = 16, o.filter = f, o.splats = true, o.progress = false;
+        const FilmResult r = render_film(o, [](const FilmSample &s, Rng &rng) {
+            s.splats->add({rng.uniform() * 16, rng.uniform() * 8}, RGB(2.0 * 16 * 8));
+            return RGB(0.0);
+        });
+        // Away from the border, where the filter reaches outside the film.
+        for (int y = 2; y < 6; ++y)
+            for (int x = 2; x < 14; ++x) REQUIRE(std::abs(r.image.at(x, y, 0) - 2.0) < 5 * std::sqrt(r.variance.at(x, y, 0)));
+    }
 }

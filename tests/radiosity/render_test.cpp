@@ -1,5 +1,4 @@
-// The film and the radiosity renderer: filters reconstruct what they should, the furnace box
-// renders as B/π everywhere (flat, smooth, box and Gaussian filters), same bits for any
+// The radiosity renderer: the furnace box renders as B/π everywhere (flat, smooth, box and Gaussian filters), same bits for any
 // thread count.
 #include "core/film.h"
 #include "core/ray_scene.h"
@@ -10,23 +9,6 @@
 #include <catch2/catch.hpp>
 
 using namespace lambert;
-
-TEST_CASE("film: box pixels average their own samples, Gaussian pixels of a constant are that constant", "[film]") {
-    // L = film x: with k × k jittered samples the mean x of a pixel is within 1/(2k) of its centre.
-    const Image ramp = render_film(8, 4, 16, make_filter("box"), 1, [](Point2 p, int, int, int, Rng &) { return RGB(p.x); }, 0, false);
-    for (int y = 0; y < 4; ++y)
-        for (int x = 0; x < 8; ++x) REQUIRE(std::abs(ramp.at(x, y, 0) - (x + 0.5)) <= 1.0 / 8 + 1e-6);
-    const Image flat = render_film(9, 7, 9, make_filter("gaussian", 2.0, 0.7), 2, [](Point2, int, int, int, Rng &) { return RGB(0.25, 1.5, 3.0); }, 0, false);
-    for (float v : flat.pixels) REQUIRE((v == Approx(0.25).epsilon(1e-6) || v == Approx(1.5).epsilon(1e-6) || v == Approx(3.0).epsilon(1e-6)));
-    // A Gaussian wider than a pixel mixes neighbours: a step in x becomes a ramp.
-    const Image step = render_film(6, 1, 16, make_filter("gaussian", 1.5, 0.5), 3,
-                                   [](Point2 p, int, int, int, Rng &) { return RGB(p.x < 3 ? 0.0 : 1.0); }, 0, false);
-    REQUIRE(step.at(2, 0, 0) > 0.0f);
-    REQUIRE(step.at(3, 0, 0) < 1.0f);
-    REQUIRE(step.at(0, 0, 0) == 0.0f);
-    REQUIRE(step.at(5, 0, 0) == 1.0f);
-    REQUIRE_THROWS(make_filter("mitchell"));
-}
 
 TEST_CASE("render: the furnace box is B/π in every pixel, flat or smooth, any filter, any thread count", "[render]") {
     const test::Furnace furnace(256);
@@ -45,7 +27,7 @@ TEST_CASE("render: the furnace box is B/π in every pixel, flat or smooth, any f
                 r.smooth = smooth;
                 r.threads = threads;
                 r.progress = false;
-                const Image image = radiosity::render_solution(furnace.mesh, furnace.rays, *furnace.scene.camera, solution.B, r);
+                const Image image = radiosity::render_solution(furnace.mesh, furnace.rays, *furnace.scene.camera, solution.B, r).image;
                 REQUIRE(image.width == furnace.scene.camera->width);
                 for (float v : image.pixels) REQUIRE(v == Approx(2.0 / kPi).epsilon(1e-6));
                 if (std::string(filter) == "box" && !smooth) {
