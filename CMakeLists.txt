@@ -50,6 +50,7 @@ add_subdirectory(meshing)
 add_subdirectory(formfactor)
 add_subdirectory(radiosity)
 add_subdirectory(pathtrace)
+add_subdirectory(compare)
 add_subdirectory(cli)
 
 if(LAMBERT_BUILD_TESTS)

@@ -14,6 +14,8 @@ void register_mesh(CLI::App &app);
 void register_formfactor(CLI::App &app);
 void register_radiosity(CLI::App &app);
 void register_pathtrace(CLI::App &app);
+void register_compare(CLI::App &app);
+void register_demo(CLI::App &app);
 
 /// Common to every command that writes output.
 struct CommonOptions {

@@ -29,6 +29,8 @@ int main(int argc, char **argv) {
     lambert::cli::register_formfactor(app);
     lambert::cli::register_radiosity(app);
     lambert::cli::register_pathtrace(app);
+    lambert::cli::register_compare(app);
+    lambert::cli::register_demo(app);
     try {
         app.parse(argc, argv);
     } catch (const CLI::ParseError &e) {

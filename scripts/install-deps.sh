@@ -20,6 +20,8 @@ packages=(
   libbenchmark-dev       # Google Benchmark
   libboost-dev           # Boost.Math: χ² distribution in the statistical tests (also used by CGAL)
   python3                # scenes/tools scripts
+  python3-numpy python3-matplotlib  # compare/report.py: the report's plots and false-colour maps
+  chromium               # the test that opens the report in a headless browser
 )
 
 missing=()

@@ -1,0 +1,116 @@
+// `lambert compare SCENE -o OUTDIR [--max-edge H] [--spp N] [--seed S] ...`: radiosity against
+// the path tracer (compare/compare.h), and `lambert demo [-o OUTDIR]`, which is compare on the
+// built-in Cornell box with settings that finish in about a minute on two cores.
+#include "cli/commands.h"
+#include "compare/compare.h"
+#include "core/error.h"
+
+#include <cmath>
+#include <cstdio>
+
+namespace lambert::cli {
+
+namespace {
+struct CompareFlags {
+    std::string scene;
+    MeshFlags mesh;
+    FormFactorFlags ff;
+    std::string solver = "gauss-seidel";
+    double tol = 1e-6;
+    std::string integrator = "path-mis";
+    int spp = 128, batches = 32, levels = 3, steps = 6, reference_spp = 0, patch_samples = 256;
+    std::vector<int> resolution;
+    std::string filter = "box", shading = "flat";
+    double filter_radius = 0, filter_sigma = 0;
+    bool no_report = false;
+    std::string output;
+    CommonOptions common;
+};
+
+void run(const CompareFlags &f) {
+    const Scene scene = load_scene(f.scene);
+    compare::Options o;
+    o.mesh = f.mesh.meshing();
+    if (!f.mesh.given()) {
+        // h = 1/16 of the scene's bounding-box diagonal.
+        Point3 lo(HUGE_VAL), hi(-HUGE_VAL);
+        for (const Surface &s : scene.surfaces)
+            for (const Polygon &p : s.faces)
+                for (const Point3 &v : p.outer) lo = glm::min(lo, v), hi = glm::max(hi, v);
+        o.mesh.max_edge = glm::length(hi - lo) / 16;
+    }
+    o.levels = f.levels;
+    o.ff = f.ff.options(!f.common.quiet);
+    o.solver.solver = f.solver;
+    o.solver.tol = f.tol;
+    o.smooth = f.shading == "smooth";
+    o.integrator.integrator = *pathtrace::parse_integrator(f.integrator);
+    o.spp = f.spp;
+    o.batches = std::min(f.batches, f.spp);
+    if (!f.resolution.empty()) o.width = f.resolution[0], o.height = f.resolution[1];
+    o.filter = make_filter(f.filter, f.filter_radius, f.filter_sigma);
+    o.patch_samples = f.patch_samples;
+    o.convergence_steps = f.steps;
+    o.reference_spp = f.reference_spp;
+    o.seed = f.ff.seed;
+    o.threads = f.ff.threads;
+    o.progress = !f.common.quiet;
+    o.report = !f.no_report;
+    compare::run(scene, o, f.output, f.common.quiet ? nullptr : stderr);
+    if (!f.common.quiet)
+        std::fprintf(stderr, "wrote %s/{report.html, metrics.json, radiosity.exr/png, pathtrace.exr/png, patches.csv, *.npy}\n",
+                     f.output.c_str());
+}
+
+void add_compare_flags(CLI::App &cmd, CompareFlags &f) {
+    add_mesh_flags(cmd, f.mesh, " (default: 1/16 of the scene's bounding-box diagonal); halved at each level");
+    add_formfactor_flags(cmd, f.ff);
+    std::vector<std::string> solvers;
+    for (const radiosity::SolverInfo &s : radiosity::solvers()) solvers.push_back(s.name);
+    cmd.add_option("--solver", f.solver, "Radiosity solver (default gauss-seidel)")->check(CLI::IsMember(solvers));
+    cmd.add_option("--tol", f.tol, "Radiosity: relative residual to stop at (default 1e-6)")->check(CLI::PositiveNumber);
+    cmd.add_option("--integrator", f.integrator, "Path tracer integrator (default path-mis)")->check(CLI::IsMember(pathtrace::integrator_names()));
+    cmd.add_option("--spp", f.spp, "Samples per pixel of both images (default 128)")->check(CLI::PositiveNumber);
+    cmd.add_option("--batches", f.batches, "Batches, for the per-pixel variance (default 32)")->check(CLI::Range(2, 1 << 20));
+    cmd.add_option("--resolution", f.resolution, "Image size W H (default: the camera's)")->expected(2)->check(CLI::PositiveNumber);
+    cmd.add_option("--filter", f.filter, "Reconstruction filter box (default) or gaussian")->check(CLI::IsMember({"box", "gaussian"}));
+    cmd.add_option("--filter-radius", f.filter_radius, "Filter radius in pixels")->check(CLI::PositiveNumber);
+    cmd.add_option("--filter-sigma", f.filter_sigma, "Gaussian filter σ in pixels")->check(CLI::PositiveNumber);
+    cmd.add_option("--shading", f.shading, "Radiosity image: flat (default) or smooth")->check(CLI::IsMember({"flat", "smooth"}));
+    cmd.add_option("--patch-samples", f.patch_samples, "Path-traced samples per patch (default 256)")->check(CLI::PositiveNumber);
+    cmd.add_option("--levels", f.levels, "Mesh refinement levels h, h/2, ... (default 3)")->check(CLI::Range(1, 6));
+    cmd.add_option("--steps", f.steps, "Path tracer convergence: 1, 2, 4, ... spp, this many (default 6)")->check(CLI::Range(2, 16));
+    cmd.add_option("--reference-spp", f.reference_spp, "Spp of the convergence study's reference (default 8 × the largest step)")
+        ->check(CLI::PositiveNumber);
+    cmd.add_flag("--no-report", f.no_report, "Write metrics.json and the images, but not report.html");
+    add_common(cmd, f.common);
+}
+}  // namespace
+
+void register_compare(CLI::App &app) {
+    auto f = std::make_shared<CompareFlags>();
+    auto *cmd = app.add_subcommand("compare", "Radiosity against the path tracer: metrics with confidence intervals, convergence, report.html");
+    cmd->add_option("scene", f->scene, "Built-in scene name or scene file")->required();
+    cmd->add_option("-o,--output", f->output, "Output directory (created if missing)")->required();
+    add_compare_flags(*cmd, *f);
+    cmd->callback([f] { run(*f); });
+}
+
+void register_demo(CLI::App &app) {
+    auto f = std::make_shared<CompareFlags>();
+    // The Cornell box at h = 100, 50, 25 mm (448, 1793 and 7025 patches), form factors by ray
+    // shooting, its camera's 256 × 256 images at 256 spp, 1024 path-traced samples per patch:
+    // about 30 s on two cores.
+    f->scene = "cornell";
+    f->mesh.max_edge = 100;
+    f->ff.method = "rays";
+    f->spp = 256;
+    f->patch_samples = 1024;
+    f->output = "demo";
+    auto *cmd = app.add_subcommand("demo", "`compare` on the built-in Cornell box with defaults that take about a minute");
+    cmd->add_option("-o,--output", f->output, "Output directory (default demo/)");
+    add_compare_flags(*cmd, *f);
+    cmd->callback([f] { run(*f); });
+}
+
+}  // namespace lambert::cli
