@@ -7,6 +7,7 @@
 #include "core/csv.h"
 #include "core/error.h"
 #include "core/image.h"
+#include "core/interrupt.h"
 #include "core/output_file.h"
 #include "pathtrace/render.h"
 
@@ -30,7 +31,7 @@ struct PathtraceOptions {
     std::uint64_t seed = 0;
     int threads = 0;
     std::vector<int> resolution, debug_pixel;
-    bool patch_estimates = false, independent = false;
+    bool patch_estimates = false, independent = false, keep_partial = false;
     int patch_samples = 256;
     std::string output;
     CommonOptions common;
@@ -87,6 +88,7 @@ void run(const PathtraceOptions &o) {
     film.threads = o.threads;
     film.progress = !o.common.quiet;
     film.label = "pathtrace " + o.integrator;
+    film.keep_partial = o.keep_partial;
 
     if (!o.debug_pixel.empty()) {
         const int x = o.debug_pixel[0], y = o.debug_pixel[1];
@@ -97,7 +99,9 @@ void run(const PathtraceOptions &o) {
         return;
     }
 
-    nlohmann::json j;
+    // Timings go to their own file (image.timings.json): everything else is the same bytes for
+    // any thread count.
+    nlohmann::json j, timings;
     j["scene"] = scene.source;
     j["integrator"] = o.integrator;
     j["seed"] = o.seed;
@@ -111,15 +115,19 @@ void run(const PathtraceOptions &o) {
                 if (out.channels == 6) out.pixels[p * out.channels + 3 + c] = r.film.variance.pixels[p * 3 + c];
             }
         if (out.channels == 6) out.channel_names = {"R", "G", "B", "variance.R", "variance.G", "variance.B"};
+        const std::string partial = "interrupted: " + std::to_string(r.film.batches) + " of " + std::to_string(film.batches) + " batches";
+        if (r.film.partial) out.attributes.emplace_back("lambert:partial", partial);
         write_image(image_path, out);
         write_image(beside(image_path, ".png"), r.film.image);
         const double samples = static_cast<double>(r.film.spp) * film.width * film.height;
         j["image"] = {{"width", film.width}, {"height", film.height}, {"spp", r.film.spp}, {"batches", r.film.batches},
                       {"filter", o.filter}, {"stratified", !o.independent}, {"variance_channels", out.channels == 6}};
-        j["render_seconds"] = r.film.seconds;
-        j["samples_per_second"] = samples / r.film.seconds;
+        j["partial"] = r.film.partial;
+        if (r.film.partial) j["partial_note"] = partial + " (--keep-partial)";
         j["rays"] = r.rays;
-        j["rays_per_second"] = static_cast<double>(r.rays) / r.film.seconds;
+        timings["render"] = r.film.seconds;
+        timings["samples_per_second"] = samples / r.film.seconds;
+        timings["rays_per_second"] = static_cast<double>(r.rays) / r.film.seconds;
         if (!o.common.quiet)
             std::fprintf(stderr, "%s: %d x %d, %d spp (%d batches), %s: %.2f s, %.3g M samples/s, %.3g M rays/s\n", scene.source.c_str(),
                          film.width, film.height, r.film.spp, r.film.batches, o.integrator.c_str(), r.film.seconds, samples / r.film.seconds * 1e-6,
@@ -138,14 +146,20 @@ void run(const PathtraceOptions &o) {
         po.progress = !o.common.quiet;
         const auto t0 = std::chrono::steady_clock::now();
         const auto estimates = pathtrace::patch_estimates(trace, po);
+        timings["patch_estimates"] = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
         const std::filesystem::path csv = image_path.parent_path() / "patches.csv";
         write_patch_csv(csv, mesh, estimates);
         j["patch_estimates"] = {{"patches", estimates.size()}, {"samples_per_patch", o.patch_samples},
-                                {"seconds", std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count()},
                                 {"file", csv.filename().string()}};
     }
-    j["total_seconds"] = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    timings["total"] = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     write_text_file(beside(image_path, ".json"), j.dump(2) + "\n");
+    write_text_file(beside(image_path, ".timings.json"), nlohmann::json{{"seconds", timings}}.dump(2) + "\n");
+    if (j.value("partial", false)) {
+        std::fprintf(stderr, "%s: %s; wrote them (--keep-partial), marked \"partial\" in %s and lambert:partial in the EXR\n",
+                     o.output.c_str(), j["partial_note"].get<std::string>().c_str(), beside(image_path, ".json").string().c_str());
+        throw Interrupted();
+    }
 }
 }  // namespace
 
@@ -166,6 +180,8 @@ void register_pathtrace(CLI::App &app) {
     cmd->add_option("--filter", o->filter, "Reconstruction filter box (1 px, default) or gaussian")->check(CLI::IsMember({"box", "gaussian"}));
     cmd->add_option("--filter-radius", o->filter_radius, "Filter radius in pixels (box 0.5, gaussian 1.5)")->check(CLI::PositiveNumber);
     cmd->add_option("--filter-sigma", o->filter_sigma, "Gaussian filter σ in pixels (0.5)")->check(CLI::PositiveNumber);
+    cmd->add_flag("--keep-partial", o->keep_partial,
+                  "On Ctrl-C or SIGTERM, write the batches done (marked partial) instead of nothing; the exit status is still 130");
     cmd->add_flag("--independent", o->independent, "Independent uniform pixel samples instead of stratified ones (for comparison)");
     cmd->add_option("--seed", o->seed, "Random seed (default 0)");
     cmd->add_option("--threads", o->threads, "Threads (default: all cores)")->check(CLI::NonNegativeNumber);

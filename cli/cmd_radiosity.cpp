@@ -171,8 +171,9 @@ void run(const RadiosityOptions &o) {
     j["form_factors"] = o.ff_file.empty() ? nlohmann::json{{"method", o.ff.method}, {"samples", o.ff.samples}, {"seed", o.ff.seed},
                                                            {"reciprocity", o.ff.reciprocity}, {"closure", o.ff.closure}}
                                           : nlohmann::json{{"file", o.ff_file}};
-    j["timings_seconds"] = {{"form_factors", ff_seconds}, {"solve", solution.seconds},
-                            {"total", std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count()}};
+    // Timings go to their own file: everything else is the same bytes for any thread count.
+    const nlohmann::json timings = {{"form_factors", ff_seconds}, {"solve", solution.seconds},
+                                    {"total", std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count()}};
     j["energy_balance_watts"] = {{"emitted", rgb(balance.emitted)}, {"absorbed", rgb(balance.absorbed)}, {"escaped", rgb(balance.escaped)},
                                  {"note", "areas in m² (scene length unit " + scene.length_unit + "); in a closed scene emitted = absorbed"}};
     write_baked_ply(dir / "baked.ply", mesh, solution.B);
@@ -196,6 +197,7 @@ void run(const RadiosityOptions &o) {
         std::fprintf(stderr, "%s: note: the scene has no camera, so no image is rendered\n", scene.source.c_str());
     }
     write_text_file(dir / "solution.json", j.dump(2) + "\n");
+    write_text_file(dir / "timings.json", nlohmann::json{{"seconds", timings}}.dump(2) + "\n");
     if (!o.common.quiet) {
         std::fprintf(stderr, "%s: %lld patches, solver %s: %s after %d iterations, residual %.3g, %.2f s (form factors %.2f s)\n",
                      scene.source.c_str(), static_cast<long long>(solution.B.rows()), solution.solver.c_str(),
@@ -204,7 +206,7 @@ void run(const RadiosityOptions &o) {
         std::fprintf(stderr, "  power (W, r g b): emitted %.6g %.6g %.6g, absorbed %.6g %.6g %.6g, escaped %.6g %.6g %.6g\n",
                      balance.emitted.x, balance.emitted.y, balance.emitted.z, balance.absorbed.x, balance.absorbed.y, balance.absorbed.z,
                      balance.escaped.x, balance.escaped.y, balance.escaped.z);
-        std::fprintf(stderr, "  wrote %s/{patches.csv, solution.json, baked.ply%s}\n", o.output.c_str(), images.c_str());
+        std::fprintf(stderr, "  wrote %s/{patches.csv, solution.json, timings.json, baked.ply%s}\n", o.output.c_str(), images.c_str());
     }
     if (!solution.converged) throw ResourceError("solver " + solution.solver + " did not reach --tol " + std::to_string(o.tol) +
                                                  " in its iteration limit (raise --max-iterations)");

@@ -4,6 +4,7 @@
 #include "cli/commands.h"
 #include "core/error.h"
 #include "core/film.h"
+#include "core/interrupt.h"
 #include "core/progress.h"
 
 #include <cstdio>
@@ -31,6 +32,7 @@ int main(int argc, char **argv) {
     lambert::cli::register_pathtrace(app);
     lambert::cli::register_compare(app);
     lambert::cli::register_demo(app);
+    lambert::install_interrupt_handlers();
     try {
         app.parse(argc, argv);
     } catch (const CLI::ParseError &e) {
@@ -38,6 +40,9 @@ int main(int argc, char **argv) {
     } catch (const lambert::InputError &e) {
         std::fprintf(stderr, "%s\n", e.what());
         return 1;
+    } catch (const lambert::Interrupted &) {
+        std::fprintf(stderr, "\nlambert: interrupted\n");
+        return 130;
     } catch (const lambert::NumericError &e) {
         std::fprintf(stderr, "lambert: numerical error: %s\n", e.what());
         return 2;

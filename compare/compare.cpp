@@ -98,9 +98,6 @@ nlohmann::json patch_metrics(const Level &L, int worst_count) {
     j["relative_discretisation_error"] = std::sqrt(std::max(0.0, num - noise) / den);
     j["within_3sigma"] = within / static_cast<double>(count);
     j["rms_z"] = std::sqrt(z2 / static_cast<double>(count));
-    j["form_factor_seconds"] = L.ff_seconds;
-    j["solve_seconds"] = L.solution.seconds;
-    j["patch_estimate_seconds"] = L.pt_seconds;
     for (int k = 0; k < std::min<int>(worst_count, static_cast<int>(worst.size())); ++k) {
         const std::uint32_t i = worst[k].id;
         const Patch &p = L.mesh.patches[i];
@@ -285,7 +282,11 @@ std::string run(const Scene &scene, const Options &o, const std::filesystem::pat
     j["files"] = {{"radiosity", "radiosity.png"}, {"pathtrace", "pathtrace.png"}, {"difference", "difference.npy"},
                   {"relative_error", "relative_error.npy"}, {"zscore", "zscore.npy"}, {"patches", "patches.csv"}};
     j["image"] = image_metrics(rad, pt.film, dir);
-    j["image"]["render_seconds"] = {{"radiosity", rad.seconds}, {"pathtrace", pt.film.seconds}};
+    // Timings go to timings.json: everything else is the same bytes for any thread count.
+    nlohmann::json timings;
+    timings["render"] = {{"radiosity", rad.seconds}, {"pathtrace", pt.film.seconds}};
+    for (const Level &L : levels)
+        timings["levels"].push_back({{"form_factors", L.ff_seconds}, {"solve", L.solution.seconds}, {"patch_estimates", L.pt_seconds}});
     j["patches"] = patch_metrics(L0, 10);
     std::vector<double> hs, errs;
     for (const Level &L : levels) {
@@ -333,18 +334,20 @@ std::string run(const Scene &scene, const Options &o, const std::filesystem::pat
             const double rmse = std::sqrt(std::max(mse - ref_var, 0.0));  // less the reference's own noise
             spps.push_back(1 << k);
             rmses.push_back(rmse);
-            j["pathtracer_convergence"][key].push_back({{"spp", 1 << k}, {"rmse", rmse}, {"seconds", r.seconds}});
+            j["pathtracer_convergence"][key].push_back({{"spp", 1 << k}, {"rmse", rmse}});
+            timings[std::string("convergence_") + key].push_back(r.seconds);
         }
         j["pathtracer_convergence"][stratified ? "slope" : "independent_slope"] = log_log_slope(spps, rmses);
     }
     j["pathtracer_convergence"]["reference_spp"] = reference_spp;
-    j["pathtracer_convergence"]["reference_seconds"] = reference.seconds;
+    timings["convergence_reference"] = reference.seconds;
     j["pathtracer_convergence"]["note"] = "RMSE over pixels and channels against the reference, less the reference's own variance; "
                                           "an unbiased Monte Carlo estimator with independent samples has slope −1/2, stratified pixel "
                                           "samples are steeper where pixels cover edges";
-    j["seconds"] = since(start);
+    timings["total"] = since(start);
     const std::string text = j.dump(2) + "\n";
     write_text_file(dir / "metrics.json", text);
+    write_text_file(dir / "timings.json", nlohmann::json{{"seconds", timings}}.dump(2) + "\n");
     say("images: RMSE %.4g, relative MSE %.3g, %.1f%% of pixel values within 3 sigma; patches: %.1f%% within 3 sigma\n",
         j["image"]["rmse_all"].get<double>(), j["image"]["relative_mse"].get<double>(), 100 * j["image"]["within_3sigma"].get<double>(),
         100 * j["patches"]["within_3sigma"].get<double>());

@@ -170,10 +170,10 @@ def main():
     worst_rows = [[w["id"], w["surface"], fmt(w["centroid"], 4), fmt(w["B_radiosity"]), fmt(w["B_pathtrace"]), fmt(w["stderr"], 2), fmt(w["z"], 3)]
                   for w in p.get("worst", [])]
     ref_rows = [[fmt(l["h"]), l["patches"], fmt(l["relative_rms_difference"]), fmt(l["relative_rms_noise"]),
-                 fmt(l["relative_discretisation_error"]), f"{100 * l['within_3sigma']:.1f} %", fmt(l["form_factor_seconds"], 3)]
+                 fmt(l["relative_discretisation_error"]), f"{100 * l['within_3sigma']:.1f} %"]
                 for l in m["refinement"]["levels"]]
     conv = m["pathtracer_convergence"]
-    conv_rows = [[c["spp"], fmt(c["rmse"]), fmt(i["rmse"]), fmt(c["seconds"], 3)]
+    conv_rows = [[c["spp"], fmt(c["rmse"]), fmt(i["rmse"])]
                  for c, i in zip(conv["steps"], conv.get("independent_steps", conv["steps"]))]
 
     page = f"""<!DOCTYPE html>
@@ -193,7 +193,7 @@ th {{ background: #f4f4f4; }} td:first-child {{ text-align: left; }}
 <p class="note">{s['width']} × {s['height']} pixels, {s['spp']} samples per pixel in {s['batches']} batches, {html.escape(s['filter'])} filter,
 integrator {html.escape(s['integrator'])}; form factors {html.escape(s['form_factor_method'])}, solver {html.escape(s['solver'])},
 {html.escape(s['shading'])} shading; {s['patch_samples']} path-traced samples per patch; seed {s['seed']}. Same camera, film, filter and units
-(radiance in W m⁻² sr⁻¹). Total {fmt(m['seconds'], 3)} s.</p>
+(radiance in W m⁻² sr⁻¹). Timings are in timings.json beside this page.</p>
 
 <h2>The two renders</h2>
 <div class="row">
@@ -221,8 +221,8 @@ z = (B_radiosity − B_pathtrace)/σ, the largest of the three channels. Worst p
 <figure><img alt="path tracer convergence plot" src="{conv_uri}"><figcaption>Path tracer: fitted slopes {fmt(conv_slope, 3)} stratified, {fmt(m['pathtracer_convergence'].get('independent_slope'), 3)} independent (plain Monte Carlo: −½)</figcaption></figure>
 <figure><img alt="mesh refinement plot" src="{ref_uri}"><figcaption>Radiosity under refinement against the per-patch estimates</figcaption></figure>
 </div>
-<div class="row"><div>{table(conv_rows, ["spp", "RMSE stratified", "RMSE independent", "seconds"])}</div>
-<div>{table(ref_rows, ["h", "patches", "rel. RMS difference", "rel. noise", "rel. discretisation", "within 3σ", "F seconds"])}</div></div>
+<div class="row"><div>{table(conv_rows, ["spp", "RMSE stratified", "RMSE independent"])}</div>
+<div>{table(ref_rows, ["h", "patches", "rel. RMS difference", "rel. noise", "rel. discretisation", "within 3σ"])}</div></div>
 <p class="note">{html.escape(m['refinement']['note'])}. {html.escape(m['pathtracer_convergence']['note'])}.</p>
 </body></html>
 """

@@ -2,6 +2,7 @@
 
 #include "core/error.h"
 #include "core/hash.h"
+#include "core/interrupt.h"
 #include "core/progress.h"
 #include "core/sampling.h"
 
@@ -95,6 +96,7 @@ void pixel_batch(const FilmOptions &o, const BatchLayout &layout, int x, int y, 
     } checked(splats, &s);
     s.splats = splats ? &checked : nullptr;
     for (int k = 0; k < layout.per_batch; ++k) {
+        check_interrupt();  // a relaxed atomic load per sample
         s.film = {x + u[k].x, y + u[k].y};
         s.stratum = k;
         s.index = batch * layout.per_batch + k;
@@ -179,7 +181,9 @@ FilmResult render_film(const FilmOptions &o, const SampleFn &sample_fn) {
     progress.show_rate("samples", static_cast<double>(kBandRows) * W * layout.per_batch);
     int batch = 0;
     auto elapsed = [&] { return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count(); };
+    bool partial = false;
     while (timed ? (batch < 2 || elapsed() < o.time_limit) : batch < planned) {
+      try {
         arena.execute([&] {
             tbb::parallel_for(0, groups, [&](int g) {
               SplatBuffer *splats = o.splats ? &splat_buffers[static_cast<std::size_t>(g)] : nullptr;
@@ -189,7 +193,7 @@ FilmResult render_film(const FilmOptions &o, const SampleFn &sample_fn) {
                 std::vector<Accumulator> &acc = band_sums[static_cast<std::size_t>(b)];
                 acc.assign(static_cast<std::size_t>(last - first) * W, Accumulator{});
                 std::vector<Point2> u;
-                for (int y = b * kBandRows; y < std::min(H, (b + 1) * kBandRows); ++y)
+                for (int y = b * kBandRows; y < std::min(H, (b + 1) * kBandRows); ++y) {
                     for (int x = 0; x < W; ++x)
                         pixel_batch(o, layout, x, y, batch, u, splats, [&](const FilmSample &s, Rng &rng) {
                             const RGB L = sample_fn(s, rng);
@@ -208,6 +212,7 @@ FilmResult render_film(const FilmOptions &o, const SampleFn &sample_fn) {
                                     a.w += w;
                                 }
                         });
+                }
                 progress.advance();
               }
             }, tbb::simple_partitioner());
@@ -238,12 +243,18 @@ FilmResult render_film(const FilmOptions &o, const SampleFn &sample_fn) {
                 }
             });
         });
+      } catch (const Interrupted &) {
+        if (!o.keep_partial || batch == 0) throw;
+        partial = true;  // this batch is dropped whole; the ones before it stand
+        break;
+      }
         ++batch;
     }
     progress.finish();
 
     FilmResult r;
     r.batches = batch;
+    r.partial = partial;
     r.spp = batch * layout.per_batch;
     r.image = Image(W, H, 3);
     for (std::size_t i = 0; i < mean.size(); ++i) r.image.pixels[i] = static_cast<float>(mean[i]);

@@ -73,6 +73,7 @@ struct FilmOptions {
     double time_limit = 0;   // > 0: render batches until this many seconds have passed (at least 2)
     bool stratified = true;  // false: independent uniform positions (for comparison)
     bool splats = false;     // the samples splat (FilmSample::splats is set)
+    bool keep_partial = false;  // interrupted after a complete batch: return the batches done
     Filter filter;
     std::uint64_t seed = 0;
     int threads = 0;          // 0: all cores
@@ -85,6 +86,7 @@ struct FilmResult {
     Image variance;  // per pixel and channel, the variance of `image` (empty with one batch)
     int spp = 0, batches = 0;
     double seconds = 0;
+    bool partial = false;  // interrupted (keep_partial): fewer batches than asked for
 };
 
 /// A sample returned NaN or ±∞ radiance; the message names the pixel and sample that replay it.
@@ -95,7 +97,8 @@ class NumericError : public std::runtime_error {
 
 /// Renders an image (see the header comment). Parallel over bands of rows, summed in a fixed
 /// order: the result does not depend on the thread count. Throws NumericError on the first
-/// non-finite sample.
+/// non-finite sample, and Interrupted on a signal (core/interrupt.h) unless keep_partial and a
+/// batch is complete.
 FilmResult render_film(const FilmOptions &options, const SampleFn &sample);
 
 /// Samples per batch and the strata nx × ny they are jittered in, as render_film uses them.

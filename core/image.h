@@ -6,6 +6,7 @@
 
 #include <filesystem>
 #include <string>
+#include <utility>
 #include <vector>
 
 namespace lambert {
@@ -14,6 +15,7 @@ struct Image {
     int width = 0, height = 0, channels = 3;
     std::vector<float> pixels;                // #height·#width·#channels
     std::vector<std::string> channel_names;   // empty: R, G, B (, A, then extra)
+    std::vector<std::pair<std::string, std::string>> attributes;  // EXR metadata, e.g. lambert:partial
 
     Image() = default;
     Image(int w, int h, int c = 3)

@@ -39,6 +39,7 @@ void write_image(const std::filesystem::path &path, const Image &image, const To
     if (ext == ".exr") spec.attribute("compression", "zip");
     // No DateTime (OpenImageIO would stamp the current time): the same result, the same bytes.
     spec.attribute("DateTime", "");
+    for (const auto &[name, value] : image.attributes) spec.attribute(name, value);
     if (!writer->open(out.temp_path().string(), spec))
         throw InputError(path.string(), "cannot open for writing: " + writer->geterror());
 

@@ -7,6 +7,8 @@
 #include "formfactor/estimators.h"
 
 #include <tbb/parallel_for.h>
+
+#include "core/interrupt.h"
 #include <tbb/task_arena.h>
 
 #include <mutex>
@@ -75,6 +77,7 @@ FormFactors compute(const PatchMesh &mesh, const Visibility &visibility, const O
     const PatchGeometry geometry(mesh);
     Progress progress(std::string("form factors (") + method_name(options.method) + ")", n, options.progress);
     auto work = [&](std::size_t i) {
+        check_interrupt();
         std::vector<RowEntry> row = compute_row(mesh, geometry, static_cast<std::uint32_t>(i), visibility, options);
         if (dense) {
             for (const RowEntry &e : row) {

@@ -17,6 +17,7 @@
 #include "core/frame.h"
 #include "core/output_file.h"
 #include "core/progress.h"
+#include "core/interrupt.h"
 #include "meshing/cgal_remesh.h"
 
 #include <algorithm>
@@ -220,6 +221,7 @@ class MeshBuilder {
             for (const Face &f : faces_) {
                 PatchSurface &surface = mesh_.surfaces[f.surface];
                 if (surface.obstruction_only != obstructions) continue;
+                check_interrupt();
                 progress.advance();
                 if (surface.patch_count == 0) surface.first_patch = static_cast<std::uint32_t>(mesh_.patches.size());
                 const std::size_t before = mesh_.patches.size();

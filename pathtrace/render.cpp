@@ -2,6 +2,7 @@
 
 #include "core/frame.h"
 #include "core/hash.h"
+#include "core/interrupt.h"
 #include "core/progress.h"
 #include "core/sampling.h"
 
@@ -90,6 +91,7 @@ std::vector<PatchEstimate> patch_estimates(const TraceScene &scene, const PatchE
     progress.show_rate("samples", N);
     arena.execute([&] {
         tbb::parallel_for(std::uint32_t{0}, n, [&](std::uint32_t i) {
+            check_interrupt();
             const Patch &P = mesh.patches[i];
             const Material &m = mesh.surfaces[P.surface].material;
             const bool obstruction = mesh.surfaces[P.surface].obstruction_only;

@@ -4,6 +4,7 @@
 // The history holds each sweep's relative change ‖ΔB‖/‖E‖, which costs nothing; when it falls
 // below tol the true residual is computed (one more pass over F), recorded, and must be below
 // tol to stop. Otherwise stops after max_iterations sweeps.
+#include "core/interrupt.h"
 #include "radiosity/radiosity.h"
 
 
@@ -15,6 +16,7 @@ Solution solve_gauss_seidel(const System &s, const Options &o) {
     const auto n = static_cast<Eigen::Index>(s.size());
     const double norm_E = s.E.norm() > 0 ? s.E.norm() : 1.0;
     for (int k = 0; k < o.max_iterations; ++k) {
+        check_interrupt();
         double change2 = 0;
         for (Eigen::Index i = 0; i < n; ++i) {
             const Eigen::RowVector3d updated = s.E.row(i) + s.rho.row(i).cwiseProduct(gather_row(*s.F, i, out.B));

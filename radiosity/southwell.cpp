@@ -8,6 +8,7 @@
 // Stops when the relative residual < tol (checked every ⌈n/10⌉ shots), after max_shots shots,
 // or when the unshot power falls to unshot_fraction of the emitted power. with_ambient() gives
 // a displayable intermediate solution.
+#include "core/interrupt.h"
 #include "radiosity/radiosity.h"
 
 
@@ -28,6 +29,7 @@ Solution solve_southwell(const System &s, const Options &o) {
                                                      : Eigen::SparseMatrix<double, Eigen::RowMajor>(s.F->sparse_F_.transpose());
     long long shots = 0;
     while (shots < shot_limit) {
+        if (shots % 1024 == 0) check_interrupt();
         Eigen::Index i;
         const double p = power.maxCoeff(&i);
         if (p <= 0 || (o.unshot_fraction > 0 && power.sum() <= o.unshot_fraction * emitted)) break;

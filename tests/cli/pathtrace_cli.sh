@@ -15,7 +15,8 @@ for integrator in path path-mis naive bdpt; do
     || fail "$integrator, 2 threads"
   cmp -s "$dir/$integrator-1.exr" "$dir/$integrator-2.exr" || fail "$integrator: EXR differs between 1 and 2 threads"
   cmp -s "$dir/$integrator-1.png" "$dir/$integrator-2.png" || fail "$integrator: PNG differs between 1 and 2 threads"
-  grep -q '"samples_per_second"' "$dir/$integrator-1.json" || fail "$integrator: no image.json"
+  cmp -s "$dir/$integrator-1.json" "$dir/$integrator-2.json" || fail "$integrator: image.json differs between 1 and 2 threads"
+  grep -q '"samples_per_second"' "$dir/$integrator-1.timings.json" || fail "$integrator: no image.timings.json"
 done
 iinfo "$dir/path-1.exr" | grep -q "6 channel" || fail "EXR without the variance channels: $(iinfo "$dir/path-1.exr")"
 iinfo -v "$dir/path-1.exr" | grep -q "variance.R" || fail "EXR channel names"

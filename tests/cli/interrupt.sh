@@ -1,0 +1,46 @@
+#!/usr/bin/env bash
+# Ctrl-C (SIGINT) and SIGTERM during long runs: the process stops within a second, exits with
+# status 130, and leaves nothing under the requested output names (no temporary files either),
+# unless `pathtrace --keep-partial`, which writes the complete batches marked partial.
+set -u
+lambert=$1
+dir=$(mktemp -d)
+trap 'rm -rf "$dir"' EXIT
+fail() { echo "FAIL: $*"; exit 1; }
+
+# interrupt SIGNAL OUTDIR ARGS...: runs lambert ARGS for 1.5 s, sends SIGNAL, checks the exit.
+interrupt() {
+  local signal=$1 out=$2; shift 2
+  mkdir -p "$out"
+  "$lambert" "$@" -q 2> "$out.stderr" &
+  local pid=$!
+  sleep 1.5
+  kill -0 "$pid" 2>/dev/null || fail "$* finished before the signal; make it longer"
+  local t0; t0=$(date +%s%N)
+  kill -s "$signal" "$pid"
+  wait "$pid"
+  local status=$? t1; t1=$(date +%s%N)
+  local ms=$(( (t1 - t0) / 1000000 ))
+  [ "$status" = 130 ] || fail "$* after $signal: exit status $status (expected 130): $(cat "$out.stderr")"
+  [ "$ms" -le 1000 ] || fail "$* took $ms ms to stop after $signal"
+  echo "  $signal stopped '$1 ${2:-}' in $ms ms"
+}
+
+interrupt INT "$dir/pt" pathtrace cornell --spp 1000000 --resolution 128 128 -o "$dir/pt/image.exr"
+[ -z "$(ls -A "$dir/pt")" ] || fail "pathtrace left files: $(ls -A "$dir/pt")"
+
+interrupt TERM "$dir/ff" formfactor cornell --max-edge 15 -o "$dir/ff/F.mtx" --csv "$dir/ff/patches.csv"
+[ -z "$(ls -A "$dir/ff")" ] || fail "formfactor left files: $(ls -A "$dir/ff")"
+
+interrupt INT "$dir/rad" radiosity cornell --max-edge 15 -o "$dir/rad/out"
+[ -z "$(ls -A "$dir/rad/out" 2>/dev/null)" ] || fail "radiosity left files: $(ls -A "$dir/rad/out")"
+
+interrupt INT "$dir/cmp" compare cornell --max-edge 20 -o "$dir/cmp/out"
+[ -z "$(ls -A "$dir/cmp/out" 2>/dev/null)" ] || fail "compare left files: $(ls -A "$dir/cmp/out")"
+
+# --keep-partial: the complete batches are written, and marked.
+interrupt INT "$dir/kp" pathtrace cornell --spp 1000000 --batches 100000 --resolution 64 64 --keep-partial -o "$dir/kp/image.exr"
+[ -s "$dir/kp/image.exr" ] || fail "--keep-partial wrote no image"
+grep -q '"partial": true' "$dir/kp/image.json" || fail "--keep-partial: image.json not marked partial"
+iinfo -v "$dir/kp/image.exr" | grep -q "lambert:partial" || fail "--keep-partial: the EXR is not marked partial"
+echo "ok interrupt"
