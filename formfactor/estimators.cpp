@@ -16,6 +16,7 @@
 
 #include "core/frame.h"
 #include "core/hash.h"
+#include "core/interrupt.h"
 #include "core/rng.h"
 #include "core/sampling.h"
 #include "formfactor/analytic.h"
@@ -273,6 +274,7 @@ std::vector<RowEntry> compute_row(const PatchMesh &mesh, const PatchGeometry &g,
     std::vector<RowEntry> row;
     for (std::uint32_t j = 0; j < mesh.radiating_patches; ++j) {
         if (!faces_each_other(mesh, g, i, j)) continue;
+        check_interrupt();  // rows of many pairs at many samples take seconds
         const Estimate e = estimate_pair(mesh, g, i, j, vis, options, nullptr);
         if (e.value != 0 || e.std_error != 0) row.push_back({j, e.value, e.std_error});
     }

@@ -22,6 +22,7 @@ packages=(
   python3                # scenes/tools scripts
   python3-numpy python3-matplotlib  # compare/report.py: the report's plots and false-colour maps
   chromium               # the test that opens the report in a headless browser
+  clang libclang-rt-14-dev  # libFuzzer and the fuzz targets (scripts/fuzz.sh)
 )
 
 missing=()
