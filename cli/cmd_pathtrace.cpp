@@ -33,6 +33,7 @@ struct PathtraceOptions {
     std::vector<int> resolution, debug_pixel;
     bool patch_estimates = false, independent = false, keep_partial = false;
     int patch_samples = 256;
+    double max_memory_gb = 0;
     std::string output;
     CommonOptions common;
 };
@@ -89,6 +90,7 @@ void run(const PathtraceOptions &o) {
     film.progress = !o.common.quiet;
     film.label = "pathtrace " + o.integrator;
     film.keep_partial = o.keep_partial;
+    film.max_memory = static_cast<std::size_t>(o.max_memory_gb * 1e9);
 
     if (!o.debug_pixel.empty()) {
         const int x = o.debug_pixel[0], y = o.debug_pixel[1];
@@ -180,6 +182,7 @@ void register_pathtrace(CLI::App &app) {
     cmd->add_option("--filter", o->filter, "Reconstruction filter box (1 px, default) or gaussian")->check(CLI::IsMember({"box", "gaussian"}));
     cmd->add_option("--filter-radius", o->filter_radius, "Filter radius in pixels (box 0.5, gaussian 1.5)")->check(CLI::PositiveNumber);
     cmd->add_option("--filter-sigma", o->filter_sigma, "Gaussian filter σ in pixels (0.5)")->check(CLI::PositiveNumber);
+    cmd->add_option("--max-memory", o->max_memory_gb, "Memory budget in GB (default: 80% of what is available)")->check(CLI::PositiveNumber);
     cmd->add_flag("--keep-partial", o->keep_partial,
                   "On Ctrl-C or SIGTERM, write the batches done (marked partial) instead of nothing; the exit status is still 130");
     cmd->add_flag("--independent", o->independent, "Independent uniform pixel samples instead of stratified ones (for comparison)");

@@ -188,6 +188,7 @@ void run(const RadiosityOptions &o) {
         render.seed = o.ff.seed;
         render.threads = o.ff.threads;
         render.progress = !o.common.quiet;
+        render.max_memory = static_cast<std::size_t>(o.ff.max_memory_gb * 1e9);
         const Image image = radiosity::render_solution(mesh, rays, *scene.camera, solution.B, render).image;
         write_image(dir / "image.exr", image);
         write_image(dir / "image.png", image);

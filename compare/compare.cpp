@@ -256,13 +256,13 @@ std::string run(const Scene &scene, const Options &o, const std::filesystem::pat
     const RayScene rays(L0.mesh.vertices, quads);
     radiosity::RenderOptions rr;
     rr.spp = o.spp, rr.batches = o.batches, rr.width = W, rr.height = H, rr.filter = o.filter, rr.smooth = o.smooth;
-    rr.seed = o.seed, rr.threads = o.threads, rr.progress = o.progress;
+    rr.seed = o.seed, rr.threads = o.threads, rr.progress = o.progress, rr.max_memory = o.ff.max_memory;
     const FilmResult rad = radiosity::render_solution(L0.mesh, rays, camera, L0.solution.B, rr);
     const pathtrace::TraceScene trace(L0.mesh, camera.shutter_open, camera.shutter_close);
     pathtrace::RenderOptions pr;
     pr.integrator = o.integrator;
     pr.film.width = W, pr.film.height = H, pr.film.spp = o.spp, pr.film.batches = o.batches, pr.film.filter = o.filter;
-    pr.film.seed = o.seed, pr.film.threads = o.threads, pr.film.progress = o.progress;
+    pr.film.seed = o.seed, pr.film.threads = o.threads, pr.film.progress = o.progress, pr.film.max_memory = o.ff.max_memory;
     const pathtrace::RenderResult pt = pathtrace::render(trace, camera, pr);
     write_image(dir / "radiosity.exr", with_variance(rad));
     write_image(dir / "radiosity.png", rad.image);

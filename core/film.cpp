@@ -3,6 +3,7 @@
 #include "core/error.h"
 #include "core/hash.h"
 #include "core/interrupt.h"
+#include "core/memory.h"
 #include "core/progress.h"
 #include "core/sampling.h"
 
@@ -164,6 +165,17 @@ FilmResult render_film(const FilmOptions &o, const SampleFn &sample_fn) {
     const int bands = (H + kBandRows - 1) / kBandRows;
     auto band_first = [&](int b) { return std::max(0, b * kBandRows - halo); };
     auto band_last = [&](int b) { return std::min(H, (b + 1) * kBandRows + halo); };  // exclusive
+    // Before allocating anything that grows with the image: the band accumulators, the batch
+    // statistics, the output images, and the splat buffers.
+    {
+        const double pixels = static_cast<double>(W) * H;
+        const double rows_per_band = static_cast<double>(kBandRows + 2 * halo) / kBandRows;
+        const double bytes = pixels * (rows_per_band * sizeof(Accumulator) + 6 * sizeof(double) + 6 * sizeof(float)) +
+                             (o.splats ? std::min(bands, 16) * pixels * 3 * sizeof(double) : 0.0);
+        check_allocation(static_cast<std::size_t>(bytes), memory_budget(o.max_memory),
+                         "a " + std::to_string(W) + " × " + std::to_string(H) + " film",
+                         "lower --resolution, or raise --max-memory (GB)");
+    }
     std::vector<std::vector<Accumulator>> band_sums(static_cast<std::size_t>(bands));
     // Splats: groups of consecutive bands, each group run by one task in band order, with one
     // splat buffer, summed group by group.

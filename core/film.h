@@ -74,6 +74,7 @@ struct FilmOptions {
     bool stratified = true;  // false: independent uniform positions (for comparison)
     bool splats = false;     // the samples splat (FilmSample::splats is set)
     bool keep_partial = false;  // interrupted after a complete batch: return the batches done
+    std::size_t max_memory = 0;  // bytes for the film's buffers; 0: 80% of what is available (core/memory.h)
     Filter filter;
     std::uint64_t seed = 0;
     int threads = 0;          // 0: all cores

@@ -14,7 +14,7 @@ add_custom_command(
 file(MAKE_DIRECTORY ${PROJECT_BINARY_DIR}/generated)
 
 lambert_add_module(meshing
-  SOURCES camera.cpp scene.cpp scene_json.cpp load_obj.cpp load_vs3.cpp primitives.cpp validate.cpp
+  SOURCES camera.cpp scene.cpp scene_json.cpp load_obj.cpp load_vs3.cpp load_off.cpp load_ply.cpp primitives.cpp validate.cpp
           patch_mesh.cpp cgal_remesh.cpp ${_embedded}
   PUBLIC_DEPS lambert::core
   PRIVATE_DEPS OpenMeshCore CGAL::CGAL nlohmann_json::nlohmann_json)

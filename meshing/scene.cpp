@@ -43,6 +43,7 @@ std::string lower(std::string s) {
     std::transform(s.begin(), s.end(), s.begin(), [](unsigned char ch) { return std::tolower(ch); });
     return s;
 }
+
 }  // namespace
 
 std::vector<Polygon> load_mesh_faces(const std::filesystem::path &path) {
@@ -51,6 +52,8 @@ std::vector<Polygon> load_mesh_faces(const std::filesystem::path &path) {
         throw InputError(path.string(), "unknown mesh extension '" + ext + "' (expected .ply, .off, .stl or .obj)");
     const std::string bytes = read_text_file(path);  // also checks that it exists
     if (bytes.empty()) throw InputError(path.string(), "empty file (expected a mesh)");
+    if (ext == ".ply") return load_ply_faces(path);
+    if (ext == ".off") return load_off_faces(path);
     ReadMesh mesh;
     OpenMesh::IO::Options options;
     omerr().disable();

@@ -97,8 +97,12 @@ Scene parse_scene_json(std::string_view text, const std::string &where,
                        const std::filesystem::path &base_dir);
 Scene load_obj_scene(const std::filesystem::path &path);
 Scene load_vs3_scene(const std::filesystem::path &path);
-/// A PLY/OFF/STL/OBJ mesh read with OpenMesh as faces of one surface named after the file.
+/// A PLY/OFF/STL/OBJ mesh file as faces of one surface named after the file.
 std::vector<Polygon> load_mesh_faces(const std::filesystem::path &path);
+/// ASCII OFF and PLY (ASCII, binary), our own readers (meshing/load_off.cpp, load_ply.cpp);
+/// STL and OBJ mesh files go through OpenMesh.
+std::vector<Polygon> load_off_faces(const std::filesystem::path &path);
+std::vector<Polygon> load_ply_faces(const std::filesystem::path &path);
 
 /// The built-in scenes, embedded from scenes/*.json at build time.
 std::vector<std::string> builtin_scene_names();

@@ -81,6 +81,7 @@ FilmResult render_solution(const PatchMesh &mesh, const RayScene &scene, const C
     film.spp = o.spp, film.batches = o.batches;
     film.filter = o.filter, film.seed = o.seed, film.threads = o.threads, film.progress = o.progress;
     film.label = "rendering the radiosity solution";
+    film.max_memory = o.max_memory;
     return render_film(film, radiance);
 }
 

@@ -26,6 +26,7 @@ struct RenderOptions {
     int spp = 16;
     int batches = 1;  // ≥ 2: per-pixel variance of the pixel sampling (core/film.h)
     int width = 0, height = 0;  // 0: the camera's
+    std::size_t max_memory = 0;  // the film's budget in bytes (0: 80% of what is available)
     Filter filter;
     bool smooth = false;
     std::uint64_t seed = 0;

@@ -46,6 +46,10 @@ expect_error() {  # expect_error PATTERN ARGS...
   [[ $err == $pattern ]] || fail "message for $*: $err"
 }
 expect_error "*image.png: error: expected an .exr output name*" pathtrace cornell -o "$dir/image.png"
+# A film larger than the memory budget stops before allocating, naming the flags.
+expect_error "*a 100000 × 100000 film needs * GB*--resolution*--max-memory*" pathtrace cornell --resolution 100000 100000 -o "$dir/huge.exr"
+expect_error "*a 2000 × 2000 film needs *--max-memory*" pathtrace cornell --resolution 2000 2000 --max-memory 0.01 -o "$dir/huge.exr"
+[ ! -e "$dir/huge.exr" ] || fail "a refused film left its image"
 expect_error "*--debug-pixel: error: pixel (40, 1) is outside the 32 × 32 image*" pathtrace cornell --resolution 32 32 --debug-pixel 40,1
 cat > "$dir/nocamera.json" <<'JSON'
 { "surfaces": [ { "name": "lamp", "material": { "rho": 0, "E": 1 }, "type": "rectangle", "corner": [0, 0, 0], "edge1": [1, 0, 0], "edge2": [0, 1, 0] } ] }

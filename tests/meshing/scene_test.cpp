@@ -6,6 +6,9 @@
 
 #include <catch2/catch.hpp>
 
+#include <algorithm>
+#include <cstring>
+
 #include <fstream>
 
 using namespace lambert;
@@ -152,7 +155,7 @@ TEST_CASE("View3D .vs3: S and O surfaces, names, subsurfaces as holes, combined 
     REQUIRE_THROWS_WITH(load_scene((dir / "bad.vs3").string()), Catch::EndsWith("bad.vs3:4: error: vertex 3 is not defined (expected a V record before it)"));
 }
 
-TEST_CASE("mesh files: OFF and PLY through OpenMesh are one surface", "[scene][mesh]") {
+TEST_CASE("mesh files: OFF and PLY are one surface", "[scene][mesh]") {
     test::TempDir dir;
     write(dir / "quad.off", "OFF\n5 2 0\n0 0 0\n1 0 0\n1 1 0\n0 1 0\n0.5 2 0\n4 0 1 2 3\n3 3 2 4\n");
     const Scene s = load_scene((dir / "quad.off").string());
@@ -162,5 +165,34 @@ TEST_CASE("mesh files: OFF and PLY through OpenMesh are one surface", "[scene][m
     write(dir / "scene.json", R"({"surfaces": [{"name": "m", "material": {"rho": 0.3}, "type": "mesh", "file": "quad.off"}]})");
     REQUIRE(area(load_scene((dir / "scene.json").string()).surfaces[0]) == Approx(1.5));
     write(dir / "garbage.ply", std::string("\x01\x02garbage\xff\xfe", 11));
-    REQUIRE_THROWS_WITH(load_scene((dir / "garbage.ply").string()), Catch::Contains("garbage.ply: error: cannot read"));
+    REQUIRE_THROWS_WITH(load_scene((dir / "garbage.ply").string()), Catch::Contains("garbage.ply:1: error: expected 'ply'"));
+
+    // The same two faces as ASCII PLY, and as binary little- and big-endian PLY with an extra
+    // vertex property and an extra element that are read past.
+    const std::string header_tail = "element vertex 5\nproperty float x\nproperty float y\nproperty double z\nproperty uchar red\n"
+                                    "element face 2\nproperty list uchar int vertex_indices\nelement extra 1\nproperty short s\nend_header\n";
+    write(dir / "quad.ply", "ply\nformat ascii 1.0\ncomment hi\n" + header_tail +
+                                "0 0 0 1\n1 0 0 1\n1 1 0 1\n0 1 0 1\n0.5 2 0 1\n4 0 1 2 3\n3 3 2 4\n7\n");
+    REQUIRE(area(load_scene((dir / "quad.ply").string()).surfaces[0]) == Approx(1.5));
+    for (const bool big : {false, true}) {
+        std::string body;
+        auto put = [&](auto v) {
+            char raw[sizeof v];
+            std::memcpy(raw, &v, sizeof v);
+            if (big) std::reverse(raw, raw + sizeof v);
+            body.append(raw, sizeof v);
+        };
+        const double xy[5][2] = {{0, 0}, {1, 0}, {1, 1}, {0, 1}, {0.5, 2}};
+        for (const auto &v : xy) put(float(v[0])), put(float(v[1])), put(0.0), put(std::uint8_t{1});
+        put(std::uint8_t{4});
+        for (int i : {0, 1, 2, 3}) put(std::int32_t(i));
+        put(std::uint8_t{3});
+        for (int i : {3, 2, 4}) put(std::int32_t(i));
+        put(std::int16_t{7});
+        write(dir / "bin.ply", std::string("ply\nformat ") + (big ? "binary_big_endian" : "binary_little_endian") + " 1.0\n" + header_tail + body);
+        REQUIRE(area(load_scene((dir / "bin.ply").string()).surfaces[0]) == Approx(1.5));
+        write(dir / "short.ply", std::string("ply\nformat ") + (big ? "binary_big_endian" : "binary_little_endian") + " 1.0\n" + header_tail +
+                                     body.substr(0, body.size() - 5));
+        REQUIRE_THROWS_WITH(load_scene((dir / "short.ply").string()), Catch::Contains("the binary data end early"));
+    }
 }
