@@ -4,6 +4,7 @@
 //   [--debug-pair i,j]`
 #include "cli/commands.h"
 #include "core/error.h"
+#include "core/interrupt.h"
 #include "core/ray_scene.h"
 #include "formfactor/formfactor.h"
 
@@ -69,7 +70,11 @@ void run(const FormFactorOptions &o) {
 
     formfactor::FormFactors F = formfactor::compute(mesh, rays, options);
     const formfactor::Diagnostics d = formfactor::diagnose(F, mesh);
-    const std::string corrections = o.ff.correct(F, mesh);
+    if (F.partial && o.surfaces) {
+        std::fprintf(stderr, "%s: --keep-partial keeps a partial .mtx matrix, not surface sums: nothing written\n", o.output.c_str());
+        throw Interrupted();
+    }
+    const std::string corrections = F.partial ? std::string() : o.ff.correct(F, mesh);
     const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
 
     std::ostringstream comment;
@@ -79,6 +84,11 @@ void run(const FormFactorOptions &o) {
             << "raw reciprocity error max " << d.reciprocity_max << " mean " << d.reciprocity_mean << "; row sums min "
             << d.row_sum_min << " max " << d.row_sum_max << " mean " << d.row_sum_mean << "\n";
     if (!corrections.empty()) comment << "corrections:" << corrections << "\n";
+    if (F.partial) {
+        comment << "lambert:partial interrupted: " << F.rows_done.size() << " of " << F.size()
+                << " rows computed (--keep-partial); the others are empty. Rows computed (1-based):\n";
+        for (std::size_t k = 0; k < F.rows_done.size(); ++k) comment << F.rows_done[k] + 1 << ((k + 1) % 20 && k + 1 < F.rows_done.size() ? " " : "\n");
+    }
 
     if (o.surfaces) {
         const formfactor::SurfaceMatrix S = formfactor::aggregate_surfaces(F, mesh);
@@ -91,6 +101,11 @@ void run(const FormFactorOptions &o) {
         if (!o.stderr_path.empty()) formfactor::write_matrix_market(o.stderr_path, F, true, "standard errors of\n" + comment.str());
     }
     if (!o.csv.empty()) write_patches_csv(o.csv, mesh);
+    if (F.partial) {
+        std::fprintf(stderr, "%s: interrupted: wrote the %zu of %zu rows computed (--keep-partial), marked lambert:partial in its header\n",
+                     o.output.c_str(), F.rows_done.size(), F.size());
+        throw Interrupted();
+    }
     if (!o.common.quiet) {
         std::fprintf(stderr, "%s: %zu patches, method %s, %d samples, %s storage, %zu entries, %.2f s\n", scene.source.c_str(),
                      F.size(), o.ff.method.c_str(), samples, F.storage() == formfactor::Storage::dense ? "dense" : "sparse",
@@ -109,6 +124,8 @@ void register_formfactor(CLI::App &app) {
     cmd->add_option("scene", o->scene, "Built-in scene name or scene file")->required();
     add_mesh_flags(*cmd, o->mesh, " (default: faces as they are)");
     add_formfactor_flags(*cmd, o->ff);
+    cmd->add_flag("--keep-partial", o->ff.keep_partial,
+                  "On Ctrl-C or SIGTERM, write the rows computed (marked lambert:partial in the header) instead of nothing; exit status 130");
     cmd->add_flag("--surfaces", o->surfaces, "Write the surface-to-surface matrix as CSV to -o, and the areas beside it");
     cmd->add_option("-o,--output", o->output, "F.mtx (Matrix Market), or F.csv with --surfaces");
     cmd->add_option("--csv", o->csv, "Patch table id,surface,area,cx,cy,cz,nx,ny,nz");

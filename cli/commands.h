@@ -40,6 +40,7 @@ struct FormFactorFlags {
     int threads = 0;
     std::string reciprocity = "none", closure = "none", storage = "auto";
     double max_memory_gb = 0;
+    bool keep_partial = false;  // formfactor only
     formfactor::Options options(bool progress) const;
     /// --reciprocity average / --closure scale on a computed matrix; returns what was done.
     std::string correct(formfactor::FormFactors &F, const PatchMesh &mesh) const;

@@ -27,6 +27,7 @@ formfactor::Options FormFactorFlags::options(bool progress) const {
     o.storage = storage == "dense" ? formfactor::Storage::dense : storage == "sparse" ? formfactor::Storage::sparse : formfactor::Storage::automatic;
     o.max_memory = static_cast<std::size_t>(max_memory_gb * 1e9);
     o.progress = progress;
+    o.keep_partial = keep_partial;
     return o;
 }
 

@@ -43,6 +43,7 @@ struct Options {
     Storage storage = Storage::automatic;
     std::size_t max_memory = 0;  // bytes; 0: 80 % of the available memory
     bool progress = true;
+    bool keep_partial = false;  // on a signal, return the rows done (FormFactors::rows_done) instead of throwing Interrupted
 };
 int default_samples(Method m);
 
@@ -71,6 +72,9 @@ Estimate estimate_pair(const PatchMesh &mesh, std::uint32_t i, std::uint32_t j, 
 class FormFactors {
   public:
     std::size_t size() const { return n_; }
+    /// After an interrupted compute() with keep_partial: the rows computed (the others are empty).
+    std::vector<std::uint32_t> rows_done;
+    bool partial = false;
     Storage storage() const { return dense_F_.size() ? Storage::dense : Storage::sparse; }
     double value(std::size_t i, std::size_t j) const;
     double std_error(std::size_t i, std::size_t j) const;

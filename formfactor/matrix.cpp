@@ -76,9 +76,17 @@ FormFactors compute(const PatchMesh &mesh, const Visibility &visibility, const O
     std::vector<std::vector<RowEntry>> rows(dense ? 0 : n);
     const PatchGeometry geometry(mesh);
     Progress progress(std::string("form factors (") + method_name(options.method) + ")", n, options.progress);
+    std::vector<std::uint8_t> done(n, 0);
     auto work = [&](std::size_t i) {
-        check_interrupt();
-        std::vector<RowEntry> row = compute_row(mesh, geometry, static_cast<std::uint32_t>(i), visibility, options);
+        std::vector<RowEntry> row;
+        try {
+            check_interrupt();
+            row = compute_row(mesh, geometry, static_cast<std::uint32_t>(i), visibility, options);
+        } catch (const Interrupted &) {
+            if (!options.keep_partial) throw;
+            return;  // this row stays empty; the run ends as soon as every task sees the flag
+        }
+        done[i] = 1;
         if (dense) {
             for (const RowEntry &e : row) {
                 F.dense_F_(static_cast<Eigen::Index>(i), e.j) = e.F;
@@ -92,6 +100,11 @@ FormFactors compute(const PatchMesh &mesh, const Visibility &visibility, const O
     tbb::task_arena arena(options.threads > 0 ? options.threads : tbb::task_arena::automatic);
     arena.execute([&] { tbb::parallel_for(std::size_t{0}, n, work); });
     progress.finish();
+    if (options.keep_partial && interrupt_requested()) {
+        F.partial = true;
+        for (std::size_t i = 0; i < n; ++i)
+            if (done[i]) F.rows_done.push_back(static_cast<std::uint32_t>(i));
+    }
     if (!dense) {
         std::size_t nnz = 0;
         for (const auto &row : rows) nnz += row.size();

@@ -47,4 +47,6 @@ interrupt INT "$dir/kp" pathtrace cornell --spp 1000000 --batches 100000 --resol
 [ -s "$dir/kp/image.exr" ] || fail "--keep-partial wrote no image"
 grep -q '"partial": true' "$dir/kp/image.json" || fail "--keep-partial: image.json not marked partial"
 iinfo -v "$dir/kp/image.exr" | grep -q "lambert:partial" || fail "--keep-partial: the EXR is not marked partial"
+interrupt INT "$dir/kpf" formfactor furnace_box --max-edge 0.05 --samples 1024 --keep-partial -o "$dir/kpf/F.mtx"
+grep -q "lambert:partial interrupted: [0-9]* of 2400 rows computed" "$dir/kpf/F.mtx" || fail "formfactor --keep-partial: no partial marker"
 echo "ok interrupt"
