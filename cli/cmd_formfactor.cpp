@@ -69,6 +69,7 @@ void run(const FormFactorOptions &o) {
     if (o.output.empty()) throw CLI::ValidationError("formfactor", "-o is required (unless --debug-pair)");
 
     formfactor::FormFactors F = formfactor::compute(mesh, rays, options);
+    if (F.partial) hold_interrupt_watchdog();  // writing what --keep-partial keeps
     const formfactor::Diagnostics d = formfactor::diagnose(F, mesh);
     if (F.partial && o.surfaces) {
         std::fprintf(stderr, "%s: --keep-partial keeps a partial .mtx matrix, not surface sums: nothing written\n", o.output.c_str());

@@ -110,6 +110,7 @@ void run(const PathtraceOptions &o) {
     j["max_depth"] = o.max_depth;
     if (scene.camera) {
         const pathtrace::RenderResult r = pathtrace::render(trace, camera, ro);
+        if (r.film.partial) hold_interrupt_watchdog();  // writing what --keep-partial keeps
         Image out(r.film.image.width, r.film.image.height, r.film.variance.width > 0 ? 6 : 3);
         for (std::size_t p = 0; p < r.film.image.pixels.size() / 3; ++p)
             for (int c = 0; c < 3; ++c) {

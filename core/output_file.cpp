@@ -3,18 +3,38 @@
 #include "core/error.h"
 
 #include <atomic>
+#include <mutex>
+#include <set>
 #include <system_error>
 #include <unistd.h>
 
 namespace lambert {
+
+namespace {
+// The temporaries in flight, for the interrupt watchdog (core/interrupt.h) to remove if it has
+// to end the process while one is being written.
+std::mutex g_temporaries_mutex;
+std::set<std::string> g_temporaries;
+}  // namespace
+
+void remove_temporary_outputs() {
+    std::lock_guard lock(g_temporaries_mutex);
+    for (const std::string &t : g_temporaries) ::unlink(t.c_str());
+    g_temporaries.clear();
+}
 
 OutputFile::OutputFile(std::filesystem::path target) : target_(std::move(target)) {
     static std::atomic<unsigned> counter{0};
     const std::filesystem::path dir = target_.has_parent_path() ? target_.parent_path() : ".";
     if (!std::filesystem::is_directory(dir))
         throw InputError(target_.string(), "output directory '" + dir.string() + "' does not exist");
-    temp_ = dir / ("." + target_.stem().string() + ".tmp" + std::to_string(::getpid()) + "-" +
-                   std::to_string(counter++) + target_.extension().string());
+    std::string name = ".";  // built step by step: GCC 12 warns (-Wrestrict, falsely) on "." + std::string
+    name += target_.stem().string();
+    name += ".tmp" + std::to_string(::getpid()) + "-" + std::to_string(counter++);
+    name += target_.extension().string();
+    temp_ = dir / name;
+    std::lock_guard lock(g_temporaries_mutex);
+    g_temporaries.insert(temp_.string());
 }
 
 OutputFile::~OutputFile() {
@@ -22,6 +42,8 @@ OutputFile::~OutputFile() {
         std::error_code ec;
         std::filesystem::remove(temp_, ec);
     }
+    std::lock_guard lock(g_temporaries_mutex);
+    g_temporaries.erase(temp_.string());
 }
 
 void OutputFile::commit() {

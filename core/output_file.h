@@ -26,6 +26,9 @@ class OutputFile {
     bool committed_ = false;
 };
 
+/// Removes every OutputFile temporary still open (the interrupt watchdog, before it ends the process).
+void remove_temporary_outputs();
+
 /// Writes `text` to `path` atomically. Throws InputError naming the path on failure.
 void write_text_file(const std::filesystem::path &path, const std::string &text);
 

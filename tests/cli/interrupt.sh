@@ -10,13 +10,13 @@ fail() { echo "FAIL: $*"; exit 1; }
 # Within a second; sanitizer builds, several times slower, set LAMBERT_STOP_MS higher.
 limit_ms=${LAMBERT_STOP_MS:-1000}
 
-# interrupt SIGNAL OUTDIR ARGS...: runs lambert ARGS for 1.5 s, sends SIGNAL, checks the exit.
+# interrupt SIGNAL OUTDIR ARGS...: runs lambert ARGS for DELAY (1.5) s, sends SIGNAL, checks the exit.
 interrupt() {
   local signal=$1 out=$2; shift 2
   mkdir -p "$out"
   "$lambert" "$@" -q 2> "$out.stderr" &
   local pid=$!
-  sleep 1.5
+  sleep "${DELAY:-1.5}"
   kill -0 "$pid" 2>/dev/null || fail "$* finished before the signal; make it longer"
   local t0; t0=$(date +%s%N)
   kill -s "$signal" "$pid"
@@ -47,6 +47,11 @@ interrupt INT "$dir/kp" pathtrace cornell --spp 1000000 --batches 100000 --resol
 [ -s "$dir/kp/image.exr" ] || fail "--keep-partial wrote no image"
 grep -q '"partial": true' "$dir/kp/image.json" || fail "--keep-partial: image.json not marked partial"
 iinfo -v "$dir/kp/image.exr" | grep -q "lambert:partial" || fail "--keep-partial: the EXR is not marked partial"
+# A dense LU (n = 3750, about 10 s, after 1 s of form factors) has no point to stop at: the
+# watchdog ends the process 0.8 s after the signal.
+DELAY=4 interrupt INT "$dir/lu" radiosity furnace_box --max-edge 0.04 --method rays --samples 64 --solver direct -o "$dir/lu/out"
+[ -z "$(ls -A "$dir/lu/out" 2>/dev/null)" ] || fail "radiosity (direct) left files: $(ls -A "$dir/lu/out")"
+
 interrupt INT "$dir/kpf" formfactor furnace_box --max-edge 0.05 --samples 1024 --keep-partial -o "$dir/kpf/F.mtx"
 grep -q "lambert:partial interrupted: [0-9]* of 2400 rows computed" "$dir/kpf/F.mtx" || fail "formfactor --keep-partial: no partial marker"
 echo "ok interrupt"
