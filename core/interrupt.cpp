@@ -30,7 +30,7 @@ void install_interrupt_handlers() {
     std::thread([] {
         using namespace std::chrono_literals;
         while (!g_requested.load()) std::this_thread::sleep_for(20ms);
-        std::this_thread::sleep_for(800ms);
+        std::this_thread::sleep_for(600ms);
         if (g_held.load()) return;
         remove_temporary_outputs();
         std::fputs("\nlambert: interrupted\n", stderr);

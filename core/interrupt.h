@@ -2,7 +2,7 @@
 // check_interrupt(), which throws Interrupted; main() catches it, and since every output is
 // written to a temporary name and renamed only when complete, nothing partial is left under
 // the requested name. A second signal ends the process at once, and so does a watchdog when
-// the work has not stopped 0.8 s after the first (a dense LU, say, has no point to stop at):
+// the work has not stopped 0.6 s after the first (a dense LU, say, has no point to stop at):
 // it removes the temporaries of outputs being written and exits with status 130. Writing what
 // --keep-partial keeps is given all the time it needs (hold_interrupt_watchdog()).
 #pragma once

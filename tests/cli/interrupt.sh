@@ -48,7 +48,7 @@ interrupt INT "$dir/kp" pathtrace cornell --spp 1000000 --batches 100000 --resol
 grep -q '"partial": true' "$dir/kp/image.json" || fail "--keep-partial: image.json not marked partial"
 iinfo -v "$dir/kp/image.exr" | grep -q "lambert:partial" || fail "--keep-partial: the EXR is not marked partial"
 # A dense LU (n = 3750, about 10 s, after 1 s of form factors) has no point to stop at: the
-# watchdog ends the process 0.8 s after the signal.
+# watchdog ends the process 0.6 s after the signal.
 DELAY=4 interrupt INT "$dir/lu" radiosity furnace_box --max-edge 0.04 --method rays --samples 64 --solver direct -o "$dir/lu/out"
 [ -z "$(ls -A "$dir/lu/out" 2>/dev/null)" ] || fail "radiosity (direct) left files: $(ls -A "$dir/lu/out")"
 
