@@ -5,6 +5,7 @@
 #include "core/csv.h"
 #include "core/error.h"
 #include "core/image.h"
+#include "core/interrupt.h"
 #include "core/output_file.h"
 #include "core/ray_scene.h"
 #include "formfactor/formfactor.h"
@@ -132,6 +133,20 @@ void run(const RadiosityOptions &o) {
         const auto quads = mesh.index_quads();
         const RayScene rays(mesh.vertices, quads);
         F = formfactor::compute(mesh, rays, o.ff.options(!o.common.quiet));
+        if (F.partial) {
+            // --keep-partial, interrupted in the form factors: what is done is the rows computed.
+            hold_interrupt_watchdog();
+            std::ostringstream comment;
+            comment << "Lambert form factors of " << scene.source << ", " << F.size() << " patches, method " << o.ff.method << "\n"
+                    << "lambert:partial interrupted: " << F.rows_done.size() << " of " << F.size()
+                    << " rows computed (radiosity --keep-partial); the others are empty, and nothing was solved. Rows (1-based):\n";
+            for (std::size_t k = 0; k < F.rows_done.size(); ++k)
+                comment << F.rows_done[k] + 1 << ((k + 1) % 20 && k + 1 < F.rows_done.size() ? " " : "\n");
+            formfactor::write_matrix_market(dir / "F.partial.mtx", F, false, comment.str());
+            std::fprintf(stderr, "%s: interrupted in the form factors: wrote the %zu of %zu rows computed to F.partial.mtx (--keep-partial)\n",
+                         o.output.c_str(), F.rows_done.size(), F.size());
+            throw Interrupted();
+        }
         o.ff.correct(F, mesh);
     }
     ff_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - ff_start).count();
@@ -231,6 +246,8 @@ void register_radiosity(CLI::App &app) {
     cmd->add_option("--max-shots", o->max_shots, "southwell: stop after this many shots")->check(CLI::PositiveNumber);
     cmd->add_option("--unshot", o->unshot_fraction, "southwell: stop when this fraction of the emitted power is unshot")
         ->check(CLI::Range(0.0, 1.0));
+    cmd->add_flag("--keep-partial", o->ff.keep_partial,
+                  "On Ctrl-C or SIGTERM during the form factors, write the rows computed to OUTDIR/F.partial.mtx (marked lambert:partial); exit status 130");
     cmd->add_option("--ff", o->ff_file, "Use this form-factor matrix (Matrix Market, as `lambert formfactor` writes it)");
     cmd->add_option("--ff-row-tolerance", o->ff_row_tolerance,
                     "--ff rows may sum to at most 1 + this (Monte Carlo noise; default 1e-3)")->check(CLI::NonNegativeNumber);

@@ -54,4 +54,7 @@ DELAY=4 interrupt INT "$dir/lu" radiosity furnace_box --max-edge 0.04 --method r
 
 interrupt INT "$dir/kpf" formfactor furnace_box --max-edge 0.05 --samples 1024 --keep-partial -o "$dir/kpf/F.mtx"
 grep -q "lambert:partial interrupted: [0-9]* of 2400 rows computed" "$dir/kpf/F.mtx" || fail "formfactor --keep-partial: no partial marker"
+interrupt INT "$dir/kpr" radiosity furnace_box --max-edge 0.05 --samples 1024 --keep-partial -o "$dir/kpr/out"
+grep -q "lambert:partial interrupted: [0-9]* of 2400 rows computed" "$dir/kpr/out/F.partial.mtx" || fail "radiosity --keep-partial: no F.partial.mtx"
+[ "$(ls -A "$dir/kpr/out")" = F.partial.mtx ] || fail "radiosity --keep-partial wrote more: $(ls -A "$dir/kpr/out")"
 echo "ok interrupt"
