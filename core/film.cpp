@@ -193,73 +193,81 @@ FilmResult render_film(const FilmOptions &o, const SampleFn &sample_fn) {
     progress.show_rate("samples", static_cast<double>(kBandRows) * W * layout.per_batch);
     int batch = 0;
     auto elapsed = [&] { return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count(); };
-    bool partial = false;
-    while (timed ? (batch < 2 || elapsed() < o.time_limit) : batch < planned) {
-      try {
-        arena.execute([&] {
-            tbb::parallel_for(0, groups, [&](int g) {
-              SplatBuffer *splats = o.splats ? &splat_buffers[static_cast<std::size_t>(g)] : nullptr;
-              if (splats) splats->clear();
-              for (int b = group_first_band(g); b < group_first_band(g + 1); ++b) {
+    // One batch's samples: the groups in parallel, each group's bands in order, each sample
+    // splatted into every pixel of its band's accumulators whose centre the filter reaches.
+    auto render_bands = [&](int this_batch) {
+        tbb::parallel_for(0, groups, [&](int g) {
+            SplatBuffer *splats = o.splats ? &splat_buffers[static_cast<std::size_t>(g)] : nullptr;
+            if (splats) splats->clear();
+            std::vector<Point2> u;
+            for (int b = group_first_band(g); b < group_first_band(g + 1); ++b) {
                 const int first = band_first(b), last = band_last(b);
                 std::vector<Accumulator> &acc = band_sums[static_cast<std::size_t>(b)];
                 acc.assign(static_cast<std::size_t>(last - first) * W, Accumulator{});
-                std::vector<Point2> u;
-                for (int y = b * kBandRows; y < std::min(H, (b + 1) * kBandRows); ++y) {
-                    for (int x = 0; x < W; ++x)
-                        pixel_batch(o, layout, x, y, batch, u, splats, [&](const FilmSample &s, Rng &rng) {
-                            const RGB L = sample_fn(s, rng);
-                            if (!std::isfinite(L.x) || !std::isfinite(L.y) || !std::isfinite(L.z)) throw_non_finite(s, L, "radiance");
-                            // Splat into every pixel whose centre the filter reaches.
-                            const int qx0 = std::max(0, static_cast<int>(std::ceil(s.film.x - 0.5 - o.filter.radius)));
-                            const int qx1 = std::min(W - 1, static_cast<int>(std::floor(s.film.x - 0.5 + o.filter.radius)));
-                            const int qy0 = std::max(first, static_cast<int>(std::ceil(s.film.y - 0.5 - o.filter.radius)));
-                            const int qy1 = std::min(last - 1, static_cast<int>(std::floor(s.film.y - 0.5 + o.filter.radius)));
-                            for (int qy = qy0; qy <= qy1; ++qy)
-                                for (int qx = qx0; qx <= qx1; ++qx) {
-                                    const double w = o.filter.weight(s.film.x - (qx + 0.5), s.film.y - (qy + 0.5));
-                                    if (w == 0) continue;
-                                    Accumulator &a = acc[static_cast<std::size_t>(qy - first) * W + qx];
-                                    a.L[0] += w * L.x, a.L[1] += w * L.y, a.L[2] += w * L.z;
-                                    a.w += w;
-                                }
-                        });
-                }
+                auto add = [&](const FilmSample &s, Rng &rng) {
+                    const RGB L = sample_fn(s, rng);
+                    if (!std::isfinite(L.x) || !std::isfinite(L.y) || !std::isfinite(L.z)) throw_non_finite(s, L, "radiance");
+                    const int qx0 = std::max(0, static_cast<int>(std::ceil(s.film.x - 0.5 - o.filter.radius)));
+                    const int qx1 = std::min(W - 1, static_cast<int>(std::floor(s.film.x - 0.5 + o.filter.radius)));
+                    const int qy0 = std::max(first, static_cast<int>(std::ceil(s.film.y - 0.5 - o.filter.radius)));
+                    const int qy1 = std::min(last - 1, static_cast<int>(std::floor(s.film.y - 0.5 + o.filter.radius)));
+                    for (int qy = qy0; qy <= qy1; ++qy)
+                        for (int qx = qx0; qx <= qx1; ++qx) {
+                            const double w = o.filter.weight(s.film.x - (qx + 0.5), s.film.y - (qy + 0.5));
+                            if (w == 0) continue;
+                            Accumulator &a = acc[static_cast<std::size_t>(qy - first) * W + qx];
+                            a.L[0] += w * L.x, a.L[1] += w * L.y, a.L[2] += w * L.z;
+                            a.w += w;
+                        }
+                };
+                for (int y = b * kBandRows; y < std::min(H, (b + 1) * kBandRows); ++y)
+                    for (int x = 0; x < W; ++x) pixel_batch(o, layout, x, y, this_batch, u, splats, add);
                 progress.advance();
-              }
-            }, tbb::simple_partitioner());
-            // Merge: each pixel sums the bands that reach it, in band order, then joins the batch statistics.
-            const double n = batch + 1;
-            const double per_splat = 1.0 / (static_cast<double>(W) * H * layout.per_batch);
-            tbb::parallel_for(0, H, [&](int y) {
-                const int b0 = std::max(0, (y - halo) / kBandRows), b1 = std::min(bands - 1, (y + halo) / kBandRows);
-                for (int x = 0; x < W; ++x) {
-                    Accumulator sum;
-                    for (int b = b0; b <= b1; ++b) {
-                        if (y < band_first(b) || y >= band_last(b)) continue;
-                        const Accumulator &a = band_sums[static_cast<std::size_t>(b)][static_cast<std::size_t>(y - band_first(b)) * W + x];
-                        for (int c = 0; c < 3; ++c) sum.L[c] += a.L[c];
-                        sum.w += a.w;
-                    }
-                    const std::size_t pixel = static_cast<std::size_t>(y) * W + x;
-                    double splat[3] = {0, 0, 0};
-                    for (const SplatBuffer &buffer : splat_buffers)
-                        for (int c = 0; c < 3; ++c) splat[c] += buffer.at(pixel, c);
-                    for (int c = 0; c < 3; ++c) {
-                        const std::size_t i = pixel * 3 + c;
-                        const double value = (sum.w > 0 ? sum.L[c] / sum.w : 0.0) + splat[c] * per_splat;
-                        const double delta = value - mean[i];
-                        mean[i] += delta / n;
-                        m2[i] += delta * (value - mean[i]);
-                    }
+            }
+        }, tbb::simple_partitioner());
+    };
+    // Each pixel sums the bands that reach it, in band order, and the splats, in group order,
+    // and the batch image joins the statistics.
+    auto merge_batch = [&](int this_batch) {
+        const double n = this_batch + 1;
+        const double per_splat = 1.0 / (static_cast<double>(W) * H * layout.per_batch);
+        tbb::parallel_for(0, H, [&](int y) {
+            const int b0 = std::max(0, (y - halo) / kBandRows), b1 = std::min(bands - 1, (y + halo) / kBandRows);
+            for (int x = 0; x < W; ++x) {
+                Accumulator sum;
+                for (int b = b0; b <= b1; ++b) {
+                    if (y < band_first(b) || y >= band_last(b)) continue;
+                    const Accumulator &a = band_sums[static_cast<std::size_t>(b)][static_cast<std::size_t>(y - band_first(b)) * W + x];
+                    for (int c = 0; c < 3; ++c) sum.L[c] += a.L[c];
+                    sum.w += a.w;
                 }
-            });
+                const std::size_t pixel = static_cast<std::size_t>(y) * W + x;
+                double splat[3] = {0, 0, 0};
+                for (const SplatBuffer &buffer : splat_buffers)
+                    for (int c = 0; c < 3; ++c) splat[c] += buffer.at(pixel, c);
+                for (int c = 0; c < 3; ++c) {
+                    const std::size_t i = pixel * 3 + c;
+                    const double value = (sum.w > 0 ? sum.L[c] / sum.w : 0.0) + splat[c] * per_splat;
+                    const double delta = value - mean[i];
+                    mean[i] += delta / n;
+                    m2[i] += delta * (value - mean[i]);
+                }
+            }
         });
-      } catch (const Interrupted &) {
-        if (!o.keep_partial || batch == 0) throw;
-        partial = true;  // this batch is dropped whole; the ones before it stand
-        break;
-      }
+    };
+
+    bool partial = false;
+    while (timed ? (batch < 2 || elapsed() < o.time_limit) : batch < planned) {
+        try {
+            arena.execute([&] {
+                render_bands(batch);
+                merge_batch(batch);
+            });
+        } catch (const Interrupted &) {
+            if (!o.keep_partial || batch == 0) throw;
+            partial = true;  // this batch is dropped whole; the ones before it stand
+            break;
+        }
         ++batch;
     }
     progress.finish();
