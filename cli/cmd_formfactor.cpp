@@ -85,11 +85,7 @@ void run(const FormFactorOptions &o) {
             << "raw reciprocity error max " << d.reciprocity_max << " mean " << d.reciprocity_mean << "; row sums min "
             << d.row_sum_min << " max " << d.row_sum_max << " mean " << d.row_sum_mean << "\n";
     if (!corrections.empty()) comment << "corrections:" << corrections << "\n";
-    if (F.partial) {
-        comment << "lambert:partial interrupted: " << F.rows_done.size() << " of " << F.size()
-                << " rows computed (--keep-partial); the others are empty. Rows computed (1-based):\n";
-        for (std::size_t k = 0; k < F.rows_done.size(); ++k) comment << F.rows_done[k] + 1 << ((k + 1) % 20 && k + 1 < F.rows_done.size() ? " " : "\n");
-    }
+    if (F.partial) comment << partial_rows_comment(F, "--keep-partial");
 
     if (o.surfaces) {
         const formfactor::SurfaceMatrix S = formfactor::aggregate_surfaces(F, mesh);

@@ -137,11 +137,9 @@ void run(const RadiosityOptions &o) {
             // --keep-partial, interrupted in the form factors: what is done is the rows computed.
             hold_interrupt_watchdog();
             std::ostringstream comment;
-            comment << "Lambert form factors of " << scene.source << ", " << F.size() << " patches, method " << o.ff.method << "\n"
-                    << "lambert:partial interrupted: " << F.rows_done.size() << " of " << F.size()
-                    << " rows computed (radiosity --keep-partial); the others are empty, and nothing was solved. Rows (1-based):\n";
-            for (std::size_t k = 0; k < F.rows_done.size(); ++k)
-                comment << F.rows_done[k] + 1 << ((k + 1) % 20 && k + 1 < F.rows_done.size() ? " " : "\n");
+            comment << "Lambert form factors of " << scene.source << ", " << F.size() << " patches, method " << o.ff.method
+                    << "; interrupted, so nothing was solved\n"
+                    << partial_rows_comment(F, "radiosity --keep-partial");
             formfactor::write_matrix_market(dir / "F.partial.mtx", F, false, comment.str());
             std::fprintf(stderr, "%s: interrupted in the form factors: wrote the %zu of %zu rows computed to F.partial.mtx (--keep-partial)\n",
                          o.output.c_str(), F.rows_done.size(), F.size());

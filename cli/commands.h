@@ -46,5 +46,8 @@ struct FormFactorFlags {
     std::string correct(formfactor::FormFactors &F, const PatchMesh &mesh) const;
 };
 void add_formfactor_flags(CLI::App &command, FormFactorFlags &flags);
+/// The Matrix Market header lines that mark an interrupted (--keep-partial) matrix and list
+/// its computed rows (1-based, 20 a line).
+std::string partial_rows_comment(const formfactor::FormFactors &F, const std::string &what);
 
 }  // namespace lambert::cli

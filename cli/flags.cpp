@@ -67,4 +67,12 @@ void add_formfactor_flags(CLI::App &cmd, FormFactorFlags &f) {
     cmd.add_option("--max-memory", f.max_memory_gb, "Memory budget in GB (default: 80% of what is available)")->check(CLI::PositiveNumber);
 }
 
+std::string partial_rows_comment(const formfactor::FormFactors &F, const std::string &what) {
+    std::string out = "lambert:partial interrupted: " + std::to_string(F.rows_done.size()) + " of " + std::to_string(F.size()) +
+                      " rows computed (" + what + "); the others are empty. Rows computed (1-based):\n";
+    for (std::size_t k = 0; k < F.rows_done.size(); ++k)
+        out += std::to_string(F.rows_done[k] + 1) + ((k + 1) % 20 && k + 1 < F.rows_done.size() ? " " : "\n");
+    return out;
+}
+
 }  // namespace lambert::cli
