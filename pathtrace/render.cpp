@@ -43,6 +43,43 @@ Camera resized(Camera camera, const FilmOptions &f) {
     camera.height = f.height;
     return camera;
 }
+/// One estimate of the irradiance H at surface point x: the direct light by one light sample
+/// (path: alone, the lecture's; path-mis and bdpt: weighed by MIS against the cosine-distributed
+/// direction finding the light, which keeps the weights bounded next to an emitter's edge), and
+/// π × the integrator's radiance along that direction without the direct emission (naive: with
+/// it, and no light sample). `stratum` of k × k picks the light sample's cell, permuted by `key`.
+RGB irradiance_sample(const TraceScene &scene, const IntegratorOptions &io, const SurfacePoint &x, double time,
+                      std::optional<int> stratum, int k, std::uint64_t key, Rng &rng) {
+    RGB H(0.0);
+    const bool naive = io.integrator == Integrator::naive;
+    const bool mis = io.integrator == Integrator::path_mis || io.integrator == Integrator::bdpt;
+    if (!naive) {
+        DirectSample ds;
+        const Point2 ul = stratum ? warp::permuted_stratum(*stratum, k, k, static_cast<std::uint32_t>(key), rng)
+                                  : Point2(rng.uniform(), rng.uniform());
+        if (sample_direct(scene, x, time, ul, rng.uniform(), ds)) {  // ∫ Le cos dω
+            const double cos_pdf = glm::dot(ds.wi, x.n) * kInvPi;
+            H += ds.Le_G_over_pdf * (mis ? power_heuristic(ds.pdf_solid_angle, cos_pdf) : 1.0);
+        }
+    }
+    PathStart start;
+    start.origin = x.p + scene.epsilon() * x.n;
+    start.direction = Frame::from_normal(x.n).to_world(warp::square_to_cosine_hemisphere({rng.uniform(), rng.uniform()}));
+    start.time = time;
+    start.from_patch = x.patch;
+    start.count_direct_emission = naive;
+    if (mis) {
+        SurfacePoint y;
+        if (scene.intersect(start.origin, start.direction, x.patch, time, y) && glm::dot(start.direction, y.n) < 0 &&
+            scene.Le(y.patch) != RGB(0.0)) {
+            const double r2 = glm::dot(y.p - x.p, y.p - x.p);
+            const double light_pdf = scene.light_pdf(y.patch) * r2 / -glm::dot(start.direction, y.n);
+            const double cos_pdf = glm::dot(start.direction, x.n) * kInvPi;
+            H += kPi * scene.Le(y.patch) * power_heuristic(cos_pdf, light_pdf);
+        }
+    }
+    return H + kPi * incident_radiance(scene, io, start, rng);  // ∫ L cos dω = π E[L] for cosine directions
+}
 }  // namespace
 
 RenderResult render(const TraceScene &scene, const Camera &cam, const RenderOptions &o) {
@@ -96,7 +133,6 @@ std::vector<PatchEstimate> patch_estimates(const TraceScene &scene, const PatchE
             const Material &m = mesh.surfaces[P.surface].material;
             const bool obstruction = mesh.surfaces[P.surface].obstruction_only;
             const RGB E = obstruction ? RGB(0.0) : m.E, rho = obstruction ? RGB(0.0) : m.rho;
-            const Frame frame = Frame::from_normal(P.normal);
             RGB sum(0.0), sum2(0.0);
             for (int s = 0; s < N; ++s) {
                 Rng rng(o.seed, hash(i, s));
@@ -108,38 +144,8 @@ std::vector<PatchEstimate> patch_estimates(const TraceScene &scene, const PatchE
                 x.p = scene.sample_patch(i, u, time);
                 x.n = P.normal;
                 x.patch = i;
-                // Direct light: one light sample (path: alone, the lecture's; path-mis and bdpt:
-                // weighed by MIS against the cosine-distributed direction below finding the
-                // light, which keeps the weights bounded next to an emitter's edge).
-                RGB H(0.0);
-                const bool naive = o.integrator.integrator == Integrator::naive;
-                const bool mis = o.integrator.integrator == Integrator::path_mis || o.integrator.integrator == Integrator::bdpt;
-                if (!naive) {
-                    DirectSample ds;
-                    const Point2 ul = s < k * k ? warp::permuted_stratum(s, k, k, static_cast<std::uint32_t>(hash(o.seed, i)), rng)
-                                                : Point2(rng.uniform(), rng.uniform());
-                    if (sample_direct(scene, x, time, ul, rng.uniform(), ds)) {  // ∫ Le cos dω
-                        const double cos_pdf = glm::dot(ds.wi, x.n) * kInvPi;
-                        H += ds.Le_G_over_pdf * (mis ? power_heuristic(ds.pdf_solid_angle, cos_pdf) : 1.0);
-                    }
-                }
-                PathStart start;
-                start.origin = x.p + scene.epsilon() * x.n;
-                start.direction = frame.to_world(warp::square_to_cosine_hemisphere({rng.uniform(), rng.uniform()}));
-                start.time = time;
-                start.from_patch = i;
-                start.count_direct_emission = naive;
-                if (mis) {
-                    SurfacePoint y;
-                    if (scene.intersect(start.origin, start.direction, i, time, y) && glm::dot(start.direction, y.n) < 0 &&
-                        scene.Le(y.patch) != RGB(0.0)) {
-                        const double r2 = glm::dot(y.p - x.p, y.p - x.p);
-                        const double light_pdf = scene.light_pdf(y.patch) * r2 / -glm::dot(start.direction, y.n);
-                        const double cos_pdf = glm::dot(start.direction, x.n) * kInvPi;
-                        H += kPi * scene.Le(y.patch) * power_heuristic(cos_pdf, light_pdf);
-                    }
-                }
-                H += kPi * incident_radiance(scene, o.integrator, start, rng);  // ∫ L cos dω = π E[L] for cosine directions
+                const RGB H = irradiance_sample(scene, o.integrator, x, time,
+                                                s < k * k ? std::optional<int>(s) : std::nullopt, k, hash(o.seed, i), rng);
                 const RGB B = E + rho * H;
                 sum += B, sum2 += B * B;
             }
