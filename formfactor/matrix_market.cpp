@@ -34,6 +34,8 @@ void write_matrix_market(const std::filesystem::path &path, const FormFactors &F
 Eigen::SparseMatrix<double, Eigen::RowMajor> read_matrix_market(const std::filesystem::path &path, bool form_factors) {
     std::ifstream in(path);
     if (!in) throw InputError(path.string(), std::filesystem::exists(path) ? "cannot open file" : "no such file");
+    std::error_code size_error;
+    const auto text_size = static_cast<unsigned long>(std::filesystem::file_size(path, size_error));
     std::string line;
     int line_no = 0;
     auto where = [&] { return path.string() + ":" + std::to_string(line_no); };
@@ -52,6 +54,11 @@ Eigen::SparseMatrix<double, Eigen::RowMajor> read_matrix_market(const std::files
         std::istringstream size(line);
         if (!(size >> rows >> cols >> entries) || rows < 0 || cols < 0 || entries < 0)
             throw InputError(where(), "expected 'rows columns entries'");
+        // Each entry takes a line of at least 6 bytes ("1 1 0\n"); a size no file could hold is
+        // an error, not an allocation (fuzzing found a count that threw std::length_error).
+        if (rows > 100'000'000 || cols > 100'000'000 || static_cast<unsigned long>(entries) > text_size / 6 + 1)
+            throw InputError(where(), "a " + std::to_string(rows) + " × " + std::to_string(cols) + " matrix with " + std::to_string(entries) +
+                                          " entries is more than the file holds (expected 'rows columns entries', at most 10^8 rows)");
         break;
     }
     if (rows < 0) throw InputError(path.string(), "no size line (expected 'rows columns entries')");

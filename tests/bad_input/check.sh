@@ -1,5 +1,6 @@
 #!/usr/bin/env bash
-# check.sh LAMBERT DIR FILE: runs `lambert mesh DIR/FILE` and checks it against FILE's line in
+# check.sh LAMBERT DIR FILE: runs `lambert mesh DIR/FILE` (a .mtx file: `lambert radiosity
+# parallel_squares --ff DIR/FILE`) and checks it against FILE's line in
 # DIR/expected.txt (tab-separated: file, kind, where, message):
 #   error:   exit status ≠ 0; stderr is exactly one line "DIR/<where>...: error: ...<message>...";
 #            nothing is left in the output directory.
@@ -10,8 +11,14 @@ IFS=$'\t' read -r _ kind where message < <(awk -F'\t' -v f="$file" '$1 == f' "$d
 out=$(mktemp -d)
 err=$(mktemp)
 trap 'rm -rf "$out" "$err"' EXIT
-"$lambert" mesh "$dir/$file" --max-edge 1 -o "$out/patches.ply" --csv "$out/patches.csv" 2>"$err" >/dev/null
-status=$?
+if [[ $file == *.mtx ]]; then
+  "$lambert" radiosity parallel_squares --ff "$dir/$file" -o "$out/radiosity" -q 2>"$err" >/dev/null
+  status=$?
+  rmdir "$out/radiosity" 2>/dev/null  # created before the matrix is read; empty on an error
+else
+  "$lambert" mesh "$dir/$file" --max-edge 1 -o "$out/patches.ply" --csv "$out/patches.csv" 2>"$err" >/dev/null
+  status=$?
+fi
 fail() { echo "FAIL $file: $*"; echo "--- stderr:"; cat "$err"; exit 1; }
 case $kind in
   error)
