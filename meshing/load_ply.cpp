@@ -155,7 +155,7 @@ std::vector<Polygon> load_ply_faces(const std::filesystem::path &path) {
                 }
                 const double n = body.read(prop.count_type);
                 if (!(n >= 0 && n <= 1e6 && n == std::floor(n)))
-                    throw InputError(where + ": " + e.name + " " + std::to_string(k), "a list count of " + std::to_string(n) + " (expected 0 to 10^6)");
+                    throw InputError(where + ": " + e.name + " " + std::to_string(k), "a list count of " + (std::ostringstream() << n).str() + " (expected 0 to 10^6)");
                 const bool indices = e.name == "face" && (prop.name == "vertex_indices" || prop.name == "vertex_index");
                 for (int m = 0; m < static_cast<int>(n); ++m) {
                     const double v = body.read(prop.type);
