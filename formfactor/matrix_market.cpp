@@ -62,6 +62,10 @@ Eigen::SparseMatrix<double, Eigen::RowMajor> read_matrix_market(const std::files
         break;
     }
     if (rows < 0) throw InputError(path.string(), "no size line (expected 'rows columns entries')");
+    // A symmetric matrix is square: each entry (i, j) also stands for (j, i) (found by fuzzing:
+    // a 203 × 2 "symmetric" matrix mirrored entries outside itself).
+    if (symmetry == "symmetric" && rows != cols)
+        throw InputError(path.string(), "a symmetric matrix of " + std::to_string(rows) + " × " + std::to_string(cols) + " (expected a square one)");
     std::vector<Eigen::Triplet<double>> triplets;
     triplets.reserve(static_cast<std::size_t>(entries));
     for (long k = 0; k < entries; ++k) {
