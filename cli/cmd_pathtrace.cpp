@@ -4,7 +4,6 @@
 //   image.png (tone-mapped) and image.json (what was rendered, how long it took). With
 //   --patch-estimates, also patches.csv beside them: each patch's B with its standard error.
 #include "cli/commands.h"
-#include "core/csv.h"
 #include "core/error.h"
 #include "core/image.h"
 #include "core/interrupt.h"
@@ -15,7 +14,6 @@
 
 #include <chrono>
 #include <cstdio>
-#include <sstream>
 
 namespace lambert::cli {
 
@@ -41,24 +39,6 @@ struct PathtraceOptions {
 std::filesystem::path beside(const std::filesystem::path &image, const std::string &extension) {
     std::filesystem::path p = image;
     return p.replace_extension(extension);
-}
-
-void write_patch_csv(const std::filesystem::path &path, const PatchMesh &mesh, const std::vector<pathtrace::PatchEstimate> &est) {
-    std::ostringstream csv;
-    csv.precision(12);
-    csv << "id,surface,area,B_r,B_g,B_b,E_r,E_g,E_b,rho_r,rho_g,rho_b,stderr_r,stderr_g,stderr_b\n";
-    for (std::size_t i = 0; i < est.size(); ++i) {
-        const Patch &p = mesh.patches[i];
-        const PatchSurface &s = mesh.surfaces[p.surface];
-        const RGB E = s.obstruction_only ? RGB(0.0) : s.material.E, rho = s.obstruction_only ? RGB(0.0) : s.material.rho;
-        csv << i << "," << csv_field(s.name) << "," << p.area;
-        for (int c = 0; c < 3; ++c) csv << "," << est[i].B[c];
-        for (int c = 0; c < 3; ++c) csv << "," << E[c];
-        for (int c = 0; c < 3; ++c) csv << "," << rho[c];
-        for (int c = 0; c < 3; ++c) csv << "," << est[i].stderr_[c];
-        csv << "\n";
-    }
-    write_text_file(path, csv.str());
 }
 
 void run(const PathtraceOptions &o) {
@@ -111,13 +91,7 @@ void run(const PathtraceOptions &o) {
     if (scene.camera) {
         const pathtrace::RenderResult r = pathtrace::render(trace, camera, ro);
         if (r.film.partial) hold_interrupt_watchdog();  // writing what --keep-partial keeps
-        Image out(r.film.image.width, r.film.image.height, r.film.variance.width > 0 ? 6 : 3);
-        for (std::size_t p = 0; p < r.film.image.pixels.size() / 3; ++p)
-            for (int c = 0; c < 3; ++c) {
-                out.pixels[p * out.channels + c] = r.film.image.pixels[p * 3 + c];
-                if (out.channels == 6) out.pixels[p * out.channels + 3 + c] = r.film.variance.pixels[p * 3 + c];
-            }
-        if (out.channels == 6) out.channel_names = {"R", "G", "B", "variance.R", "variance.G", "variance.B"};
+        Image out = with_variance_channels(r.film);
         const std::string partial = "interrupted: " + std::to_string(r.film.batches) + " of " + std::to_string(film.batches) + " batches";
         if (r.film.partial) out.attributes.emplace_back("lambert:partial", partial);
         write_image(image_path, out);
@@ -151,7 +125,8 @@ void run(const PathtraceOptions &o) {
         const auto estimates = pathtrace::patch_estimates(trace, po);
         timings["patch_estimates"] = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
         const std::filesystem::path csv = image_path.parent_path() / "patches.csv";
-        write_patch_csv(csv, mesh, estimates);
+        write_text_file(csv, patch_table_csv(mesh, [&](std::size_t i) { return estimates[i].B; },
+                                             [&](std::size_t i) { return estimates[i].stderr_; }));
         j["patch_estimates"] = {{"patches", estimates.size()}, {"samples_per_patch", o.patch_samples},
                                 {"file", csv.filename().string()}};
     }

@@ -2,7 +2,6 @@
 //   [form-factor flags] -o OUTDIR`: solves (I − ρF) B = E and writes OUTDIR/patches.csv,
 //   OUTDIR/solution.json, OUTDIR/baked.ply and, with a camera, OUTDIR/image.exr and image.png.
 #include "cli/commands.h"
-#include "core/csv.h"
 #include "core/error.h"
 #include "core/image.h"
 #include "core/interrupt.h"
@@ -160,17 +159,10 @@ void run(const RadiosityOptions &o) {
     const double m2 = scene.meters_per_unit * scene.meters_per_unit;
     const radiosity::EnergyBalance balance = radiosity::energy_balance(system, solution.B, m2);
 
-    std::ostringstream csv;
-    csv.precision(12);
-    csv << "id,surface,area,B_r,B_g,B_b,E_r,E_g,E_b,rho_r,rho_g,rho_b\n";
-    for (Eigen::Index i = 0; i < solution.B.rows(); ++i) {
-        csv << i << "," << csv_field(mesh.surfaces[mesh.patches[i].surface].name) << "," << system.area(i);
-        for (int c = 0; c < 3; ++c) csv << "," << solution.B(i, c);
-        for (int c = 0; c < 3; ++c) csv << "," << system.E(i, c);
-        for (int c = 0; c < 3; ++c) csv << "," << system.rho(i, c);
-        csv << "\n";
-    }
-    write_text_file(dir / "patches.csv", csv.str());
+    write_text_file(dir / "patches.csv", patch_table_csv(mesh, [&](std::size_t i) {
+                        const auto row = static_cast<Eigen::Index>(i);
+                        return RGB(solution.B(row, 0), solution.B(row, 1), solution.B(row, 2));
+                    }));
 
     auto rgb = [](const RGB &v) { return nlohmann::json::array({v.x, v.y, v.z}); };
     nlohmann::json j;

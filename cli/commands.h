@@ -7,6 +7,8 @@
 
 #include <CLI/CLI.hpp>
 
+#include <functional>
+
 namespace lambert::cli {
 
 void register_scenes(CLI::App &app);
@@ -46,6 +48,12 @@ struct FormFactorFlags {
     std::string correct(formfactor::FormFactors &F, const PatchMesh &mesh) const;
 };
 void add_formfactor_flags(CLI::App &command, FormFactorFlags &flags);
+/// patches.csv as `radiosity` writes it, one row per radiating patch
+/// (id,surface,area,B_r,B_g,B_b,E_r,E_g,E_b,rho_r,rho_g,rho_b), plus stderr_r,g,b when
+/// `stderr_of` is given (`pathtrace --patch-estimates`): the two compare column by column.
+std::string patch_table_csv(const PatchMesh &mesh, const std::function<RGB(std::size_t)> &B,
+                            const std::function<RGB(std::size_t)> &stderr_of = {});
+
 /// The Matrix Market header lines that mark an interrupted (--keep-partial) matrix and list
 /// its computed rows (1-based, 20 a line).
 std::string partial_rows_comment(const formfactor::FormFactors &F, const std::string &what);

@@ -1,8 +1,10 @@
 // Flags shared by several subcommands.
 #include "cli/commands.h"
+#include "core/csv.h"
 
 #include <cstdio>
 #include <limits>
+#include <sstream>
 
 namespace lambert::cli {
 
@@ -73,6 +75,28 @@ std::string partial_rows_comment(const formfactor::FormFactors &F, const std::st
     for (std::size_t k = 0; k < F.rows_done.size(); ++k)
         out += std::to_string(F.rows_done[k] + 1) + ((k + 1) % 20 && k + 1 < F.rows_done.size() ? " " : "\n");
     return out;
+}
+
+std::string patch_table_csv(const PatchMesh &mesh, const std::function<RGB(std::size_t)> &B,
+                            const std::function<RGB(std::size_t)> &stderr_of) {
+    std::ostringstream csv;
+    csv.precision(12);
+    csv << "id,surface,area,B_r,B_g,B_b,E_r,E_g,E_b,rho_r,rho_g,rho_b" << (stderr_of ? ",stderr_r,stderr_g,stderr_b" : "") << "\n";
+    for (std::size_t i = 0; i < mesh.radiating_patches; ++i) {
+        const Patch &p = mesh.patches[i];
+        const Material &m = mesh.surfaces[p.surface].material;
+        const RGB b = B(i);
+        csv << i << "," << csv_field(mesh.surfaces[p.surface].name) << "," << p.area;
+        for (int c = 0; c < 3; ++c) csv << "," << b[c];
+        for (int c = 0; c < 3; ++c) csv << "," << m.E[c];
+        for (int c = 0; c < 3; ++c) csv << "," << m.rho[c];
+        if (stderr_of) {
+            const RGB e = stderr_of(i);
+            for (int c = 0; c < 3; ++c) csv << "," << e[c];
+        }
+        csv << "\n";
+    }
+    return csv.str();
 }
 
 }  // namespace lambert::cli

@@ -42,18 +42,6 @@ double log_log_slope(const std::vector<double> &x, const std::vector<double> &y)
     return (n * sxy - sx * sy) / (n * sxx - sx * sx);
 }
 
-/// Image with the variance appended as channels variance.R/G/B (as `lambert pathtrace` writes it).
-Image with_variance(const FilmResult &r) {
-    Image out(r.image.width, r.image.height, 6);
-    for (std::size_t p = 0; p < r.image.pixels.size() / 3; ++p)
-        for (int c = 0; c < 3; ++c) {
-            out.pixels[p * 6 + c] = r.image.pixels[p * 3 + c];
-            out.pixels[p * 6 + 3 + c] = r.variance.width ? r.variance.pixels[p * 3 + c] : 0.f;
-        }
-    out.channel_names = {"R", "G", "B", "variance.R", "variance.G", "variance.B"};
-    return out;
-}
-
 struct Level {
     double h = 0;
     int target_patches = 0;
@@ -264,9 +252,9 @@ std::string run(const Scene &scene, const Options &o, const std::filesystem::pat
     pr.film.width = W, pr.film.height = H, pr.film.spp = o.spp, pr.film.batches = o.batches, pr.film.filter = o.filter;
     pr.film.seed = o.seed, pr.film.threads = o.threads, pr.film.progress = o.progress, pr.film.max_memory = o.ff.max_memory;
     const pathtrace::RenderResult pt = pathtrace::render(trace, camera, pr);
-    write_image(dir / "radiosity.exr", with_variance(rad));
+    write_image(dir / "radiosity.exr", with_variance_channels(rad));
     write_image(dir / "radiosity.png", rad.image);
-    write_image(dir / "pathtrace.exr", with_variance(pt.film));
+    write_image(dir / "pathtrace.exr", with_variance_channels(pt.film));
     write_image(dir / "pathtrace.png", pt.film.image);
     write_patches_csv(dir / "patches.csv", L0);
 

@@ -286,4 +286,16 @@ FilmResult render_film(const FilmOptions &o, const SampleFn &sample_fn) {
     return r;
 }
 
+Image with_variance_channels(const FilmResult &r) {
+    if (r.variance.width == 0) return r.image;
+    Image out(r.image.width, r.image.height, 6);
+    for (std::size_t p = 0; p < r.image.pixels.size() / 3; ++p)
+        for (int c = 0; c < 3; ++c) {
+            out.pixels[p * 6 + c] = r.image.pixels[p * 3 + c];
+            out.pixels[p * 6 + 3 + c] = r.variance.pixels[p * 3 + c];
+        }
+    out.channel_names = {"R", "G", "B", "variance.R", "variance.G", "variance.B"};
+    return out;
+}
+
 }  // namespace lambert

@@ -102,6 +102,10 @@ class NumericError : public std::runtime_error {
 /// batch is complete.
 FilmResult render_film(const FilmOptions &options, const SampleFn &sample);
 
+/// The image with its variance appended as channels variance.R, variance.G, variance.B (what
+/// the EXRs carry), or the image alone when there is no variance (one batch).
+Image with_variance_channels(const FilmResult &result);
+
 /// Samples per batch and the strata nx × ny they are jittered in, as render_film uses them.
 struct BatchLayout {
     int per_batch = 1, nx = 1, ny = 1;

@@ -50,10 +50,14 @@ std::vector<Polygon> load_mesh_faces(const std::filesystem::path &path) {
     const std::string ext = lower(path.extension().string());
     if (ext != ".ply" && ext != ".off" && ext != ".stl" && ext != ".obj")
         throw InputError(path.string(), "unknown mesh extension '" + ext + "' (expected .ply, .off, .stl or .obj)");
+    if (ext == ".ply" || ext == ".off") {  // our readers: each reads the file once and reports a missing one
+        std::error_code ec;
+        if (std::filesystem::is_regular_file(path, ec) && std::filesystem::file_size(path, ec) == 0)
+            throw InputError(path.string(), "empty file (expected a mesh)");
+        return ext == ".ply" ? load_ply_faces(path) : load_off_faces(path);
+    }
     const std::string bytes = read_text_file(path);  // also checks that it exists
     if (bytes.empty()) throw InputError(path.string(), "empty file (expected a mesh)");
-    if (ext == ".ply") return load_ply_faces(path);
-    if (ext == ".off") return load_off_faces(path);
     ReadMesh mesh;
     OpenMesh::IO::Options options;
     omerr().disable();

@@ -48,31 +48,33 @@ RGB brdf_eval(const TraceScene &scene, const Vertex &v, const Vector3 &to_from, 
 }
 
 /// Extends `path` from its last vertex along `d` (chosen with solid-angle density pdf_dir)
-/// until absorption, with the BRDF's mixture sampling.
+/// until absorption, with the BRDF's mixture sampling. (z₀'s densities come out meaningless,
+/// pdf_dir 0 for the camera ray and a lens point without a normal, and are never read: no
+/// strategy needs t < 1.)
 void random_walk(const TraceScene &scene, const IntegratorOptions &o, std::vector<Vertex> &path, Point3 origin, Vector3 d,
-                 std::uint32_t from, double pdf_dir, RGB beta, double time, Rng &rng, bool has_previous_surface) {
+                 std::uint32_t from, double pdf_dir, RGB beta, double time, Rng &rng) {
     for (int bounce = 0;; ++bounce) {
         Vertex v;
         if (!scene.intersect(origin, d, from, time, v.x) || glm::dot(d, v.x.n) >= 0) return;
         v.wo = -d;
         v.beta = beta;
         Vertex &prev = path.back();
-        v.pdf_fwd = has_previous_surface || path.size() > 1 ? to_area(pdf_dir, prev, v) : 0.0;
+        v.pdf_fwd = to_area(pdf_dir, prev, v);
         path.push_back(v);
         const Vertex &cur = path.back();
         const Phong &brdf = scene.brdf(cur.x.patch);
-        if (brdf.black() || bounce + 1 >= kMaxBounces || (o.max_depth > 0 && bounce + 1 >= o.max_depth)) return;
+        if (brdf.black() || !depth_left(o, bounce + 1)) return;
         const Frame frame = Frame::from_normal(cur.x.n);
         const Vector3 wo = frame.to_local(cur.wo);
         const PhongSample s = brdf.sample(wo, rng.uniform(), {rng.uniform(), rng.uniform()});
         if (s.lobe == PhongSample::Lobe::absorbed || s.pdf <= 0) return;
         // The density of going back the other way, for the vertex before this one.
         Vertex &before = path[path.size() - 2];
-        if (has_previous_surface || path.size() > 2) before.pdf_rev = to_area(brdf.pdf(s.wi, wo), cur, before);
+        before.pdf_rev = to_area(brdf.pdf(s.wi, wo), cur, before);
         beta *= s.mixture_weight;
         pdf_dir = s.pdf;
         d = frame.to_world(s.wi);
-        origin = cur.x.p + scene.epsilon() * cur.x.n;
+        origin = scene.lifted(cur.x);
         from = cur.x.patch;
     }
 }
@@ -88,7 +90,7 @@ RGB radiance_bdpt(const TraceScene &scene, const IntegratorOptions &o, const Pat
     z0.x.n = start.camera ? Normal3(0.0) : Normal3(0.0, 0.0, 1.0);  // a lens point is not lifted off anything
     z0.x.patch = start.from_patch;
     camera.push_back(z0);
-    random_walk(scene, o, camera, start.origin, start.direction, start.from_patch, 0.0, RGB(1.0), start.time, rng, false);
+    random_walk(scene, o, camera, start.origin, start.direction, start.from_patch, 0.0, RGB(1.0), start.time, rng);
     const CameraModel *lens = start.splats ? start.camera : nullptr;
     const double film_density = lens ? 1.0 / lens->film_area() : 0.0;
     // The camera's area density of z₁: a uniform film point, through dA_film/dω and dω/dA.
@@ -117,8 +119,8 @@ RGB radiance_bdpt(const TraceScene &scene, const IntegratorOptions &o, const Pat
         if (pdf_dir > 0) {
             const Vector3 d = Frame::from_normal(ls.point.n).to_world(local);
             // β₁ = Le · cos θ / (pdf_area · pdf_dir) = E / pdf_area for Le = E/π.
-            random_walk(scene, o, light, ls.point.p + scene.epsilon() * ls.point.n, d, ls.point.patch, pdf_dir,
-                        y0.beta * ls.Le * (local.z / pdf_dir), start.time, rng, true);
+            random_walk(scene, o, light, scene.lifted(ls.point), d, ls.point.patch, pdf_dir,
+                        y0.beta * ls.Le * (local.z / pdf_dir), start.time, rng);
         }
     }
 

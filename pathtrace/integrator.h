@@ -51,6 +51,13 @@ struct PathStart {
 /// Hard limit on path length, a guard against surfaces that absorb nothing (ρ + ρ_s = 1).
 inline constexpr int kMaxBounces = 1 << 16;
 
+/// Whether a path that has made `bounces` bounces may make another (--max-depth, kMaxBounces).
+inline bool depth_left(const IntegratorOptions &o, int bounces) {
+    return bounces < kMaxBounces && (o.max_depth <= 0 || bounces < o.max_depth);
+}
+/// Veach's power heuristic (β = 2): the weight of the technique with density a against b.
+inline double power_heuristic(double a, double b) { return a * a / (a * a + b * b); }
+
 RGB incident_radiance(const TraceScene &scene, const IntegratorOptions &options, const PathStart &start, Rng &rng);
 
 RGB radiance_path(const TraceScene &scene, const IntegratorOptions &options, const PathStart &start, Rng &rng);

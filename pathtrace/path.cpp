@@ -59,13 +59,6 @@ bool next_hit(const TraceScene &scene, const Point3 &origin, const Vector3 &d, s
     return glm::dot(d, hit.n) < 0;
 }
 
-Point3 lifted(const TraceScene &scene, const SurfacePoint &x) { return x.p + scene.epsilon() * x.n; }
-
-bool depth_left(const IntegratorOptions &o, int bounces) {
-    return bounces < kMaxBounces && (o.max_depth <= 0 || bounces < o.max_depth);
-}
-
-double power_heuristic(double a, double b) { return a * a / (a * a + b * b); }
 }  // namespace
 
 RGB radiance_path(const TraceScene &scene, const IntegratorOptions &o, const PathStart &start, Rng &rng) {
@@ -92,7 +85,7 @@ RGB radiance_path(const TraceScene &scene, const IntegratorOptions &o, const Pat
         if (s.lobe == PhongSample::Lobe::absorbed) break;
         beta *= s.lobe_weight;
         d = frame.to_world(s.wi);
-        origin = lifted(scene, x);
+        origin = scene.lifted(x);
         from = x.patch;
     }
     return L;
@@ -114,7 +107,7 @@ RGB radiance_naive(const TraceScene &scene, const IntegratorOptions &o, const Pa
         if (s.lobe == PhongSample::Lobe::absorbed) break;
         beta *= s.lobe_weight;
         d = frame.to_world(s.wi);
-        origin = lifted(scene, x);
+        origin = scene.lifted(x);
         from = x.patch;
     }
     return L;
@@ -158,7 +151,7 @@ RGB radiance_path_mis(const TraceScene &scene, const IntegratorOptions &o, const
         brdf_pdf = s.pdf;
         previous = x;
         d = frame.to_world(s.wi);
-        origin = lifted(scene, x);
+        origin = scene.lifted(x);
         from = x.patch;
     }
     return L;

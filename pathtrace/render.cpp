@@ -14,8 +14,6 @@
 namespace lambert::pathtrace {
 
 namespace {
-double power_heuristic(double a, double b) { return a * a / (a * a + b * b); }
-
 RGB camera_sample(const TraceScene &scene, const CameraModel &camera, const IntegratorOptions &io, const FilmSample &s,
                   const BatchLayout &layout, Rng &rng) {
     const Point2 lens{rng.uniform(), rng.uniform()};
@@ -63,7 +61,7 @@ RGB irradiance_sample(const TraceScene &scene, const IntegratorOptions &io, cons
         }
     }
     PathStart start;
-    start.origin = x.p + scene.epsilon() * x.n;
+    start.origin = scene.lifted(x);
     start.direction = Frame::from_normal(x.n).to_world(warp::square_to_cosine_hemisphere({rng.uniform(), rng.uniform()}));
     start.time = time;
     start.from_patch = x.patch;

@@ -43,6 +43,8 @@ class TraceScene {
     /// Radiance emitted from the front of the patch (E/π; zero for non-emitters).
     RGB Le(std::uint32_t patch) const { return Le_[mesh_.patches[patch].surface]; }
     double epsilon() const { return rays_.epsilon(); }
+    /// Where a ray leaving x starts: x lifted by ε along its normal (see ray_scene.h).
+    Point3 lifted(const SurfacePoint &x) const { return x.p + rays_.epsilon() * x.n; }
 
     /// The closest front- or back-facing hit of the ray leaving `from` (kNoPatch: the camera).
     bool intersect(const Point3 &origin, const Vector3 &direction, std::uint32_t from_patch, double time, SurfacePoint &hit) const;
