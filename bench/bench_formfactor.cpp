@@ -6,9 +6,10 @@
 //     same number of random rays between surface points, measured in the same run.
 //  3. Accuracy per second: error against the closed form versus time, parallel and
 //     perpendicular unit squares.
-//  4. An obstructed enclosure of a few thousand surfaces (a closed room with a grid of
-//     cubes): hybrid time, and its accuracy as the closure error max |Σ_j F_ij − 1|.
-// Usage: bench_formfactor [--quick] [--json FILE]
+//  4. Obstructed enclosures (a closed room with a grid of floating cubes): time of hybrid and
+//     adaptive, and their accuracy as the closure error max |Σ_j F_ij − 1| (exact: 1 in every
+//     row). At 2401 surfaces adaptive is timed on every 16th row and scaled (marked).
+// Usage: bench_formfactor [--quick] [--only SECTION] [--json FILE]
 #include "bench/ray_throughput.h"
 #include "core/output_file.h"
 #include "formfactor/analytic.h"
@@ -19,7 +20,9 @@
 #include <tbb/parallel_for.h>
 
 #include <chrono>
+#include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <cstring>
 #include <sstream>
 
@@ -31,10 +34,11 @@ double seconds_since(std::chrono::steady_clock::time_point t) {
     return std::chrono::duration<double>(std::chrono::steady_clock::now() - t).count();
 }
 
-formfactor::Options options(Method m, int samples = 0) {
+formfactor::Options options(Method m, int samples = 0, double tolerance = 1e-5) {
     formfactor::Options o;
     o.method = m;
     o.samples = samples;
+    o.tolerance = tolerance;
     o.seed = 1;
     o.progress = false;
     return o;
@@ -78,123 +82,166 @@ std::string scene_with_cubes(int per_side) {
 
 int main(int argc, char **argv) {
     bool quick = false;
+    int only = 0;  // 0: every section
     std::string json_path = "bench_formfactor.json";
     for (int k = 1; k < argc; ++k) {
         if (!std::strcmp(argv[k], "--quick")) quick = true;
+        else if (!std::strcmp(argv[k], "--only") && k + 1 < argc) only = std::atoi(argv[++k]);
         else if (!std::strcmp(argv[k], "--json") && k + 1 < argc) json_path = argv[++k];
         else {
-            std::fprintf(stderr, "usage: bench_formfactor [--quick] [--json FILE]\n");
+            std::fprintf(stderr, "usage: bench_formfactor [--quick] [--only SECTION] [--json FILE]\n");
             return 2;
         }
     }
     nlohmann::json out;
     const Scene cornell = load_scene("cornell");
 
-    std::printf("1. Cornell box: wall time per estimator (default samples: hybrid 16 rays/Gauss point, pairs 256, rays 4096)\n");
-    std::printf("%8s %-8s %12s %14s\n", "patches", "method", "seconds", "");
-    for (int target : quick ? std::vector<int>{1000} : std::vector<int>{1000, 4000, 16000}) {
-        const PatchMesh mesh = mesh_scene(cornell, {.target_patches = target});
-        const auto quads = mesh.index_quads();
-        const RayScene scene(mesh.vertices, quads);
-        for (Method m : {Method::hybrid, Method::pairs, Method::rays}) {
-            const bool sample_rows = target > 4000 && m != Method::rays;
-            double seconds;
-            if (sample_rows) {
-                seconds = timed_rows(mesh, scene, options(m), 64);
-            } else {
-                const auto start = std::chrono::steady_clock::now();
-                formfactor::Options o = options(m);
-                o.storage = formfactor::Storage::sparse;
-                formfactor::compute(mesh, scene, o);
-                seconds = seconds_since(start);
-            }
-            std::printf("%8zu %-8s %12.2f %14s\n", mesh.patches.size(), formfactor::method_name(m), seconds,
-                        sample_rows ? "extrapolated" : "");
-            std::fflush(stdout);
-            out["cornell"].push_back({{"patches", mesh.patches.size()}, {"method", formfactor::method_name(m)},
-                                      {"seconds", seconds}, {"extrapolated_from_rows", sample_rows}});
-        }
-    }
-
-    std::printf("\n2. rays estimator against raw Embree rtcIntersect1 on as many random rays (same run)\n");
-    {
-        const PatchMesh mesh = mesh_scene(cornell, {.target_patches = quick ? 1000 : 4000});
-        const auto quads = mesh.index_quads();
-        const RayScene scene(mesh.vertices, quads);
-        const int samples = 1024;
-        const auto start = std::chrono::steady_clock::now();
-        formfactor::Options o = options(Method::rays, samples);
-        o.storage = formfactor::Storage::sparse;
-        formfactor::compute(mesh, scene, o);
-        const double seconds = seconds_since(start);
-        const double rays = double(mesh.radiating_patches) * samples;
-        const auto segments = bench::random_segments(mesh, static_cast<std::size_t>(rays), 7);
-        const bench::Throughput raw = bench::intersect_throughput(scene, segments, tbb::this_task_arena::max_concurrency(), 1);
-        const double ratio = rays / seconds / raw.rays_per_second;
-        // The estimator's own rays (cosine-weighted, across the box) cost Embree more than random
-        // segments do; timing rtcIntersect1 on exactly those rays separates that from overhead.
-        const formfactor::PatchGeometry geometry(mesh);
-        std::vector<Ray> own;
-        for (std::uint32_t i = 0; i < mesh.radiating_patches; ++i) {
-            const auto r = formfactor::shooting_rays(mesh, geometry, i, scene.epsilon(), o);
-            own.insert(own.end(), r.begin(), r.end());
-        }
-        const auto own_start = std::chrono::steady_clock::now();
-        tbb::parallel_for(tbb::blocked_range<std::size_t>(0, own.size(), 4096), [&](const auto &range) {
-            for (std::size_t k = range.begin(); k < range.end(); ++k) (void)scene.intersect(own[k].origin, own[k].direction);
-        });
-        const double own_rate = double(own.size()) / seconds_since(own_start);
-        std::printf("  %zu patches × %d rays: estimator %.2f M rays/s; raw Embree on random segments %.2f M rays/s: ratio %.3f\n",
-                    mesh.patches.size(), samples, rays / seconds * 1e-6, raw.rays_per_second * 1e-6, ratio);
-        std::printf("  raw Embree on the estimator's own rays %.2f M rays/s: ratio %.3f (the estimator's overhead)\n",
-                    own_rate * 1e-6, rays / seconds / own_rate);
-        out["rays_vs_embree"] = {{"patches", mesh.patches.size()}, {"rays", rays}, {"estimator_rays_per_second", rays / seconds},
-                                 {"embree_random_rays_per_second", raw.rays_per_second}, {"ratio", ratio},
-                                 {"embree_same_rays_per_second", own_rate}, {"ratio_same_rays", rays / seconds / own_rate}};
-    }
-
-    std::printf("\n3. Accuracy per second (surfaces meshed at h = 0.25; error against Howell's closed form)\n");
-    std::printf("%-22s %-7s %8s %10s %12s\n", "scene", "method", "samples", "seconds", "rel. error");
-    for (const char *name : {"parallel_squares", "perpendicular_squares"}) {
-        const double exact = std::string(name) == "parallel_squares" ? analytic::parallel_rectangles(1, 1, 1)
-                                                                      : analytic::perpendicular_rectangles(1, 1, 1);
-        const PatchMesh mesh = mesh_scene(load_scene(name), {.max_edge = 0.25});
-        const auto quads = mesh.index_quads();
-        const RayScene scene(mesh.vertices, quads);
-        for (Method m : {Method::hybrid, Method::pairs, Method::rays})
-            for (int samples : m == Method::hybrid ? std::vector<int>{1, 4, 16} : std::vector<int>{64, 1024, 16384, 262144}) {
-                if (quick && samples > 16384) continue;
-                const auto start = std::chrono::steady_clock::now();
-                const formfactor::FormFactors F = formfactor::compute(mesh, scene, options(m, samples));
-                const double seconds = seconds_since(start);
-                const formfactor::SurfaceMatrix S = formfactor::aggregate_surfaces(F, mesh);
-                const double error = std::abs(S.F(0, 1) - exact) / exact;
-                std::printf("%-22s %-7s %8d %10.4f %12.3g\n", name, formfactor::method_name(m), samples, seconds, error);
-                out["accuracy"].push_back({{"scene", name}, {"method", formfactor::method_name(m)}, {"samples", samples},
-                                           {"seconds", seconds}, {"relative_error", error}});
+    auto section = [&](int k) { return only == 0 || only == k; };
+    if (section(1)) {
+        std::printf("1. Cornell box: wall time per estimator (default samples: hybrid 16 rays/Gauss point, pairs 256, rays 4096)\n");
+        std::printf("%8s %-8s %12s %14s\n", "patches", "method", "seconds", "");
+        for (int target : quick ? std::vector<int>{1000} : std::vector<int>{1000, 4000, 16000}) {
+            const PatchMesh mesh = mesh_scene(cornell, {.target_patches = target});
+            const auto quads = mesh.index_quads();
+            const RayScene scene(mesh.vertices, quads);
+            for (Method m : {Method::hybrid, Method::pairs, Method::rays}) {
+                const bool sample_rows = target > 4000 && m != Method::rays;
+                double seconds;
+                if (sample_rows) {
+                    seconds = timed_rows(mesh, scene, options(m), 64);
+                } else {
+                    const auto start = std::chrono::steady_clock::now();
+                    formfactor::Options o = options(m);
+                    o.storage = formfactor::Storage::sparse;
+                    formfactor::compute(mesh, scene, o);
+                    seconds = seconds_since(start);
+                }
+                std::printf("%8zu %-8s %12.2f %14s\n", mesh.patches.size(), formfactor::method_name(m), seconds,
+                            sample_rows ? "extrapolated" : "");
+                std::fflush(stdout);
+                out["cornell"].push_back({{"patches", mesh.patches.size()}, {"method", formfactor::method_name(m)},
+                                          {"seconds", seconds}, {"extrapolated_from_rows", sample_rows}});
             }
     }
 
-    std::printf("\n4. Obstructed enclosure: a closed room with a grid of floating cubes, one surface per face\n");
-    for (int per_side : quick ? std::vector<int>{8} : std::vector<int>{8, 20}) {
-        const Scene scene = parse_scene_json(scene_with_cubes(per_side), "cube_grid", ".");
-        const PatchMesh mesh = mesh_scene(scene, {.max_edge = 1.0});
-        const auto quads = mesh.index_quads();
-        const RayScene rays(mesh.vertices, quads);
-        for (int samples : {4, 16}) {
+    }
+    if (section(2)) {
+        std::printf("\n2. rays estimator against raw Embree rtcIntersect1 on as many random rays (same run)\n");
+        {
+            const PatchMesh mesh = mesh_scene(cornell, {.target_patches = quick ? 1000 : 4000});
+            const auto quads = mesh.index_quads();
+            const RayScene scene(mesh.vertices, quads);
+            const int samples = 1024;
             const auto start = std::chrono::steady_clock::now();
-            formfactor::Options o = options(Method::hybrid, samples);
-            const formfactor::FormFactors F = formfactor::compute(mesh, rays, o);
+            formfactor::Options o = options(Method::rays, samples);
+            o.storage = formfactor::Storage::sparse;
+            formfactor::compute(mesh, scene, o);
             const double seconds = seconds_since(start);
-            const formfactor::Diagnostics d = formfactor::diagnose(F, mesh);
-            const double closure = std::max(std::abs(d.row_sum_max - 1), std::abs(d.row_sum_min - 1));
-            std::printf("  %zu surfaces, %zu patches, hybrid %2d rays/point: %.2f s, closure error max %.2e, mean |row sum - 1| %.2e, "
-                        "reciprocity max %.2e\n",
-                        scene.surfaces.size(), mesh.patches.size(), samples, seconds, closure, std::abs(d.row_sum_mean - 1),
-                        d.reciprocity_max);
-            out["obstructed"].push_back({{"surfaces", scene.surfaces.size()}, {"patches", mesh.patches.size()}, {"samples", samples},
-                                         {"seconds", seconds}, {"closure_error_max", closure}, {"reciprocity_max", d.reciprocity_max}});
-        }
+            const double rays = double(mesh.radiating_patches) * samples;
+            const auto segments = bench::random_segments(mesh, static_cast<std::size_t>(rays), 7);
+            const bench::Throughput raw = bench::intersect_throughput(scene, segments, tbb::this_task_arena::max_concurrency(), 1);
+            const double ratio = rays / seconds / raw.rays_per_second;
+            // The estimator's own rays (cosine-weighted, across the box) cost Embree more than random
+            // segments do; timing rtcIntersect1 on exactly those rays separates that from overhead.
+            const formfactor::PatchGeometry geometry(mesh);
+            std::vector<Ray> own;
+            for (std::uint32_t i = 0; i < mesh.radiating_patches; ++i) {
+                const auto r = formfactor::shooting_rays(mesh, geometry, i, scene.epsilon(), o);
+                own.insert(own.end(), r.begin(), r.end());
+            }
+            const auto own_start = std::chrono::steady_clock::now();
+            tbb::parallel_for(tbb::blocked_range<std::size_t>(0, own.size(), 4096), [&](const auto &range) {
+                for (std::size_t k = range.begin(); k < range.end(); ++k) (void)scene.intersect(own[k].origin, own[k].direction);
+            });
+            const double own_rate = double(own.size()) / seconds_since(own_start);
+            std::printf("  %zu patches × %d rays: estimator %.2f M rays/s; raw Embree on random segments %.2f M rays/s: ratio %.3f\n",
+                        mesh.patches.size(), samples, rays / seconds * 1e-6, raw.rays_per_second * 1e-6, ratio);
+            std::printf("  raw Embree on the estimator's own rays %.2f M rays/s: ratio %.3f (the estimator's overhead)\n",
+                        own_rate * 1e-6, rays / seconds / own_rate);
+            out["rays_vs_embree"] = {{"patches", mesh.patches.size()}, {"rays", rays}, {"estimator_rays_per_second", rays / seconds},
+                                     {"embree_random_rays_per_second", raw.rays_per_second}, {"ratio", ratio},
+                                     {"embree_same_rays_per_second", own_rate}, {"ratio_same_rays", rays / seconds / own_rate}};
+    }
+
+    }
+    if (section(3)) {
+        std::printf("\n3. Accuracy per second (surfaces meshed at h = 0.25; error against Howell's closed form)\n");
+        std::printf("%-22s %-8s %8s %10s %12s\n", "scene", "method", "samples", "seconds", "rel. error");
+        for (const char *name : {"parallel_squares", "perpendicular_squares"}) {
+            const double exact = std::string(name) == "parallel_squares" ? analytic::parallel_rectangles(1, 1, 1)
+                                                                          : analytic::perpendicular_rectangles(1, 1, 1);
+            const PatchMesh mesh = mesh_scene(load_scene(name), {.max_edge = 0.25});
+            const auto quads = mesh.index_quads();
+            const RayScene scene(mesh.vertices, quads);
+            for (Method m : {Method::hybrid, Method::pairs, Method::rays, Method::adaptive})
+                for (int samples : m == Method::hybrid     ? std::vector<int>{1, 4, 16}
+                                   : m == Method::adaptive ? std::vector<int>{3, 5, 7}  // tolerance 1e-3, 1e-5, 1e-7
+                                                           : std::vector<int>{64, 1024, 16384, 262144}) {
+                    if (quick && samples > 16384) continue;
+                    const auto start = std::chrono::steady_clock::now();
+                    const formfactor::FormFactors F =
+                        formfactor::compute(mesh, scene, m == Method::adaptive ? options(m, 0, std::pow(10.0, -samples)) : options(m, samples));
+                    const double seconds = seconds_since(start);
+                    const formfactor::SurfaceMatrix S = formfactor::aggregate_surfaces(F, mesh);
+                    const double error = std::abs(S.F(0, 1) - exact) / exact;
+                    const std::string setting = m == Method::adaptive ? "tol 1e-" + std::to_string(samples) : std::to_string(samples);
+                    std::printf("%-22s %-8s %8s %10.4f %12.3g\n", name, formfactor::method_name(m), setting.c_str(), seconds, error);
+                    out["accuracy"].push_back({{"scene", name}, {"method", formfactor::method_name(m)}, {"setting", setting},
+                                               {"seconds", seconds}, {"relative_error", error}});
+                }
+    }
+
+    }
+    if (section(4)) {
+        std::printf("\n4. Obstructed enclosure: a closed room with a grid of floating cubes, one surface per face\n");
+        for (int per_side : quick ? std::vector<int>{8} : std::vector<int>{8, 20}) {
+            const Scene scene = parse_scene_json(scene_with_cubes(per_side), "cube_grid", ".");
+            const PatchMesh mesh = mesh_scene(scene, {.max_edge = 1.0});
+            const auto quads = mesh.index_quads();
+            const RayScene rays(mesh.vertices, quads);
+            struct Run {
+                Method method;
+                int samples;
+                double tolerance;
+            };
+            std::vector<Run> runs = {{Method::hybrid, 4, 0}, {Method::hybrid, 16, 0}, {Method::adaptive, 0, 1e-2}};
+            if (per_side == 8) runs.push_back({Method::adaptive, 0, 1e-3});
+            for (const Run &run : runs) {
+                formfactor::Options o = options(run.method, run.samples, run.tolerance);
+                const std::string setting = run.method == Method::adaptive ? "tolerance " + std::to_string(run.tolerance).substr(0, 6)
+                                                                           : std::to_string(run.samples) + " rays/point";
+                if (run.method == Method::adaptive && per_side == 20) {
+                    // Minutes for the whole matrix: every 16th row, scaled (rows hold j > i only,
+                    // so strided rows sample the triangle's rows evenly).
+                    const double seconds = timed_rows(mesh, rays, o, 16);
+                    std::printf("  %zu surfaces, %zu patches, %-8s %-17s: %.1f s (extrapolated from every 16th row)\n", scene.surfaces.size(),
+                                mesh.patches.size(), formfactor::method_name(run.method), setting.c_str(), seconds);
+                    out["obstructed"].push_back({{"surfaces", scene.surfaces.size()}, {"patches", mesh.patches.size()},
+                                                 {"method", formfactor::method_name(run.method)}, {"tolerance", run.tolerance},
+                                                 {"seconds", seconds}, {"extrapolated_from_rows", true}});
+                    continue;
+                }
+                const auto start = std::chrono::steady_clock::now();
+                const formfactor::FormFactors F = formfactor::compute(mesh, rays, o);
+                const double seconds = seconds_since(start);
+                const formfactor::Diagnostics d = formfactor::diagnose(F, mesh);
+                const double closure = std::max(std::abs(d.row_sum_max - 1), std::abs(d.row_sum_min - 1));
+                double mean_closure = 0;
+                for (std::size_t i = 0; i < F.size(); ++i) {
+                    double row = 0;
+                    F.for_each_in_row(i, [&](std::size_t, double f, double) { row += f; });
+                    mean_closure += std::abs(row - 1) / double(F.size());
+                }
+                std::printf("  %zu surfaces, %zu patches, %-8s %-17s: %7.2f s, closure error max %.2e, mean %.2e, reciprocity max %.2e\n",
+                            scene.surfaces.size(), mesh.patches.size(), formfactor::method_name(run.method), setting.c_str(), seconds, closure,
+                            mean_closure, d.reciprocity_max);
+                std::fflush(stdout);
+                out["obstructed"].push_back({{"surfaces", scene.surfaces.size()}, {"patches", mesh.patches.size()},
+                                             {"method", formfactor::method_name(run.method)}, {"samples", run.samples},
+                                             {"tolerance", run.tolerance}, {"seconds", seconds}, {"closure_error_max", closure},
+                                             {"closure_error_mean", mean_closure}, {"reciprocity_max", d.reciprocity_max}});
+            }
+    }
     }
     write_text_file(json_path, out.dump(2) + "\n");
     std::printf("\nwrote %s\n", json_path.c_str());

@@ -1,4 +1,4 @@
-// `lambert formfactor SCENE [--max-edge H | --patches N] [--method hybrid|pairs|rays] [--samples N]
+// `lambert formfactor SCENE [--max-edge H | --patches N] [--method hybrid|pairs|rays|adaptive] [--samples N | --tolerance T]
 //   [--seed S] [--threads T] [--surfaces] -o F.mtx [--csv patches.csv] [--stderr E.mtx]
 //   [--reciprocity average] [--closure scale] [--storage auto|dense|sparse] [--max-memory GB]
 //   [--debug-pair i,j]`
@@ -45,6 +45,10 @@ void run(const FormFactorOptions &o) {
 
     const formfactor::Options options = o.ff.options(!o.common.quiet);
     const int samples = options.samples > 0 ? options.samples : formfactor::default_samples(options.method);
+    std::ostringstream accuracy_text;
+    if (options.method == formfactor::Method::adaptive) accuracy_text << "tolerance " << options.tolerance;
+    else accuracy_text << "samples " << samples;
+    const std::string accuracy = accuracy_text.str();
 
     if (!o.debug_pair.empty()) {
         const auto [i, j] = parse_pair(o.debug_pair);
@@ -57,13 +61,23 @@ void run(const FormFactorOptions &o) {
                     mesh.surfaces[pj.surface].name.c_str(), o.ff.method.c_str(), static_cast<unsigned long long>(o.ff.seed));
         std::printf("  A_i = %.9g, A_j = %.9g, centroid distance %.9g\n", pi.area, pj.area, glm::length(pi.centroid - pj.centroid));
         if (debug.culled) std::printf("  culled: one patch is entirely behind the other's plane, F = 0 exactly\n");
-        if (debug.quadrature_order) std::printf("  Gauss points on A_i: %d × %d; unoccluded F = %.12g (exact inner integral)\n",
-                                                debug.quadrature_order, debug.quadrature_order, debug.unoccluded);
+        const char *outer = debug.outer_is_j ? "A_j (the smaller)" : "A_i";
+        if (options.method == formfactor::Method::adaptive && !debug.culled) {
+            std::printf("  outer integral over %s; unoccluded F = %.12g (exact inner integral)\n", outer, debug.unoccluded);
+            std::printf("  patches reaching into the shaft: %d; %s\n", debug.occluders,
+                        debug.occluders ? "visible part of the receiver clipped per Gauss point" : "nothing can block: unoccluded rule");
+            std::printf("  Gauss points per region: %d × %d; regions at the end: %d (tolerance %.3g relative)\n", debug.quadrature_order,
+                        debug.quadrature_order, debug.regions, options.tolerance);
+        } else if (debug.quadrature_order) {
+            std::printf("  Gauss points on A_i: %d × %d; unoccluded F = %.12g (exact inner integral)\n", debug.quadrature_order,
+                        debug.quadrature_order, debug.unoccluded);
+        }
         if (debug.samples) std::printf("  %s: %d, blocked %d (%.2f%%)\n", options.method == formfactor::Method::pairs ? "point pairs" : "shadow rays",
                                        debug.samples, debug.blocked, 100.0 * debug.blocked / debug.samples);
         if (options.method == formfactor::Method::pairs)
             std::printf("  kernel samples: mean %.9g, standard deviation %.9g\n", debug.kernel_mean, debug.kernel_std);
-        std::printf("  F_ij = %.12g ± %.3g (standard error)\n", e.value, e.std_error);
+        std::printf("  F_ij = %.12g ± %.3g (%s)\n", e.value, e.std_error,
+                    options.method == formfactor::Method::adaptive ? "error estimate of the adaptive rule" : "standard error");
         return;
     }
     if (o.output.empty()) throw CLI::ValidationError("formfactor", "-o is required (unless --debug-pair)");
@@ -80,7 +94,7 @@ void run(const FormFactorOptions &o) {
 
     std::ostringstream comment;
     comment << "Lambert form factors F_ij (row i: fraction of the energy leaving patch i that reaches patch j)\n"
-            << "scene " << scene.source << ", " << F.size() << " patches, method " << o.ff.method << ", samples " << samples
+            << "scene " << scene.source << ", " << F.size() << " patches, method " << o.ff.method << ", " << accuracy
             << ", seed " << o.ff.seed << "\n"
             << "raw reciprocity error max " << d.reciprocity_max << " mean " << d.reciprocity_mean << "; row sums min "
             << d.row_sum_min << " max " << d.row_sum_max << " mean " << d.row_sum_mean << "\n";
@@ -104,8 +118,8 @@ void run(const FormFactorOptions &o) {
         throw Interrupted();
     }
     if (!o.common.quiet) {
-        std::fprintf(stderr, "%s: %zu patches, method %s, %d samples, %s storage, %zu entries, %.2f s\n", scene.source.c_str(),
-                     F.size(), o.ff.method.c_str(), samples, F.storage() == formfactor::Storage::dense ? "dense" : "sparse",
+        std::fprintf(stderr, "%s: %zu patches, method %s, %s, %s storage, %zu entries, %.2f s\n", scene.source.c_str(),
+                     F.size(), o.ff.method.c_str(), accuracy.c_str(), F.storage() == formfactor::Storage::dense ? "dense" : "sparse",
                      F.nonzeros(), seconds);
         std::fprintf(stderr, "  reciprocity |A_i F_ij - A_j F_ji| / max: max %.3g, mean %.3g over %zu pairs (before corrections)\n",
                      d.reciprocity_max, d.reciprocity_mean, d.pairs_checked);

@@ -24,6 +24,7 @@ formfactor::Options FormFactorFlags::options(bool progress) const {
     formfactor::Options o;
     o.method = *formfactor::parse_method(method);
     o.samples = samples;
+    o.tolerance = tolerance;
     o.seed = seed;
     o.threads = threads;
     o.storage = storage == "dense" ? formfactor::Storage::dense : storage == "sparse" ? formfactor::Storage::sparse : formfactor::Storage::automatic;
@@ -53,8 +54,11 @@ std::string FormFactorFlags::correct(formfactor::FormFactors &F, const PatchMesh
 
 void add_formfactor_flags(CLI::App &cmd, FormFactorFlags &f) {
     cmd.add_option("--method", f.method, "hybrid (default): Gauss points, exact point-to-polygon factor, shadow rays; "
-                                         "pairs: stratified point pairs; rays: cosine-weighted ray shooting")
-        ->check(CLI::IsMember({"hybrid", "pairs", "rays"}));
+                                         "pairs: stratified point pairs; rays: cosine-weighted ray shooting; "
+                                         "adaptive: exact visibility by clipping the occluders, adaptive to --tolerance (no random numbers)")
+        ->check(CLI::IsMember({"hybrid", "pairs", "rays", "adaptive"}));
+    cmd.add_option("--tolerance", f.tolerance, "adaptive: relative error target per entry (default 1e-5)")
+        ->check(CLI::Range(1e-12, 1.0));
     cmd.add_option("--samples", f.samples, "hybrid: shadow rays per Gauss point (16); pairs: point pairs per pair (256); "
                                            "rays: rays per patch (4096)")
         ->check(CLI::PositiveNumber);

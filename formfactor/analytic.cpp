@@ -28,6 +28,23 @@ double coaxial_disks(double r1, double r2, double h) {
     return 0.5 * (X - std::sqrt(X * X - 4 * (R2 / R1) * (R2 / R1)));
 }
 
+namespace {
+/// −1/(2π) Σ_k γ_k n · (a_k × a_{k+1}) / |a_k × a_{k+1}| over the corners a(0) … a(m − 1), relative to x.
+template <class Corner>
+double contour(std::size_t m, const Normal3 &n, Corner a) {
+    double sum = 0;
+    Vector3 u = a(m - 1);
+    for (std::size_t k = 0; k < m; ++k) {
+        const Vector3 v = a(k);
+        const Vector3 c = glm::cross(u, v);
+        const double sin_len = glm::length(c);
+        if (sin_len > 0) sum += std::atan2(sin_len, glm::dot(u, v)) * glm::dot(n, c) / sin_len;  // else collinear with x: no angle
+        u = v;
+    }
+    return -sum / (2.0 * kPi);
+}
+}  // namespace
+
 double point_to_polygon(const Point3 &x, const Normal3 &n, std::span<const Point3> polygon, const Normal3 &polygon_normal) {
     // One-sided target: x must be in front of the polygon's plane.
     if (glm::dot(x - polygon[0], polygon_normal) <= 0) return 0.0;
@@ -43,16 +60,11 @@ double point_to_polygon(const Point3 &x, const Normal3 &n, std::span<const Point
         if ((hp >= 0) != (hq >= 0)) a[m++] = p + (hp / (hp - hq)) * (q - p);
     }
     if (m < 3) return 0.0;
-    double sum = 0;
-    for (std::size_t k = 0; k < m; ++k) {
-        const Vector3 &u = a[k], &v = a[(k + 1) % m];
-        const Vector3 c = glm::cross(u, v);
-        const double sin_len = glm::length(c);
-        if (sin_len <= 0) continue;  // collinear with x: the edge subtends no angle
-        const double gamma = std::atan2(sin_len, glm::dot(u, v));
-        sum += gamma * glm::dot(n, c) / sin_len;
-    }
-    return std::max(0.0, -sum / (2.0 * kPi));
+    return std::max(0.0, contour(m, n, [&](std::size_t k) { return a[k]; }));
+}
+
+double contour_sum(const Point3 &x, const Normal3 &n, std::span<const Point3> polygon) {
+    return contour(polygon.size(), n, [&](std::size_t k) { return polygon[k] - x; });
 }
 
 }  // namespace lambert::analytic

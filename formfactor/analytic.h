@@ -28,4 +28,9 @@ double coaxial_disks(double r1, double r2, double h);
 double point_to_polygon(const Point3 &x, const Normal3 &n, std::span<const Point3> polygon,
                         const Normal3 &polygon_normal);
 
+/// The contour sum alone, for a polygon already entirely in front of x (n·(p − x) ≥ 0 for every
+/// corner) and facing it: −1/(2π) Σ_k γ_k n · (a_k × a_{k+1}) / |a_k × a_{k+1}|. Additive over
+/// pieces that tile a polygon (their shared edges cancel).
+double contour_sum(const Point3 &x, const Normal3 &n, std::span<const Point3> polygon);
+
 }  // namespace lambert::analytic

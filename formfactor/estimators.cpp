@@ -51,6 +51,7 @@ PatchGeometry::PatchGeometry(const PatchMesh &mesh) {
         const double a0 = glm::length(glm::cross(c[1] - c[0], c[2] - c[0])), a1 = glm::length(glm::cross(c[2] - c[0], c[3] - c[0]));
         first_fan_fraction[i] = a0 / (a0 + a1);
     }
+    bvh = PolygonBvh(corners, count);
 }
 
 Point3 PatchGeometry::sample(std::uint32_t i, Point2 u) const {
@@ -72,22 +73,28 @@ bool faces_each_other(const PatchMesh &mesh, const PatchGeometry &g, std::uint32
     return j_in_front && i_in_front;
 }
 
-int hybrid_order(const PatchGeometry &g, const PatchMesh &mesh, std::uint32_t i, std::uint32_t j) {
-    // Gauss–Legendre on A_i converges like (s / 2d)^{2n} for a point-to-polygon integrand whose
-    // nearest singularity (the edge of A_j) is d away, s the patch size. Calibrated on parallel
+int separation_order(std::span<const Point3> a, const Point3 &centroid_a, std::span<const Point3> b, const Point3 &centroid_b) {
+    // Gauss–Legendre on a converges like (s / 2d)^{2n} for a point-to-polygon integrand whose
+    // nearest singularity (the edge of b) is d away, s the patch size. Calibrated on parallel
     // and perpendicular squares (tests/formfactor): these orders reach ~1e-7 relative.
-    double gap = 1e300;
-    for (const Point3 &a : g.polygon(i))
-        for (const Point3 &b : g.polygon(j)) gap = std::min(gap, glm::length(a - b));
-    const double size = std::max(g.diameter[i], g.diameter[j]);
+    double gap = 1e300, size = 0;
+    for (const Point3 &p : a)
+        for (const Point3 &q : b) gap = std::min(gap, glm::length(p - q));
+    for (const auto &polygon : {a, b})
+        for (std::size_t k = 0; k < polygon.size(); ++k)
+            for (std::size_t l = k + 1; l < polygon.size(); ++l) size = std::max(size, glm::length(polygon[k] - polygon[l]));
     if (gap <= 1e-9 * size) return 8;  // sharing a vertex or an edge
-    const double rho = glm::length(mesh.patches[i].centroid - mesh.patches[j].centroid) / size;
+    const double rho = glm::length(centroid_a - centroid_b) / size;
     if (rho > 12) return 1;
     if (rho > 6) return 2;
     if (rho > 3) return 3;
     if (rho > 1.5) return 4;
     if (rho > 0.75) return 6;
     return 8;
+}
+
+int hybrid_order(const PatchGeometry &g, const PatchMesh &mesh, std::uint32_t i, std::uint32_t j) {
+    return separation_order(g.polygon(i), mesh.patches[i].centroid, g.polygon(j), mesh.patches[j].centroid);
 }
 
 namespace {
@@ -158,10 +165,19 @@ Estimate hybrid(const PatchMesh &mesh, const PatchGeometry &g, std::uint32_t i, 
     const Patch &pi = mesh.patches[i], &pj = mesh.patches[j];
     // The unoccluded factor: Gauss points on A_i, exact point-to-polygon factor for A_j.
     const int order = hybrid_order(g, mesh, i, j);
+    // Over the part of A_i in front of A_j's plane only (the integrand is 0 behind it): Gauss
+    // points over the whole patch would step over the edge of that part.
+    std::vector<Polygon3> parts;
+    const bool whole = front_part(g.polygon(i), {pj.normal, glm::dot(pj.normal, pj.centroid)}, parts);
+    const double area_i = glm::length(vector_area(g.polygon(i)));
     std::vector<quadrature::Node> nodes;
-    quadrature::patch_rule(g.polygon(i), order, nodes);
     double unoccluded = 0;
-    for (const quadrature::Node &node : nodes) unoccluded += node.w * analytic::point_to_polygon(node.x, pi.normal, g.polygon(j), pj.normal);
+    for (const Polygon3 &part : parts) {
+        quadrature::patch_rule(part.span(), order, nodes);
+        const double fraction = whole ? 1.0 : glm::length(vector_area(part.span())) / area_i;
+        for (const quadrature::Node &node : nodes)
+            unoccluded += fraction * node.w * analytic::point_to_polygon(node.x, pi.normal, g.polygon(j), pj.normal);
+    }
     // The visible fraction R = ∫∫ K V / ∫∫ K (K = cosθ_x cosθ_y / r²), so that F_ij = F_unoccluded · R
     // exactly; estimated by the ratio of sums over `samples` shadow rays per Gauss point (up to 16
     // points' worth) between stratified points of the two patches. R = 1 exactly when no ray is
@@ -203,6 +219,7 @@ Estimate hybrid(const PatchMesh &mesh, const PatchGeometry &g, std::uint32_t i, 
 
 Estimate estimate_pair(const PatchMesh &mesh, const PatchGeometry &geometry, std::uint32_t i, std::uint32_t j,
                        const Visibility &visibility, const Options &options, PairDebug *debug) {
+    if (options.method == Method::adaptive) return adaptive_pair(mesh, geometry, i, j, options, debug).ij;
     if (!faces_each_other(mesh, geometry, i, j)) {
         if (debug) debug->culled = true;
         return {};
@@ -272,6 +289,15 @@ std::vector<RowEntry> compute_row(const PatchMesh &mesh, const PatchGeometry &g,
                                   const Options &options) {
     if (options.method == Method::rays) return shoot_row(mesh, g, i, vis, options);
     std::vector<RowEntry> row;
+    if (options.method == Method::adaptive) {
+        for (std::uint32_t j = i + 1; j < mesh.radiating_patches; ++j) {
+            if (!faces_each_other(mesh, g, i, j)) continue;
+            check_interrupt();
+            const SymmetricEstimate e = adaptive_pair(mesh, g, i, j, options, nullptr);
+            if (e.ij.value != 0 || e.ij.std_error != 0) row.push_back({j, e.ij.value, e.ij.std_error, e.ji.value, e.ji.std_error});
+        }
+        return row;
+    }
     for (std::uint32_t j = 0; j < mesh.radiating_patches; ++j) {
         if (!faces_each_other(mesh, g, i, j)) continue;
         check_interrupt();  // rows of many pairs at many samples take seconds

@@ -2,6 +2,7 @@
 #pragma once
 
 #include "formfactor/formfactor.h"
+#include "formfactor/shaft.h"
 
 #include <array>
 #include <span>
@@ -21,19 +22,31 @@ struct PatchGeometry {
     std::vector<double> diameter;
     std::vector<std::uint8_t> parallelogram;
     std::vector<double> first_fan_fraction;  // area of triangle (0,1,2) over the quad's area
+    PolygonBvh bvh;                          // every patch, obstruction-only ones included (shaft culling)
 };
 
 /// Whether some of A_j lies strictly in front of A_i's plane and some of A_i in front of A_j's:
 /// otherwise F_ij = F_ji = 0 exactly (one-sided planar patches).
 bool faces_each_other(const PatchMesh &mesh, const PatchGeometry &g, std::uint32_t i, std::uint32_t j);
 
-/// Gauss points per axis on A_i for the hybrid estimator of F_ij, from the pair's separation.
+/// Gauss points per axis on polygon a for the unoccluded factor from a to b (exact inner
+/// integral), from their separation: centroid distance over the larger diameter.
+int separation_order(std::span<const Point3> a, const Point3 &centroid_a, std::span<const Point3> b, const Point3 &centroid_b);
+/// separation_order for patches i and j.
 int hybrid_order(const PatchGeometry &g, const PatchMesh &mesh, std::uint32_t i, std::uint32_t j);
 
 struct RowEntry {
     std::uint32_t j;
     double F, E;
+    double F_T = 0, E_T = 0;  // adaptive: F_ji and its error
 };
+
+/// The `adaptive` estimator's F_ij and F_ji (formfactor.h), from one integral over the smaller patch.
+struct SymmetricEstimate {
+    Estimate ij, ji;
+};
+SymmetricEstimate adaptive_pair(const PatchMesh &mesh, const PatchGeometry &g, std::uint32_t i, std::uint32_t j, const Options &options,
+                                PairDebug *debug);
 
 Estimate estimate_pair(const PatchMesh &mesh, const PatchGeometry &geometry, std::uint32_t i, std::uint32_t j,
                        const Visibility &visibility, const Options &options, PairDebug *debug);
@@ -43,7 +56,8 @@ std::vector<Ray> shooting_rays(const PatchMesh &mesh, const PatchGeometry &g, st
 /// The `rays` estimator's row i (entries with hits only, increasing j).
 std::vector<RowEntry> shoot_row(const PatchMesh &mesh, const PatchGeometry &g, std::uint32_t i, const Visibility &vis,
                                 const Options &options);
-/// Row i by the chosen method (entries with F or E non-zero, increasing j).
+/// Row i by the chosen method (entries with F or E non-zero, increasing j); for `adaptive` only
+/// the entries j > i, with F_ji and its error in the entry's `F_T`, `E_T`.
 std::vector<RowEntry> compute_row(const PatchMesh &mesh, const PatchGeometry &g, std::uint32_t i, const Visibility &vis,
                                   const Options &options);
 

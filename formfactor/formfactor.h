@@ -29,6 +29,7 @@ enum class Method {
     hybrid,  // Gauss points on A_i × exact point-to-polygon factor, × visible fraction by shadow rays
     pairs,   // the lecture's estimator: N stratified point pairs, kernel A_j cos cos/(π r²) V
     rays,    // N stratified cosine-weighted rays per patch, each credited to the patch it hits
+    adaptive,  // exact visible part of A_j from each quadrature point (occluders in the shaft clipped out), adaptive outer integral
 };
 const char *method_name(Method m);
 std::optional<Method> parse_method(const std::string &name);
@@ -44,6 +45,7 @@ struct Options {
     std::size_t max_memory = 0;  // bytes; 0: 80 % of the available memory
     bool progress = true;
     bool keep_partial = false;  // on a signal, return the rows done (FormFactors::rows_done) instead of throwing Interrupted
+    double tolerance = 1e-5;    // adaptive: relative error target of each entry (the error estimate's bound)
 };
 int default_samples(Method m);
 
@@ -61,10 +63,13 @@ struct PairDebug {
     double unoccluded = 0;         // hybrid: Σ_k w_k F(x_k → j), the factor without visibility
     double kernel_mean = 0, kernel_std = 0;  // pairs: the kernel samples' mean and standard deviation
     bool culled = false;           // one patch is entirely behind the other's plane
+    int occluders = 0;             // adaptive: patches reaching into the pair's shaft
+    int regions = 0;               // adaptive: sub-regions of the outer patch the integral ended with
+    bool outer_is_j = false;       // adaptive: the outer integral ran over A_j (the smaller patch)
 };
 
-/// F_ij by `pairs` or `hybrid` (for `rays`, the entry of the shooting row). Seeds its own
-/// Rng(options.seed, hash(i, j)).
+/// F_ij by `pairs`, `hybrid` or `adaptive` (for `rays`, the entry of the shooting row). Seeds its
+/// own Rng(options.seed, hash(i, j)); `adaptive` draws no random numbers.
 Estimate estimate_pair(const PatchMesh &mesh, std::uint32_t i, std::uint32_t j, const Visibility &visibility,
                        const Options &options, PairDebug *debug = nullptr);
 

@@ -20,12 +20,13 @@ const char *method_name(Method m) {
         case Method::hybrid: return "hybrid";
         case Method::pairs: return "pairs";
         case Method::rays: return "rays";
+        case Method::adaptive: return "adaptive";
     }
     return "?";
 }
 
 std::optional<Method> parse_method(const std::string &name) {
-    for (Method m : {Method::hybrid, Method::pairs, Method::rays})
+    for (Method m : {Method::hybrid, Method::pairs, Method::rays, Method::adaptive})
         if (name == method_name(m)) return m;
     return std::nullopt;
 }
@@ -35,6 +36,7 @@ int default_samples(Method m) {
         case Method::hybrid: return 16;
         case Method::pairs: return 256;
         case Method::rays: return 4096;
+        case Method::adaptive: return 0;  // deterministic: --tolerance sets its accuracy
     }
     return 0;
 }
@@ -77,6 +79,7 @@ FormFactors compute(const PatchMesh &mesh, const Visibility &visibility, const O
     const PatchGeometry geometry(mesh);
     Progress progress(std::string("form factors (") + method_name(options.method) + ")", n, options.progress);
     std::vector<std::uint8_t> done(n, 0);
+    const bool symmetric = options.method == Method::adaptive;
     auto work = [&](std::size_t i) {
         std::vector<RowEntry> row;
         try {
@@ -88,9 +91,14 @@ FormFactors compute(const PatchMesh &mesh, const Visibility &visibility, const O
         }
         done[i] = 1;
         if (dense) {
+            // adaptive rows hold j > i and the mirrored entry: slot (j, i) is this row's alone.
             for (const RowEntry &e : row) {
                 F.dense_F_(static_cast<Eigen::Index>(i), e.j) = e.F;
                 F.dense_E_(static_cast<Eigen::Index>(i), e.j) = e.E;
+                if (symmetric) {
+                    F.dense_F_(e.j, static_cast<Eigen::Index>(i)) = e.F_T;
+                    F.dense_E_(e.j, static_cast<Eigen::Index>(i)) = e.E_T;
+                }
             }
         } else {
             rows[i] = std::move(row);
@@ -102,8 +110,24 @@ FormFactors compute(const PatchMesh &mesh, const Visibility &visibility, const O
     progress.finish();
     if (options.keep_partial && interrupt_requested()) {
         F.partial = true;
+        // A symmetric row i is complete when every row up to i is: entry (i, k < i) came from row k.
+        bool all_before = true;
+        for (std::size_t i = 0; i < n; ++i) {
+            if (done[i] && (!symmetric || all_before)) F.rows_done.push_back(static_cast<std::uint32_t>(i));
+            all_before = all_before && done[i];
+        }
+    }
+    if (!dense && symmetric) {
+        // Mirror the upper rows: row j gets (j, i) for every i < j with an entry (i, j), in
+        // increasing i, before its own entries (all > j).
+        std::vector<std::vector<RowEntry>> lower(n);
         for (std::size_t i = 0; i < n; ++i)
-            if (done[i]) F.rows_done.push_back(static_cast<std::uint32_t>(i));
+            for (const RowEntry &e : rows[i]) lower[e.j].push_back({static_cast<std::uint32_t>(i), e.F_T, e.E_T});
+        for (std::size_t i = 0; i < n; ++i) {
+            lower[i].insert(lower[i].end(), rows[i].begin(), rows[i].end());
+            rows[i] = std::move(lower[i]);
+            std::vector<RowEntry>().swap(lower[i]);
+        }
     }
     if (!dense) {
         std::size_t nnz = 0;

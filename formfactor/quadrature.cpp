@@ -1,5 +1,6 @@
 #include "formfactor/quadrature.h"
 
+#include <array>
 #include <cmath>
 
 namespace lambert::quadrature {
@@ -27,9 +28,24 @@ void gauss_legendre(int n, std::vector<double> &nodes, std::vector<double> &weig
     }
 }
 
-void patch_rule(std::span<const Point3> c, int n, std::vector<Node> &out) {
+namespace {
+struct Rule {
     std::vector<double> t, w;
-    gauss_legendre(n, t, w);
+};
+/// Rules of 1 … 16 points, computed once (the form-factor estimators ask for them per pair).
+const Rule &cached_rule(int n) {
+    static const std::array<Rule, 17> rules = [] {
+        std::array<Rule, 17> r;
+        for (int k = 1; k <= 16; ++k) gauss_legendre(k, r[k].t, r[k].w);
+        return r;
+    }();
+    return rules.at(static_cast<std::size_t>(n));
+}
+}  // namespace
+
+void patch_rule(std::span<const Point3> c, int n, std::vector<Node> &out) {
+    const Rule &rule = cached_rule(n);
+    const std::vector<double> &t = rule.t, &w = rule.w;
     out.clear();
     double total = 0;
     if (c.size() == 3) {

@@ -19,7 +19,7 @@ struct Node {
 /// Gauss–Legendre nodes and weights on [0, 1], n ≥ 1 (Newton iteration on P_n, to 1e-15).
 void gauss_legendre(int n, std::vector<double> &nodes, std::vector<double> &weights);
 
-/// n × n product rule on a patch of 3 or 4 corners.
+/// n × n product rule on a patch of 3 or 4 corners, 1 ≤ n ≤ 16.
 void patch_rule(std::span<const Point3> corners, int n, std::vector<Node> &out);
 
 }  // namespace lambert::quadrature

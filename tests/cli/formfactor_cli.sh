@@ -33,6 +33,18 @@ echo "$out" | grep -q "F_ij = " || fail "debug output: $out"
 printf '%s\n' "$out" | awk -v v="$value" '/F_ij = / { split($3, a, " "); d = a[1] - v; if (d < -1e-9 * v || d > 1e-9 * v) exit 1 }' \
   || fail "debug-pair value differs from the matrix entry $value: $out"
 
+# adaptive: exact visibility; the quadrant obstruction hides exactly 1/4 (0.149868672); no
+# random numbers, so 1 and 2 threads and any seed give the same bytes; --debug-pair says how.
+"$lambert" formfactor obstructed_squares --max-edge 0.5 --method adaptive --tolerance 1e-6 --surfaces -o "$dir/A.csv" -q || fail "adaptive run"
+awk -F, 'NR == 2 { d = $3 - 0.149868672; if (d < -1e-7 || d > 1e-7) exit 1 }' "$dir/A.csv" || fail "adaptive F(bottom, top) = $(sed -n 2p "$dir/A.csv")"
+for t in 1 2; do
+  "$lambert" formfactor cornell --max-edge 150 --method adaptive --tolerance 1e-3 --threads $t --seed $t -o "$dir/A$t.mtx" -q || fail "adaptive $t threads"
+done
+# (the header names the seed; the entries must not depend on it)
+cmp -s <(grep -v '^%' "$dir/A1.mtx") <(grep -v '^%' "$dir/A2.mtx") || fail "adaptive F differs between 1 and 2 threads, seeds 1 and 2"
+out=$("$lambert" formfactor obstructed_squares --max-edge 0.5 --method adaptive --debug-pair 0,4)
+echo "$out" | grep -q "patches reaching into the shaft: [1-9]" || fail "adaptive debug output: $out"
+
 # Errors: one line naming the place, non-zero exit, nothing written.
 err=$("$lambert" formfactor parallel_squares --debug-pair 1,x 2>&1 >/dev/null) && fail "bad --debug-pair accepted"
 [[ $err == "--debug-pair: error: expected two patch ids"* ]] || fail "message: $err"

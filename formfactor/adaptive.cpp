@@ -1,0 +1,441 @@
+// The `adaptive` estimator: F_ij with visibility computed exactly, as the thermal view-factor
+// codes do it (Walton's View3D: projection of the obstructions onto the receiver, polygon
+// subtraction, adaptive integration over the emitter).
+//
+//   F_ij = 1/A_i ∫_{A_i} f(x) dA_x,  f(x) = F(x → visible part of A_j seen from x).
+//
+// Inner integral (exact): from a point x the patches that can block segments to A_j are those
+// in the cone from x over A_j; each one is clipped to that cone and projected centrally from x
+// onto A_j's plane, and the shadows are subtracted from A_j, leaving convex pieces whose
+// point-to-polygon factors (Lambert's contour formula) sum to f(x).
+// Outer integral (globally adaptive, as QUADPACK's): Gauss points on the part of A_i in front of
+// A_j; each region carries its n × n rule (coarse) and the sum of its four children's (fine), and
+// the region with the largest |fine − coarse| is split until their sum is within the tolerance.
+// Regions with occluders in their shaft (the convex hull of the region and A_j) take 2 × 2
+// points, the integrand being kinked there; the others `hybrid`'s separation order (≤ 4 × 4).
+// Symmetry: the integral runs over the smaller patch, and F_ji = A_i F_ij / A_j exactly.
+// The error estimate is Σ over the final regions of |fine − coarse|, the usual (conservative)
+// bound of an adaptive rule; it is deterministic, not a standard error.
+#include "formfactor/analytic.h"
+#include "formfactor/estimators.h"
+#include "formfactor/quadrature.h"
+
+#include <algorithm>
+#include <cmath>
+
+namespace lambert::formfactor {
+
+namespace {
+
+constexpr int kRuleOrder = 2;    // Gauss points per axis in a region with occluders
+constexpr int kMaxRegions = 1024;  // per pair
+constexpr int kMaxRootLevels = 3;  // at most 4³ regions to start from
+constexpr double kFloor = 1e-2;  // tolerance floor as a fraction of the unoccluded factor (mostly hidden pairs)
+
+/// A convex polygon in the receiver's plane, by its (u, v) coordinates.
+struct Piece {
+    std::uint32_t first, count;
+};
+
+double signed_area(const Point2 *p, std::size_t n) {
+    double a = 0;
+    for (std::size_t k = 0, l = n - 1; k < n; l = k++) a += p[l].x * p[k].y - p[k].x * p[l].y;
+    return 0.5 * a;
+}
+
+/// The receiver A_l as seen from the outer patch's plane, and scratch space for f(x).
+class Receiver {
+  public:
+    Receiver(std::span<const Point3> polygon, const Normal3 &normal, const Plane &outer_plane) : n_(normal) {
+        clip(polygon, outer_plane, 0.0, J_);
+        if (J_.n < 3) return;
+        o_ = J_.v[0];
+        u_ = glm::normalize(J_.v[1] - J_.v[0]);
+        v_ = glm::cross(n_, u_);
+        d_ = glm::dot(n_, o_);
+        for (int k = 0; k < J_.n; ++k) J2_.push_back(to_plane(J_.v[k]));
+        area_ = signed_area(J2_.data(), J2_.size());
+        snap_ = 1e-12 * std::sqrt(std::abs(area_));
+        centroid_ = Point3(0.0);
+        for (int k = 0; k < J_.n; ++k) centroid_ += J_.v[k] / double(J_.n);
+    }
+    bool empty() const { return J_.n < 3 || area_ <= 0; }
+    std::span<const Point3> polygon() const { return J_.span(); }
+
+    /// f(x): the factor from x (on a patch of normal nx) to the part of the receiver that none
+    /// of the occluders hides.
+    double visible_factor(const Point3 &x, const Normal3 &nx, std::span<const std::uint32_t> occluders, const PatchGeometry &g) {
+        const double dx = glm::dot(n_, x) - d_;
+        if (dx <= 0) return 0;
+        // The cone from x over J: a plane through x and each edge, and J's own plane.
+        std::array<Plane, 33> cone;
+        int nc = 0;
+        for (int k = 0, l = J_.n - 1; k < J_.n; l = k++) {
+            Vector3 normal = glm::cross(J_.v[l] - x, J_.v[k] - x);
+            const double len = glm::length(normal);
+            if (len <= 0) continue;
+            normal /= len;
+            if (glm::dot(normal, centroid_ - x) < 0) normal = -normal;
+            cone[nc++] = {normal, glm::dot(normal, x)};
+        }
+        cone[nc++] = {n_, d_};
+        verts_.assign(J2_.begin(), J2_.end());
+        pieces_.assign(1, {0, static_cast<std::uint32_t>(J2_.size())});
+        bool hidden = false;
+        Polygon3 buffers[2];
+        for (std::uint32_t occluder : occluders) {
+            // Clip to the cone, ping-ponging between two buffers (the first clip reads the patch).
+            std::span<const Point3> in = g.polygon(occluder);
+            Polygon3 *out = &buffers[0];
+            for (int k = 0; k < nc && in.size() >= 3; ++k) {
+                clip(in, cone[k], 0.0, *out);
+                in = out->span();
+                out = out == &buffers[0] ? &buffers[1] : &buffers[0];
+            }
+            const Polygon3 &a = *(out == &buffers[0] ? &buffers[1] : &buffers[0]);
+            if (a.n < 3) continue;
+            // Central projection from x onto J's plane: p ↦ x + (p − x) dx / (dx − d(p)); inside
+            // the cone, 0 < d(p) < dx, so the shadow lands inside J.
+            shadow_.clear();
+            for (int k = 0; k < a.n; ++k) {
+                const double dp = glm::dot(n_, a.v[k]) - d_;
+                const Point2 q = to_plane(x + (a.v[k] - x) * (dx / (dx - dp)));
+                if (shadow_.empty() || glm::length(q - shadow_.back()) > snap_) shadow_.push_back(q);
+            }
+            while (shadow_.size() > 1 && glm::length(shadow_.front() - shadow_.back()) <= snap_) shadow_.pop_back();
+            if (shadow_.size() < 3) continue;
+            const double area = signed_area(shadow_.data(), shadow_.size());
+            if (std::abs(area) <= 1e-14 * area_) continue;  // seen edge-on
+            if (area < 0) std::reverse(shadow_.begin(), shadow_.end());
+            shadow_lo_ = shadow_hi_ = shadow_[0];
+            for (const Point2 &q : shadow_) shadow_lo_ = glm::min(shadow_lo_, q), shadow_hi_ = glm::max(shadow_hi_, q);
+            subtract();
+            hidden = true;
+            if (pieces_.empty()) return 0;
+        }
+        if (!hidden) return analytic::contour_sum(x, nx, J_.span());
+        double sum = 0;
+        for (const Piece &p : pieces_) {
+            lifted_.resize(p.count);
+            for (std::uint32_t k = 0; k < p.count; ++k) lifted_[k] = o_ + verts_[p.first + k].x * u_ + verts_[p.first + k].y * v_;
+            sum += analytic::contour_sum(x, nx, lifted_);
+        }
+        return std::max(0.0, sum);
+    }
+
+  private:
+    Point2 to_plane(const Point3 &p) const { return {glm::dot(p - o_, u_), glm::dot(p - o_, v_)}; }
+
+    /// pieces_ minus the convex shadow_ (counter-clockwise): each piece that overlaps it is cut
+    /// along the shadow's edges; the parts outside are kept, the part inside dropped.
+    void subtract() {
+        next_verts_.clear();
+        next_pieces_.clear();
+        const std::size_t ns = shadow_.size();
+        for (const Piece &piece : pieces_) {
+            const Point2 *p = verts_.data() + piece.first;
+            if (disjoint(p, piece.count)) {
+                emit(p, piece.count);
+                continue;
+            }
+            current_.assign(p, p + piece.count);
+            for (std::size_t e = 0, l = ns - 1; e < ns && current_.size() >= 3; l = e++) {
+                const Point2 a = shadow_[l], d = shadow_[e] - shadow_[l];
+                auto inside = [&](const Point2 &q) { return d.x * (q.y - a.y) - d.y * (q.x - a.x); };
+                clip2(current_, [&](const Point2 &q) { return -inside(q); }, outside_);
+                if (outside_.size() >= 3) emit(outside_.data(), outside_.size());
+                clip2(current_, inside, kept_);
+                std::swap(current_, kept_);
+            }
+        }
+        std::swap(verts_, next_verts_);
+        std::swap(pieces_, next_pieces_);
+    }
+
+    /// Separating-axis test of a convex piece against the shadow (edges of either).
+    bool disjoint(const Point2 *p, std::size_t n) const {
+        Point2 lo = p[0], hi = p[0];
+        for (std::size_t k = 1; k < n; ++k) lo = glm::min(lo, p[k]), hi = glm::max(hi, p[k]);
+        if (hi.x <= shadow_lo_.x || hi.y <= shadow_lo_.y || lo.x >= shadow_hi_.x || lo.y >= shadow_hi_.y) return true;
+        const std::size_t ns = shadow_.size();
+        for (std::size_t e = 0, l = ns - 1; e < ns; l = e++) {
+            const Point2 a = shadow_[l], d = shadow_[e] - shadow_[l];
+            bool any_inside = false;
+            for (std::size_t k = 0; k < n && !any_inside; ++k) any_inside = d.x * (p[k].y - a.y) - d.y * (p[k].x - a.x) > 0;
+            if (!any_inside) return true;
+        }
+        for (std::size_t e = 0, l = n - 1; e < n; l = e++) {
+            const Point2 a = p[l], d = p[e] - p[l];
+            bool any_inside = false;
+            for (std::size_t k = 0; k < ns && !any_inside; ++k) any_inside = d.x * (shadow_[k].y - a.y) - d.y * (shadow_[k].x - a.x) > 0;
+            if (!any_inside) return true;
+        }
+        return false;
+    }
+
+    /// The part of a convex polygon where side(q) > 0. Corners closer than the snap distance
+    /// to the one before are dropped: a cut through a corner would otherwise leave a zero-length
+    /// edge, whose undefined direction breaks the separating-axis test.
+    template <class Side>
+    void clip2(const std::vector<Point2> &in, Side side, std::vector<Point2> &out) const {
+        out.clear();
+        const std::size_t n = in.size();
+        auto push = [&](const Point2 &q) {
+            if (out.empty() || glm::length(q - out.back()) > snap_) out.push_back(q);
+        };
+        double s_prev = side(in[n - 1]);
+        for (std::size_t k = 0; k < n; ++k) {
+            const Point2 &p = in[(k + n - 1) % n], &q = in[k];
+            const double s = side(q);
+            if ((s > 0) != (s_prev > 0)) push(p + (s_prev / (s_prev - s)) * (q - p));
+            if (s > 0) push(q);
+            s_prev = s;
+        }
+        while (out.size() > 1 && glm::length(out.front() - out.back()) <= snap_) out.pop_back();
+    }
+
+    void emit(const Point2 *p, std::size_t n) {
+        if (signed_area(p, n) <= 1e-14 * area_) return;  // a sliver left by a cut along an edge
+        next_pieces_.push_back({static_cast<std::uint32_t>(next_verts_.size()), static_cast<std::uint32_t>(n)});
+        next_verts_.insert(next_verts_.end(), p, p + n);
+    }
+
+    Polygon3 J_;
+    Normal3 n_;
+    Point3 o_{0.0}, centroid_{0.0};
+    Vector3 u_{0.0}, v_{0.0};
+    Point2 shadow_lo_{0.0}, shadow_hi_{0.0};
+    double d_ = 0, area_ = 0, snap_ = 0;
+    std::vector<Point2> J2_, verts_, next_verts_, shadow_, current_, outside_, kept_;
+    std::vector<Piece> pieces_, next_pieces_;
+    std::vector<Point3> lifted_;
+};
+
+struct Region {
+    Polygon3 corners;
+    double fraction;  // area over the outer patch's area
+};
+
+double polygon_area(std::span<const Point3> p) { return glm::length(vector_area(p)); }
+
+std::array<Region, 4> split(const Region &r) {
+    const auto &c = r.corners.v;
+    std::array<Region, 4> out;
+    auto make = [&](int k, std::initializer_list<Point3> corners) {
+        out[k].corners.n = 0;
+        for (const Point3 &p : corners) out[k].corners.v[out[k].corners.n++] = p;
+    };
+    if (r.corners.n == 3) {
+        const Point3 ab = 0.5 * (c[0] + c[1]), bc = 0.5 * (c[1] + c[2]), ca = 0.5 * (c[2] + c[0]);
+        make(0, {c[0], ab, ca});
+        make(1, {ab, c[1], bc});
+        make(2, {ca, bc, c[2]});
+        make(3, {ab, bc, ca});
+    } else {  // the bilinear map's midpoints: the children of a planar quad are planar quads
+        const Point3 m01 = 0.5 * (c[0] + c[1]), m12 = 0.5 * (c[1] + c[2]), m23 = 0.5 * (c[2] + c[3]), m30 = 0.5 * (c[3] + c[0]);
+        const Point3 centre = 0.25 * (c[0] + c[1] + c[2] + c[3]);
+        make(0, {c[0], m01, centre, m30});
+        make(1, {m01, c[1], m12, centre});
+        make(2, {centre, m12, c[2], m23});
+        make(3, {m30, centre, m23, c[3]});
+    }
+    const double total = polygon_area(r.corners.span());
+    for (Region &child : out) child.fraction = total > 0 ? r.fraction * polygon_area(child.corners.span()) / total : 0;
+    return out;
+}
+
+struct Result {
+    double value = 0, error = 0;
+    int regions = 0;
+};
+
+/// A region of the adaptive integral: its rule (coarse), its children's rules and their sum (fine).
+struct Cell {
+    Region region;
+    std::vector<std::uint32_t> occluders;
+    std::array<double, 4> child_rules;
+    double fine, error;
+};
+
+class Integrator {
+  public:
+    Integrator(const PatchGeometry &g, const Normal3 &outer_normal, const Plane &receiver_plane, Receiver &receiver,
+               const Point3 &receiver_centroid)
+        : g_(g), nx_(outer_normal), receiver_plane_(receiver_plane), receiver_(receiver), receiver_centroid_(receiver_centroid) {}
+
+    /// Σ_k w_k f(x_k) · fraction over the region's n × n rule.
+    double rule(const Region &r, std::span<const std::uint32_t> occluders, int order) {
+        quadrature::patch_rule(r.corners.span(), order, nodes_);
+        double sum = 0;
+        for (const quadrature::Node &node : nodes_) sum += node.w * receiver_.visible_factor(node.x, nx_, occluders, g_);
+        return sum * r.fraction;
+    }
+
+    /// Gauss points per axis for a region: with occluders the low order that suits a kinked
+    /// integrand; without, the smooth integrand's order for the separation (`hybrid`'s), at most 4.
+    int order(const Region &r, std::span<const std::uint32_t> occluders) const {
+        if (!occluders.empty()) return kRuleOrder;
+        return std::min(4, separation_order(r.corners.span(), centroid(r), receiver_.polygon(), receiver_centroid_));
+    }
+
+    /// The unoccluded factor of a region, by the order `hybrid` uses for its separation.
+    double unoccluded(const Region &r) {
+        const int n = separation_order(r.corners.span(), centroid(r), receiver_.polygon(), receiver_centroid_);
+        quadrature::patch_rule(r.corners.span(), n, nodes_);
+        double sum = 0;
+        for (const quadrature::Node &node : nodes_)
+            if (receiver_plane_.side(node.x) > 0) sum += node.w * analytic::contour_sum(node.x, nx_, receiver_.polygon());
+        return sum * r.fraction;
+    }
+
+    /// The patches among `candidates` that reach into the region's shaft to the receiver.
+    void occluders_of(const Region &r, std::span<const std::uint32_t> candidates, std::vector<std::uint32_t> &out) const {
+        out.clear();
+        Polygon3 front;
+        clip(r.corners.span(), receiver_plane_, 0.0, front);
+        Shaft shaft;
+        if (front.n < 3 || !shaft.build(front.span(), receiver_.polygon())) return;
+        for (std::uint32_t k : candidates)
+            if (shaft.reaches(g_.polygon(k))) out.push_back(k);
+    }
+
+    /// The integral over the regions `roots` (which tile the part of the outer patch in front of
+    /// the receiver) by global adaptive refinement, as QUADPACK's: the region with the largest
+    /// error estimate |fine − coarse| is split until the sum of the estimates is within
+    /// tolerance · max(the running value, floor), or the region budget is spent.
+    Result integrate(std::span<const Region> roots, const std::vector<std::uint32_t> &occluders, double tolerance, double floor) {
+        std::vector<Cell> cells;
+        Result total;
+        std::vector<std::size_t> heap;
+        for (const Region &root : roots) {
+            std::vector<std::uint32_t> own;
+            if (roots.size() == 1) own = occluders;
+            else occluders_of(root, occluders, own);
+            const double coarse = rule(root, own, order(root, own));
+            cells.push_back(make_cell(root, std::move(own), coarse));
+            total.value += cells.back().fine;
+            total.error += cells.back().error;
+            ++total.regions;
+            heap.push_back(cells.size() - 1);
+        }
+        auto worse = [&](std::size_t p, std::size_t q) { return cells[p].error < cells[q].error; };
+        std::make_heap(heap.begin(), heap.end(), worse);
+        while (!heap.empty() && total.error > tolerance * std::max(total.value, floor) && total.regions < kMaxRegions) {
+            std::pop_heap(heap.begin(), heap.end(), worse);
+            const std::size_t worst = heap.back();
+            heap.pop_back();
+            total.value -= cells[worst].fine;
+            total.error -= cells[worst].error;
+            --total.regions;
+            const std::array<Region, 4> children = split(cells[worst].region);
+            const std::array<double, 4> child_coarse = cells[worst].child_rules;
+            const std::vector<std::uint32_t> parent_occluders = std::move(cells[worst].occluders);
+            for (int k = 0; k < 4; ++k) {
+                std::vector<std::uint32_t> own;
+                occluders_of(children[k], parent_occluders, own);
+                ++total.regions;
+                cells.push_back(make_cell(children[k], std::move(own), child_coarse[k]));
+                total.value += cells.back().fine;
+                total.error += cells.back().error;
+                heap.push_back(cells.size() - 1);
+                std::push_heap(heap.begin(), heap.end(), worse);
+            }
+        }
+        total.error = std::max(0.0, total.error);
+        return total;
+    }
+
+  private:
+    static Point3 centroid(const Region &r) {
+        Point3 c(0.0);
+        for (const Point3 &p : r.corners.span()) c += p / double(r.corners.n);
+        return c;
+    }
+
+    Cell make_cell(const Region &r, std::vector<std::uint32_t> occluders, double coarse) {
+        Cell c{r, std::move(occluders), {}, 0, 0};
+        const std::array<Region, 4> children = split(r);
+        const int n = order(r, c.occluders);
+        for (int k = 0; k < 4; ++k) c.fine += c.child_rules[k] = rule(children[k], c.occluders, n);
+        c.error = std::abs(c.fine - coarse);
+        return c;
+    }
+
+    const PatchGeometry &g_;
+    Normal3 nx_;
+    Plane receiver_plane_;
+    Receiver &receiver_;
+    Point3 receiver_centroid_;
+    std::vector<quadrature::Node> nodes_;
+};
+
+Plane plane_of(const Patch &p) { return {p.normal, glm::dot(p.normal, p.centroid)}; }
+
+}  // namespace
+
+SymmetricEstimate adaptive_pair(const PatchMesh &mesh, const PatchGeometry &g, std::uint32_t i, std::uint32_t j, const Options &options,
+                                PairDebug *debug) {
+    if (!faces_each_other(mesh, g, i, j)) {
+        if (debug) debug->culled = true;
+        return {};
+    }
+    const double Ai = mesh.patches[i].area, Aj = mesh.patches[j].area;
+    const bool swap = Aj < Ai || (Aj == Ai && j < i);  // integrate over the smaller patch (the same one for (i, j) and (j, i))
+    const std::uint32_t s = swap ? j : i, l = swap ? i : j;
+    const Patch &ps = mesh.patches[s], &pl = mesh.patches[l];
+    Receiver receiver(g.polygon(l), pl.normal, plane_of(ps));
+    if (receiver.empty()) return {};
+    Integrator integrator(g, ps.normal, plane_of(pl), receiver, pl.centroid);
+    // The outer patch's part in front of the receiver's plane (f = 0 behind it): the patch itself,
+    // or a fan of triangles over the clipped polygon. Integrating over the whole patch instead would
+    // let every Gauss point miss a thin strip in front.
+    std::vector<Polygon3> parts;
+    const bool whole = front_part(g.polygon(s), plane_of(pl), parts);
+    std::vector<Region> roots;
+    const double whole_area = polygon_area(g.polygon(s));
+    for (const Polygon3 &part : parts) roots.push_back({part, whole ? 1.0 : polygon_area(part.span()) / whole_area});
+    if (roots.empty()) return {};
+    // Candidates: the patches in the shaft of the front part and the receiver.
+    std::vector<std::uint32_t> candidates;
+    Shaft shaft;
+    Polygon3 front;
+    clip(g.polygon(s), plane_of(pl), 0.0, front);
+    if (shaft.build(front.span(), receiver.polygon())) g.bvh.collect(shaft, s, l, candidates);
+    // An occluder at height h above the outer patch casts a shadow pattern on it that changes over
+    // lengths of about h, and the adaptive rule's first nodes could all miss a window that narrow:
+    // the roots start no larger than the lowest occluder's height (up to 4³ of them).
+    if (!candidates.empty()) {
+        const Plane outer = plane_of(ps);
+        double height = 1e300;
+        for (std::uint32_t k : candidates)
+            for (const Point3 &p : g.polygon(k)) height = std::min(height, std::max(0.0, outer.side(p)));
+        int levels = 0;
+        while (levels < kMaxRootLevels && g.diameter[s] / double(1 << levels) > height) ++levels;
+        for (int level = 0; level < levels; ++level) {
+            std::vector<Region> finer;
+            for (const Region &r : roots)
+                for (const Region &c : split(r)) finer.push_back(c);
+            roots = std::move(finer);
+        }
+    }
+    Region patch;
+    patch.corners.n = g.count[s];
+    std::copy(g.polygon(s).begin(), g.polygon(s).end(), patch.corners.v.begin());
+    patch.fraction = 1;
+    const double unoccluded = integrator.unoccluded(patch);
+    const std::size_t n_candidates = candidates.size();
+    const int order = integrator.order(roots[0], candidates);
+    const Result r = integrator.integrate(roots, candidates, options.tolerance, kFloor * unoccluded);
+    if (debug) {
+        debug->quadrature_order = order;
+        debug->occluders = static_cast<int>(n_candidates);
+        debug->regions = r.regions;
+        debug->unoccluded = swap ? unoccluded * Aj / Ai : unoccluded;
+        debug->outer_is_j = swap;
+    }
+    // r is F_sl; G = A_s F_sl = A_i F_ij = A_j F_ji.
+    const double G = ps.area * r.value, E = ps.area * r.error;
+    return {{G / Ai, E / Ai}, {G / Aj, E / Aj}};
+}
+
+}  // namespace lambert::formfactor

@@ -1,0 +1,193 @@
+#include "formfactor/shaft.h"
+
+#include <algorithm>
+#include <numeric>
+#include <stdexcept>
+
+namespace lambert::formfactor {
+
+void clip(std::span<const Point3> polygon, const Plane &h, double offset, Polygon3 &out) {
+    out.n = 0;
+    const std::size_t n = polygon.size();
+    if (n == 0) return;
+    if (n + 1 > out.v.size()) throw std::logic_error("clip: polygon of more than 31 corners");
+    // A corner on the plane would come out twice (as itself and as an intersection): corners
+    // within a relative 1e-12 of the one before are dropped, so no edge has zero length.
+    auto push = [&](const Point3 &q, double scale) {
+        if (out.n == 0 || glm::length(q - out.v[out.n - 1]) > 1e-12 * scale) out.v[out.n++] = q;
+    };
+    double s_prev = h.side(polygon[n - 1]) - offset;
+    for (std::size_t k = 0; k < n; ++k) {
+        const Point3 &p = polygon[(k + n - 1) % n], &q = polygon[k];
+        const double s = h.side(q) - offset, scale = glm::length(q - p);
+        if ((s > 0) != (s_prev > 0)) push(p + (s_prev / (s_prev - s)) * (q - p), scale);
+        if (s > 0) push(q, scale);
+        s_prev = s;
+    }
+    while (out.n > 1 && glm::length(out.v[0] - out.v[out.n - 1]) <= 1e-12 * glm::length(out.v[0] - out.v[1])) --out.n;
+}
+
+bool front_part(std::span<const Point3> polygon, const Plane &h, std::vector<Polygon3> &out) {
+    out.clear();
+    double size = 0;
+    for (const Point3 &p : polygon) size = std::max(size, glm::length(p - polygon[0]));
+    if (std::all_of(polygon.begin(), polygon.end(), [&](const Point3 &p) { return h.side(p) >= -1e-12 * size; })) {
+        Polygon3 whole;  // corners on the plane (a shared edge, up to rounding) cut nothing off
+        whole.n = static_cast<int>(polygon.size());
+        std::copy(polygon.begin(), polygon.end(), whole.v.begin());
+        out.push_back(whole);
+        return true;
+    }
+    Polygon3 front;
+    clip(polygon, h, 0.0, front);
+    if (front.n < 3) return false;
+    for (int k = 1; k + 1 < front.n; ++k) {
+        Polygon3 t;
+        t.n = 3;
+        t.v[0] = front.v[0], t.v[1] = front.v[k], t.v[2] = front.v[k + 1];
+        if (glm::length(vector_area(t.span())) > 0) out.push_back(t);
+    }
+    return false;
+}
+
+bool Shaft::build(std::span<const Point3> a, std::span<const Point3> b) {
+    count_ = 0;
+    if (a.size() < 3 || b.size() < 3) return false;
+    std::array<Point3, 64> points{};
+    std::size_t m = 0;
+    for (const Point3 &p : a) points[m++] = p;
+    for (const Point3 &p : b) points[m++] = p;
+    lo_ = hi_ = points[0];
+    for (std::size_t k = 1; k < m; ++k) lo_ = glm::min(lo_, points[k]), hi_ = glm::max(hi_, points[k]);
+    const double scale = glm::length(hi_ - lo_);
+    tolerance_ = 1e-9 * scale;
+    // A candidate plane is a facet when every corner is on one side of it (within the tolerance);
+    // it is oriented so that the corners are inside.
+    auto try_plane = [&](Vector3 normal, const Point3 &on) {
+        const double len = glm::length(normal);
+        if (len <= 1e-12 * scale * scale) return;
+        normal /= len;
+        Plane h{normal, glm::dot(normal, on)};
+        double lo = 0, hi = 0;
+        for (std::size_t k = 0; k < m; ++k) {
+            const double s = h.side(points[k]);
+            lo = std::min(lo, s), hi = std::max(hi, s);
+        }
+        if (lo < -tolerance_ && hi > tolerance_) return;  // corners on both sides: not a facet
+        if (hi <= tolerance_ && lo >= -tolerance_) return;  // every corner on it: the hull is flat
+        if (hi <= tolerance_) h = {-h.n, -h.d};
+        for (int k = 0; k < count_; ++k)
+            if (glm::dot(planes_[k].n, h.n) > 1 - 1e-12 && std::abs(planes_[k].d - h.d) <= tolerance_) return;
+        planes_[count_++] = h;
+    };
+    for (const auto &[p, q] : {std::pair{a, b}, std::pair{b, a}}) {
+        try_plane(vector_area(p), p[0]);
+        for (std::size_t e = 0; e < p.size(); ++e) {
+            const Point3 &e0 = p[e], &e1 = p[(e + 1) % p.size()];
+            for (const Point3 &c : q) try_plane(glm::cross(e1 - e0, c - e0), e0);
+        }
+    }
+    return count_ >= 4;
+}
+
+bool Shaft::excludes_box(const Point3 &lo, const Point3 &hi) const {
+    for (int axis = 0; axis < 3; ++axis)
+        if (lo[axis] >= hi_[axis] - tolerance_ || hi[axis] <= lo_[axis] + tolerance_) return true;
+    for (int k = 0; k < count_; ++k) {
+        const Plane &h = planes_[k];
+        const Point3 far(h.n.x > 0 ? hi.x : lo.x, h.n.y > 0 ? hi.y : lo.y, h.n.z > 0 ? hi.z : lo.z);
+        if (h.side(far) <= tolerance_) return true;
+    }
+    return false;
+}
+
+bool Shaft::reaches(std::span<const Point3> polygon) const {
+    for (int k = 0; k < count_; ++k) {
+        bool inside = false;
+        for (const Point3 &p : polygon) inside |= planes_[k].side(p) > tolerance_;
+        if (!inside) return false;
+    }
+    Polygon3 buffers[2];
+    std::span<const Point3> in = polygon;
+    for (int k = 0; k < count_; ++k) {
+        Polygon3 &out = buffers[k % 2];
+        clip(in, planes_[k], tolerance_, out);
+        if (out.n < 3) return false;
+        in = out.span();
+    }
+    return glm::length(vector_area(in)) > tolerance_ * tolerance_;
+}
+
+PolygonBvh::PolygonBvh(const std::vector<std::array<Point3, 4>> &corners, const std::vector<int> &count)
+    : corners_(corners), count_(count) {
+    const std::size_t n = corners.size();
+    std::vector<Point3> lo(n), hi(n), centre(n);
+    for (std::size_t i = 0; i < n; ++i) {
+        lo[i] = hi[i] = corners[i][0];
+        for (int k = 1; k < count[i]; ++k) lo[i] = glm::min(lo[i], corners[i][k]), hi[i] = glm::max(hi[i], corners[i][k]);
+        centre[i] = 0.5 * (lo[i] + hi[i]);
+    }
+    items_.resize(n);
+    std::iota(items_.begin(), items_.end(), 0u);
+    if (n == 0) return;
+    nodes_.reserve(2 * n);
+    nodes_.push_back({});
+    struct Task {
+        std::uint32_t node, first, count;
+    };
+    std::vector<Task> stack{{0, 0, static_cast<std::uint32_t>(n)}};
+    while (!stack.empty()) {
+        const Task t = stack.back();
+        stack.pop_back();
+        Node &node = nodes_[t.node];
+        node.lo = lo[items_[t.first]], node.hi = hi[items_[t.first]];
+        Point3 clo = centre[items_[t.first]], chi = clo;
+        for (std::uint32_t k = t.first; k < t.first + t.count; ++k) {
+            node.lo = glm::min(node.lo, lo[items_[k]]), node.hi = glm::max(node.hi, hi[items_[k]]);
+            clo = glm::min(clo, centre[items_[k]]), chi = glm::max(chi, centre[items_[k]]);
+        }
+        if (t.count <= 4) {
+            node.first = t.first, node.count = t.count;
+            std::sort(items_.begin() + t.first, items_.begin() + t.first + t.count);
+            continue;
+        }
+        const Vector3 extent = chi - clo;
+        const int axis = extent.x >= extent.y && extent.x >= extent.z ? 0 : (extent.y >= extent.z ? 1 : 2);
+        const std::uint32_t half = t.count / 2;
+        std::nth_element(items_.begin() + t.first, items_.begin() + t.first + half, items_.begin() + t.first + t.count,
+                         [&](std::uint32_t p, std::uint32_t q) {
+                             return centre[p][axis] < centre[q][axis] || (centre[p][axis] == centre[q][axis] && p < q);
+                         });
+        const auto child = static_cast<std::uint32_t>(nodes_.size());
+        node.first = child, node.count = 0;  // `node` is not used after the push_backs below
+        nodes_.push_back({});
+        nodes_.push_back({});
+        stack.push_back({child, t.first, half});
+        stack.push_back({child + 1, t.first + half, t.count - half});
+    }
+}
+
+void PolygonBvh::collect(const Shaft &shaft, std::uint32_t skip_a, std::uint32_t skip_b, std::vector<std::uint32_t> &out) const {
+    const std::size_t start = out.size();
+    if (nodes_.empty()) return;
+    std::array<std::uint32_t, 128> stack;
+    int top = 0;
+    stack[top++] = 0;
+    while (top > 0) {
+        const Node &node = nodes_[stack[--top]];
+        if (shaft.excludes_box(node.lo, node.hi)) continue;
+        if (node.count == 0) {
+            stack[top++] = node.first;
+            stack[top++] = node.first + 1;
+            continue;
+        }
+        for (std::uint32_t k = node.first; k < node.first + node.count; ++k) {
+            const std::uint32_t p = items_[k];
+            if (p == skip_a || p == skip_b) continue;
+            if (shaft.reaches({corners_[p].data(), static_cast<std::size_t>(count_[p])})) out.push_back(p);
+        }
+    }
+    std::sort(out.begin() + static_cast<std::ptrdiff_t>(start), out.end());
+}
+
+}  // namespace lambert::formfactor

@@ -1,0 +1,79 @@
+// Internal to formfactor/: convex polygons, plane clipping, and shaft culling (Haines & Wallace,
+// "Shaft culling for efficient ray-cast radiosity", 1991) with the exact shaft: the convex hull
+// of two patches. Only a polygon that reaches into the hull's interior can block a segment
+// between the two patches, so the `adaptive` estimator clips only those.
+#pragma once
+
+#include "core/math.h"
+
+#include <array>
+#include <cstdint>
+#include <span>
+#include <vector>
+
+namespace lambert::formfactor {
+
+/// A convex polygon of at most 32 corners (a quad clipped by 28 planes).
+struct Polygon3 {
+    std::array<Point3, 32> v;
+    int n = 0;
+    std::span<const Point3> span() const { return {v.data(), static_cast<std::size_t>(n)}; }
+};
+
+/// The plane n·p = d; "inside" is n·p − d > 0.
+struct Plane {
+    Vector3 n{0.0};
+    double d = 0;
+    double side(const Point3 &p) const { return glm::dot(n, p) - d; }
+};
+
+/// The part of a convex polygon with side(p) > offset (Sutherland–Hodgman; at most one corner
+/// more than it had).
+void clip(std::span<const Point3> polygon, const Plane &h, double offset, Polygon3 &out);
+
+/// The part of a convex polygon in front of a plane (side > 0) as polygons of 3 or 4 corners
+/// that quadrature rules take: the polygon itself when the plane cuts nothing off, else a fan of
+/// triangles over the clipped polygon. Empty when nothing is in front. Returns whether the
+/// polygon came out whole.
+bool front_part(std::span<const Point3> polygon, const Plane &h, std::vector<Polygon3> &out);
+
+/// The convex hull of two convex planar polygons as the intersection of its facets' half-spaces:
+/// the polygons' own planes and every plane through an edge of one and a corner of the other
+/// that has all corners on one side (every facet of such a hull is one of these).
+class Shaft {
+  public:
+    /// False when the hull is flat (coplanar or degenerate polygons: nothing can lie between them).
+    bool build(std::span<const Point3> a, std::span<const Point3> b);
+    /// Whether a convex polygon reaches into the hull's interior by more than the tolerance.
+    bool reaches(std::span<const Point3> polygon) const;
+    /// Whether an axis-aligned box is certainly outside the hull.
+    bool excludes_box(const Point3 &lo, const Point3 &hi) const;
+    double tolerance() const { return tolerance_; }
+
+  private:
+    std::array<Plane, 64> planes_;
+    int count_ = 0;
+    Point3 lo_{0.0}, hi_{0.0};
+    double tolerance_ = 0;
+};
+
+/// A bounding-volume hierarchy over polygons' boxes (median splits, up to 4 per leaf).
+class PolygonBvh {
+  public:
+    PolygonBvh() = default;
+    explicit PolygonBvh(const std::vector<std::array<Point3, 4>> &corners, const std::vector<int> &count);
+    /// Appends the polygons (but skip_a, skip_b) that reach into the shaft, in increasing order.
+    void collect(const Shaft &shaft, std::uint32_t skip_a, std::uint32_t skip_b, std::vector<std::uint32_t> &out) const;
+
+  private:
+    struct Node {
+        Point3 lo, hi;
+        std::uint32_t first, count;  // leaf: items [first, first + count); inner: count = 0, children first, first + 1
+    };
+    std::vector<Node> nodes_;
+    std::vector<std::uint32_t> items_;
+    std::vector<std::array<Point3, 4>> corners_;
+    std::vector<int> count_;
+};
+
+}  // namespace lambert::formfactor

@@ -1,0 +1,254 @@
+// The `adaptive` estimator (exact visibility by polygon clipping) and the shaft culling under it.
+// Checked against closed forms (the analytic scenes, a fully hidden pair, an enclosure inside an
+// enclosure), against the `rays` estimator on an obstructed room (5σ), and the shaft against
+// brute force: every segment that hits a polygon must have it reported.
+#include "core/rng.h"
+#include "formfactor/analytic.h"
+#include "formfactor/estimators.h"
+#include "formfactor/shaft.h"
+
+#include <catch2/catch.hpp>
+
+#include <sstream>
+
+using namespace lambert;
+using formfactor::Method;
+
+namespace {
+
+struct Run {
+    PatchMesh mesh;
+    formfactor::FormFactors F;
+    formfactor::SurfaceMatrix S;
+};
+
+Run run(const Scene &scene, Method method, double max_edge, double tolerance = 1e-5, int samples = 0, int threads = 0,
+        formfactor::Storage storage = formfactor::Storage::automatic) {
+    Run r;
+    r.mesh = mesh_scene(scene, {.max_edge = max_edge});
+    const auto quads = r.mesh.index_quads();
+    const RayScene rays(r.mesh.vertices, quads);
+    formfactor::Options o;
+    o.method = method;
+    o.tolerance = tolerance;
+    o.samples = samples;
+    o.seed = 7;
+    o.threads = threads;
+    o.storage = storage;
+    o.progress = false;
+    r.F = formfactor::compute(r.mesh, rays, o);
+    r.S = formfactor::aggregate_surfaces(r.F, r.mesh);
+    return r;
+}
+
+int surface_index(const formfactor::SurfaceMatrix &S, const std::string &name) {
+    for (std::size_t k = 0; k < S.names.size(); ++k)
+        if (S.names[k] == name) return static_cast<int>(k);
+    FAIL("no surface " << name);
+    return -1;
+}
+
+/// Two unit squares one apart (bottom facing up, top facing down) and an obstruction-only
+/// rectangle at height z spanning [x0, x1] × [y0, y1].
+Scene squares_with(double x0, double x1, double y0, double y1, double z) {
+    std::ostringstream s;
+    s << R"({"name": "squares", "surfaces": [
+      {"name": "bottom", "material": {"rho": 0.5}, "type": "rectangle", "corner": [0, 0, 0], "edge1": [1, 0, 0], "edge2": [0, 1, 0]},
+      {"name": "top", "material": {"rho": 0.5, "E": 1}, "type": "rectangle", "corner": [0, 0, 1], "edge1": [0, 1, 0], "edge2": [1, 0, 0]},
+      {"name": "block", "material": {"rho": 0.5}, "type": "rectangle", "obstruction_only": true, "corner": [)"
+      << x0 << "," << y0 << "," << z << R"(], "edge1": [)" << x1 - x0 << R"(, 0, 0], "edge2": [0, )" << y1 - y0 << R"(, 0]}]})";
+    return parse_scene_json(s.str(), "squares", ".");
+}
+
+/// A closed 4 × 3 × 5 room (normals inward) with a 1 × 1 × 1 cube in it (normals outward).
+Scene room_with_cube() {
+    return parse_scene_json(R"({"name": "nested", "surfaces": [
+      {"name": "room", "material": {"rho": 0.5, "E": 1}, "type": "box", "min": [0, 0, 0], "max": [4, 3, 5], "normals": "inward"},
+      {"name": "cube", "material": {"rho": 0.5}, "type": "box", "min": [1.2, 0.7, 2.1], "max": [2.2, 1.7, 3.1]}]})",
+                            "nested", ".");
+}
+
+/// A closed 6 × 3 × 6 room with 2 × 2 floating cubes, every cube face its own surface.
+Scene room_with_cubes() {
+    std::ostringstream s;
+    s << R"({"name": "cubes", "surfaces": [{"name": "room", "material": {"rho": 0.5, "E": 1}, "type": "box", "min": [0,0,0], "max": [6,3,6], "normals": "inward"})";
+    const char *faces[6] = {"-x", "+x", "-y", "+y", "-z", "+z"};
+    for (int a = 0; a < 2; ++a)
+        for (int b = 0; b < 2; ++b)
+            for (int f = 0; f < 6; ++f) {
+                const double x = 1.5 + 2.6 * a, z = 1.3 + 2.9 * b, y = 0.9 + 0.5 * (a + b);
+                s << R"(, {"name": "c)" << a << b << faces[f] << R"(", "material": {"rho": 0.5}, "type": "box", "min": [)" << x << "," << y
+                  << "," << z << "], \"max\": [" << x + 0.8 << "," << y + 0.8 << "," << z + 0.8 << "], \"omit\": [";
+                for (int g = 0, first = 1; g < 6; ++g)
+                    if (g != f) s << (first ? "" : ",") << "\"" << faces[g] << "\"", first = 0;
+                s << "]}";
+            }
+    s << "]}";
+    return parse_scene_json(s.str(), "cubes", ".");
+}
+
+}  // namespace
+
+TEST_CASE("adaptive: 1e-5 relative on every closed-form case, obstructed included", "[formfactor][adaptive]") {
+    struct Case {
+        const char *scene, *from, *to;
+        double exact;
+    };
+    const Case cases[] = {
+        {"parallel_squares", "bottom", "top", analytic::parallel_rectangles(1, 1, 1)},
+        {"parallel_squares_0.5", "bottom", "top", analytic::parallel_rectangles(1, 1, 0.5)},
+        {"parallel_squares_2", "bottom", "top", analytic::parallel_rectangles(1, 1, 2)},
+        {"perpendicular_squares", "floor", "wall", analytic::perpendicular_rectangles(1, 1, 1)},
+        {"obstructed_squares", "bottom", "top", 0.75 * analytic::parallel_rectangles(1, 1, 1)},
+        {"furnace_box", "z0", "z1", analytic::parallel_rectangles(1, 1, 1)},
+        {"furnace_box", "z0", "x0", analytic::perpendicular_rectangles(1, 1, 1)},
+    };
+    for (const Case &c : cases)
+        for (double h : {0.5, 0.34}) {
+            const Run r = run(load_scene(c.scene), Method::adaptive, h);
+            const int G = surface_index(r.S, c.from), H = surface_index(r.S, c.to);
+            const double F = r.S.F(G, H), E = r.S.E(G, H);
+            INFO(c.scene << " " << c.from << "→" << c.to << " at h = " << h << ": " << F << " (error estimate " << E << "), exact "
+                         << c.exact << ", relative error " << (F - c.exact) / c.exact);
+            REQUIRE(std::abs(F - c.exact) < 1e-5 * c.exact);
+            // The reciprocal entry is the same integral: reciprocity holds to rounding.
+            REQUIRE(r.S.areas[H] * r.S.F(H, G) == Approx(r.S.areas[G] * F).epsilon(1e-14));
+        }
+}
+
+TEST_CASE("adaptive: an obstruction is exactly as large as what it hides", "[formfactor][adaptive]") {
+    const double open = analytic::parallel_rectangles(1, 1, 1);
+    // A unit square midway: every segment crosses z = ½ at (x + y)/2, inside it, so F = 0 exactly.
+    REQUIRE(run(squares_with(0, 1, 0, 1, 0.5), Method::adaptive, 0.5).S.F(0, 1) == 0.0);
+    // Also when it sits anywhere between the squares.
+    REQUIRE(run(squares_with(0, 1, 0, 1, 0.2), Method::adaptive, 0.5).S.F(0, 1) == 0.0);
+    // Half of the midplane, [0, ½] × [0, 1]: the squares' mirror symmetry x ↦ 1 − x makes it hide
+    // exactly half of F.
+    const Run half = run(squares_with(0, 0.5, 0, 1, 0.5), Method::adaptive, 0.5);
+    INFO("half: " << half.S.F(0, 1) << ", exact " << open / 2);
+    REQUIRE(std::abs(half.S.F(0, 1) - open / 2) < 1e-5 * open / 2);
+    // Outside the shaft (the convex hull of the squares), though inside their bounding box's
+    // reach: nothing is hidden, and the entry is the unobstructed one bit for bit.
+    const Run beside = run(squares_with(1.01, 1.5, 0, 1, 0.5), Method::adaptive, 0.5);
+    const Run none = run(load_scene("parallel_squares"), Method::adaptive, 0.5);
+    REQUIRE(beside.S.F(0, 1) == none.S.F(0, 1));
+}
+
+TEST_CASE("adaptive: a cube inside a room: F(cube → room) = 1, F(room → cube) = A_cube / A_room", "[formfactor][adaptive]") {
+    // The cube is convex, so all its energy reaches the room; reciprocity then fixes the other
+    // entry. The cube hides parts of the room from the room (obstructed pairs) and every row of
+    // the closed enclosure sums to 1.
+    const Run r = run(room_with_cube(), Method::adaptive, 1.0, 1e-5);
+    const int room = surface_index(r.S, "room"), cube = surface_index(r.S, "cube");
+    const double A_room = 2 * (4 * 3 + 4 * 5 + 3 * 5), A_cube = 6;
+    INFO("F(cube→room) " << r.S.F(cube, room) << ", F(room→cube) " << r.S.F(room, cube) << ", exact " << A_cube / A_room);
+    REQUIRE(r.S.F(cube, room) == Approx(1.0).epsilon(1e-5));
+    REQUIRE(r.S.F(room, cube) == Approx(A_cube / A_room).epsilon(1e-5));
+    REQUIRE(r.S.F(room, room) == Approx(1 - A_cube / A_room).epsilon(1e-5));
+    const formfactor::Diagnostics d = formfactor::diagnose(r.F, r.mesh);
+    INFO("row sums " << d.row_sum_min << " … " << d.row_sum_max);
+    REQUIRE(std::abs(d.row_sum_min - 1) < 1e-4);
+    REQUIRE(std::abs(d.row_sum_max - 1) < 1e-4);
+    REQUIRE(d.reciprocity_max < 1e-13);
+}
+
+TEST_CASE("adaptive: agrees with the rays estimator on an obstructed room within 5σ", "[formfactor][adaptive]") {
+    const Scene scene = room_with_cubes();
+    const Run exact = run(scene, Method::adaptive, 1.5, 1e-4);
+    const Run rays = run(scene, Method::rays, 1.5, 0, 65536);
+    int compared = 0;
+    double worst = 0;
+    for (Eigen::Index g = 0; g < exact.S.F.rows(); ++g)
+        for (Eigen::Index h = 0; h < exact.S.F.cols(); ++h) {
+            const double sigma = std::hypot(rays.S.E(g, h), exact.S.E(g, h));
+            if (sigma == 0) {
+                REQUIRE(exact.S.F(g, h) == rays.S.F(g, h));  // both exactly 0: the pair cannot see each other
+                continue;
+            }
+            worst = std::max(worst, std::abs(exact.S.F(g, h) - rays.S.F(g, h)) / sigma);
+            ++compared;
+        }
+    INFO(compared << " surface pairs, worst |difference| / σ = " << worst);
+    REQUIRE(compared >= 90);
+    REQUIRE(worst < 5);
+    const formfactor::Diagnostics d = formfactor::diagnose(exact.F, exact.mesh);
+    REQUIRE(std::abs(d.row_sum_min - 1) < 1e-3);
+    REQUIRE(std::abs(d.row_sum_max - 1) < 1e-3);
+}
+
+TEST_CASE("adaptive: no random numbers: the same bits for any seed and thread count, dense equals sparse", "[formfactor][adaptive]") {
+    const Scene scene = room_with_cubes();
+    const Run one = run(scene, Method::adaptive, 2.0, 1e-3, 0, 1, formfactor::Storage::dense);
+    const Run two = run(scene, Method::adaptive, 2.0, 1e-3, 0, 2, formfactor::Storage::dense);
+    const Run sparse = run(scene, Method::adaptive, 2.0, 1e-3, 0, 2, formfactor::Storage::sparse);
+    REQUIRE(one.F.dense_F_ == two.F.dense_F_);
+    REQUIRE(one.F.dense_E_ == two.F.dense_E_);
+    REQUIRE(Eigen::MatrixXd(sparse.F.sparse_F_) == Eigen::MatrixXd(one.F.dense_F_));
+    REQUIRE(Eigen::MatrixXd(sparse.F.sparse_E_) == Eigen::MatrixXd(one.F.dense_E_));
+    // One pair replayed alone (either direction) equals its entries.
+    const auto quads = one.mesh.index_quads();
+    const RayScene rays(one.mesh.vertices, quads);
+    formfactor::Options o;
+    o.method = Method::adaptive;
+    o.tolerance = 1e-3;
+    for (auto [i, j] : {std::pair{3u, 40u}, std::pair{40u, 3u}, std::pair{0u, 60u}}) {
+        const formfactor::Estimate e = formfactor::estimate_pair(one.mesh, i, j, rays, o);
+        REQUIRE(e.value == one.F.value(i, j));
+        REQUIRE(e.std_error == one.F.std_error(i, j));
+    }
+}
+
+TEST_CASE("shaft: every polygon a segment between the two patches hits is reported, and the BVH finds the same as brute force",
+          "[formfactor][adaptive]") {
+    Rng rng(11, 0);
+    auto point = [&](double s) { return Point3(s * (2 * rng.uniform() - 1), s * (2 * rng.uniform() - 1), s * (2 * rng.uniform() - 1)); };
+    // Random triangles and parallelograms in a box; A and B two of them.
+    std::vector<std::array<Point3, 4>> corners;
+    std::vector<int> count;
+    for (int k = 0; k < 300; ++k) {
+        const Point3 o = point(2), e1 = point(0.4), e2 = point(0.4);
+        if (k % 2) corners.push_back({o, o + e1, o + e1 + e2, o + e2}), count.push_back(4);
+        else corners.push_back({o, o + e1, o + e2, o}), count.push_back(3);
+    }
+    const formfactor::PolygonBvh bvh(corners, count);
+    auto polygon = [&](std::uint32_t k) { return std::span<const Point3>(corners[k].data(), static_cast<std::size_t>(count[k])); };
+    auto uniform_point = [&](std::uint32_t k) {
+        double u = rng.uniform(), v = rng.uniform();
+        if (count[k] == 3 && u + v > 1) u = 1 - u, v = 1 - v;
+        return corners[k][0] + u * (corners[k][1] - corners[k][0]) + v * ((count[k] == 3 ? corners[k][2] : corners[k][3]) - corners[k][0]);
+    };
+    int hits = 0;
+    for (std::uint32_t a = 0; a < 40; ++a) {
+        const std::uint32_t b = 299 - a;
+        formfactor::Shaft shaft;
+        REQUIRE(shaft.build(polygon(a), polygon(b)));
+        std::vector<std::uint32_t> found, brute;
+        bvh.collect(shaft, a, b, found);
+        for (std::uint32_t k = 0; k < corners.size(); ++k)
+            if (k != a && k != b && shaft.reaches(polygon(k))) brute.push_back(k);
+        REQUIRE(found == brute);
+        // Segments between random points of A and B: any polygon one crosses must be in the list.
+        for (int s = 0; s < 200; ++s) {
+            const Point3 x = uniform_point(a), y = uniform_point(b);
+            for (std::uint32_t k = 0; k < corners.size(); ++k) {
+                if (k == a || k == b) continue;
+                const auto p = polygon(k);
+                // Segment–polygon intersection by the fan of triangles (Möller–Trumbore).
+                bool hit = false;
+                for (std::size_t t = 1; t + 1 < p.size() && !hit; ++t) {
+                    const Vector3 d = y - x, e1 = p[t] - p[0], e2 = p[t + 1] - p[0], q = glm::cross(d, e2);
+                    const double det = glm::dot(e1, q);
+                    if (std::abs(det) < 1e-14) continue;
+                    const Vector3 r = x - p[0];
+                    const double u = glm::dot(r, q) / det, v = glm::dot(d, glm::cross(r, e1)) / det, t_hit = glm::dot(e2, glm::cross(r, e1)) / det;
+                    hit = u > 0 && v > 0 && u + v < 1 && t_hit > 0 && t_hit < 1;
+                }
+                if (!hit) continue;
+                ++hits;
+                INFO("segment " << s << " from polygon " << a << " to " << b << " crosses polygon " << k);
+                REQUIRE(std::binary_search(found.begin(), found.end(), k));
+            }
+        }
+    }
+    REQUIRE(hits > 100);  // the check above had something to check
+}
