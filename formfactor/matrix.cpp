@@ -129,6 +129,20 @@ FormFactors compute(const PatchMesh &mesh, const Visibility &visibility, const O
             std::vector<RowEntry>().swap(lower[i]);
         }
     }
+    if (F.partial && symmetric) {
+        // The mirrored entries of incomplete rows go too: a row is there whole or not at all.
+        std::vector<std::uint8_t> complete(n, 0);
+        for (std::uint32_t i : F.rows_done) complete[i] = 1;
+        for (std::size_t i = 0; i < n; ++i) {
+            if (complete[i]) continue;
+            if (dense) {
+                F.dense_F_.row(static_cast<Eigen::Index>(i)).setZero();
+                F.dense_E_.row(static_cast<Eigen::Index>(i)).setZero();
+            } else {
+                rows[i].clear();
+            }
+        }
+    }
     if (!dense) {
         std::size_t nnz = 0;
         for (const auto &row : rows) nnz += row.size();

@@ -56,5 +56,14 @@ interrupt INT "$dir/kpf" formfactor furnace_box --max-edge 0.05 --samples 1024 -
 grep -q "lambert:partial interrupted: [0-9]* of 2400 rows computed" "$dir/kpf/F.mtx" || fail "formfactor --keep-partial: no partial marker"
 interrupt INT "$dir/kpr" radiosity furnace_box --max-edge 0.05 --samples 1024 --keep-partial -o "$dir/kpr/out"
 grep -q "lambert:partial interrupted: [0-9]* of 2400 rows computed" "$dir/kpr/out/F.partial.mtx" || fail "radiosity --keep-partial: no F.partial.mtx"
+# adaptive computes each pair once, for rows i < j, and mirrors it: the rows kept are a prefix
+# 1 … k (row k needs rows 1 … k − 1 for its entries left of the diagonal), and no other row
+# holds entries.
+interrupt INT "$dir/kpa" formfactor furnace_box --max-edge 0.05 --method adaptive --keep-partial -o "$dir/kpa/F.mtx"
+k=$(sed -n 's/^% lambert:partial interrupted: \([0-9]*\) of 2400 rows computed.*/\1/p' "$dir/kpa/F.mtx")
+[ -n "$k" ] || fail "adaptive --keep-partial: no partial marker"
+[ "$k" = 0 ] || [ "$(grep -A1 'Rows computed' "$dir/kpa/F.mtx" | sed -n 2p | awk '{ print $2 }')" = 1 ] \
+  || fail "adaptive --keep-partial: rows do not start at 1"
+grep -v '^%' "$dir/kpa/F.mtx" | awk -v k="$k" 'NR > 1 && $1 > k { exit 1 }' || fail "adaptive --keep-partial: entries beyond row $k"
 [ "$(ls -A "$dir/kpr/out")" = F.partial.mtx ] || fail "radiosity --keep-partial wrote more: $(ls -A "$dir/kpr/out")"
 echo "ok interrupt"
