@@ -77,9 +77,12 @@ FormFactors compute(const PatchMesh &mesh, const Visibility &visibility, const O
     }
     std::vector<std::vector<RowEntry>> rows(dense ? 0 : n);
     const PatchGeometry geometry(mesh);
-    Progress progress(std::string("form factors (") + method_name(options.method) + ")", n, options.progress);
-    std::vector<std::uint8_t> done(n, 0);
     const bool symmetric = options.method == Method::adaptive;
+    // A symmetric row i holds the pairs (i, j ≥ i): progress counts pairs, so that the early
+    // (longer) rows do not make the estimate of the time left run short.
+    Progress progress(std::string("form factors (") + method_name(options.method) + (symmetric ? ", pairs i <= j)" : ", rows)"),
+                      symmetric ? n * (n + 1) / 2 : n, options.progress);
+    std::vector<std::uint8_t> done(n, 0);
     auto work = [&](std::size_t i) {
         std::vector<RowEntry> row;
         try {
@@ -103,7 +106,7 @@ FormFactors compute(const PatchMesh &mesh, const Visibility &visibility, const O
         } else {
             rows[i] = std::move(row);
         }
-        progress.advance();
+        progress.advance(symmetric ? n - i : 1);
     };
     tbb::task_arena arena(options.threads > 0 ? options.threads : tbb::task_arena::automatic);
     arena.execute([&] { tbb::parallel_for(std::size_t{0}, n, work); });
