@@ -401,6 +401,18 @@ SymmetricEstimate adaptive_pair(const PatchMesh &mesh, const PatchGeometry &g, s
     Polygon3 front;
     clip(g.polygon(s), plane_of(pl), 0.0, front);
     if (shaft.build(front.span(), receiver.polygon())) g.bvh.collect(shaft, s, l, candidates);
+    // Largest-looking first (solid angle from the outer patch's centre): the first shadows then
+    // cover most of what is hidden, leaving fewer pieces to cut and emptying hidden points early.
+    {
+        std::vector<std::pair<double, std::uint32_t>> keyed;
+        keyed.reserve(candidates.size());
+        for (std::uint32_t k : candidates) {
+            const Vector3 d = mesh.patches[k].centroid - ps.centroid;
+            keyed.push_back({-mesh.patches[k].area * std::abs(glm::dot(glm::normalize(d), mesh.patches[k].normal)) / glm::dot(d, d), k});
+        }
+        std::sort(keyed.begin(), keyed.end());
+        for (std::size_t k = 0; k < keyed.size(); ++k) candidates[k] = keyed[k].second;
+    }
     // An occluder at height h above the outer patch casts a shadow pattern on it that changes over
     // lengths of about h, and the adaptive rule's first nodes could all miss a window that narrow:
     // the roots start no larger than the lowest occluder's height (up to 4³ of them).
