@@ -6,6 +6,7 @@
 #include "formfactor/analytic.h"
 #include "formfactor/estimators.h"
 #include "formfactor/shaft.h"
+#include "formfactor_runs.h"
 
 #include <catch2/catch.hpp>
 
@@ -16,18 +17,11 @@ using formfactor::Method;
 
 namespace {
 
-struct Run {
-    PatchMesh mesh;
-    formfactor::FormFactors F;
-    formfactor::SurfaceMatrix S;
-};
+using Run = test::FormFactorRun;
+using test::surface_index;
 
 Run run(const Scene &scene, Method method, double max_edge, double tolerance = 1e-5, int samples = 0, int threads = 0,
         formfactor::Storage storage = formfactor::Storage::automatic) {
-    Run r;
-    r.mesh = mesh_scene(scene, {.max_edge = max_edge});
-    const auto quads = r.mesh.index_quads();
-    const RayScene rays(r.mesh.vertices, quads);
     formfactor::Options o;
     o.method = method;
     o.tolerance = tolerance;
@@ -35,17 +29,7 @@ Run run(const Scene &scene, Method method, double max_edge, double tolerance = 1
     o.seed = 7;
     o.threads = threads;
     o.storage = storage;
-    o.progress = false;
-    r.F = formfactor::compute(r.mesh, rays, o);
-    r.S = formfactor::aggregate_surfaces(r.F, r.mesh);
-    return r;
-}
-
-int surface_index(const formfactor::SurfaceMatrix &S, const std::string &name) {
-    for (std::size_t k = 0; k < S.names.size(); ++k)
-        if (S.names[k] == name) return static_cast<int>(k);
-    FAIL("no surface " << name);
-    return -1;
+    return test::run_formfactors(scene, max_edge, o);
 }
 
 /// Two unit squares one apart (bottom facing up, top facing down) and an obstruction-only

@@ -7,6 +7,7 @@
 #include "formfactor/analytic.h"
 #include "formfactor/formfactor.h"
 #include "formfactor/quadrature.h"
+#include "formfactor_runs.h"
 #include "test_util.h"
 
 #include <catch2/catch.hpp>
@@ -19,35 +20,18 @@ using formfactor::Method;
 
 namespace {
 
-struct Run {
-    PatchMesh mesh;
-    formfactor::FormFactors F;
-    formfactor::SurfaceMatrix S;
-};
+using Run = test::FormFactorRun;
+using test::surface_index;
 
 Run run(const std::string &scene_name, Method method, double max_edge, int samples = 0, std::uint64_t seed = 1,
         int threads = 0, formfactor::Storage storage = formfactor::Storage::automatic) {
-    Run r;
-    r.mesh = mesh_scene(load_scene(scene_name), {.max_edge = max_edge});
-    const auto quads = r.mesh.index_quads();
-    const RayScene scene(r.mesh.vertices, quads);
     formfactor::Options o;
     o.method = method;
     o.samples = samples;
     o.seed = seed;
     o.threads = threads;
     o.storage = storage;
-    o.progress = false;
-    r.F = formfactor::compute(r.mesh, scene, o);
-    r.S = formfactor::aggregate_surfaces(r.F, r.mesh);
-    return r;
-}
-
-int surface_index(const formfactor::SurfaceMatrix &S, const std::string &name) {
-    for (std::size_t k = 0; k < S.names.size(); ++k)
-        if (S.names[k] == name) return static_cast<int>(k);
-    FAIL("no surface " << name);
-    return -1;
+    return test::run_formfactors(load_scene(scene_name), max_edge, o);
 }
 
 /// Exact F between two planar polygons by the double contour integral (Stokes; Sparrow 1963):
