@@ -390,7 +390,8 @@ SymmetricEstimate adaptive_pair(const PatchMesh &mesh, const PatchGeometry &g, s
     // or a fan of triangles over the clipped polygon. Integrating over the whole patch instead would
     // let every Gauss point miss a thin strip in front.
     std::vector<Polygon3> parts;
-    const bool whole = front_part(g.polygon(s), plane_of(pl), parts);
+    Polygon3 front;  // also the outer side of the pair's shaft
+    const bool whole = front_part(g.polygon(s), plane_of(pl), parts, &front);
     std::vector<Region> roots;
     const double whole_area = polygon_area(g.polygon(s));
     for (const Polygon3 &part : parts) roots.push_back({part, whole ? 1.0 : polygon_area(part.span()) / whole_area});
@@ -398,8 +399,6 @@ SymmetricEstimate adaptive_pair(const PatchMesh &mesh, const PatchGeometry &g, s
     // Candidates: the patches in the shaft of the front part and the receiver.
     std::vector<std::uint32_t> candidates;
     Shaft shaft;
-    Polygon3 front;
-    clip(g.polygon(s), plane_of(pl), 0.0, front);
     if (shaft.build(front.span(), receiver.polygon())) g.bvh.collect(shaft, s, l, candidates);
     // Largest-looking first (solid angle from the outer patch's centre): the first shadows then
     // cover most of what is hidden, leaving fewer pieces to cut and emptying hidden points early.

@@ -27,8 +27,9 @@ void clip(std::span<const Point3> polygon, const Plane &h, double offset, Polygo
     while (out.n > 1 && glm::length(out.v[0] - out.v[out.n - 1]) <= 1e-12 * glm::length(out.v[0] - out.v[1])) --out.n;
 }
 
-bool front_part(std::span<const Point3> polygon, const Plane &h, std::vector<Polygon3> &out) {
+bool front_part(std::span<const Point3> polygon, const Plane &h, std::vector<Polygon3> &out, Polygon3 *front) {
     out.clear();
+    Polygon3 clipped;
     double size = 0;
     for (const Point3 &p : polygon) size = std::max(size, glm::length(p - polygon[0]));
     if (std::all_of(polygon.begin(), polygon.end(), [&](const Point3 &p) { return h.side(p) >= -1e-12 * size; })) {
@@ -36,15 +37,16 @@ bool front_part(std::span<const Point3> polygon, const Plane &h, std::vector<Pol
         whole.n = static_cast<int>(polygon.size());
         std::copy(polygon.begin(), polygon.end(), whole.v.begin());
         out.push_back(whole);
+        if (front) clip(polygon, h, 0.0, *front);
         return true;
     }
-    Polygon3 front;
-    clip(polygon, h, 0.0, front);
-    if (front.n < 3) return false;
-    for (int k = 1; k + 1 < front.n; ++k) {
+    clip(polygon, h, 0.0, clipped);
+    if (front) *front = clipped;
+    if (clipped.n < 3) return false;
+    for (int k = 1; k + 1 < clipped.n; ++k) {
         Polygon3 t;
         t.n = 3;
-        t.v[0] = front.v[0], t.v[1] = front.v[k], t.v[2] = front.v[k + 1];
+        t.v[0] = clipped.v[0], t.v[1] = clipped.v[k], t.v[2] = clipped.v[k + 1];
         if (glm::length(vector_area(t.span())) > 0) out.push_back(t);
     }
     return false;

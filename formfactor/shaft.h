@@ -34,8 +34,8 @@ void clip(std::span<const Point3> polygon, const Plane &h, double offset, Polygo
 /// The part of a convex polygon in front of a plane (side > 0) as polygons of 3 or 4 corners
 /// that quadrature rules take: the polygon itself when the plane cuts nothing off, else a fan of
 /// triangles over the clipped polygon. Empty when nothing is in front. Returns whether the
-/// polygon came out whole.
-bool front_part(std::span<const Point3> polygon, const Plane &h, std::vector<Polygon3> &out);
+/// polygon came out whole; `front`, if given, receives the front part as one polygon.
+bool front_part(std::span<const Point3> polygon, const Plane &h, std::vector<Polygon3> &out, Polygon3 *front = nullptr);
 
 /// The convex hull of two convex planar polygons as the intersection of its facets' half-spaces:
 /// the polygons' own planes and every plane through an edge of one and a corner of the other
