@@ -6,9 +6,11 @@
 //     same number of random rays between surface points, measured in the same run.
 //  3. Accuracy per second: error against the closed form versus time, parallel and
 //     perpendicular unit squares.
-//  4. Obstructed enclosures (a closed room with a grid of floating cubes): time of hybrid and
-//     adaptive, and their accuracy as the closure error max |Σ_j F_ij − 1| (exact: 1 in every
-//     row). At 2401 surfaces adaptive is timed on every 16th row and scaled (marked).
+//  4. Obstructed enclosures (a closed room with a grid of floating cubes): time of hybrid,
+//     adaptive and hemisphere, and the closure error max |Σ_j F_ij − 1| (exact: 1 in every row;
+//     a measure of accuracy for hybrid and adaptive, not for hemisphere, whose points each sum
+//     to 1). At 2401 surfaces adaptive and hemisphere at 1e-3 are timed on every 16th row and
+//     scaled (marked).
 // Usage: bench_formfactor [--quick] [--only SECTION] [--json FILE]
 #include "bench/ray_throughput.h"
 #include "core/output_file.h"
@@ -204,15 +206,17 @@ int main(int argc, char **argv) {
                 int samples;
                 double tolerance;
             };
-            std::vector<Run> runs = {{Method::hybrid, 4, 0}, {Method::hybrid, 16, 0}, {Method::adaptive, 0, 1e-2}};
+            std::vector<Run> runs = {{Method::hybrid, 4, 0}, {Method::hybrid, 16, 0}, {Method::adaptive, 0, 1e-2},
+                                     {Method::hemisphere, 0, 1e-2}, {Method::hemisphere, 0, 1e-3}};
             if (per_side == 8) runs.push_back({Method::adaptive, 0, 1e-3});
             for (const Run &run : runs) {
                 formfactor::Options o = options(run.method, run.samples, run.tolerance);
-                const std::string setting = run.method == Method::adaptive ? "tolerance " + std::to_string(run.tolerance).substr(0, 6)
+                const bool deterministic = run.method == Method::adaptive || run.method == Method::hemisphere;
+                const std::string setting = deterministic ? "tolerance " + std::to_string(run.tolerance).substr(0, 6)
                                                                            : std::to_string(run.samples) + " rays/point";
-                if (run.method == Method::adaptive && per_side == 20) {
-                    // Minutes for the whole matrix: every 16th row, scaled (rows hold j > i only,
-                    // so strided rows sample the triangle's rows evenly).
+                if (per_side == 20 && (run.method == Method::adaptive || (run.method == Method::hemisphere && run.tolerance < 1e-2))) {
+                    // Minutes for the whole matrix: every 16th row, scaled (adaptive's rows hold
+                    // j > i only, so strided rows sample the triangle's rows evenly).
                     const double seconds = timed_rows(mesh, rays, o, 16);
                     std::printf("  %zu surfaces, %zu patches, %-8s %-17s: %.1f s (extrapolated from every 16th row)\n", scene.surfaces.size(),
                                 mesh.patches.size(), formfactor::method_name(run.method), setting.c_str(), seconds);

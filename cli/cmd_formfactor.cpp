@@ -1,4 +1,4 @@
-// `lambert formfactor SCENE [--max-edge H | --patches N] [--method hybrid|pairs|rays|adaptive] [--samples N | --tolerance T]
+// `lambert formfactor SCENE [--max-edge H | --patches N] [--method hybrid|pairs|rays|adaptive|hemisphere] [--samples N | --tolerance T]
 //   [--seed S] [--threads T] [--surfaces] -o F.mtx [--csv patches.csv] [--stderr E.mtx]
 //   [--reciprocity average] [--closure scale] [--storage auto|dense|sparse] [--max-memory GB]
 //   [--debug-pair i,j]`
@@ -46,7 +46,8 @@ void run(const FormFactorOptions &o) {
     const formfactor::Options options = o.ff.options(!o.common.quiet);
     const int samples = options.samples > 0 ? options.samples : formfactor::default_samples(options.method);
     std::ostringstream accuracy_text;
-    if (options.method == formfactor::Method::adaptive) accuracy_text << "tolerance " << options.tolerance;
+    const bool deterministic = options.method == formfactor::Method::adaptive || options.method == formfactor::Method::hemisphere;
+    if (deterministic) accuracy_text << "tolerance " << formfactor::tolerance_of(options);
     else accuracy_text << "samples " << samples;
     const std::string accuracy = accuracy_text.str();
 
@@ -67,7 +68,10 @@ void run(const FormFactorOptions &o) {
             std::printf("  patches reaching into the shaft: %d; %s\n", debug.occluders,
                         debug.occluders ? "visible part of the receiver clipped per Gauss point" : "nothing can block: unoccluded rule");
             std::printf("  Gauss points per region: %d × %d; regions at the end: %d (tolerance %.3g relative)\n", debug.quadrature_order,
-                        debug.quadrature_order, debug.regions, options.tolerance);
+                        debug.quadrature_order, debug.regions, formfactor::tolerance_of(options));
+        } else if (options.method == formfactor::Method::hemisphere) {
+            std::printf("  row %u by exact hidden-surface removal from 2 × 2 Gauss points per region of A_i; regions at the end: %d\n"
+                        "  (tolerance %.3g on the row's summed error)\n", i, debug.regions, formfactor::tolerance_of(options));
         } else if (debug.quadrature_order) {
             std::printf("  Gauss points on A_i: %d × %d; unoccluded F = %.12g (exact inner integral)\n", debug.quadrature_order,
                         debug.quadrature_order, debug.unoccluded);
@@ -77,7 +81,7 @@ void run(const FormFactorOptions &o) {
         if (options.method == formfactor::Method::pairs)
             std::printf("  kernel samples: mean %.9g, standard deviation %.9g\n", debug.kernel_mean, debug.kernel_std);
         std::printf("  F_ij = %.12g ± %.3g (%s)\n", e.value, e.std_error,
-                    options.method == formfactor::Method::adaptive ? "error estimate of the adaptive rule" : "standard error");
+                    deterministic ? "error estimate of the adaptive rule" : "standard error");
         return;
     }
     if (o.output.empty()) throw CLI::ValidationError("formfactor", "-o is required (unless --debug-pair)");

@@ -38,7 +38,7 @@ void add_mesh_flags(CLI::App &command, MeshFlags &flags, const std::string &defa
 struct FormFactorFlags {
     std::string method = "hybrid";
     int samples = 0;
-    double tolerance = 1e-5;  // adaptive
+    double tolerance = 0;  // adaptive, hemisphere; 0: the method's default
     std::uint64_t seed = 0;
     int threads = 0;
     std::string reciprocity = "none", closure = "none", storage = "auto";

@@ -55,9 +55,11 @@ std::string FormFactorFlags::correct(formfactor::FormFactors &F, const PatchMesh
 void add_formfactor_flags(CLI::App &cmd, FormFactorFlags &f) {
     cmd.add_option("--method", f.method, "hybrid (default): Gauss points, exact point-to-polygon factor, shadow rays; "
                                          "pairs: stratified point pairs; rays: cosine-weighted ray shooting; "
-                                         "adaptive: exact visibility by clipping the occluders, adaptive to --tolerance (no random numbers)")
-        ->check(CLI::IsMember({"hybrid", "pairs", "rays", "adaptive"}));
-    cmd.add_option("--tolerance", f.tolerance, "adaptive: relative error target per entry (default 1e-5)")
+                                         "adaptive: exact visibility by clipping the occluders, adaptive to --tolerance (no random numbers); "
+                                         "hemisphere: whole rows, exact hidden-surface removal from every Gauss point, adaptive to --tolerance")
+        ->check(CLI::IsMember({"hybrid", "pairs", "rays", "adaptive", "hemisphere"}));
+    cmd.add_option("--tolerance", f.tolerance, "adaptive: relative error target per entry (default 1e-5); "
+                                               "hemisphere: target of the summed error of a row (default 1e-3)")
         ->check(CLI::Range(1e-12, 1.0));
     cmd.add_option("--samples", f.samples, "hybrid: shadow rays per Gauss point (16); pairs: point pairs per pair (256); "
                                            "rays: rays per patch (4096)")

@@ -436,7 +436,7 @@ SymmetricEstimate adaptive_pair(const PatchMesh &mesh, const PatchGeometry &g, s
     const double unoccluded = integrator.unoccluded(patch);
     const std::size_t n_candidates = candidates.size();
     const int order = integrator.order(roots[0], candidates);
-    const Result r = integrator.integrate(roots, candidates, options.tolerance, kFloor * unoccluded);
+    const Result r = integrator.integrate(roots, candidates, tolerance_of(options), kFloor * unoccluded);
     if (debug) {
         debug->quadrature_order = order;
         debug->occluders = static_cast<int>(n_candidates);

@@ -220,6 +220,16 @@ Estimate hybrid(const PatchMesh &mesh, const PatchGeometry &g, std::uint32_t i, 
 Estimate estimate_pair(const PatchMesh &mesh, const PatchGeometry &geometry, std::uint32_t i, std::uint32_t j,
                        const Visibility &visibility, const Options &options, PairDebug *debug) {
     if (options.method == Method::adaptive) return adaptive_pair(mesh, geometry, i, j, options, debug).ij;
+    if (options.method == Method::hemisphere) {
+        int regions = 0;
+        for (const RowEntry &e : hemisphere_row(mesh, geometry, i, options, &regions))
+            if (e.j == j) {
+                if (debug) debug->regions = regions;
+                return {e.F, e.E};
+            }
+        if (debug) debug->regions = regions;
+        return {};
+    }
     if (!faces_each_other(mesh, geometry, i, j)) {
         if (debug) debug->culled = true;
         return {};
@@ -288,6 +298,7 @@ std::vector<RowEntry> shoot_row(const PatchMesh &mesh, const PatchGeometry &g, s
 std::vector<RowEntry> compute_row(const PatchMesh &mesh, const PatchGeometry &g, std::uint32_t i, const Visibility &vis,
                                   const Options &options) {
     if (options.method == Method::rays) return shoot_row(mesh, g, i, vis, options);
+    if (options.method == Method::hemisphere) return hemisphere_row(mesh, g, i, options);
     std::vector<RowEntry> row;
     if (options.method == Method::adaptive) {
         for (std::uint32_t j = i + 1; j < mesh.radiating_patches; ++j) {

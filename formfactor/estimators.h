@@ -48,6 +48,11 @@ struct SymmetricEstimate {
 SymmetricEstimate adaptive_pair(const PatchMesh &mesh, const PatchGeometry &g, std::uint32_t i, std::uint32_t j, const Options &options,
                                 PairDebug *debug);
 
+/// The `hemisphere` estimator's row i (hemisphere.cpp): entries with F or E non-zero, increasing j;
+/// `regions`, if given, receives the number of regions the outer integral ended with.
+std::vector<RowEntry> hemisphere_row(const PatchMesh &mesh, const PatchGeometry &g, std::uint32_t i, const Options &options,
+                                     int *regions = nullptr);
+
 Estimate estimate_pair(const PatchMesh &mesh, const PatchGeometry &geometry, std::uint32_t i, std::uint32_t j,
                        const Visibility &visibility, const Options &options, PairDebug *debug);
 /// The rays the `rays` estimator shoots from patch i: stratified points lifted by `lift` along

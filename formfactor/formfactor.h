@@ -30,6 +30,7 @@ enum class Method {
     pairs,   // the lecture's estimator: N stratified point pairs, kernel A_j cos cos/(π r²) V
     rays,    // N stratified cosine-weighted rays per patch, each credited to the patch it hits
     adaptive,  // exact visible part of A_j from each quadrature point (occluders in the shaft clipped out), adaptive outer integral
+    hemisphere,  // whole rows: exact hidden-surface removal from each quadrature point of A_i, adaptive outer integral over A_i
 };
 const char *method_name(Method m);
 std::optional<Method> parse_method(const std::string &name);
@@ -45,9 +46,13 @@ struct Options {
     std::size_t max_memory = 0;  // bytes; 0: 80 % of the available memory
     bool progress = true;
     bool keep_partial = false;  // on a signal, return the rows done (FormFactors::rows_done) instead of throwing Interrupted
-    double tolerance = 1e-5;    // adaptive: relative error target of each entry (the error estimate's bound)
+    double tolerance = 0;       // 0: the method's default (default_tolerance). adaptive: relative error target of each
+                                // entry; hemisphere: absolute target of Σ_j |error of F_ij| per row (the error estimates' bounds)
 };
 int default_samples(Method m);
+double default_tolerance(Method m);  // adaptive 1e-5, hemisphere 1e-3, 0 for the others
+/// options.tolerance, or the method's default when it is 0.
+double tolerance_of(const Options &options);
 
 /// One F_ij estimate and its standard error (both dimensionless).
 struct Estimate {

@@ -21,12 +21,13 @@ const char *method_name(Method m) {
         case Method::pairs: return "pairs";
         case Method::rays: return "rays";
         case Method::adaptive: return "adaptive";
+        case Method::hemisphere: return "hemisphere";
     }
     return "?";
 }
 
 std::optional<Method> parse_method(const std::string &name) {
-    for (Method m : {Method::hybrid, Method::pairs, Method::rays, Method::adaptive})
+    for (Method m : {Method::hybrid, Method::pairs, Method::rays, Method::adaptive, Method::hemisphere})
         if (name == method_name(m)) return m;
     return std::nullopt;
 }
@@ -36,10 +37,21 @@ int default_samples(Method m) {
         case Method::hybrid: return 16;
         case Method::pairs: return 256;
         case Method::rays: return 4096;
-        case Method::adaptive: return 0;  // deterministic: --tolerance sets its accuracy
+        case Method::adaptive:
+        case Method::hemisphere: return 0;  // deterministic: --tolerance sets its accuracy
     }
     return 0;
 }
+
+double default_tolerance(Method m) {
+    switch (m) {
+        case Method::adaptive: return 1e-5;
+        case Method::hemisphere: return 1e-3;
+        default: return 0;
+    }
+}
+
+double tolerance_of(const Options &options) { return options.tolerance > 0 ? options.tolerance : default_tolerance(options.method); }
 
 double FormFactors::value(std::size_t i, std::size_t j) const {
     return storage() == Storage::dense ? dense_F_(i, j) : sparse_F_.coeff(static_cast<Eigen::Index>(i), static_cast<Eigen::Index>(j));

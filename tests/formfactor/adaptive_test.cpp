@@ -18,6 +18,8 @@ using formfactor::Method;
 namespace {
 
 using Run = test::FormFactorRun;
+using test::room_with_cubes;
+using test::squares_with;
 using test::surface_index;
 
 Run run(const Scene &scene, Method method, double max_edge, double tolerance = 1e-5, int samples = 0, int threads = 0,
@@ -32,43 +34,12 @@ Run run(const Scene &scene, Method method, double max_edge, double tolerance = 1
     return test::run_formfactors(scene, max_edge, o);
 }
 
-/// Two unit squares one apart (bottom facing up, top facing down) and an obstruction-only
-/// rectangle at height z spanning [x0, x1] × [y0, y1].
-Scene squares_with(double x0, double x1, double y0, double y1, double z) {
-    std::ostringstream s;
-    s << R"({"name": "squares", "surfaces": [
-      {"name": "bottom", "material": {"rho": 0.5}, "type": "rectangle", "corner": [0, 0, 0], "edge1": [1, 0, 0], "edge2": [0, 1, 0]},
-      {"name": "top", "material": {"rho": 0.5, "E": 1}, "type": "rectangle", "corner": [0, 0, 1], "edge1": [0, 1, 0], "edge2": [1, 0, 0]},
-      {"name": "block", "material": {"rho": 0.5}, "type": "rectangle", "obstruction_only": true, "corner": [)"
-      << x0 << "," << y0 << "," << z << R"(], "edge1": [)" << x1 - x0 << R"(, 0, 0], "edge2": [0, )" << y1 - y0 << R"(, 0]}]})";
-    return parse_scene_json(s.str(), "squares", ".");
-}
-
 /// A closed 4 × 3 × 5 room (normals inward) with a 1 × 1 × 1 cube in it (normals outward).
 Scene room_with_cube() {
     return parse_scene_json(R"({"name": "nested", "surfaces": [
       {"name": "room", "material": {"rho": 0.5, "E": 1}, "type": "box", "min": [0, 0, 0], "max": [4, 3, 5], "normals": "inward"},
       {"name": "cube", "material": {"rho": 0.5}, "type": "box", "min": [1.2, 0.7, 2.1], "max": [2.2, 1.7, 3.1]}]})",
                             "nested", ".");
-}
-
-/// A closed 6 × 3 × 6 room with 2 × 2 floating cubes, every cube face its own surface.
-Scene room_with_cubes() {
-    std::ostringstream s;
-    s << R"({"name": "cubes", "surfaces": [{"name": "room", "material": {"rho": 0.5, "E": 1}, "type": "box", "min": [0,0,0], "max": [6,3,6], "normals": "inward"})";
-    const char *faces[6] = {"-x", "+x", "-y", "+y", "-z", "+z"};
-    for (int a = 0; a < 2; ++a)
-        for (int b = 0; b < 2; ++b)
-            for (int f = 0; f < 6; ++f) {
-                const double x = 1.5 + 2.6 * a, z = 1.3 + 2.9 * b, y = 0.9 + 0.5 * (a + b);
-                s << R"(, {"name": "c)" << a << b << faces[f] << R"(", "material": {"rho": 0.5}, "type": "box", "min": [)" << x << "," << y
-                  << "," << z << "], \"max\": [" << x + 0.8 << "," << y + 0.8 << "," << z + 0.8 << "], \"omit\": [";
-                for (int g = 0, first = 1; g < 6; ++g)
-                    if (g != f) s << (first ? "" : ",") << "\"" << faces[g] << "\"", first = 0;
-                s << "]}";
-            }
-    s << "]}";
-    return parse_scene_json(s.str(), "cubes", ".");
 }
 
 }  // namespace

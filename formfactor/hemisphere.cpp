@@ -1,0 +1,537 @@
+// The `hemisphere` estimator: whole rows of F at once, with visibility exact at every
+// quadrature point.
+//
+//   F_ij = 1/A_i ∫_{A_i} f_j(x) dA_x,  f_j(x) = F(x → the part of A_j that x sees),
+//
+// where f(x) = (f_j(x))_j comes from one hidden-surface removal from x (HemisphereView,
+// hemisphere.h): every patch's visible part is known exactly, so the inner integrals of a whole
+// row cost one tree instead of one shaft per pair. The outer integral is globally adaptive over
+// A_i, the row being the integrand: each region carries its 2 × 2 Gauss rule (coarse) and the
+// sum of its four children's (fine); the region with the largest Σ_j |fine_j − coarse_j| is
+// split until these sum to at most the tolerance (an absolute bound on Σ_j |error of F_ij|, the
+// usual conservative estimate of an adaptive rule), or the region budget is spent. Entry j's
+// error estimate is Σ over the final regions of |fine_j − coarse_j|. No random numbers.
+#include "formfactor/hemisphere.h"
+
+#include "core/interrupt.h"
+#include "formfactor/quadrature.h"
+
+#include <algorithm>
+#include <cmath>
+#include <numbers>
+#include <numeric>
+#include <stdexcept>
+
+namespace lambert::formfactor {
+
+namespace {
+
+constexpr double kLift = 1e-9;  // clip height above the emitter's plane, relative to the scene's size
+
+template <class P>
+double signed_area(const P &p) {
+    double a = 0;
+    for (int k = 0, l = p.n - 1; k < p.n; l = k++) a += p.v[l].x * p.v[k].y - p.v[k].x * p.v[l].y;
+    return 0.5 * a;
+}
+
+/// A fragment too thin to matter: rounding's slivers along an edge, narrower than a relative
+/// 1e-12 of their distance from the origin (their corners' coordinates' size; a thin wedge
+/// reaching in from the horizon is measured where it is nearest).
+template <class P>
+bool sliver(const P &p) {
+    if (p.n < 3) return true;
+    Point2 lo = p.v[0], hi = p.v[0];
+    double r2 = glm::dot(p.v[0], p.v[0]);
+    for (int k = 1; k < p.n; ++k) lo = glm::min(lo, p.v[k]), hi = glm::max(hi, p.v[k]), r2 = std::min(r2, glm::dot(p.v[k], p.v[k]));
+    const double diagonal = glm::length(hi - lo);
+    return 2 * std::abs(signed_area(p)) <= 1e-12 * diagonal * (1 + std::sqrt(r2));
+}
+
+/// The contour integral over a convex polygon in the plane at unit height (counter-clockwise):
+/// F from the origin, normal (0, 0, 1), to it (analytic.h's contour formula with a_k = (u, v, 1)).
+double contour(const Point2 *p, std::size_t n) {
+    double sum = 0;
+    for (std::size_t k = 0, l = n - 1; k < n; l = k++) {
+        const Vector3 a(p[l], 1.0), b(p[k], 1.0);
+        const Vector3 c = glm::cross(a, b);
+        const double s = glm::length(c);
+        if (s <= 0) continue;
+        sum += std::atan2(s, glm::dot(a, b)) * c.z / s;
+    }
+    return sum / (2 * std::numbers::pi);
+}
+
+}  // namespace
+
+void HemisphereView::Poly::push(const Point2 &p, int t) {
+    if (n == kCorners) throw std::length_error("hemisphere: a visible fragment of more than 64 corners");
+    v[n] = p, tag[n++] = t;
+}
+
+/// Splits a convex polygon by a line: front side(p) ≥ 0, back ≤ 0; corners within a relative
+/// 1e-12 of the line go to both. Edges keep their tags (the source edge they lie on); new edges
+/// along the line get `line_tag`. Returns 1 (all in front) or −1 (all behind) without writing
+/// the parts, 0 when it cut.
+int HemisphereView::split(const Poly &p, const Line &line, int line_tag, Poly &front, Poly &back) {
+    front.n = back.n = 0;
+    double scale = 1;
+    for (int k = 0; k < p.n; ++k) scale = std::max(scale, std::abs(p.v[k].x) + std::abs(p.v[k].y));
+    const double eps = 1e-12 * scale;
+    std::array<double, kCorners> s;
+    std::array<int, kCorners> c;
+    bool any_front = false, any_back = false;
+    for (int k = 0; k < p.n; ++k) {
+        s[k] = line.side(p.v[k]);
+        c[k] = s[k] > eps ? 1 : (s[k] < -eps ? -1 : 0);
+        any_front |= c[k] > 0, any_back |= c[k] < 0;
+    }
+    if (!any_back) return 1;
+    if (!any_front) return -1;
+    for (int k = 0; k < p.n; ++k) {
+        const int m = k + 1 == p.n ? 0 : k + 1;
+        const int cp = c[k], cq = c[m], t = p.tag[k];
+        if (cp > 0) {
+            front.push(p.v[k], t);
+            if (cq < 0) {
+                const Point2 x = p.v[k] + (s[k] / (s[k] - s[m])) * (p.v[m] - p.v[k]);
+                front.push(x, line_tag), back.push(x, t);
+            }
+        } else if (cp < 0) {
+            back.push(p.v[k], t);
+            if (cq > 0) {
+                const Point2 x = p.v[k] + (s[k] / (s[k] - s[m])) * (p.v[m] - p.v[k]);
+                back.push(x, line_tag), front.push(x, t);
+            }
+        } else {  // on the line: a corner of both
+            front.push(p.v[k], cq < 0 ? line_tag : t);
+            back.push(p.v[k], cq > 0 ? line_tag : t);
+        }
+    }
+    return 0;
+}
+
+void HemisphereView::copy(const Poly &from, Poly &to) {
+    to.n = from.n;
+    std::copy(from.v.begin(), from.v.begin() + from.n, to.v.begin());
+    std::copy(from.tag.begin(), from.tag.begin() + from.n, to.tag.begin());
+}
+
+HemisphereView::HemisphereView(const PatchMesh &mesh, const PatchGeometry &g, std::uint32_t i) : mesh_(mesh) {
+    const Patch &pi = mesh.patches[i];
+    origin_ = pi.centroid;
+    n_ = pi.normal;
+    const auto c = g.polygon(i);
+    t_ = glm::normalize(c[1] - c[0]);
+    b_ = glm::cross(n_, t_);
+    Point3 lo = g.corners[0][0], hi = lo;
+    for (std::size_t k = 0; k < mesh.patches.size(); ++k)
+        for (const Point3 &p : g.polygon(static_cast<std::uint32_t>(k))) lo = glm::min(lo, p), hi = glm::max(hi, p);
+    const double lift = kLift * glm::length(hi - lo);
+    for (std::uint32_t k = 0; k < mesh.patches.size(); ++k) {
+        if (k == i) continue;
+        Source s{};
+        s.patch = k;
+        std::array<Point3, 4> local;
+        const auto poly = g.polygon(k);
+        bool any = false;
+        for (std::size_t m = 0; m < poly.size(); ++m) {
+            const Vector3 d = poly[m] - origin_;
+            local[m] = {glm::dot(d, t_), glm::dot(d, b_), glm::dot(d, n_)};
+            any |= local[m].z > lift;
+        }
+        if (!any) continue;
+        // Clip to height > lift (Sutherland–Hodgman on the third coordinate).
+        const std::size_t n = poly.size();
+        for (std::size_t m = 0; m < n; ++m) {
+            const Point3 &p = local[(m + n - 1) % n], &q = local[m];
+            const double sp = p.z - lift, sq = q.z - lift;
+            if ((sp > 0) != (sq > 0)) s.q[s.count++] = p + (sp / (sp - sq)) * (q - p);
+            if (sq > 0) s.q[s.count++] = q;
+        }
+        if (s.count < 3) continue;
+        const Normal3 &nk = mesh.patches[k].normal;
+        s.n = {glm::dot(nk, t_), glm::dot(nk, b_), glm::dot(nk, n_)};
+        s.d = glm::dot(nk, poly[0] - origin_);
+        s.order = glm::length(mesh.patches[k].centroid - origin_) - 0.5 * g.diameter[k];
+        s.low = s.high = s.q[0].z;
+        for (int m = 1; m < s.count; ++m) s.low = std::min(s.low, s.q[m].z), s.high = std::max(s.high, s.q[m].z);
+        sources_.push_back(s);
+    }
+    // Nearer first: the near polygons split the plane first and hide most of the rest at once.
+    std::sort(sources_.begin(), sources_.end(),
+              [](const Source &a, const Source &b) { return a.order < b.order || (a.order == b.order && a.patch < b.patch); });
+    e_.resize(sources_.size());
+    lines_.resize(sources_.size());
+    visible_.assign(sources_.size(), 0);
+    sequence_.resize(sources_.size());
+    std::iota(sequence_.begin(), sequence_.end(), 0);
+    sum_.assign(mesh.radiating_patches, 0.0);
+}
+
+double HemisphereView::depth(int source, const Point2 &p) const {
+    // The ray x + s (u, v, 1) meets n · q = d at s = (d − n · x) / (n · (u, v, 1)), at height s
+    // above i's plane; clamped to the polygon's heights against rounding where it is seen edge-on.
+    const Source &s = sources_[source];
+    const double h = e_[source] / (s.n.x * p.x + s.n.y * p.y + s.n.z);
+    return h >= s.low ? std::min(h, s.high) : s.low;
+}
+
+// Over a convex fragment of a plane, 1 / height is affine in (u, v): the extremes are at corners.
+double HemisphereView::highest(int source, const Point2 *p, std::size_t n) const {
+    double h = 0;
+    for (std::size_t k = 0; k < n; ++k) h = std::max(h, depth(source, p[k]));
+    return h;
+}
+
+double HemisphereView::lowest(int source, const Poly &p) const {
+    double h = std::numeric_limits<double>::infinity();
+    for (int k = 0; k < p.n; ++k) h = std::min(h, depth(source, p.v[k]));
+    return h;
+}
+
+int HemisphereView::new_leaf(int label, const Poly *polygon, int parent) {
+    Node leaf;
+    leaf.label = label;
+    leaf.parent = parent;
+    if (label >= 0) {
+        leaf.first = static_cast<std::uint32_t>(cells_.size());
+        leaf.count = static_cast<std::uint32_t>(polygon->n);
+        cells_.insert(cells_.end(), polygon->v.begin(), polygon->v.begin() + polygon->n);
+        leaf.top = highest(label, polygon->v.data(), polygon->n);
+    }
+    nodes_.push_back(leaf);
+    return static_cast<int>(nodes_.size()) - 1;
+}
+
+void HemisphereView::view(const Point3 &x, std::vector<std::pair<std::uint32_t, double>> &out) {
+    const Vector3 dx = x - origin_;
+    x_ = {glm::dot(dx, t_), glm::dot(dx, b_)};
+    nodes_.clear();
+    cells_.clear();
+    nodes_.push_back({});  // the root: one leaf, nothing seen
+    Poly projected;
+    for (std::size_t k = 0; k < sources_.size(); ++k) e_[k] = sources_[k].d - (sources_[k].n.x * x_.x + sources_[k].n.y * x_.y);
+    for (const int k : sequence_) {
+        const Source &s = sources_[k];
+        projected.n = s.count;
+        for (int m = 0; m < s.count; ++m) projected.v[m] = Point2(s.q[m].x - x_.x, s.q[m].y - x_.y) / s.q[m].z, projected.tag[m] = m;
+        if (signed_area(projected) < 0) std::reverse(projected.v.begin(), projected.v.begin() + projected.n);
+        if (sliver(projected)) continue;  // seen edge-on
+        std::array<Line, 5> &lines = lines_[k];
+        for (int m = 0; m < projected.n; ++m) {
+            const Point2 p = projected.v[m], q = projected.v[m + 1 == projected.n ? 0 : m + 1];
+            const Vector2 d = q - p;
+            const double len = glm::length(d);
+            Line l{-d.y / len, d.x / len, 0};
+            l.c = -(l.a * p.x + l.b * p.y);
+            lines[m] = l;
+        }
+        insert(k, projected);
+    }
+    // Sum the contour integrals of the leaves seen from the front.
+    touched_.clear();
+    leaves_ = 0;
+    std::fill(visible_.begin(), visible_.end(), 0);
+    for (const Node &node : nodes_) {
+        if (node.front >= 0) continue;
+        ++leaves_;
+        if (node.label >= 0) visible_[node.label] = 1;
+        if (node.label < 0 || e_[node.label] >= 0) continue;
+        const std::uint32_t patch = sources_[node.label].patch;
+        if (patch >= mesh_.radiating_patches) continue;
+        if (sum_[patch] == 0) touched_.push_back(patch);
+        sum_[patch] += contour(cells_.data() + node.first, node.count);
+    }
+    std::sort(touched_.begin(), touched_.end());
+    out.clear();
+    for (std::uint32_t j : touched_) {
+        out.push_back({j, std::max(0.0, sum_[j])});
+        sum_[j] = 0;
+    }
+    // The next point (of the same patch) sees much the same: what this one saw goes in first there.
+    std::stable_partition(sequence_.begin(), sequence_.end(), [&](int k) { return visible_[k] != 0; });
+}
+
+void HemisphereView::insert(int source, const Poly &polygon) {
+    stack_.resize(1);
+    stack_[0].node = 0;
+    copy(polygon, stack_[0].poly);
+    Poly cur, front, back;
+    while (!stack_.empty()) {
+        int at = stack_.back().node;
+        copy(stack_.back().poly, cur);
+        stack_.pop_back();
+        // Down the tree while the fragment lies on one side of each line.
+        for (;;) {
+            const Node &node = nodes_[at];
+            if (lowest(source, cur) >= node.top) {  // hidden everywhere below this node
+                at = -1;
+                break;
+            }
+            if (node.front < 0) break;
+            const int side = split(cur, node.line, -1, front, back);
+            if (side > 0) at = node.front;
+            else if (side < 0) at = node.back;
+            else {
+                if (!sliver(back)) {
+                    stack_.emplace_back();
+                    stack_.back().node = node.back;
+                    copy(back, stack_.back().poly);
+                }
+                if (sliver(front)) {
+                    at = -1;
+                    break;
+                }
+                at = node.front;
+                copy(front, cur);
+            }
+        }
+        if (at >= 0) settle(at, source, cur);
+    }
+}
+
+void HemisphereView::settle(int leaf, int source, const Poly &g) {
+    const int old = nodes_[leaf].label;
+    if (old >= 0) {
+        Point2 centre(0.0);
+        for (int k = 0; k < g.n; ++k) centre += g.v[k] / double(g.n);
+        if (depth(source, centre) >= depth(old, centre)) return;  // hidden here by what the leaf holds
+    }
+    // Replace the leaf by a chain of the source's edges that bound g: outside each, the old
+    // leaf's label (and its cell cut down); inside them all, the source over exactly g.
+    Poly cell, inside, outside;
+    if (old >= 0) {
+        const Node &n = nodes_[leaf];
+        cell.n = static_cast<int>(n.count);
+        std::copy(cells_.begin() + n.first, cells_.begin() + n.first + n.count, cell.v.begin());
+        std::fill(cell.tag.begin(), cell.tag.begin() + cell.n, -1);
+    }
+    int current = leaf;
+    unsigned done = 0;  // the source's edges already in the chain
+    for (int k = 0; k < g.n; ++k) {
+        const int tag = g.tag[k];
+        if (tag < 0 || (done >> tag & 1u)) continue;
+        done |= 1u << tag;
+        const Line line = lines_[source][tag];
+        int outer = -1;
+        if (old >= 0) {
+            const int side = split(cell, line, -1, inside, outside);
+            if (side > 0 || (side == 0 && sliver(outside))) {  // the line does not cut the cell
+                if (side == 0) copy(inside, cell);
+                continue;
+            }
+            if (side < 0) copy(cell, outside), inside.n = 0;
+            outer = new_leaf(old, &outside, current);
+            copy(inside, cell);
+        } else {
+            outer = new_leaf(-1, nullptr, current);
+        }
+        const int inner = new_leaf(-1, nullptr, current);
+        Node &node = nodes_[current];
+        node.line = line;
+        node.front = inner;
+        node.back = outer;
+        node.label = -1;
+        current = inner;
+    }
+    Node &result = nodes_[current];
+    result.label = source;
+    result.first = static_cast<std::uint32_t>(cells_.size());
+    result.count = static_cast<std::uint32_t>(g.n);
+    result.top = highest(source, g.v.data(), g.n);
+    cells_.insert(cells_.end(), g.v.begin(), g.v.begin() + g.n);
+    // Tops only come down (what replaces a label is nearer over its fragment): update the chain
+    // and the ancestors until one does not change.
+    bool chain = current != leaf;
+    for (int k = nodes_[current].parent; k >= 0; k = nodes_[k].parent) {
+        const double top = std::max(nodes_[nodes_[k].front].top, nodes_[nodes_[k].back].top);
+        if (!chain && top == nodes_[k].top) break;
+        nodes_[k].top = top;
+        if (k == leaf) chain = false;
+    }
+}
+
+int HemisphereView::seen(const Vector3 &d) const {
+    const double h = glm::dot(d, n_);
+    if (h <= 0 || nodes_.empty()) return -1;
+    const Point2 p(glm::dot(d, t_) / h, glm::dot(d, b_) / h);
+    int k = 0;
+    while (nodes_[k].front >= 0) k = nodes_[k].line.side(p) > 0 ? nodes_[k].front : nodes_[k].back;
+    return nodes_[k].label < 0 ? -1 : static_cast<int>(sources_[nodes_[k].label].patch);
+}
+
+namespace {
+
+using SparseRow = std::vector<std::pair<std::uint32_t, double>>;
+
+struct Region {
+    std::array<Point3, 4> corners;
+    int n;
+    double fraction;  // area over the patch's area
+    std::span<const Point3> span() const { return {corners.data(), static_cast<std::size_t>(n)}; }
+};
+
+std::array<Region, 4> split_region(const Region &r) {
+    const auto &c = r.corners;
+    std::array<Region, 4> out;
+    if (r.n == 3) {
+        const Point3 ab = 0.5 * (c[0] + c[1]), bc = 0.5 * (c[1] + c[2]), ca = 0.5 * (c[2] + c[0]);
+        out = {Region{{c[0], ab, ca}, 3, 0}, Region{{ab, c[1], bc}, 3, 0}, Region{{ca, bc, c[2]}, 3, 0}, Region{{ab, bc, ca}, 3, 0}};
+    } else {
+        const Point3 m01 = 0.5 * (c[0] + c[1]), m12 = 0.5 * (c[1] + c[2]), m23 = 0.5 * (c[2] + c[3]), m30 = 0.5 * (c[3] + c[0]);
+        const Point3 centre = 0.25 * (c[0] + c[1] + c[2] + c[3]);
+        out = {Region{{c[0], m01, centre, m30}, 4, 0}, Region{{m01, c[1], m12, centre}, 4, 0}, Region{{centre, m12, c[2], m23}, 4, 0},
+               Region{{m30, centre, m23, c[3]}, 4, 0}};
+    }
+    const double total = glm::length(vector_area(r.span()));
+    for (Region &child : out) child.fraction = total > 0 ? r.fraction * glm::length(vector_area(child.span())) / total : 0;
+    return out;
+}
+
+/// Σ_k a_k rows (sorted by j), into out.
+void add_rows(std::span<const SparseRow *const> rows, SparseRow &out) {
+    out.clear();
+    for (const SparseRow *r : rows) out.insert(out.end(), r->begin(), r->end());
+    std::sort(out.begin(), out.end(), [](const auto &a, const auto &b) { return a.first < b.first; });
+    std::size_t w = 0;
+    for (std::size_t k = 0; k < out.size(); ++k) {
+        if (w > 0 && out[w - 1].first == out[k].first) out[w - 1].second += out[k].second;
+        else out[w++] = out[k];
+    }
+    out.resize(w);
+}
+
+/// Σ_j |a_j − b_j| over sorted rows.
+double l1_distance(const SparseRow &a, const SparseRow &b) {
+    double d = 0;
+    std::size_t p = 0, q = 0;
+    while (p < a.size() || q < b.size()) {
+        if (q == b.size() || (p < a.size() && a[p].first < b[q].first)) d += std::abs(a[p++].second);
+        else if (p == a.size() || b[q].first < a[p].first) d += std::abs(b[q++].second);
+        else d += std::abs(a[p++].second - b[q++].second);
+    }
+    return d;
+}
+
+class RowIntegrator {
+  public:
+    RowIntegrator(const PatchMesh &mesh, const PatchGeometry &g, std::uint32_t i) : view_(mesh, g, i), acc_(mesh.radiating_patches, 0.0) {}
+
+    /// The region's 2 × 2 Gauss rule: Σ_k w_k f(x_k) · fraction.
+    SparseRow rule(const Region &r) {
+        quadrature::patch_rule(r.span(), 2, nodes_);
+        touched_.clear();
+        for (const quadrature::Node &node : nodes_) {
+            view_.view(node.x, seen_);
+            for (const auto &[j, f] : seen_) {
+                if (acc_[j] == 0) touched_.push_back(j);
+                acc_[j] += node.w * r.fraction * f;
+            }
+        }
+        std::sort(touched_.begin(), touched_.end());
+        SparseRow out;
+        out.reserve(touched_.size());
+        for (std::uint32_t j : touched_) out.push_back({j, acc_[j]}), acc_[j] = 0;
+        return out;
+    }
+
+    struct Cell {
+        Region region;
+        std::array<SparseRow, 4> child_rules;
+        SparseRow fine;
+        SparseRow coarse;
+        double error;
+    };
+
+    Cell make_cell(const Region &r, SparseRow coarse) {
+        Cell c{r, {}, {}, std::move(coarse), 0};
+        const std::array<Region, 4> children = split_region(r);
+        for (int k = 0; k < 4; ++k) c.child_rules[k] = rule(children[k]);
+        const std::array<const SparseRow *, 4> parts{&c.child_rules[0], &c.child_rules[1], &c.child_rules[2], &c.child_rules[3]};
+        add_rows(parts, c.fine);
+        c.error = l1_distance(c.fine, c.coarse);
+        return c;
+    }
+
+    std::vector<RowEntry> integrate(const Region &root, double tolerance, int max_regions) {
+        std::vector<Cell> cells;
+        cells.push_back(make_cell(root, rule(root)));
+        double error = cells[0].error;
+        int regions = 1;
+        std::vector<std::size_t> heap{0};
+        auto worse = [&](std::size_t p, std::size_t q) { return cells[p].error < cells[q].error; };
+        while (error > tolerance && regions + 3 <= max_regions) {
+            check_interrupt();
+            std::pop_heap(heap.begin(), heap.end(), worse);
+            const std::size_t worst = heap.back();
+            heap.pop_back();
+            error -= cells[worst].error;
+            const std::array<Region, 4> children = split_region(cells[worst].region);
+            std::array<SparseRow, 4> child_rules = std::move(cells[worst].child_rules);
+            cells[worst].fine.clear(), cells[worst].coarse.clear();
+            for (int k = 0; k < 4; ++k) {
+                cells.push_back(make_cell(children[k], std::move(child_rules[k])));
+                error += cells.back().error;
+                heap.push_back(cells.size() - 1);
+                std::push_heap(heap.begin(), heap.end(), worse);
+            }
+            regions += 3;
+        }
+        // F_ij = Σ over the final regions of fine_j; its error Σ |fine_j − coarse_j|.
+        std::vector<double> F(acc_.size(), 0.0), E(acc_.size(), 0.0);
+        touched_.clear();
+        std::vector<std::uint8_t> mark(acc_.size(), 0);
+        for (std::size_t k : heap) {
+            const Cell &c = cells[k];
+            for (const auto &[j, f] : c.fine) {
+                F[j] += f;
+                if (!mark[j]) mark[j] = 1, touched_.push_back(j);
+            }
+            std::size_t p = 0, q = 0;
+            const SparseRow &a = c.fine, &b = c.coarse;
+            while (p < a.size() || q < b.size()) {
+                if (q == b.size() || (p < a.size() && a[p].first < b[q].first)) E[a[p].first] += std::abs(a[p].second), ++p;
+                else if (p == a.size() || b[q].first < a[p].first) {
+                    const std::uint32_t j = b[q].first;
+                    E[j] += std::abs(b[q++].second);
+                    if (!mark[j]) mark[j] = 1, touched_.push_back(j);
+                } else E[a[p].first] += std::abs(a[p].second - b[q].second), ++p, ++q;
+            }
+        }
+        std::sort(touched_.begin(), touched_.end());
+        std::vector<RowEntry> row;
+        row.reserve(touched_.size());
+        for (std::uint32_t j : touched_) row.push_back({j, F[j], E[j]});
+        regions_ = regions;
+        return row;
+    }
+
+    int regions() const { return regions_; }
+
+  private:
+    HemisphereView view_;
+    std::vector<double> acc_;
+    std::vector<std::uint32_t> touched_;
+    std::vector<quadrature::Node> nodes_;
+    SparseRow seen_;
+    int regions_ = 0;
+};
+
+constexpr int kMaxRegions = 1024;  // per row
+
+}  // namespace
+
+std::vector<RowEntry> hemisphere_row(const PatchMesh &mesh, const PatchGeometry &g, std::uint32_t i, const Options &options,
+                                     int *regions) {
+    RowIntegrator integrator(mesh, g, i);
+    Region root{};
+    root.n = g.count[i];
+    std::copy(g.polygon(i).begin(), g.polygon(i).end(), root.corners.begin());
+    root.fraction = 1;
+    std::vector<RowEntry> row = integrator.integrate(root, tolerance_of(options), kMaxRegions);
+    if (regions) *regions = integrator.regions();
+    return row;
+}
+
+}  // namespace lambert::formfactor

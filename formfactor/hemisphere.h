@@ -1,0 +1,106 @@
+// Internal to formfactor/: exact hidden-surface removal from a point, for the `hemisphere`
+// estimator (hemisphere.cpp).
+//
+// From a point x on patch i, every polygon in front of i's plane is projected centrally onto
+// the plane at unit height above x: the open hemisphere maps onto the whole plane, and a
+// direction (u, v, 1) meets the polygon whose projection covers (u, v) nearest along it. The
+// projections are inserted into a 2D BSP tree (as in Chin & Feiner's shadow-volume BSP trees,
+// 1989) whose leaves are labelled with the nearest polygon so far: a polygon's fragment that
+// reaches a leaf replaces the leaf's label where it is nearer (polygons do not cross, so one of
+// the two is nearer over the whole fragment). The form factor from x to the part of A_j that x
+// sees is then the contour integral over the leaves labelled j; they tile what x sees, so in a
+// closed enclosure the factors of one point sum to 1 up to rounding.
+#pragma once
+
+#include "formfactor/estimators.h"
+
+#include <array>
+#include <cstdint>
+#include <limits>
+#include <utility>
+#include <vector>
+
+namespace lambert::formfactor {
+
+class HemisphereView {
+  public:
+    /// The scene as seen from the front of patch i: every patch but i, clipped to the half-space
+    /// a small height above i's plane (the band below it holds a fraction of order 1e-12 of the
+    /// hemisphere's projected solid angle).
+    HemisphereView(const PatchMesh &mesh, const PatchGeometry &g, std::uint32_t i);
+
+    /// f_j(x) = F(x → the part of A_j that x sees) for every radiating patch j that x sees the
+    /// front of, increasing j, into `out` (replaced). x lies on patch i.
+    void view(const Point3 &x, std::vector<std::pair<std::uint32_t, double>> &out);
+
+    /// After view(x): the patch that x sees in world direction d (−1: none, or d not in front of
+    /// i's plane). For tests against ray casting.
+    int seen(const Vector3 &d) const;
+
+    /// Leaves of the last view's tree (a measure of its work).
+    std::size_t leaves() const { return leaves_; }
+
+  private:
+    struct Line {
+        double a = 0, b = 0, c = 0;  // a u + b v + c, (a, b) a unit vector; the inside is > 0
+        double side(const Point2 &p) const { return a * p.x + b * p.y + c; }
+    };
+    struct Source {  // a polygon clipped to the half-space above i's plane, in i's frame
+        std::uint32_t patch;
+        int count;
+        std::array<Point3, 5> q;  // (t, b, height) relative to i's centroid
+        Vector3 n;                // plane n · q = d
+        double d;
+        double order;             // insertion order: distance from i's centroid
+        double low, high;         // its corners' least and greatest height
+    };
+    struct Node {
+        Line line;
+        int front = -1, back = -1;  // inner node: children; leaf: front = -1
+        int label = -1;             // leaf: source index, −1 nothing
+        std::uint32_t first = 0, count = 0;  // labelled leaf: its polygon in cells_
+        int parent = -1;
+        // The greatest height above i's plane of what the subtree's leaves hold (∞ if one holds
+        // nothing): a fragment whose every point is higher is hidden everywhere below the node.
+        double top = std::numeric_limits<double>::infinity();
+    };
+    static constexpr int kCorners = 64;
+    struct Poly {  // a convex polygon; tag[k]: the source edge that edge k → k+1 lies on, −1 a tree line
+        int n = 0;
+        std::array<Point2, kCorners> v;
+        std::array<int, kCorners> tag;
+        void push(const Point2 &p, int t);
+    };
+    struct Task {
+        int node;
+        Poly poly;
+    };
+
+    static int split(const Poly &p, const Line &line, int line_tag, Poly &front, Poly &back);
+    static void copy(const Poly &from, Poly &to);
+    void insert(int source, const Poly &polygon);
+    void settle(int leaf, int source, const Poly &g);
+    double depth(int source, const Point2 &p) const;
+    int new_leaf(int label, const Poly *polygon, int parent);
+    double highest(int source, const Point2 *p, std::size_t n) const;
+    double lowest(int source, const Poly &p) const;
+
+    const PatchMesh &mesh_;
+    Point3 origin_{0.0};
+    Vector3 t_{0.0}, b_{0.0}, n_{0.0};
+    std::vector<Source> sources_;
+    std::vector<int> sequence_;           // insertion order of the sources
+    std::vector<std::uint8_t> visible_;   // per source: seen by the last view
+    // Per view:
+    Point2 x_{0.0};                     // x in i's frame
+    std::vector<double> e_;             // per source: d − n · x (< 0: x sees its front)
+    std::vector<std::array<Line, 5>> lines_;  // per source: its projected edges' lines (inside > 0)
+    std::vector<Node> nodes_;
+    std::vector<Point2> cells_;
+    std::vector<Task> stack_;
+    std::vector<double> sum_;
+    std::vector<std::uint32_t> touched_;
+    std::size_t leaves_ = 0;
+};
+
+}  // namespace lambert::formfactor
