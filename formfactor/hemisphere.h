@@ -25,8 +25,8 @@ namespace lambert::formfactor {
 class HemisphereView {
   public:
     /// The scene as seen from the front of patch i: every patch but i, clipped to the half-space
-    /// a small height above i's plane (the band below it holds a fraction of order 1e-12 of the
-    /// hemisphere's projected solid angle).
+    /// 1e-9 of the scene's size above i's plane (so that projections stay finite; the band cut
+    /// off is seen at elevations of order 1e-9 and weighs their square).
     HemisphereView(const PatchMesh &mesh, const PatchGeometry &g, std::uint32_t i);
 
     /// f_j(x) = F(x → the part of A_j that x sees) for every radiating patch j that x sees the
