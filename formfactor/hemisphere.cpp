@@ -173,7 +173,9 @@ double HemisphereView::depth(int source, const Point2 &p) const {
     // The ray x + s (u, v, 1) meets n · q = d at s = (d − n · x) / (n · (u, v, 1)), at height s
     // above i's plane; clamped to the polygon's heights against rounding where it is seen edge-on.
     const Source &s = sources_[source];
-    const double h = e_[source] / (s.n.x * p.x + s.n.y * p.y + s.n.z);
+    const double along = s.n.x * p.x + s.n.y * p.y + s.n.z;
+    if (along == 0) return s.high;  // a ray in the plane: no nearer than anything else on it
+    const double h = e_[source] / along;
     return h >= s.low ? std::min(h, s.high) : s.low;
 }
 
@@ -214,8 +216,12 @@ void HemisphereView::view(const Point3 &x, std::vector<std::pair<std::uint32_t, 
     for (std::size_t k = 0; k < sources_.size(); ++k) e_[k] = sources_[k].d - (sources_[k].n.x * x_.x + sources_[k].n.y * x_.y);
     for (const int k : sequence_) {
         const Source &s = sources_[k];
-        projected.n = s.count;
-        for (int m = 0; m < s.count; ++m) projected.v[m] = Point2(s.q[m].x - x_.x, s.q[m].y - x_.y) / s.q[m].z, projected.tag[m] = m;
+        projected.n = 0;
+        for (int m = 0; m < s.count; ++m) {  // corners that project onto the one before are dropped: no zero-length edge
+            const Point2 p = Point2(s.q[m].x - x_.x, s.q[m].y - x_.y) / s.q[m].z;
+            if (projected.n == 0 || p != projected.v[projected.n - 1]) projected.v[projected.n] = p, projected.tag[projected.n] = projected.n, ++projected.n;
+        }
+        while (projected.n > 1 && projected.v[0] == projected.v[projected.n - 1]) --projected.n;
         if (signed_area(projected) < 0) std::reverse(projected.v.begin(), projected.v.begin() + projected.n);
         if (sliver(projected)) continue;  // seen edge-on
         std::array<Line, 5> &lines = lines_[k];
