@@ -211,38 +211,7 @@ class Receiver {
     std::vector<Point3> lifted_;
 };
 
-struct Region {
-    Polygon3 corners;
-    double fraction;  // area over the outer patch's area
-};
-
 double polygon_area(std::span<const Point3> p) { return glm::length(vector_area(p)); }
-
-std::array<Region, 4> split(const Region &r) {
-    const auto &c = r.corners.v;
-    std::array<Region, 4> out;
-    auto make = [&](int k, std::initializer_list<Point3> corners) {
-        out[k].corners.n = 0;
-        for (const Point3 &p : corners) out[k].corners.v[out[k].corners.n++] = p;
-    };
-    if (r.corners.n == 3) {
-        const Point3 ab = 0.5 * (c[0] + c[1]), bc = 0.5 * (c[1] + c[2]), ca = 0.5 * (c[2] + c[0]);
-        make(0, {c[0], ab, ca});
-        make(1, {ab, c[1], bc});
-        make(2, {ca, bc, c[2]});
-        make(3, {ab, bc, ca});
-    } else {  // the bilinear map's midpoints: the children of a planar quad are planar quads
-        const Point3 m01 = 0.5 * (c[0] + c[1]), m12 = 0.5 * (c[1] + c[2]), m23 = 0.5 * (c[2] + c[3]), m30 = 0.5 * (c[3] + c[0]);
-        const Point3 centre = 0.25 * (c[0] + c[1] + c[2] + c[3]);
-        make(0, {c[0], m01, centre, m30});
-        make(1, {m01, c[1], m12, centre});
-        make(2, {centre, m12, c[2], m23});
-        make(3, {m30, centre, m23, c[3]});
-    }
-    const double total = polygon_area(r.corners.span());
-    for (Region &child : out) child.fraction = total > 0 ? r.fraction * polygon_area(child.corners.span()) / total : 0;
-    return out;
-}
 
 struct Result {
     double value = 0, error = 0;
@@ -429,11 +398,7 @@ SymmetricEstimate adaptive_pair(const PatchMesh &mesh, const PatchGeometry &g, s
             roots = std::move(finer);
         }
     }
-    Region patch;
-    patch.corners.n = g.count[s];
-    std::copy(g.polygon(s).begin(), g.polygon(s).end(), patch.corners.v.begin());
-    patch.fraction = 1;
-    const double unoccluded = integrator.unoccluded(patch);
+    const double unoccluded = integrator.unoccluded(Region::of(g.polygon(s)));
     const std::size_t n_candidates = candidates.size();
     const int order = integrator.order(roots[0], candidates);
     const Result r = integrator.integrate(roots, candidates, tolerance_of(options), kFloor * unoccluded);

@@ -42,6 +42,12 @@ PatchGeometry::PatchGeometry(const PatchMesh &mesh) {
             for (std::size_t b = a + 1; b < c.size(); ++b) d = std::max(d, glm::length(c[a] - c[b]));
         diameter[i] = d;
     }
+    if (n > 0) {
+        Point3 lo = corners[0][0], hi = lo;
+        for (std::uint32_t i = 0; i < n; ++i)
+            for (const Point3 &p : polygon(i)) lo = glm::min(lo, p), hi = glm::max(hi, p);
+        scene_diagonal = glm::length(hi - lo);
+    }
     parallelogram.resize(n);
     first_fan_fraction.resize(n, 1.0);
     for (std::uint32_t i = 0; i < n; ++i) {

@@ -73,8 +73,9 @@ struct PairDebug {
     bool outer_is_j = false;       // adaptive: the outer integral ran over A_j (the smaller patch)
 };
 
-/// F_ij by `pairs`, `hybrid` or `adaptive` (for `rays`, the entry of the shooting row). Seeds its
-/// own Rng(options.seed, hash(i, j)); `adaptive` draws no random numbers.
+/// F_ij by `pairs`, `hybrid` or `adaptive` (for `rays` and `hemisphere`, the entry of row i,
+/// computed whole). Seeds its own Rng(options.seed, hash(i, j)); `adaptive` and `hemisphere` draw
+/// no random numbers.
 Estimate estimate_pair(const PatchMesh &mesh, std::uint32_t i, std::uint32_t j, const Visibility &visibility,
                        const Options &options, PairDebug *debug = nullptr);
 

@@ -124,10 +124,7 @@ HemisphereView::HemisphereView(const PatchMesh &mesh, const PatchGeometry &g, st
     const auto c = g.polygon(i);
     t_ = glm::normalize(c[1] - c[0]);
     b_ = glm::cross(n_, t_);
-    Point3 lo = g.corners[0][0], hi = lo;
-    for (std::size_t k = 0; k < mesh.patches.size(); ++k)
-        for (const Point3 &p : g.polygon(static_cast<std::uint32_t>(k))) lo = glm::min(lo, p), hi = glm::max(hi, p);
-    const double lift = kLift * glm::length(hi - lo);
+    const double lift = kLift * g.scene_diagonal;
     for (std::uint32_t k = 0; k < mesh.patches.size(); ++k) {
         if (k == i) continue;
         Source s{};
@@ -237,11 +234,9 @@ void HemisphereView::view(const Point3 &x, std::vector<std::pair<std::uint32_t, 
     }
     // Sum the contour integrals of the leaves seen from the front.
     touched_.clear();
-    leaves_ = 0;
     std::fill(visible_.begin(), visible_.end(), 0);
     for (const Node &node : nodes_) {
         if (node.front >= 0) continue;
-        ++leaves_;
         if (node.label >= 0) visible_[node.label] = 1;
         if (node.label < 0 || e_[node.label] >= 0) continue;
         const std::uint32_t patch = sources_[node.label].patch;
@@ -371,30 +366,6 @@ namespace {
 
 using SparseRow = std::vector<std::pair<std::uint32_t, double>>;
 
-struct Region {
-    std::array<Point3, 4> corners;
-    int n;
-    double fraction;  // area over the patch's area
-    std::span<const Point3> span() const { return {corners.data(), static_cast<std::size_t>(n)}; }
-};
-
-std::array<Region, 4> split_region(const Region &r) {
-    const auto &c = r.corners;
-    std::array<Region, 4> out;
-    if (r.n == 3) {
-        const Point3 ab = 0.5 * (c[0] + c[1]), bc = 0.5 * (c[1] + c[2]), ca = 0.5 * (c[2] + c[0]);
-        out = {Region{{c[0], ab, ca}, 3, 0}, Region{{ab, c[1], bc}, 3, 0}, Region{{ca, bc, c[2]}, 3, 0}, Region{{ab, bc, ca}, 3, 0}};
-    } else {
-        const Point3 m01 = 0.5 * (c[0] + c[1]), m12 = 0.5 * (c[1] + c[2]), m23 = 0.5 * (c[2] + c[3]), m30 = 0.5 * (c[3] + c[0]);
-        const Point3 centre = 0.25 * (c[0] + c[1] + c[2] + c[3]);
-        out = {Region{{c[0], m01, centre, m30}, 4, 0}, Region{{m01, c[1], m12, centre}, 4, 0}, Region{{centre, m12, c[2], m23}, 4, 0},
-               Region{{m30, centre, m23, c[3]}, 4, 0}};
-    }
-    const double total = glm::length(vector_area(r.span()));
-    for (Region &child : out) child.fraction = total > 0 ? r.fraction * glm::length(vector_area(child.span())) / total : 0;
-    return out;
-}
-
 /// Σ_k a_k rows (sorted by j), into out.
 void add_rows(std::span<const SparseRow *const> rows, SparseRow &out) {
     out.clear();
@@ -408,15 +379,21 @@ void add_rows(std::span<const SparseRow *const> rows, SparseRow &out) {
     out.resize(w);
 }
 
+/// visit(j, a_j − b_j) for every j in either sorted row, increasing j.
+template <class Visit>
+void for_each_difference(const SparseRow &a, const SparseRow &b, Visit visit) {
+    std::size_t p = 0, q = 0;
+    while (p < a.size() || q < b.size()) {
+        if (q == b.size() || (p < a.size() && a[p].first < b[q].first)) visit(a[p].first, a[p].second), ++p;
+        else if (p == a.size() || b[q].first < a[p].first) visit(b[q].first, -b[q].second), ++q;
+        else visit(a[p].first, a[p].second - b[q].second), ++p, ++q;
+    }
+}
+
 /// Σ_j |a_j − b_j| over sorted rows.
 double l1_distance(const SparseRow &a, const SparseRow &b) {
     double d = 0;
-    std::size_t p = 0, q = 0;
-    while (p < a.size() || q < b.size()) {
-        if (q == b.size() || (p < a.size() && a[p].first < b[q].first)) d += std::abs(a[p++].second);
-        else if (p == a.size() || b[q].first < a[p].first) d += std::abs(b[q++].second);
-        else d += std::abs(a[p++].second - b[q++].second);
-    }
+    for_each_difference(a, b, [&](std::uint32_t, double x) { d += std::abs(x); });
     return d;
 }
 
@@ -426,7 +403,7 @@ class RowIntegrator {
 
     /// The region's 2 × 2 Gauss rule: Σ_k w_k f(x_k) · fraction.
     SparseRow rule(const Region &r) {
-        quadrature::patch_rule(r.span(), 2, nodes_);
+        quadrature::patch_rule(r.corners.span(), 2, nodes_);
         touched_.clear();
         for (const quadrature::Node &node : nodes_) {
             view_.view(node.x, seen_);
@@ -452,7 +429,7 @@ class RowIntegrator {
 
     Cell make_cell(const Region &r, SparseRow coarse) {
         Cell c{r, {}, {}, std::move(coarse), 0};
-        const std::array<Region, 4> children = split_region(r);
+        const std::array<Region, 4> children = split(r);
         for (int k = 0; k < 4; ++k) c.child_rules[k] = rule(children[k]);
         const std::array<const SparseRow *, 4> parts{&c.child_rules[0], &c.child_rules[1], &c.child_rules[2], &c.child_rules[3]};
         add_rows(parts, c.fine);
@@ -473,7 +450,7 @@ class RowIntegrator {
             const std::size_t worst = heap.back();
             heap.pop_back();
             error -= cells[worst].error;
-            const std::array<Region, 4> children = split_region(cells[worst].region);
+            const std::array<Region, 4> children = split(cells[worst].region);
             std::array<SparseRow, 4> child_rules = std::move(cells[worst].child_rules);
             cells[worst].fine.clear(), cells[worst].coarse.clear();
             for (int k = 0; k < 4; ++k) {
@@ -490,20 +467,11 @@ class RowIntegrator {
         std::vector<std::uint8_t> mark(acc_.size(), 0);
         for (std::size_t k : heap) {
             const Cell &c = cells[k];
-            for (const auto &[j, f] : c.fine) {
-                F[j] += f;
+            for (const auto &[j, f] : c.fine) F[j] += f;
+            for_each_difference(c.fine, c.coarse, [&](std::uint32_t j, double d) {
+                E[j] += std::abs(d);
                 if (!mark[j]) mark[j] = 1, touched_.push_back(j);
-            }
-            std::size_t p = 0, q = 0;
-            const SparseRow &a = c.fine, &b = c.coarse;
-            while (p < a.size() || q < b.size()) {
-                if (q == b.size() || (p < a.size() && a[p].first < b[q].first)) E[a[p].first] += std::abs(a[p].second), ++p;
-                else if (p == a.size() || b[q].first < a[p].first) {
-                    const std::uint32_t j = b[q].first;
-                    E[j] += std::abs(b[q++].second);
-                    if (!mark[j]) mark[j] = 1, touched_.push_back(j);
-                } else E[a[p].first] += std::abs(a[p].second - b[q].second), ++p, ++q;
-            }
+            });
         }
         std::sort(touched_.begin(), touched_.end());
         std::vector<RowEntry> row;
@@ -531,11 +499,7 @@ constexpr int kMaxRegions = 1024;  // per row
 std::vector<RowEntry> hemisphere_row(const PatchMesh &mesh, const PatchGeometry &g, std::uint32_t i, const Options &options,
                                      int *regions) {
     RowIntegrator integrator(mesh, g, i);
-    Region root{};
-    root.n = g.count[i];
-    std::copy(g.polygon(i).begin(), g.polygon(i).end(), root.corners.begin());
-    root.fraction = 1;
-    std::vector<RowEntry> row = integrator.integrate(root, tolerance_of(options), kMaxRegions);
+    std::vector<RowEntry> row = integrator.integrate(Region::of(g.polygon(i)), tolerance_of(options), kMaxRegions);
     if (regions) *regions = integrator.regions();
     return row;
 }

@@ -37,9 +37,6 @@ class HemisphereView {
     /// i's plane). For tests against ray casting.
     int seen(const Vector3 &d) const;
 
-    /// Leaves of the last view's tree (a measure of its work).
-    std::size_t leaves() const { return leaves_; }
-
   private:
     struct Line {
         double a = 0, b = 0, c = 0;  // a u + b v + c, (a, b) a unit vector; the inside is > 0
@@ -100,7 +97,6 @@ class HemisphereView {
     std::vector<Task> stack_;
     std::vector<double> sum_;
     std::vector<std::uint32_t> touched_;
-    std::size_t leaves_ = 0;
 };
 
 }  // namespace lambert::formfactor

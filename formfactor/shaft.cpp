@@ -52,6 +52,33 @@ bool front_part(std::span<const Point3> polygon, const Plane &h, std::vector<Pol
     return false;
 }
 
+Region Region::of(std::span<const Point3> polygon, double fraction) {
+    Region r;
+    r.corners.n = static_cast<int>(polygon.size());
+    std::copy(polygon.begin(), polygon.end(), r.corners.v.begin());
+    r.fraction = fraction;
+    return r;
+}
+
+std::array<Region, 4> split(const Region &r) {
+    const auto &c = r.corners.v;
+    const Point3 m01 = 0.5 * (c[0] + c[1]), m12 = 0.5 * (c[1] + c[2]);
+    std::array<Region, 4> out;
+    if (r.corners.n == 3) {
+        const Point3 m20 = 0.5 * (c[2] + c[0]);
+        out = {Region::of(std::array{c[0], m01, m20}), Region::of(std::array{m01, c[1], m12}), Region::of(std::array{m20, m12, c[2]}),
+               Region::of(std::array{m01, m12, m20})};
+    } else {
+        const Point3 m23 = 0.5 * (c[2] + c[3]), m30 = 0.5 * (c[3] + c[0]);
+        const Point3 centre = 0.25 * (c[0] + c[1] + c[2] + c[3]);
+        out = {Region::of(std::array{c[0], m01, centre, m30}), Region::of(std::array{m01, c[1], m12, centre}),
+               Region::of(std::array{centre, m12, c[2], m23}), Region::of(std::array{m30, centre, m23, c[3]})};
+    }
+    const double total = glm::length(vector_area(r.corners.span()));
+    for (Region &child : out) child.fraction = total > 0 ? r.fraction * glm::length(vector_area(child.corners.span())) / total : 0;
+    return out;
+}
+
 bool Shaft::build(std::span<const Point3> a, std::span<const Point3> b) {
     count_ = 0;
     if (a.size() < 3 || b.size() < 3) return false;

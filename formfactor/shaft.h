@@ -37,6 +37,18 @@ void clip(std::span<const Point3> polygon, const Plane &h, double offset, Polygo
 /// polygon came out whole; `front`, if given, receives the front part as one polygon.
 bool front_part(std::span<const Point3> polygon, const Plane &h, std::vector<Polygon3> &out, Polygon3 *front = nullptr);
 
+/// A piece of a patch for an adaptive rule: 3 or 4 corners, and its area over the patch's.
+struct Region {
+    Polygon3 corners;
+    double fraction = 1;
+    /// The whole polygon (3 or 4 corners) as a region of the given fraction.
+    static Region of(std::span<const Point3> polygon, double fraction = 1);
+};
+
+/// A region's four children: a triangle's midpoint triangles, a quad's quads through the
+/// bilinear map's midpoints (so the children of a planar quad are planar quads).
+std::array<Region, 4> split(const Region &r);
+
 /// The convex hull of two convex planar polygons as the intersection of its facets' half-spaces:
 /// the polygons' own planes and every plane through an edge of one and a corner of the other
 /// that has all corners on one side (every facet of such a hull is one of these).

@@ -1,12 +1,14 @@
 // Shared by the form-factor tests: one scene meshed, its matrix computed, and the surface matrix.
 #pragma once
 
+#include "formfactor/analytic.h"
 #include "formfactor/formfactor.h"
 
 #include <catch2/catch.hpp>
 
 #include <sstream>
 #include <string>
+#include <vector>
 
 namespace lambert::test {
 
@@ -57,6 +59,27 @@ inline Scene room_with_cubes() {
             }
     s << "]}";
     return parse_scene_json(s.str(), "cubes", ".");
+}
+
+/// A surface-to-surface factor of a built-in analytic scene and its closed form.
+struct ClosedFormCase {
+    const char *scene, *from, *to;
+    double exact;
+};
+
+/// The closed forms the exact-visibility estimators must meet to 1e-5: parallel squares at
+/// distances 1, 0.5 and 2, perpendicular squares, the obstructed quadrant (¾ of the open value
+/// by symmetry) and the closed cube's opposite and adjacent faces.
+inline std::vector<ClosedFormCase> closed_form_cases() {
+    return {
+        {"parallel_squares", "bottom", "top", analytic::parallel_rectangles(1, 1, 1)},
+        {"parallel_squares_0.5", "bottom", "top", analytic::parallel_rectangles(1, 1, 0.5)},
+        {"parallel_squares_2", "bottom", "top", analytic::parallel_rectangles(1, 1, 2)},
+        {"perpendicular_squares", "floor", "wall", analytic::perpendicular_rectangles(1, 1, 1)},
+        {"obstructed_squares", "bottom", "top", 0.75 * analytic::parallel_rectangles(1, 1, 1)},
+        {"furnace_box", "z0", "z1", analytic::parallel_rectangles(1, 1, 1)},
+        {"furnace_box", "z0", "x0", analytic::perpendicular_rectangles(1, 1, 1)},
+    };
 }
 
 /// The row/column of surface `name` in a surface matrix; fails the test if there is none.

@@ -45,20 +45,7 @@ Scene room_with_cube() {
 }  // namespace
 
 TEST_CASE("adaptive: 1e-5 relative on every closed-form case, obstructed included", "[formfactor][adaptive]") {
-    struct Case {
-        const char *scene, *from, *to;
-        double exact;
-    };
-    const Case cases[] = {
-        {"parallel_squares", "bottom", "top", analytic::parallel_rectangles(1, 1, 1)},
-        {"parallel_squares_0.5", "bottom", "top", analytic::parallel_rectangles(1, 1, 0.5)},
-        {"parallel_squares_2", "bottom", "top", analytic::parallel_rectangles(1, 1, 2)},
-        {"perpendicular_squares", "floor", "wall", analytic::perpendicular_rectangles(1, 1, 1)},
-        {"obstructed_squares", "bottom", "top", 0.75 * analytic::parallel_rectangles(1, 1, 1)},
-        {"furnace_box", "z0", "z1", analytic::parallel_rectangles(1, 1, 1)},
-        {"furnace_box", "z0", "x0", analytic::perpendicular_rectangles(1, 1, 1)},
-    };
-    for (const Case &c : cases)
+    for (const test::ClosedFormCase &c : test::closed_form_cases())
         for (double h : {0.5, 0.34}) {
             const Run r = run(load_scene(c.scene), Method::adaptive, h);
             const int G = surface_index(r.S, c.from), H = surface_index(r.S, c.to);
