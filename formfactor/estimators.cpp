@@ -24,6 +24,9 @@
 
 #include <algorithm>
 #include <cmath>
+#include <map>
+#include <numeric>
+#include <unordered_map>
 
 namespace lambert::formfactor {
 
@@ -58,6 +61,103 @@ PatchGeometry::PatchGeometry(const PatchMesh &mesh) {
         first_fan_fraction[i] = a0 / (a0 + a1);
     }
     bvh = PolygonBvh(corners, count);
+    find_shells(*this);
+}
+
+namespace {
+
+/// Union–find with path halving.
+struct Components {
+    std::vector<std::uint32_t> parent;
+    explicit Components(std::size_t n) : parent(n) { std::iota(parent.begin(), parent.end(), 0u); }
+    std::uint32_t find(std::uint32_t a) {
+        while (parent[a] != a) a = parent[a] = parent[parent[a]];
+        return a;
+    }
+    void join(std::uint32_t a, std::uint32_t b) {
+        a = find(a), b = find(b);
+        if (a != b) parent[std::max(a, b)] = std::min(a, b);
+    }
+};
+
+}  // namespace
+
+void find_shells(PatchGeometry &g) {
+    const std::size_t n = g.corners.size();
+    g.shell.assign(n, -1);
+    g.shell_outward.clear();
+    if (n == 0) return;
+    // Weld the corners: a grid of cells 1e-9 of the scene's size, corners in neighbouring cells
+    // within that distance are one.
+    const double eps = 1e-9 * std::max(g.scene_diagonal, 1e-300);
+    struct CellHash {
+        std::size_t operator()(const std::array<std::int64_t, 3> &c) const {
+            return static_cast<std::size_t>(c[0] * 73856093 ^ c[1] * 19349663 ^ c[2] * 83492791);
+        }
+    };
+    std::unordered_map<std::array<std::int64_t, 3>, std::vector<std::uint32_t>, CellHash> grid;
+    std::vector<Point3> welded;
+    std::vector<std::array<std::uint32_t, 4>> id(n);
+    for (std::size_t k = 0; k < n; ++k)
+        for (int m = 0; m < g.count[k]; ++m) {
+            const Point3 &p = g.corners[k][m];
+            const std::array<std::int64_t, 3> cell{static_cast<std::int64_t>(std::floor(p.x / eps)), static_cast<std::int64_t>(std::floor(p.y / eps)),
+                                                   static_cast<std::int64_t>(std::floor(p.z / eps))};
+            std::uint32_t found = UINT32_MAX;
+            for (int a = -1; a <= 1 && found == UINT32_MAX; ++a)
+                for (int b = -1; b <= 1 && found == UINT32_MAX; ++b)
+                    for (int c = -1; c <= 1 && found == UINT32_MAX; ++c) {
+                        const auto it = grid.find({cell[0] + a, cell[1] + b, cell[2] + c});
+                        if (it == grid.end()) continue;
+                        for (std::uint32_t v : it->second)
+                            if (glm::length(welded[v] - p) <= eps) found = v;
+                    }
+            if (found == UINT32_MAX) {
+                found = static_cast<std::uint32_t>(welded.size());
+                welded.push_back(p);
+                grid[cell].push_back(found);
+            }
+            id[k][m] = found;
+        }
+    // Every undirected edge with the patches that have it and the direction they go along it.
+    struct Use {
+        std::uint32_t patch;
+        bool forward;
+    };
+    std::map<std::pair<std::uint32_t, std::uint32_t>, std::vector<Use>> edges;
+    std::vector<std::uint8_t> open(n, 0);
+    for (std::uint32_t k = 0; k < n; ++k)
+        for (int m = 0; m < g.count[k]; ++m) {
+            const std::uint32_t a = id[k][m], b = id[k][(m + 1) % g.count[k]];
+            if (a == b) open[k] = 1;  // a degenerate edge: leave the patch out
+            else edges[{std::min(a, b), std::max(a, b)}].push_back({k, a < b});
+        }
+    Components parts(n);
+    for (const auto &[edge, uses] : edges) {
+        if (uses.size() != 2 || uses[0].forward == uses[1].forward || uses[0].patch == uses[1].patch) {
+            for (const Use &u : uses) open[u.patch] = 1;
+            continue;
+        }
+        parts.join(uses[0].patch, uses[1].patch);
+    }
+    // A component is a shell when none of its patches has an unmatched edge.
+    std::vector<std::uint8_t> closed(n, 1);
+    for (std::uint32_t k = 0; k < n; ++k)
+        if (open[k]) closed[parts.find(k)] = 0;
+    std::vector<int> index(n, -1);
+    std::vector<double> volume;
+    for (std::uint32_t k = 0; k < n; ++k) {
+        const std::uint32_t root = parts.find(k);
+        if (!closed[root]) continue;
+        if (index[root] < 0) index[root] = static_cast<int>(volume.size()), volume.push_back(0);
+        g.shell[k] = index[root];
+        // Signed volume by the divergence theorem, relative to the shell's first corner.
+        const Point3 o = g.corners[root][0];
+        const auto &c = g.corners[k];
+        for (int m = 1; m + 1 < g.count[k]; ++m) volume[index[root]] += glm::dot(c[0] - o, glm::cross(c[m] - o, c[m + 1] - o)) / 6;
+    }
+    g.shell_outward.resize(volume.size());
+    for (std::size_t s = 0; s < volume.size(); ++s) g.shell_outward[s] = volume[s] > 0;
 }
 
 Point3 PatchGeometry::sample(std::uint32_t i, Point2 u) const {

@@ -24,7 +24,16 @@ struct PatchGeometry {
     std::vector<std::uint8_t> parallelogram;
     std::vector<double> first_fan_fraction;  // area of triangle (0,1,2) over the quad's area
     PolygonBvh bvh;                          // every patch, obstruction-only ones included (shaft culling)
+    // Closed shells: sets of patches that join edge to edge (corners welded within 1e-9 of the
+    // scene's size), every edge shared by exactly two of them with opposite directions, so that
+    // they bound a volume. shell[k]: the shell patch k belongs to, −1 none. shell_outward[s]: the
+    // normals point out of the volume (the unbounded side is the side they face).
+    std::vector<int> shell;
+    std::vector<std::uint8_t> shell_outward;
 };
+
+/// Fills g.shell and g.shell_outward from g's corners (PatchGeometry's constructor calls it).
+void find_shells(PatchGeometry &g);
 
 /// Whether some of A_j lies strictly in front of A_i's plane and some of A_i in front of A_j's:
 /// otherwise F_ij = F_ji = 0 exactly (one-sided planar patches).

@@ -73,11 +73,14 @@ void HemisphereView::Poly::push(const Point2 &p, int t) {
 /// 1e-12 of the line go to both. Edges keep their tags (the source edge they lie on); new edges
 /// along the line get `line_tag`. Returns 1 (all in front) or −1 (all behind) without writing
 /// the parts, 0 when it cut.
-int HemisphereView::split(const Poly &p, const Line &line, int line_tag, Poly &front, Poly &back) {
-    front.n = back.n = 0;
+double HemisphereView::tolerance(const Poly &p) {
     double scale = 1;
     for (int k = 0; k < p.n; ++k) scale = std::max(scale, std::abs(p.v[k].x) + std::abs(p.v[k].y));
-    const double eps = 1e-12 * scale;
+    return 1e-12 * scale;
+}
+
+int HemisphereView::split(const Poly &p, double eps, const Line &line, int line_tag, Poly &front, Poly &back) {
+    front.n = back.n = 0;
     std::array<double, kCorners> s;
     std::array<int, kCorners> c;
     bool any_front = false, any_back = false;
@@ -151,6 +154,7 @@ HemisphereView::HemisphereView(const PatchMesh &mesh, const PatchGeometry &g, st
         s.n = {glm::dot(nk, t_), glm::dot(nk, b_), glm::dot(nk, n_)};
         s.d = glm::dot(nk, poly[0] - origin_);
         s.order = glm::length(mesh.patches[k].centroid - origin_) - 0.5 * g.diameter[k];
+        s.shell = g.shell[k];
         s.low = s.high = s.q[0].z;
         for (int m = 1; m < s.count; ++m) s.low = std::min(s.low, s.q[m].z), s.high = std::max(s.high, s.q[m].z);
         sources_.push_back(s);
@@ -164,6 +168,54 @@ HemisphereView::HemisphereView(const PatchMesh &mesh, const PatchGeometry &g, st
     sequence_.resize(sources_.size());
     std::iota(sequence_.begin(), sequence_.end(), 0);
     sum_.assign(mesh.radiating_patches, 0.0);
+    outward_ = g.shell_outward;
+}
+
+// A shell's back faces are hidden from every point on the side its normals face: a ray from
+// there that meets the back of a face has crossed the shell before, at the front of one.
+// Which side x is on is decided by the first face of the shell that a ray from x meets (its
+// front: the side the normals face; none: the unbounded side), for a ray in a direction that
+// meets no edge of the shell. A shell stays uncut when three directions do not settle it.
+void HemisphereView::find_hidden_shells() {
+    cull_.assign(outward_.size(), 0);
+    if (outward_.empty()) return;
+    constexpr std::array<Point2, 3> kProbes{Point2{0.1234567, 0.0576543}, Point2{-0.0711213, 0.1597531}, Point2{0.0412311, -0.1129873}};
+    std::vector<std::uint8_t> settled(outward_.size(), 0);
+    std::vector<double> nearest(outward_.size());
+    std::vector<int> facing(outward_.size());  // −1 none met, 0 a back face, 1 a front face
+    std::vector<std::uint8_t> unsure(outward_.size());
+    for (const Point2 &p : kProbes) {
+        std::fill(nearest.begin(), nearest.end(), std::numeric_limits<double>::infinity());
+        std::fill(facing.begin(), facing.end(), -1);
+        std::fill(unsure.begin(), unsure.end(), 0);
+        for (std::size_t k = 0; k < sources_.size(); ++k) {
+            const Source &s = sources_[k];
+            if (s.shell < 0 || settled[s.shell]) continue;
+            // Is p inside the projected polygon, by more than a relative 1e-9?
+            int positive = 0, negative = 0;
+            for (int m = 0; m < s.count; ++m) {
+                const Point3 &a3 = s.q[m], &b3 = s.q[m + 1 == s.count ? 0 : m + 1];
+                const Point2 a = (Point2(a3) - x_) / a3.z, b = (Point2(b3) - x_) / b3.z;
+                const Vector2 e = b - a;
+                const double len = glm::length(e), cross = e.x * (p.y - a.y) - e.y * (p.x - a.x);
+                if (std::abs(cross) <= 1e-9 * len * (1 + glm::length(p) + glm::length(a))) ++positive, ++negative;
+                else if (cross > 0) ++positive;
+                else ++negative;
+            }
+            if (positive < s.count && negative < s.count) continue;  // p is outside
+            if (positive + negative > s.count) {  // on an edge
+                unsure[s.shell] = 1;
+                continue;
+            }
+            const double h = depth(static_cast<int>(k), p);
+            if (h < nearest[s.shell]) nearest[s.shell] = h, facing[s.shell] = e_[k] < 0 ? 1 : 0;
+        }
+        for (std::size_t c = 0; c < outward_.size(); ++c) {
+            if (settled[c] || unsure[c]) continue;
+            settled[c] = 1;
+            cull_[c] = facing[c] < 0 ? outward_[c] : static_cast<std::uint8_t>(facing[c]);
+        }
+    }
 }
 
 double HemisphereView::depth(int source, const Point2 &p) const {
@@ -211,8 +263,10 @@ void HemisphereView::view(const Point3 &x, std::vector<std::pair<std::uint32_t, 
     nodes_.push_back({});  // the root: one leaf, nothing seen
     Poly projected;
     for (std::size_t k = 0; k < sources_.size(); ++k) e_[k] = sources_[k].d - (sources_[k].n.x * x_.x + sources_[k].n.y * x_.y);
+    find_hidden_shells();
     for (const int k : sequence_) {
         const Source &s = sources_[k];
+        if (s.shell >= 0 && cull_[s.shell] && e_[k] >= 0) continue;  // the back of a shell seen from outside it
         projected.n = 0;
         for (int m = 0; m < s.count; ++m) {  // corners that project onto the one before are dropped: no zero-length edge
             const Point2 p = Point2(s.q[m].x - x_.x, s.q[m].y - x_.y) / s.q[m].z;
@@ -263,15 +317,17 @@ void HemisphereView::insert(int source, const Poly &polygon) {
         int at = stack_.back().node;
         copy(stack_.back().poly, cur);
         stack_.pop_back();
+        // What changes only when the fragment is cut: its least height and its rounding scale.
+        double low = lowest(source, cur), eps = tolerance(cur);
         // Down the tree while the fragment lies on one side of each line.
         for (;;) {
             const Node &node = nodes_[at];
-            if (lowest(source, cur) >= node.top) {  // hidden everywhere below this node
+            if (low >= node.top) {  // hidden everywhere below this node
                 at = -1;
                 break;
             }
             if (node.front < 0) break;
-            const int side = split(cur, node.line, -1, front, back);
+            const int side = split(cur, eps, node.line, -1, front, back);
             if (side > 0) at = node.front;
             else if (side < 0) at = node.back;
             else {
@@ -286,6 +342,7 @@ void HemisphereView::insert(int source, const Poly &polygon) {
                 }
                 at = node.front;
                 copy(front, cur);
+                low = lowest(source, cur), eps = tolerance(cur);
             }
         }
         if (at >= 0) settle(at, source, cur);
@@ -317,7 +374,7 @@ void HemisphereView::settle(int leaf, int source, const Poly &g) {
         const Line line = lines_[source][tag];
         int outer = -1;
         if (old >= 0) {
-            const int side = split(cell, line, -1, inside, outside);
+            const int side = split(cell, tolerance(cell), line, -1, inside, outside);
             if (side > 0 || (side == 0 && sliver(outside))) {  // the line does not cut the cell
                 if (side == 0) copy(inside, cell);
                 continue;

@@ -50,6 +50,7 @@ class HemisphereView {
         double d;
         double order;             // insertion order: distance from i's centroid
         double low, high;         // its corners' least and greatest height
+        int shell;                // PatchGeometry::shell of its patch
     };
     struct Node {
         Line line;
@@ -73,10 +74,12 @@ class HemisphereView {
         Poly poly;
     };
 
-    static int split(const Poly &p, const Line &line, int line_tag, Poly &front, Poly &back);
+    static double tolerance(const Poly &p);
+    static int split(const Poly &p, double eps, const Line &line, int line_tag, Poly &front, Poly &back);
     static void copy(const Poly &from, Poly &to);
     void insert(int source, const Poly &polygon);
     void settle(int leaf, int source, const Poly &g);
+    void find_hidden_shells();
     double depth(int source, const Point2 &p) const;
     int new_leaf(int label, const Poly *polygon, int parent);
     double highest(int source, const Point2 *p, std::size_t n) const;
@@ -88,7 +91,9 @@ class HemisphereView {
     std::vector<Source> sources_;
     std::vector<int> sequence_;           // insertion order of the sources
     std::vector<std::uint8_t> visible_;   // per source: seen by the last view
+    std::vector<std::uint8_t> outward_;   // per shell: PatchGeometry::shell_outward
     // Per view:
+    std::vector<std::uint8_t> cull_;    // per shell: x is on the side its normals face (its back faces are hidden)
     Point2 x_{0.0};                     // x in i's frame
     std::vector<double> e_;             // per source: d − n · x (< 0: x sees its front)
     std::vector<std::array<Line, 5>> lines_;  // per source: its projected edges' lines (inside > 0)

@@ -1,7 +1,7 @@
 // The `hemisphere` estimator (whole rows by exact hidden-surface removal from each Gauss point).
 // Checked against closed forms (the analytic scenes, a fully hidden pair, half a midplane),
 // per point against ray casting (the patch the tree says a direction meets is the one the ray
-// hits first), against the independent `adaptive` estimator on an obstructed room (within the
+// hits first, with closed shells' back faces left out), against the independent `adaptive` estimator on an obstructed room (within the
 // two error estimates), and for closure: each point's factors tile what it sees, so every row of
 // a closed enclosure sums to 1 up to rounding, whatever the tolerance.
 #include "core/brute_force_visibility.h"
@@ -15,6 +15,7 @@
 
 #include <catch2/catch.hpp>
 
+#include <algorithm>
 #include <sstream>
 
 using namespace lambert;
@@ -86,16 +87,20 @@ TEST_CASE("hemisphere: an obstruction is exactly as large as what it hides", "[f
     REQUIRE(std::abs(half.S.F(0, 1) - open / 2) < 1e-5 * open / 2);
 }
 
-TEST_CASE("hemisphere: the tree sees in every direction the patch a ray hits first", "[formfactor][hemisphere]") {
-    const Scene scene = room_with_cubes();
-    const PatchMesh mesh = mesh_scene(scene, {.max_edge = 1.0});
+namespace {
+
+/// From a few points on every `stride`-th patch, 64 cosine-distributed directions each: the patch
+/// the tree says each direction meets must be the one a double-precision ray hits first, but for
+/// rays that graze an edge. Returns the directions that agree.
+int check_against_rays(const Scene &scene, double max_edge, std::uint32_t stride) {
+    const PatchMesh mesh = mesh_scene(scene, {.max_edge = max_edge});
     const formfactor::PatchGeometry g(mesh);
     const auto quads = mesh.index_quads();
     const BruteForceVisibility rays(mesh.vertices, quads);  // double precision, as the tree
     Rng rng(5, 0);
     std::vector<std::pair<std::uint32_t, double>> seen;
     int checked = 0, near_edges = 0;
-    for (std::uint32_t i = 0; i < mesh.radiating_patches; i += 7) {
+    for (std::uint32_t i = 0; i < mesh.radiating_patches; i += stride) {
         formfactor::HemisphereView view(mesh, g, i);
         const Frame frame = Frame::from_normal(mesh.patches[i].normal);
         for (int p = 0; p < 4; ++p) {
@@ -127,16 +132,65 @@ TEST_CASE("hemisphere: the tree sees in every direction the patch a ray hits fir
                         edge = std::min(edge, glm::length(y - (c[k] + s * e)));
                     }
                 }
-                INFO("patch " << i << ": direction " << d << " hits " << expected << ", the tree says " << got << ", "
-                              << edge << " from an edge");
+                INFO(scene.name << ", patch " << i << ": direction " << d << " hits " << expected << ", the tree says " << got
+                                << ", " << edge << " from an edge");
                 REQUIRE(edge < 1e-6);
                 ++near_edges;
             }
         }
     }
     INFO(checked << " directions agree, " << near_edges << " graze an edge");
-    REQUIRE(checked > 3000);
     REQUIRE(near_edges <= checked / 1000);
+    return checked;
+}
+
+/// A closed 4 × 3 × 4 room with a unit cube resting on its floor (its bottom face on the floor,
+/// facing it) and a cube floating above it, every face its own surface.
+Scene room_with_resting_cube() {
+    std::ostringstream s;
+    s << R"({"name": "resting", "surfaces": [{"name": "room", "material": {"rho": 0.5, "E": 1}, "type": "box", "min": [0,0,0], "max": [4,3,4], "normals": "inward"})";
+    const char *faces[6] = {"-x", "+x", "-y", "+y", "-z", "+z"};
+    for (int c = 0; c < 2; ++c)
+        for (int f = 0; f < 6; ++f) {
+            const double x = 1.5 + 0.6 * c, y = 2.0 * c, z = 1.5 - 0.4 * c;
+            s << R"(, {"name": "c)" << c << faces[f] << R"(", "material": {"rho": 0.5}, "type": "box", "min": [)" << x << "," << y << ","
+              << z << "], \"max\": [" << x + 1 << "," << y + 1 << "," << z + 1 << "], \"omit\": [";
+            for (int g = 0, first = 1; g < 6; ++g)
+                if (g != f) s << (first ? "" : ",") << "\"" << faces[g] << "\"", first = 0;
+            s << "]}";
+        }
+    s << "]}";
+    return parse_scene_json(s.str(), "resting", ".");
+}
+
+}  // namespace
+
+TEST_CASE("hemisphere: the tree sees in every direction the patch a ray hits first", "[formfactor][hemisphere]") {
+    // Floating cubes (the back faces of each are left out from outside it), and a cube resting on
+    // the floor: from the floor under it, a point is inside that cube and sees only its back faces.
+    REQUIRE(check_against_rays(room_with_cubes(), 1.0, 7) > 3000);
+    REQUIRE(check_against_rays(room_with_resting_cube(), 0.5, 3) > 3000);
+}
+
+TEST_CASE("hemisphere: closed shells are found by their edges, and which way they face", "[formfactor][hemisphere]") {
+    // The room (normals in) and each floating cube (normals out), faces meshed separately.
+    const PatchMesh rooms = mesh_scene(room_with_cubes(), {.max_edge = 0.5});
+    const formfactor::PatchGeometry g(rooms);
+    REQUIRE(g.shell_outward.size() == 5);
+    for (std::uint32_t k = 0; k < rooms.patches.size(); ++k) {
+        const bool room = rooms.surfaces[rooms.patches[k].surface].name == "room";
+        REQUIRE(g.shell[k] >= 0);
+        REQUIRE(g.shell_outward[static_cast<std::size_t>(g.shell[k])] == !room);
+    }
+    // Open surfaces: two squares, and a box with a face left out.
+    const PatchMesh squares = mesh_scene(squares_with(0, 1, 0, 1, 0.5), {.max_edge = 0.5});
+    REQUIRE(formfactor::PatchGeometry(squares).shell_outward.empty());
+    const Scene open_box = parse_scene_json(R"({"name": "open", "surfaces": [{"name": "box", "material": {"rho": 0.5}, "type": "box",
+        "min": [0,0,0], "max": [1,1,1], "omit": ["+y"]}]})",
+                                            "open", ".");
+    const formfactor::PatchGeometry open(mesh_scene(open_box, {.max_edge = 0.5}));
+    REQUIRE(open.shell_outward.empty());
+    REQUIRE(std::all_of(open.shell.begin(), open.shell.end(), [](int s) { return s < 0; }));
 }
 
 TEST_CASE("hemisphere: agrees with adaptive on an obstructed room to 1e-4 on every surface pair", "[formfactor][hemisphere]") {
