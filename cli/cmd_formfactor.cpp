@@ -71,7 +71,7 @@ void run(const FormFactorOptions &o) {
                         debug.quadrature_order, debug.regions, formfactor::tolerance_of(options));
         } else if (options.method == formfactor::Method::hemisphere) {
             std::printf("  row %u by exact hidden-surface removal from 2 × 2 Gauss points per region of A_i; regions at the end: %d\n"
-                        "  (tolerance %.3g on the row's summed error)\n", i, debug.regions, formfactor::tolerance_of(options));
+                        "  (tolerance %.3g on each entry's error estimate)\n", i, debug.regions, formfactor::tolerance_of(options));
         } else if (debug.quadrature_order) {
             std::printf("  Gauss points on A_i: %d × %d; unoccluded F = %.12g (exact inner integral)\n", debug.quadrature_order,
                         debug.quadrature_order, debug.unoccluded);

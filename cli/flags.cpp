@@ -59,7 +59,7 @@ void add_formfactor_flags(CLI::App &cmd, FormFactorFlags &f) {
                                          "hemisphere: whole rows, exact hidden-surface removal from every Gauss point, adaptive to --tolerance")
         ->check(CLI::IsMember({"hybrid", "pairs", "rays", "adaptive", "hemisphere"}));
     cmd.add_option("--tolerance", f.tolerance, "adaptive: relative error target per entry (default 1e-5); "
-                                               "hemisphere: target of the summed error of a row (default 1e-3)")
+                                               "hemisphere: absolute target of each entry's error estimate (default 3e-4)")
         ->check(CLI::Range(1e-12, 1.0));
     cmd.add_option("--samples", f.samples, "hybrid: shadow rays per Gauss point (16); pairs: point pairs per pair (256); "
                                            "rays: rays per patch (4096)")

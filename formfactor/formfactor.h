@@ -47,10 +47,10 @@ struct Options {
     bool progress = true;
     bool keep_partial = false;  // on a signal, return the rows done (FormFactors::rows_done) instead of throwing Interrupted
     double tolerance = 0;       // 0: the method's default (default_tolerance). adaptive: relative error target of each
-                                // entry; hemisphere: absolute target of Σ_j |error of F_ij| per row (the error estimates' bounds)
+                                // entry; hemisphere: absolute target of each entry's error estimate
 };
 int default_samples(Method m);
-double default_tolerance(Method m);  // adaptive 1e-5, hemisphere 1e-3, 0 for the others
+double default_tolerance(Method m);  // adaptive 1e-5, hemisphere 3e-4, 0 for the others
 /// options.tolerance, or the method's default when it is 0.
 double tolerance_of(const Options &options);
 

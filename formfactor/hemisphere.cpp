@@ -7,10 +7,11 @@
 // hemisphere.h): every patch's visible part is known exactly, so the inner integrals of a whole
 // row cost one tree instead of one shaft per pair. The outer integral is globally adaptive over
 // A_i, the row being the integrand: each region carries its 2 × 2 Gauss rule (coarse) and the
-// sum of its four children's (fine); the region with the largest Σ_j |fine_j − coarse_j| is
-// split until these sum to at most the tolerance (an absolute bound on Σ_j |error of F_ij|, the
-// usual conservative estimate of an adaptive rule), or the region budget is spent. Entry j's
-// error estimate is Σ over the final regions of |fine_j − coarse_j|. No random numbers.
+// sum of its four children's (fine). Entry j's error estimate is E_j = Σ over the regions of
+// |fine_j − coarse_j| (the coarse rule's error: the usual conservative estimate for the fine
+// value returned). While some E_j exceeds the tolerance (absolute, per entry), the region that
+// contributes most to the largest E_j is split, until the region budget is spent. No random
+// numbers.
 #include "formfactor/hemisphere.h"
 
 #include "core/interrupt.h"
@@ -168,7 +169,22 @@ HemisphereView::HemisphereView(const PatchMesh &mesh, const PatchGeometry &g, st
     sequence_.resize(sources_.size());
     std::iota(sequence_.begin(), sequence_.end(), 0);
     sum_.assign(mesh.radiating_patches, 0.0);
+    // The shells whose boxes keep clear of patch i's: patch i, being connected, lies on one side.
     outward_ = g.shell_outward;
+    const std::size_t shells = outward_.size();
+    cull_.assign(shells, 0);
+    decided_.assign(shells, 0);
+    settled_.resize(shells), nearest_.resize(shells), facing_.resize(shells), unsure_.resize(shells);
+    constexpr double inf = std::numeric_limits<double>::infinity();
+    std::vector<Point3> lo(shells, Point3(inf)), hi(shells, Point3(-inf));
+    for (std::uint32_t k = 0; k < mesh.patches.size(); ++k)
+        if (g.shell[k] >= 0)
+            for (const Point3 &p : g.polygon(k)) lo[g.shell[k]] = glm::min(lo[g.shell[k]], p), hi[g.shell[k]] = glm::max(hi[g.shell[k]], p);
+    Point3 ilo = c[0], ihi = c[0];
+    for (const Point3 &p : c) ilo = glm::min(ilo, p), ihi = glm::max(ihi, p);
+    apart_.resize(shells);
+    for (std::size_t s = 0; s < shells; ++s)
+        apart_[s] = glm::any(glm::lessThan(hi[s] + lift, ilo)) || glm::any(glm::lessThan(ihi + lift, lo[s]));
 }
 
 // A shell's back faces are hidden from every point on the side its normals face: a ray from
@@ -177,13 +193,15 @@ HemisphereView::HemisphereView(const PatchMesh &mesh, const PatchGeometry &g, st
 // front: the side the normals face; none: the unbounded side), for a ray in a direction that
 // meets no edge of the shell. A shell stays uncut when three directions do not settle it.
 void HemisphereView::find_hidden_shells() {
-    cull_.assign(outward_.size(), 0);
     if (outward_.empty()) return;
     constexpr std::array<Point2, 3> kProbes{Point2{0.1234567, 0.0576543}, Point2{-0.0711213, 0.1597531}, Point2{0.0412311, -0.1129873}};
-    std::vector<std::uint8_t> settled(outward_.size(), 0);
-    std::vector<double> nearest(outward_.size());
-    std::vector<int> facing(outward_.size());  // −1 none met, 0 a back face, 1 a front face
-    std::vector<std::uint8_t> unsure(outward_.size());
+    std::vector<std::uint8_t> &settled = settled_;
+    settled = decided_;  // shells apart from patch i: one side for all of it, found at its first point
+    for (std::size_t c = 0; c < cull_.size(); ++c)
+        if (!settled[c]) cull_[c] = 0;
+    std::vector<double> &nearest = nearest_;
+    std::vector<int> &facing = facing_;  // −1 none met, 0 a back face, 1 a front face
+    std::vector<std::uint8_t> &unsure = unsure_;
     for (const Point2 &p : kProbes) {
         std::fill(nearest.begin(), nearest.end(), std::numeric_limits<double>::infinity());
         std::fill(facing.begin(), facing.end(), -1);
@@ -214,6 +232,7 @@ void HemisphereView::find_hidden_shells() {
             if (settled[c] || unsure[c]) continue;
             settled[c] = 1;
             cull_[c] = facing[c] < 0 ? outward_[c] : static_cast<std::uint8_t>(facing[c]);
+            decided_[c] = apart_[c];
         }
     }
 }
@@ -317,8 +336,10 @@ void HemisphereView::insert(int source, const Poly &polygon) {
         int at = stack_.back().node;
         copy(stack_.back().poly, cur);
         stack_.pop_back();
-        // What changes only when the fragment is cut: its least height and its rounding scale.
+        // What changes only when the fragment is cut: its least height, its rounding scale, and
+        // its bounding box (centre and half extent), through which most lines are passed at once.
         double low = lowest(source, cur), eps = tolerance(cur);
+        Box box = Box::of(cur);
         // Down the tree while the fragment lies on one side of each line.
         for (;;) {
             const Node &node = nodes_[at];
@@ -327,6 +348,11 @@ void HemisphereView::insert(int source, const Poly &polygon) {
                 break;
             }
             if (node.front < 0) break;
+            const int clear = box.side(node.line, eps);
+            if (clear != 0) {
+                at = clear > 0 ? node.front : node.back;
+                continue;
+            }
             const int side = split(cur, eps, node.line, -1, front, back);
             if (side > 0) at = node.front;
             else if (side < 0) at = node.back;
@@ -342,7 +368,7 @@ void HemisphereView::insert(int source, const Poly &polygon) {
                 }
                 at = node.front;
                 copy(front, cur);
-                low = lowest(source, cur), eps = tolerance(cur);
+                low = lowest(source, cur), eps = tolerance(cur), box = Box::of(cur);
             }
         }
         if (at >= 0) settle(at, source, cur);
@@ -447,16 +473,10 @@ void for_each_difference(const SparseRow &a, const SparseRow &b, Visit visit) {
     }
 }
 
-/// Σ_j |a_j − b_j| over sorted rows.
-double l1_distance(const SparseRow &a, const SparseRow &b) {
-    double d = 0;
-    for_each_difference(a, b, [&](std::uint32_t, double x) { d += std::abs(x); });
-    return d;
-}
-
 class RowIntegrator {
   public:
-    RowIntegrator(const PatchMesh &mesh, const PatchGeometry &g, std::uint32_t i) : view_(mesh, g, i), acc_(mesh.radiating_patches, 0.0) {}
+    RowIntegrator(const PatchMesh &mesh, const PatchGeometry &g, std::uint32_t i)
+        : view_(mesh, g, i), acc_(mesh.radiating_patches, 0.0), error_(mesh.radiating_patches, 0.0), mark_(mesh.radiating_patches, 0) {}
 
     /// The region's 2 × 2 Gauss rule: Σ_k w_k f(x_k) · fraction.
     SparseRow rule(const Region &r) {
@@ -480,60 +500,83 @@ class RowIntegrator {
         Region region;
         std::array<SparseRow, 4> child_rules;
         SparseRow fine;
-        SparseRow coarse;
-        double error;
+        SparseRow error;  // |fine_j − coarse_j|
     };
 
-    Cell make_cell(const Region &r, SparseRow coarse) {
-        Cell c{r, {}, {}, std::move(coarse), 0};
+    Cell make_cell(const Region &r, const SparseRow &coarse) {
+        Cell c{r, {}, {}, {}};
         const std::array<Region, 4> children = split(r);
         for (int k = 0; k < 4; ++k) c.child_rules[k] = rule(children[k]);
         const std::array<const SparseRow *, 4> parts{&c.child_rules[0], &c.child_rules[1], &c.child_rules[2], &c.child_rules[3]};
         add_rows(parts, c.fine);
-        c.error = l1_distance(c.fine, c.coarse);
+        for_each_difference(c.fine, coarse, [&](std::uint32_t j, double d) { c.error.push_back({j, std::abs(d)}); });
         return c;
     }
 
+    /// |fine_j − coarse_j| of a cell (0 where neither has j).
+    static double error_at(const Cell &c, std::uint32_t j) {
+        const auto it = std::lower_bound(c.error.begin(), c.error.end(), j, [](const auto &e, std::uint32_t q) { return e.first < q; });
+        return it != c.error.end() && it->first == j ? it->second : 0.0;
+    }
+
+    /// Splits, while some entry's error estimate (the sum of its cells' |fine_j − coarse_j|)
+    /// exceeds the tolerance, the cell that contributes most to the worst entry's.
     std::vector<RowEntry> integrate(const Region &root, double tolerance, int max_regions) {
-        std::vector<Cell> cells;
+        std::vector<Cell> cells;  // the final cells, and cleared ones that were split
+        std::vector<std::size_t> active;
         cells.push_back(make_cell(root, rule(root)));
-        double error = cells[0].error;
+        active.push_back(0);
+        std::vector<double> &E = error_;
+        std::vector<std::uint32_t> entries;  // every j that some cell has an error for
+        auto add_errors = [&](const Cell &c, double sign) {
+            for (const auto &[j, e] : c.error) {
+                if (!mark_[j]) mark_[j] = 1, entries.push_back(j);
+                E[j] += sign * e;
+            }
+        };
+        add_errors(cells[0], 1);
         int regions = 1;
-        std::vector<std::size_t> heap{0};
-        auto worse = [&](std::size_t p, std::size_t q) { return cells[p].error < cells[q].error; };
-        while (error > tolerance && regions + 3 <= max_regions) {
+        while (regions + 3 <= max_regions) {
             check_interrupt();
-            std::pop_heap(heap.begin(), heap.end(), worse);
-            const std::size_t worst = heap.back();
-            heap.pop_back();
-            error -= cells[worst].error;
-            const std::array<Region, 4> children = split(cells[worst].region);
-            std::array<SparseRow, 4> child_rules = std::move(cells[worst].child_rules);
-            cells[worst].fine.clear(), cells[worst].coarse.clear();
+            std::uint32_t worst = 0;
+            double largest = 0;
+            for (std::uint32_t j : entries)
+                if (E[j] > largest || (E[j] == largest && j < worst)) largest = E[j], worst = j;
+            if (largest <= tolerance) break;
+            std::size_t pick = 0;
+            double share = -1;
+            for (std::size_t a = 0; a < active.size(); ++a) {
+                const double e = error_at(cells[active[a]], worst);
+                if (e > share) share = e, pick = a;
+            }
+            const std::size_t split_cell = active[pick];
+            active.erase(active.begin() + static_cast<std::ptrdiff_t>(pick));
+            add_errors(cells[split_cell], -1);
+            const std::array<Region, 4> children = split(cells[split_cell].region);
+            std::array<SparseRow, 4> child_rules = std::move(cells[split_cell].child_rules);
+            cells[split_cell] = {};
             for (int k = 0; k < 4; ++k) {
-                cells.push_back(make_cell(children[k], std::move(child_rules[k])));
-                error += cells.back().error;
-                heap.push_back(cells.size() - 1);
-                std::push_heap(heap.begin(), heap.end(), worse);
+                cells.push_back(make_cell(children[k], child_rules[k]));
+                add_errors(cells.back(), 1);
+                active.push_back(cells.size() - 1);
             }
             regions += 3;
         }
-        // F_ij = Σ over the final regions of fine_j; its error Σ |fine_j − coarse_j|.
-        std::vector<double> F(acc_.size(), 0.0), E(acc_.size(), 0.0);
-        touched_.clear();
-        std::vector<std::uint8_t> mark(acc_.size(), 0);
-        for (std::size_t k : heap) {
-            const Cell &c = cells[k];
-            for (const auto &[j, f] : c.fine) F[j] += f;
-            for_each_difference(c.fine, c.coarse, [&](std::uint32_t j, double d) {
-                E[j] += std::abs(d);
-                if (!mark[j]) mark[j] = 1, touched_.push_back(j);
-            });
+        // F_ij = Σ over the final cells of fine_j; its error Σ |fine_j − coarse_j|, summed afresh.
+        std::sort(active.begin(), active.end());
+        std::vector<double> F(acc_.size(), 0.0);
+        for (std::uint32_t j : entries) E[j] = 0;
+        for (std::size_t k : active) {
+            for (const auto &[j, f] : cells[k].fine) F[j] += f;
+            for (const auto &[j, e] : cells[k].error) E[j] += e;
         }
-        std::sort(touched_.begin(), touched_.end());
+        std::sort(entries.begin(), entries.end());
         std::vector<RowEntry> row;
-        row.reserve(touched_.size());
-        for (std::uint32_t j : touched_) row.push_back({j, F[j], E[j]});
+        row.reserve(entries.size());
+        for (std::uint32_t j : entries) {
+            row.push_back({j, F[j], E[j]});
+            E[j] = 0, mark_[j] = 0;
+        }
         regions_ = regions;
         return row;
     }
@@ -542,7 +585,8 @@ class RowIntegrator {
 
   private:
     HemisphereView view_;
-    std::vector<double> acc_;
+    std::vector<double> acc_, error_;
+    std::vector<std::uint8_t> mark_;
     std::vector<std::uint32_t> touched_;
     std::vector<quadrature::Node> nodes_;
     SparseRow seen_;

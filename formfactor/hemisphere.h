@@ -15,6 +15,7 @@
 #include "formfactor/estimators.h"
 
 #include <array>
+#include <cmath>
 #include <cstdint>
 #include <limits>
 #include <utility>
@@ -64,10 +65,24 @@ class HemisphereView {
     };
     static constexpr int kCorners = 64;
     struct Poly {  // a convex polygon; tag[k]: the source edge that edge k → k+1 lies on, −1 a tree line
+        Poly() {}      // the corners left uninitialised: only the first n are ever read
         int n = 0;
         std::array<Point2, kCorners> v;
         std::array<int, kCorners> tag;
         void push(const Point2 &p, int t);
+    };
+    struct Box {  // a bounding box by its centre and half extent
+        Point2 centre{0.0}, half{0.0};
+        static Box of(const Poly &p) {
+            Point2 lo = p.v[0], hi = lo;
+            for (int k = 1; k < p.n; ++k) lo = glm::min(lo, p.v[k]), hi = glm::max(hi, p.v[k]);
+            return {0.5 * (lo + hi), 0.5 * (hi - lo)};
+        }
+        /// 1: all of it beyond eps in front of the line, −1: beyond eps behind, 0: neither.
+        int side(const Line &l, double eps) const {
+            const double c = l.side(centre), r = std::abs(l.a) * half.x + std::abs(l.b) * half.y;
+            return c - r > eps ? 1 : (c + r < -eps ? -1 : 0);
+        }
     };
     struct Task {
         int node;
@@ -92,6 +107,11 @@ class HemisphereView {
     std::vector<int> sequence_;           // insertion order of the sources
     std::vector<std::uint8_t> visible_;   // per source: seen by the last view
     std::vector<std::uint8_t> outward_;   // per shell: PatchGeometry::shell_outward
+    std::vector<std::uint8_t> apart_;     // per shell: its box and patch i's are apart
+    std::vector<std::uint8_t> decided_;   // per shell: apart, and which side of it i is on is known
+    std::vector<std::uint8_t> settled_, unsure_;
+    std::vector<double> nearest_;
+    std::vector<int> facing_;
     // Per view:
     std::vector<std::uint8_t> cull_;    // per shell: x is on the side its normals face (its back faces are hidden)
     Point2 x_{0.0};                     // x in i's frame

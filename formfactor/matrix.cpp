@@ -46,7 +46,7 @@ int default_samples(Method m) {
 double default_tolerance(Method m) {
     switch (m) {
         case Method::adaptive: return 1e-5;
-        case Method::hemisphere: return 1e-3;
+        case Method::hemisphere: return 3e-4;
         default: return 0;
     }
 }

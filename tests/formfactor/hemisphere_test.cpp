@@ -201,6 +201,12 @@ TEST_CASE("hemisphere: agrees with adaptive on an obstructed room to 1e-4 on eve
     const Scene scene = room_with_cubes();
     const Run hemi = run(scene, Method::hemisphere, 1.5, 1e-4);
     const Run adap = run(scene, Method::adaptive, 1.5, 1e-4);
+    // The tolerance holds for every entry's own error estimate (the region budget is not spent here).
+    double largest_estimate = 0;
+    for (std::size_t i = 0; i < hemi.F.size(); ++i)
+        hemi.F.for_each_in_row(i, [&](std::size_t, double, double e) { largest_estimate = std::max(largest_estimate, e); });
+    INFO("largest error estimate " << largest_estimate);
+    REQUIRE(largest_estimate <= 1e-4);
     int compared = 0;
     double worst = 0;
     for (Eigen::Index g = 0; g < hemi.S.F.rows(); ++g)
