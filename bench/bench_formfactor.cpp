@@ -7,10 +7,11 @@
 //  3. Accuracy per second: error against the closed form versus time, parallel and
 //     perpendicular unit squares.
 //  4. Obstructed enclosures (a closed room with a grid of floating cubes): time of hybrid,
-//     adaptive and hemisphere, and the closure error max |Σ_j F_ij − 1| (exact: 1 in every row;
-//     a measure of accuracy for hybrid and adaptive, not for hemisphere, whose points each sum
-//     to 1). At 2401 surfaces adaptive and hemisphere at 1e-3 are timed on every 16th row and
-//     scaled (marked).
+//     adaptive and hemisphere, each one's largest difference from a reference (adaptive at
+//     tolerance 1e-5, every entry of about 11 rows), and the closure error max |Σ_j F_ij − 1|
+//     (exact: 1 in every row; a measure of accuracy for hybrid and adaptive, not for
+//     hemisphere, whose points each sum to 1). At 2401 surfaces adaptive is timed on every 16th
+//     row and scaled (marked).
 // Usage: bench_formfactor [--quick] [--only SECTION] [--json FILE]
 #include "bench/ray_throughput.h"
 #include "core/output_file.h"
@@ -201,25 +202,47 @@ int main(int argc, char **argv) {
             const PatchMesh mesh = mesh_scene(scene, {.max_edge = 1.0});
             const auto quads = mesh.index_quads();
             const RayScene rays(mesh.vertices, quads);
+            const formfactor::PatchGeometry geometry(mesh);
+            // The reference: `adaptive` at tolerance 1e-5 on about 11 rows (every entry of each).
+            const std::size_t n = mesh.radiating_patches, stride = std::max<std::size_t>(1, n / 11);
+            const auto reference_start = std::chrono::steady_clock::now();
+            std::vector<std::uint32_t> sampled;
+            for (std::size_t i = 0; i < n; i += stride) sampled.push_back(static_cast<std::uint32_t>(i));
+            std::vector<std::vector<double>> reference(sampled.size(), std::vector<double>(n, 0.0));
+            {
+                formfactor::Options ref = options(Method::adaptive, 0, 1e-5);
+                tbb::parallel_for(std::size_t{0}, sampled.size() * n, [&](std::size_t k) {
+                    const std::uint32_t i = sampled[k / n], j = static_cast<std::uint32_t>(k % n);
+                    if (i != j) reference[k / n][j] = formfactor::adaptive_pair(mesh, geometry, i, j, ref, nullptr).ij.value;
+                });
+            }
+            std::printf("  %zu surfaces, %zu patches; reference: adaptive at tolerance 1e-5 on %zu rows (%.0f s)\n", scene.surfaces.size(),
+                        mesh.patches.size(), sampled.size(), seconds_since(reference_start));
+            auto worst_difference = [&](auto value) {
+                double worst = 0;
+                for (std::size_t r = 0; r < sampled.size(); ++r)
+                    for (std::size_t j = 0; j < n; ++j) worst = std::max(worst, std::abs(value(sampled[r], j) - reference[r][j]));
+                return worst;
+            };
             struct Run {
                 Method method;
                 int samples;
                 double tolerance;
             };
-            std::vector<Run> runs = {{Method::hybrid, 4, 0}, {Method::hybrid, 16, 0}, {Method::adaptive, 0, 1e-2},
-                                     {Method::hemisphere, 0, 1e-2}, {Method::hemisphere, 0, 1e-3}};
+            std::vector<Run> runs = {{Method::hybrid, 4, 0},        {Method::hybrid, 16, 0},         {Method::adaptive, 0, 1e-2},
+                                     {Method::hemisphere, 0, 1e-3}, {Method::hemisphere, 0, 3e-4}};
             if (per_side == 8) runs.push_back({Method::adaptive, 0, 1e-3});
             for (const Run &run : runs) {
                 formfactor::Options o = options(run.method, run.samples, run.tolerance);
                 const bool deterministic = run.method == Method::adaptive || run.method == Method::hemisphere;
                 const std::string setting = deterministic ? "tolerance " + std::to_string(run.tolerance).substr(0, 6)
                                                                            : std::to_string(run.samples) + " rays/point";
-                if (per_side == 20 && (run.method == Method::adaptive || (run.method == Method::hemisphere && run.tolerance < 1e-2))) {
-                    // Minutes for the whole matrix: every 16th row, scaled (adaptive's rows hold
-                    // j > i only, so strided rows sample the triangle's rows evenly).
+                if (per_side == 20 && run.method == Method::adaptive) {
+                    // Most of an hour for the whole matrix: every 16th row, scaled (adaptive's rows
+                    // hold j > i only, so strided rows sample the triangle's rows evenly).
                     const double seconds = timed_rows(mesh, rays, o, 16);
-                    std::printf("  %zu surfaces, %zu patches, %-8s %-17s: %.1f s (extrapolated from every 16th row)\n", scene.surfaces.size(),
-                                mesh.patches.size(), formfactor::method_name(run.method), setting.c_str(), seconds);
+                    std::printf("    %-10s %-17s: %7.1f s (extrapolated from every 16th row)\n", formfactor::method_name(run.method),
+                                setting.c_str(), seconds);
                     out["obstructed"].push_back({{"surfaces", scene.surfaces.size()}, {"patches", mesh.patches.size()},
                                                  {"method", formfactor::method_name(run.method)}, {"tolerance", run.tolerance},
                                                  {"seconds", seconds}, {"extrapolated_from_rows", true}});
@@ -230,22 +253,17 @@ int main(int argc, char **argv) {
                 const double seconds = seconds_since(start);
                 const formfactor::Diagnostics d = formfactor::diagnose(F, mesh);
                 const double closure = std::max(std::abs(d.row_sum_max - 1), std::abs(d.row_sum_min - 1));
-                double mean_closure = 0;
-                for (std::size_t i = 0; i < F.size(); ++i) {
-                    double row = 0;
-                    F.for_each_in_row(i, [&](std::size_t, double f, double) { row += f; });
-                    mean_closure += std::abs(row - 1) / double(F.size());
-                }
-                std::printf("  %zu surfaces, %zu patches, %-8s %-17s: %7.2f s, closure error max %.2e, mean %.2e, reciprocity max %.2e\n",
-                            scene.surfaces.size(), mesh.patches.size(), formfactor::method_name(run.method), setting.c_str(), seconds, closure,
-                            mean_closure, d.reciprocity_max);
+                const double worst = worst_difference([&](std::size_t i, std::size_t j) { return F.value(i, j); });
+                std::printf("    %-10s %-17s: %7.2f s, max |F - reference| %.2e, closure error max %.2e, reciprocity max %.2e\n",
+                            formfactor::method_name(run.method), setting.c_str(), seconds, worst, closure, d.reciprocity_max);
                 std::fflush(stdout);
                 out["obstructed"].push_back({{"surfaces", scene.surfaces.size()}, {"patches", mesh.patches.size()},
                                              {"method", formfactor::method_name(run.method)}, {"samples", run.samples},
-                                             {"tolerance", run.tolerance}, {"seconds", seconds}, {"closure_error_max", closure},
-                                             {"closure_error_mean", mean_closure}, {"reciprocity_max", d.reciprocity_max}});
+                                             {"tolerance", run.tolerance}, {"seconds", seconds}, {"max_error_vs_reference", worst},
+                                             {"reference_rows", sampled.size()}, {"closure_error_max", closure},
+                                             {"reciprocity_max", d.reciprocity_max}});
             }
-    }
+        }
     }
     write_text_file(json_path, out.dump(2) + "\n");
     std::printf("\nwrote %s\n", json_path.c_str());
