@@ -90,9 +90,13 @@ void find_shells(PatchGeometry &g) {
     // Weld the corners: a grid of cells 1e-9 of the scene's size, corners in neighbouring cells
     // within that distance are one.
     const double eps = 1e-9 * std::max(g.scene_diagonal, 1e-300);
+    Point3 origin = g.corners[0][0];  // cells counted from the scene's lowest corner: at most ~1e9 of them a side
+    for (std::size_t k = 0; k < n; ++k)
+        for (int m = 0; m < g.count[k]; ++m) origin = glm::min(origin, g.corners[k][m]);
     struct CellHash {
         std::size_t operator()(const std::array<std::int64_t, 3> &c) const {
-            return static_cast<std::size_t>(c[0] * 73856093 ^ c[1] * 19349663 ^ c[2] * 83492791);
+            const auto u = [](std::int64_t v) { return static_cast<std::uint64_t>(v); };
+            return static_cast<std::size_t>(u(c[0]) * 73856093u ^ u(c[1]) * 19349663u ^ u(c[2]) * 83492791u);
         }
     };
     std::unordered_map<std::array<std::int64_t, 3>, std::vector<std::uint32_t>, CellHash> grid;
@@ -101,8 +105,8 @@ void find_shells(PatchGeometry &g) {
     for (std::size_t k = 0; k < n; ++k)
         for (int m = 0; m < g.count[k]; ++m) {
             const Point3 &p = g.corners[k][m];
-            const std::array<std::int64_t, 3> cell{static_cast<std::int64_t>(std::floor(p.x / eps)), static_cast<std::int64_t>(std::floor(p.y / eps)),
-                                                   static_cast<std::int64_t>(std::floor(p.z / eps))};
+            const Vector3 q = (p - origin) / eps;
+            const std::array<std::int64_t, 3> cell{static_cast<std::int64_t>(q.x), static_cast<std::int64_t>(q.y), static_cast<std::int64_t>(q.z)};
             std::uint32_t found = UINT32_MAX;
             for (int a = -1; a <= 1 && found == UINT32_MAX; ++a)
                 for (int b = -1; b <= 1 && found == UINT32_MAX; ++b)

@@ -70,16 +70,17 @@ void HemisphereView::Poly::push(const Point2 &p, int t) {
     v[n] = p, tag[n++] = t;
 }
 
-/// Splits a convex polygon by a line: front side(p) ≥ 0, back ≤ 0; corners within a relative
-/// 1e-12 of the line go to both. Edges keep their tags (the source edge they lie on); new edges
-/// along the line get `line_tag`. Returns 1 (all in front) or −1 (all behind) without writing
-/// the parts, 0 when it cut.
+/// How near a line a corner of the polygon counts as on it: a relative 1e-12 of its coordinates.
 double HemisphereView::tolerance(const Poly &p) {
     double scale = 1;
     for (int k = 0; k < p.n; ++k) scale = std::max(scale, std::abs(p.v[k].x) + std::abs(p.v[k].y));
     return 1e-12 * scale;
 }
 
+/// Splits a convex polygon by a line: front side(p) ≥ 0, back ≤ 0; corners within eps of the
+/// line (tolerance(p)) go to both. Edges keep their tags (the source edge they lie on); new edges
+/// along the line get `line_tag`. Returns 1 (all in front) or −1 (all behind) without writing
+/// the parts, 0 when it cut.
 int HemisphereView::split(const Poly &p, double eps, const Line &line, int line_tag, Poly &front, Poly &back) {
     front.n = back.n = 0;
     std::array<double, kCorners> s;
