@@ -9,7 +9,8 @@
 // reaches a leaf replaces the leaf's label where it is nearer (polygons do not cross, so one of
 // the two is nearer over the whole fragment). The form factor from x to the part of A_j that x
 // sees is then the contour integral over the leaves labelled j; they tile what x sees, so in a
-// closed enclosure the factors of one point sum to 1 up to rounding.
+// closed enclosure the factors of one point sum to 1 up to rounding. The back faces of closed
+// shells (PatchGeometry::shell) are left out from points on the side their normals face.
 #pragma once
 
 #include "formfactor/estimators.h"
@@ -109,7 +110,7 @@ class HemisphereView {
     std::vector<std::uint8_t> outward_;   // per shell: PatchGeometry::shell_outward
     std::vector<std::uint8_t> apart_;     // per shell: its box and patch i's are apart
     std::vector<std::uint8_t> decided_;   // per shell: apart, and which side of it i is on is known
-    std::vector<std::uint8_t> settled_, unsure_;
+    std::vector<std::uint8_t> settled_, unsure_;  // find_hidden_shells' scratch, per shell
     std::vector<double> nearest_;
     std::vector<int> facing_;
     // Per view:
