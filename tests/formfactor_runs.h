@@ -30,6 +30,19 @@ inline FormFactorRun run_formfactors(const Scene &scene, double max_edge, formfa
     return r;
 }
 
+/// run_formfactors with the options the estimator tests vary (seed 7).
+inline FormFactorRun run_method(const Scene &scene, formfactor::Method method, double max_edge, double tolerance, int samples = 0,
+                                int threads = 0, formfactor::Storage storage = formfactor::Storage::automatic) {
+    formfactor::Options o;
+    o.method = method;
+    o.tolerance = tolerance;
+    o.samples = samples;
+    o.seed = 7;
+    o.threads = threads;
+    o.storage = storage;
+    return run_formfactors(scene, max_edge, o);
+}
+
 /// Two unit squares one apart (bottom facing up, top facing down) and an obstruction-only
 /// rectangle at height z spanning [x0, x1] × [y0, y1].
 inline Scene squares_with(double x0, double x1, double y0, double y1, double z) {

@@ -19,20 +19,9 @@ namespace {
 
 using Run = test::FormFactorRun;
 using test::room_with_cubes;
+using test::run_method;
 using test::squares_with;
 using test::surface_index;
-
-Run run(const Scene &scene, Method method, double max_edge, double tolerance = 1e-5, int samples = 0, int threads = 0,
-        formfactor::Storage storage = formfactor::Storage::automatic) {
-    formfactor::Options o;
-    o.method = method;
-    o.tolerance = tolerance;
-    o.samples = samples;
-    o.seed = 7;
-    o.threads = threads;
-    o.storage = storage;
-    return test::run_formfactors(scene, max_edge, o);
-}
 
 /// A closed 4 × 3 × 5 room (normals inward) with a 1 × 1 × 1 cube in it (normals outward).
 Scene room_with_cube() {
@@ -47,7 +36,7 @@ Scene room_with_cube() {
 TEST_CASE("adaptive: 1e-5 relative on every closed-form case, obstructed included", "[formfactor][adaptive]") {
     for (const test::ClosedFormCase &c : test::closed_form_cases())
         for (double h : {0.5, 0.34}) {
-            const Run r = run(load_scene(c.scene), Method::adaptive, h);
+            const Run r = run_method(load_scene(c.scene), Method::adaptive, h, 1e-5);
             const int G = surface_index(r.S, c.from), H = surface_index(r.S, c.to);
             const double F = r.S.F(G, H), E = r.S.E(G, H);
             INFO(c.scene << " " << c.from << "→" << c.to << " at h = " << h << ": " << F << " (error estimate " << E << "), exact "
@@ -61,18 +50,18 @@ TEST_CASE("adaptive: 1e-5 relative on every closed-form case, obstructed include
 TEST_CASE("adaptive: an obstruction is exactly as large as what it hides", "[formfactor][adaptive]") {
     const double open = analytic::parallel_rectangles(1, 1, 1);
     // A unit square midway: every segment crosses z = ½ at (x + y)/2, inside it, so F = 0 exactly.
-    REQUIRE(run(squares_with(0, 1, 0, 1, 0.5), Method::adaptive, 0.5).S.F(0, 1) == 0.0);
+    REQUIRE(run_method(squares_with(0, 1, 0, 1, 0.5), Method::adaptive, 0.5, 1e-5).S.F(0, 1) == 0.0);
     // Also when it sits anywhere between the squares.
-    REQUIRE(run(squares_with(0, 1, 0, 1, 0.2), Method::adaptive, 0.5).S.F(0, 1) == 0.0);
+    REQUIRE(run_method(squares_with(0, 1, 0, 1, 0.2), Method::adaptive, 0.5, 1e-5).S.F(0, 1) == 0.0);
     // Half of the midplane, [0, ½] × [0, 1]: the squares' mirror symmetry x ↦ 1 − x makes it hide
     // exactly half of F.
-    const Run half = run(squares_with(0, 0.5, 0, 1, 0.5), Method::adaptive, 0.5);
+    const Run half = run_method(squares_with(0, 0.5, 0, 1, 0.5), Method::adaptive, 0.5, 1e-5);
     INFO("half: " << half.S.F(0, 1) << ", exact " << open / 2);
     REQUIRE(std::abs(half.S.F(0, 1) - open / 2) < 1e-5 * open / 2);
     // Outside the shaft (the convex hull of the squares), though inside their bounding box's
     // reach: nothing is hidden, and the entry is the unobstructed one bit for bit.
-    const Run beside = run(squares_with(1.01, 1.5, 0, 1, 0.5), Method::adaptive, 0.5);
-    const Run none = run(load_scene("parallel_squares"), Method::adaptive, 0.5);
+    const Run beside = run_method(squares_with(1.01, 1.5, 0, 1, 0.5), Method::adaptive, 0.5, 1e-5);
+    const Run none = run_method(load_scene("parallel_squares"), Method::adaptive, 0.5, 1e-5);
     REQUIRE(beside.S.F(0, 1) == none.S.F(0, 1));
 }
 
@@ -80,7 +69,7 @@ TEST_CASE("adaptive: a cube inside a room: F(cube → room) = 1, F(room → cube
     // The cube is convex, so all its energy reaches the room; reciprocity then fixes the other
     // entry. The cube hides parts of the room from the room (obstructed pairs) and every row of
     // the closed enclosure sums to 1.
-    const Run r = run(room_with_cube(), Method::adaptive, 1.0, 1e-5);
+    const Run r = run_method(room_with_cube(), Method::adaptive, 1.0, 1e-5);
     const int room = surface_index(r.S, "room"), cube = surface_index(r.S, "cube");
     const double A_room = 2 * (4 * 3 + 4 * 5 + 3 * 5), A_cube = 6;
     INFO("F(cube→room) " << r.S.F(cube, room) << ", F(room→cube) " << r.S.F(room, cube) << ", exact " << A_cube / A_room);
@@ -96,8 +85,8 @@ TEST_CASE("adaptive: a cube inside a room: F(cube → room) = 1, F(room → cube
 
 TEST_CASE("adaptive: agrees with the rays estimator on an obstructed room within 5σ", "[formfactor][adaptive]") {
     const Scene scene = room_with_cubes();
-    const Run exact = run(scene, Method::adaptive, 1.5, 1e-4);
-    const Run rays = run(scene, Method::rays, 1.5, 0, 65536);
+    const Run exact = run_method(scene, Method::adaptive, 1.5, 1e-4);
+    const Run rays = run_method(scene, Method::rays, 1.5, 0, 65536);
     int compared = 0;
     double worst = 0;
     for (Eigen::Index g = 0; g < exact.S.F.rows(); ++g)
@@ -120,9 +109,9 @@ TEST_CASE("adaptive: agrees with the rays estimator on an obstructed room within
 
 TEST_CASE("adaptive: no random numbers: the same bits for any seed and thread count, dense equals sparse", "[formfactor][adaptive]") {
     const Scene scene = room_with_cubes();
-    const Run one = run(scene, Method::adaptive, 2.0, 1e-3, 0, 1, formfactor::Storage::dense);
-    const Run two = run(scene, Method::adaptive, 2.0, 1e-3, 0, 2, formfactor::Storage::dense);
-    const Run sparse = run(scene, Method::adaptive, 2.0, 1e-3, 0, 2, formfactor::Storage::sparse);
+    const Run one = run_method(scene, Method::adaptive, 2.0, 1e-3, 0, 1, formfactor::Storage::dense);
+    const Run two = run_method(scene, Method::adaptive, 2.0, 1e-3, 0, 2, formfactor::Storage::dense);
+    const Run sparse = run_method(scene, Method::adaptive, 2.0, 1e-3, 0, 2, formfactor::Storage::sparse);
     REQUIRE(one.F.dense_F_ == two.F.dense_F_);
     REQUIRE(one.F.dense_E_ == two.F.dense_E_);
     REQUIRE(Eigen::MatrixXd(sparse.F.sparse_F_) == Eigen::MatrixXd(one.F.dense_F_));

@@ -25,18 +25,9 @@ namespace {
 
 using Run = test::FormFactorRun;
 using test::room_with_cubes;
+using test::run_method;
 using test::squares_with;
 using test::surface_index;
-
-Run run(const Scene &scene, Method method, double max_edge, double tolerance, int threads = 0,
-        formfactor::Storage storage = formfactor::Storage::automatic) {
-    formfactor::Options o;
-    o.method = method;
-    o.tolerance = tolerance;
-    o.threads = threads;
-    o.storage = storage;
-    return test::run_formfactors(scene, max_edge, o);
-}
 
 double max_row_error(const formfactor::FormFactors &F) {
     double worst = 0;
@@ -53,7 +44,7 @@ double max_row_error(const formfactor::FormFactors &F) {
 TEST_CASE("hemisphere: 1e-5 relative on every closed-form case, obstructed included", "[formfactor][hemisphere]") {
     for (const test::ClosedFormCase &c : test::closed_form_cases())
         for (double h : {0.5, 0.34}) {
-            const Run r = run(load_scene(c.scene), Method::hemisphere, h, 1e-6);
+            const Run r = run_method(load_scene(c.scene), Method::hemisphere, h, 1e-6);
             const int G = surface_index(r.S, c.from), H = surface_index(r.S, c.to);
             const double F = r.S.F(G, H), E = r.S.E(G, H);
             INFO(c.scene << " " << c.from << "→" << c.to << " at h = " << h << ": " << F << " (error estimate " << E << "), exact "
@@ -68,10 +59,10 @@ TEST_CASE("hemisphere: each point's factors tile what it sees: closed rows sum t
     // four floating cubes: every row sums to 1 up to 1e-6. (In the room a few points in a
     // thousand come out short by up to 3.3e-7 of their hemisphere, a defect not yet traced; every
     // other point sums to 1 within 1e-9.)
-    const Run cube = run(load_scene("furnace_box"), Method::hemisphere, 0.34, 1e-1);
+    const Run cube = run_method(load_scene("furnace_box"), Method::hemisphere, 0.34, 1e-1);
     INFO("furnace box: max |row sum − 1| = " << max_row_error(cube.F));
     REQUIRE(max_row_error(cube.F) < 1e-9);
-    const Run room = run(room_with_cubes(), Method::hemisphere, 1.5, 1e-2);
+    const Run room = run_method(room_with_cubes(), Method::hemisphere, 1.5, 1e-2);
     INFO("room with cubes: max |row sum − 1| = " << max_row_error(room.F));
     REQUIRE(max_row_error(room.F) < 1e-6);
 }
@@ -79,10 +70,10 @@ TEST_CASE("hemisphere: each point's factors tile what it sees: closed rows sum t
 TEST_CASE("hemisphere: an obstruction is exactly as large as what it hides", "[formfactor][hemisphere]") {
     const double open = analytic::parallel_rectangles(1, 1, 1);
     // A unit square midway, or anywhere between the squares: every segment crosses it, F = 0.
-    REQUIRE(run(squares_with(0, 1, 0, 1, 0.5), Method::hemisphere, 0.5, 1e-6).S.F(0, 1) == 0.0);
-    REQUIRE(run(squares_with(0, 1, 0, 1, 0.2), Method::hemisphere, 0.5, 1e-6).S.F(0, 1) == 0.0);
+    REQUIRE(run_method(squares_with(0, 1, 0, 1, 0.5), Method::hemisphere, 0.5, 1e-6).S.F(0, 1) == 0.0);
+    REQUIRE(run_method(squares_with(0, 1, 0, 1, 0.2), Method::hemisphere, 0.5, 1e-6).S.F(0, 1) == 0.0);
     // Half of the midplane hides exactly half of F (mirror symmetry x ↦ 1 − x).
-    const Run half = run(squares_with(0, 0.5, 0, 1, 0.5), Method::hemisphere, 0.5, 1e-6);
+    const Run half = run_method(squares_with(0, 0.5, 0, 1, 0.5), Method::hemisphere, 0.5, 1e-6);
     INFO("half: " << half.S.F(0, 1) << ", exact " << open / 2);
     REQUIRE(std::abs(half.S.F(0, 1) - open / 2) < 1e-5 * open / 2);
 }
@@ -199,8 +190,8 @@ TEST_CASE("hemisphere: agrees with adaptive on an obstructed room to 1e-4 on eve
     // (Their own error estimates do not bound the difference: adaptive's rows sum to 1 only
     // within ~5e-5 here, windows its first nodes miss, while hemisphere's do within 1e-6.)
     const Scene scene = room_with_cubes();
-    const Run hemi = run(scene, Method::hemisphere, 1.5, 1e-4);
-    const Run adap = run(scene, Method::adaptive, 1.5, 1e-4);
+    const Run hemi = run_method(scene, Method::hemisphere, 1.5, 1e-4);
+    const Run adap = run_method(scene, Method::adaptive, 1.5, 1e-4);
     // The tolerance holds for every entry's own error estimate (the region budget is not spent here).
     double largest_estimate = 0;
     for (std::size_t i = 0; i < hemi.F.size(); ++i)
@@ -223,9 +214,9 @@ TEST_CASE("hemisphere: agrees with adaptive on an obstructed room to 1e-4 on eve
 TEST_CASE("hemisphere: no random numbers: the same bits for any thread count, dense equals sparse, one entry replayed",
           "[formfactor][hemisphere]") {
     const Scene scene = room_with_cubes();
-    const Run one = run(scene, Method::hemisphere, 2.0, 1e-3, 1, formfactor::Storage::dense);
-    const Run two = run(scene, Method::hemisphere, 2.0, 1e-3, 2, formfactor::Storage::dense);
-    const Run sparse = run(scene, Method::hemisphere, 2.0, 1e-3, 2, formfactor::Storage::sparse);
+    const Run one = run_method(scene, Method::hemisphere, 2.0, 1e-3, 0, 1, formfactor::Storage::dense);
+    const Run two = run_method(scene, Method::hemisphere, 2.0, 1e-3, 0, 2, formfactor::Storage::dense);
+    const Run sparse = run_method(scene, Method::hemisphere, 2.0, 1e-3, 0, 2, formfactor::Storage::sparse);
     REQUIRE(one.F.dense_F_ == two.F.dense_F_);
     REQUIRE(one.F.dense_E_ == two.F.dense_E_);
     REQUIRE(Eigen::MatrixXd(sparse.F.sparse_F_) == Eigen::MatrixXd(one.F.dense_F_));
