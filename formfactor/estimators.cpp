@@ -85,7 +85,7 @@ struct Components {
 void find_shells(PatchGeometry &g) {
     const std::size_t n = g.corners.size();
     g.shell.assign(n, -1);
-    g.shell_outward.clear();
+    g.shell_outward.clear(), g.shell_lo.clear(), g.shell_hi.clear();
     if (n == 0) return;
     // Weld the corners: a grid of cells 1e-9 of the scene's size, corners in neighbouring cells
     // within that distance are one.
@@ -153,8 +153,12 @@ void find_shells(PatchGeometry &g) {
     for (std::uint32_t k = 0; k < n; ++k) {
         const std::uint32_t root = parts.find(k);
         if (!closed[root]) continue;
-        if (index[root] < 0) index[root] = static_cast<int>(volume.size()), volume.push_back(0);
+        if (index[root] < 0) {
+            index[root] = static_cast<int>(volume.size()), volume.push_back(0);
+            g.shell_lo.push_back(g.corners[k][0]), g.shell_hi.push_back(g.corners[k][0]);
+        }
         g.shell[k] = index[root];
+        for (const Point3 &p : g.polygon(k)) g.shell_lo[index[root]] = glm::min(g.shell_lo[index[root]], p), g.shell_hi[index[root]] = glm::max(g.shell_hi[index[root]], p);
         // Signed volume by the divergence theorem, relative to the shell's first corner.
         const Point3 o = g.corners[root][0];
         const auto &c = g.corners[k];

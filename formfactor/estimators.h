@@ -27,12 +27,14 @@ struct PatchGeometry {
     // Closed shells: sets of patches that join edge to edge (corners welded within 1e-9 of the
     // scene's size), every edge shared by exactly two of them with opposite directions, so that
     // they bound a volume. shell[k]: the shell patch k belongs to, −1 none. shell_outward[s]: the
-    // normals point out of the volume (the unbounded side is the side they face).
+    // normals point out of the volume (the unbounded side is the side they face); shell_lo,
+    // shell_hi[s]: its bounding box.
     std::vector<int> shell;
     std::vector<std::uint8_t> shell_outward;
+    std::vector<Point3> shell_lo, shell_hi;
 };
 
-/// Fills g.shell and g.shell_outward from g's corners (PatchGeometry's constructor calls it).
+/// Fills g.shell, g.shell_outward and the shells' boxes from g's corners (PatchGeometry's constructor calls it).
 void find_shells(PatchGeometry &g);
 
 /// Whether some of A_j lies strictly in front of A_i's plane and some of A_i in front of A_j's:

@@ -176,16 +176,11 @@ HemisphereView::HemisphereView(const PatchMesh &mesh, const PatchGeometry &g, st
     cull_.assign(shells, 0);
     decided_.assign(shells, 0);
     settled_.resize(shells), nearest_.resize(shells), facing_.resize(shells), unsure_.resize(shells);
-    constexpr double inf = std::numeric_limits<double>::infinity();
-    std::vector<Point3> lo(shells, Point3(inf)), hi(shells, Point3(-inf));
-    for (std::uint32_t k = 0; k < mesh.patches.size(); ++k)
-        if (g.shell[k] >= 0)
-            for (const Point3 &p : g.polygon(k)) lo[g.shell[k]] = glm::min(lo[g.shell[k]], p), hi[g.shell[k]] = glm::max(hi[g.shell[k]], p);
     Point3 ilo = c[0], ihi = c[0];
     for (const Point3 &p : c) ilo = glm::min(ilo, p), ihi = glm::max(ihi, p);
     apart_.resize(shells);
     for (std::size_t s = 0; s < shells; ++s)
-        apart_[s] = glm::any(glm::lessThan(hi[s] + lift, ilo)) || glm::any(glm::lessThan(ihi + lift, lo[s]));
+        apart_[s] = glm::any(glm::lessThan(g.shell_hi[s] + lift, ilo)) || glm::any(glm::lessThan(ihi + lift, g.shell_lo[s]));
 }
 
 // A shell's back faces are hidden from every point on the side its normals face: a ray from
@@ -204,6 +199,7 @@ void HemisphereView::find_hidden_shells() {
     std::vector<int> &facing = facing_;  // −1 none met, 0 a back face, 1 a front face
     std::vector<std::uint8_t> &unsure = unsure_;
     for (const Point2 &p : kProbes) {
+        if (std::all_of(settled.begin(), settled.end(), [](std::uint8_t s) { return s != 0; })) break;
         std::fill(nearest.begin(), nearest.end(), std::numeric_limits<double>::infinity());
         std::fill(facing.begin(), facing.end(), -1);
         std::fill(unsure.begin(), unsure.end(), 0);
