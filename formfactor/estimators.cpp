@@ -335,13 +335,11 @@ Estimate estimate_pair(const PatchMesh &mesh, const PatchGeometry &geometry, std
                        const Visibility &visibility, const Options &options, PairDebug *debug) {
     if (options.method == Method::adaptive) return adaptive_pair(mesh, geometry, i, j, options, debug).ij;
     if (options.method == Method::hemisphere) {
-        int regions = 0;
-        for (const RowEntry &e : hemisphere_row(mesh, geometry, i, options, &regions))
-            if (e.j == j) {
-                if (debug) debug->regions = regions;
-                return {e.F, e.E};
-            }
-        if (debug) debug->regions = regions;
+        int regions = 0, refined = 0;
+        const std::vector<RowEntry> row = hemisphere_row(mesh, geometry, i, options, &regions, &refined);
+        if (debug) debug->regions = regions, debug->refined = refined;
+        for (const RowEntry &e : row)
+            if (e.j == j) return {e.F, e.E};
         return {};
     }
     if (!faces_each_other(mesh, geometry, i, j)) {

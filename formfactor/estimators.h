@@ -61,9 +61,10 @@ SymmetricEstimate adaptive_pair(const PatchMesh &mesh, const PatchGeometry &g, s
                                 PairDebug *debug);
 
 /// The `hemisphere` estimator's row i (hemisphere.cpp): entries with F or E non-zero, increasing j;
-/// `regions`, if given, receives the number of regions the outer integral ended with.
+/// `regions`, if given, receives the number of regions the views' integral ended with, and
+/// `refined` the number of entries refined alone after it.
 std::vector<RowEntry> hemisphere_row(const PatchMesh &mesh, const PatchGeometry &g, std::uint32_t i, const Options &options,
-                                     int *regions = nullptr);
+                                     int *regions = nullptr, int *refined = nullptr);
 
 Estimate estimate_pair(const PatchMesh &mesh, const PatchGeometry &geometry, std::uint32_t i, std::uint32_t j,
                        const Visibility &visibility, const Options &options, PairDebug *debug);

@@ -69,7 +69,8 @@ struct PairDebug {
     double kernel_mean = 0, kernel_std = 0;  // pairs: the kernel samples' mean and standard deviation
     bool culled = false;           // one patch is entirely behind the other's plane
     int occluders = 0;             // adaptive: patches reaching into the pair's shaft
-    int regions = 0;               // adaptive: sub-regions of the outer patch the integral ended with
+    int regions = 0;               // adaptive: sub-regions of the outer patch the integral ended with; hemisphere: the row's views'
+    int refined = 0;               // hemisphere: entries of the row refined alone after the views
     bool outer_is_j = false;       // adaptive: the outer integral ran over A_j (the smaller patch)
 };
 

@@ -5,17 +5,29 @@
 //
 // where f(x) = (f_j(x))_j comes from one hidden-surface removal from x (HemisphereView,
 // hemisphere.h): every patch's visible part is known exactly, so the inner integrals of a whole
-// row cost one tree instead of one shaft per pair. The outer integral is globally adaptive over
-// A_i, the row being the integrand: each region carries its 2 × 2 Gauss rule (coarse) and the
-// sum of its four children's (fine). Entry j's error estimate is E_j = Σ over the regions of
+// row cost one tree instead of one shaft per pair. The outer integral is adaptive over A_i in
+// two phases, with one rule: each region carries its 2 × 2 Gauss rule (coarse) and the sum of
+// its four children's (fine), and entry j's error estimate is E_j = Σ over the regions of
 // |fine_j − coarse_j| (the coarse rule's error: the usual conservative estimate for the fine
-// value returned). While some E_j exceeds the tolerance (absolute, per entry), the region that
-// contributes most to the largest E_j is split, until the region budget is spent. No random
-// numbers.
+// value returned).
+//  1. Views: the whole row is the integrand. While some E_j exceeds the tolerance (absolute,
+//     per entry), the region that contributes most to the largest E_j is split, at most
+//     kViewSplits times. A view costs ~1–3 µs per entry it sees, and a split gives every entry
+//     of the row a level more at once.
+//  2. Entries alone: each j whose E_j still exceeds the tolerance goes on from the row's regions
+//     by itself (refine_entry), its f_j computed by Receiver (receiver.h: the occluders in the
+//     region's shaft to A_j, clipped and subtracted) instead of by views: a few µs per point,
+//     where a view costs milliseconds, and the entries left are a few percent of the row.
+//     The region that contributes most to E_j is split until E_j is within the tolerance or
+//     the region budget is spent.
+// The first phase's split is not only for the entries over the tolerance: at 20 points the
+// estimates of partly hidden entries can be 10× short (shadows that fall between every point),
+// and the split's 64 points resolve those for the whole row. No random numbers.
 #include "formfactor/hemisphere.h"
 
 #include "core/interrupt.h"
 #include "formfactor/quadrature.h"
+#include "formfactor/receiver.h"
 
 #include <algorithm>
 #include <cmath>
@@ -28,6 +40,8 @@ namespace lambert::formfactor {
 namespace {
 
 constexpr double kLift = 1e-9;  // clip height above the emitter's plane, relative to the scene's size
+constexpr int kViewSplits = 1;     // splits of the first phase (views): up to 20 + 64 points per row
+constexpr int kMaxRegions = 1024;  // regions of each entry refined alone
 
 template <class P>
 double signed_area(const P &p) {
@@ -170,6 +184,7 @@ HemisphereView::HemisphereView(const PatchMesh &mesh, const PatchGeometry &g, st
     sequence_.resize(sources_.size());
     std::iota(sequence_.begin(), sequence_.end(), 0);
     sum_.assign(mesh.radiating_patches, 0.0);
+    counted_.assign(mesh.radiating_patches, 0);
     // The shells whose boxes keep clear of patch i's: patch i, being connected, lies on one side.
     outward_ = g.shell_outward;
     const std::size_t shells = outward_.size();
@@ -311,14 +326,14 @@ void HemisphereView::view(const Point3 &x, std::vector<std::pair<std::uint32_t, 
         if (node.label < 0 || e_[node.label] >= 0) continue;
         const std::uint32_t patch = sources_[node.label].patch;
         if (patch >= mesh_.radiating_patches) continue;
-        if (sum_[patch] == 0) touched_.push_back(patch);
+        if (!counted_[patch]) counted_[patch] = 1, touched_.push_back(patch);  // (a sum can be 0 after a leaf: a mark)
         sum_[patch] += contour(cells_.data() + node.first, node.count);
     }
     std::sort(touched_.begin(), touched_.end());
     out.clear();
     for (std::uint32_t j : touched_) {
         out.push_back({j, std::max(0.0, sum_[j])});
-        sum_[j] = 0;
+        sum_[j] = 0, counted_[j] = 0;
     }
     // The next point (of the same patch) sees much the same: what this one saw goes in first there.
     std::stable_partition(sequence_.begin(), sequence_.end(), [&](int k) { return visible_[k] != 0; });
@@ -473,7 +488,8 @@ void for_each_difference(const SparseRow &a, const SparseRow &b, Visit visit) {
 class RowIntegrator {
   public:
     RowIntegrator(const PatchMesh &mesh, const PatchGeometry &g, std::uint32_t i)
-        : view_(mesh, g, i), acc_(mesh.radiating_patches, 0.0), error_(mesh.radiating_patches, 0.0), mark_(mesh.radiating_patches, 0) {}
+        : mesh_(mesh), g_(g), i_(i), view_(mesh, g, i), acc_(mesh.radiating_patches, 0.0), error_(mesh.radiating_patches, 0.0),
+          mark_(mesh.radiating_patches, 0), in_rule_(mesh.radiating_patches, 0) {}
 
     /// The region's 2 × 2 Gauss rule: Σ_k w_k f(x_k) · fraction.
     SparseRow rule(const Region &r) {
@@ -482,14 +498,14 @@ class RowIntegrator {
         for (const quadrature::Node &node : nodes_) {
             view_.view(node.x, seen_);
             for (const auto &[j, f] : seen_) {
-                if (acc_[j] == 0) touched_.push_back(j);
+                if (!in_rule_[j]) in_rule_[j] = 1, touched_.push_back(j);
                 acc_[j] += node.w * r.fraction * f;
             }
         }
         std::sort(touched_.begin(), touched_.end());
         SparseRow out;
         out.reserve(touched_.size());
-        for (std::uint32_t j : touched_) out.push_back({j, acc_[j]}), acc_[j] = 0;
+        for (std::uint32_t j : touched_) out.push_back({j, acc_[j]}), acc_[j] = 0, in_rule_[j] = 0;
         return out;
     }
 
@@ -516,9 +532,11 @@ class RowIntegrator {
         return it != c.error.end() && it->first == j ? it->second : 0.0;
     }
 
-    /// Splits, while some entry's error estimate (the sum of its cells' |fine_j − coarse_j|)
-    /// exceeds the tolerance, the cell that contributes most to the worst entry's.
-    std::vector<RowEntry> integrate(const Region &root, double tolerance, int max_regions) {
+    /// Phase 1 (views): splits, while some entry's error estimate (the sum of its cells'
+    /// |fine_j − coarse_j|) exceeds the tolerance and at most kViewSplits times, the cell that
+    /// contributes most to the worst entry's. Phase 2: every entry still over the tolerance is
+    /// refined alone (refine_entry).
+    std::vector<RowEntry> integrate(const Region &root, double tolerance) {
         std::vector<Cell> cells;  // the final cells, and cleared ones that were split
         std::vector<std::size_t> active;
         cells.push_back(make_cell(root, rule(root)));
@@ -533,7 +551,7 @@ class RowIntegrator {
         };
         add_errors(cells[0], 1);
         int regions = 1;
-        while (regions + 3 <= max_regions) {
+        while (regions < 1 + 3 * kViewSplits) {
             check_interrupt();
             std::uint32_t worst = 0;
             double largest = 0;
@@ -568,6 +586,13 @@ class RowIntegrator {
             for (const auto &[j, e] : cells[k].error) E[j] += e;
         }
         std::sort(entries.begin(), entries.end());
+        refined_ = 0;
+        for (std::uint32_t j : entries)
+            if (E[j] > tolerance) {
+                check_interrupt();
+                refine_entry(j, cells, active, tolerance, F[j], E[j]);
+                ++refined_;
+            }
         std::vector<RowEntry> row;
         row.reserve(entries.size());
         for (std::uint32_t j : entries) {
@@ -578,27 +603,106 @@ class RowIntegrator {
         return row;
     }
 
+    /// One entry's integral refined alone from the row's final cells: the cell that contributes
+    /// most to E_j is split while E_j exceeds the tolerance, f_j coming from Receiver (exact
+    /// visibility through the occluders in the cell's shaft to A_j) instead of whole views.
+    void refine_entry(std::uint32_t j, const std::vector<Cell> &cells, const std::vector<std::size_t> &active, double tolerance,
+                      double &F, double &E) {
+        const Patch &pi = mesh_.patches[i_], &pj = mesh_.patches[j];
+        const Plane plane_i{pi.normal, glm::dot(pi.normal, pi.centroid)}, plane_j{pj.normal, glm::dot(pj.normal, pj.centroid)};
+        Receiver receiver(g_.polygon(j), pj.normal, plane_i);
+        if (receiver.empty()) return;
+        std::vector<std::uint32_t> candidates;
+        {
+            Polygon3 front;
+            clip(g_.polygon(i_), plane_j, 0.0, front);
+            Shaft shaft;
+            if (front.n >= 3 && shaft.build(front.span(), receiver.polygon())) g_.bvh.collect(shaft, i_, j, candidates);
+        }
+        struct EntryCell {
+            Region region;
+            std::vector<std::uint32_t> occluders;
+            std::array<double, 4> child_rules;
+            double fine, error;
+        };
+        auto at = [j](const SparseRow &r) {
+            const auto it = std::lower_bound(r.begin(), r.end(), j, [](const auto &e, std::uint32_t q) { return e.first < q; });
+            return it != r.end() && it->first == j ? it->second : 0.0;
+        };
+        auto rule = [&](const Region &r, std::span<const std::uint32_t> occluders) {
+            quadrature::patch_rule(r.corners.span(), 2, nodes_);
+            double sum = 0;
+            for (const quadrature::Node &node : nodes_) sum += node.w * receiver.visible_factor(node.x, pi.normal, occluders, g_);
+            return sum * r.fraction;
+        };
+        std::vector<EntryCell> ecells;
+        double value = 0, error = 0;
+        for (std::size_t k : active) {
+            const Cell &c = cells[k];
+            EntryCell e{c.region, {}, {}, at(c.fine), at(c.error)};
+            for (int m = 0; m < 4; ++m) e.child_rules[m] = at(c.child_rules[m]);
+            shaft_occluders(g_, c.region.corners.span(), plane_j, receiver.polygon(), candidates, e.occluders);
+            value += e.fine, error += e.error;
+            ecells.push_back(std::move(e));
+        }
+        std::vector<std::size_t> heap(ecells.size());
+        std::iota(heap.begin(), heap.end(), std::size_t{0});
+        auto worse = [&](std::size_t p, std::size_t q) { return ecells[p].error < ecells[q].error || (ecells[p].error == ecells[q].error && p > q); };
+        std::make_heap(heap.begin(), heap.end(), worse);
+        int regions = static_cast<int>(ecells.size());
+        while (!heap.empty() && error > tolerance && regions + 3 <= kMaxRegions) {
+            std::pop_heap(heap.begin(), heap.end(), worse);
+            const std::size_t worst = heap.back();
+            heap.pop_back();
+            value -= ecells[worst].fine, error -= ecells[worst].error;
+            const std::array<Region, 4> children = split(ecells[worst].region);
+            const std::array<double, 4> coarse = ecells[worst].child_rules;
+            const std::vector<std::uint32_t> parent = std::move(ecells[worst].occluders);
+            for (int m = 0; m < 4; ++m) {
+                EntryCell e{children[m], {}, {}, 0, 0};
+                shaft_occluders(g_, children[m].corners.span(), plane_j, receiver.polygon(), parent, e.occluders);
+                const std::array<Region, 4> grandchildren = split(children[m]);
+                for (int q = 0; q < 4; ++q) e.fine += e.child_rules[q] = rule(grandchildren[q], e.occluders);
+                e.error = std::abs(e.fine - coarse[m]);
+                value += e.fine, error += e.error;
+                ecells.push_back(std::move(e));
+                heap.push_back(ecells.size() - 1);
+                std::push_heap(heap.begin(), heap.end(), worse);
+            }
+            regions += 3;
+        }
+        // Summed afresh in cell order (the running sums drift by rounding).
+        F = 0, E = 0;
+        std::sort(heap.begin(), heap.end());
+        for (std::size_t k : heap) F += ecells[k].fine, E += ecells[k].error;
+    }
+
+    int refined() const { return refined_; }
+
     int regions() const { return regions_; }
 
   private:
+    const PatchMesh &mesh_;
+    const PatchGeometry &g_;
+    std::uint32_t i_;
+    int refined_ = 0;
     HemisphereView view_;
     std::vector<double> acc_, error_;
-    std::vector<std::uint8_t> mark_;
+    std::vector<std::uint8_t> mark_, in_rule_;  // per patch: an entry of the row; in the rule being summed
     std::vector<std::uint32_t> touched_;
     std::vector<quadrature::Node> nodes_;
     SparseRow seen_;
     int regions_ = 0;
 };
 
-constexpr int kMaxRegions = 1024;  // per row
-
 }  // namespace
 
 std::vector<RowEntry> hemisphere_row(const PatchMesh &mesh, const PatchGeometry &g, std::uint32_t i, const Options &options,
-                                     int *regions) {
+                                     int *regions, int *refined) {
     RowIntegrator integrator(mesh, g, i);
-    std::vector<RowEntry> row = integrator.integrate(Region::of(g.polygon(i)), tolerance_of(options), kMaxRegions);
+    std::vector<RowEntry> row = integrator.integrate(Region::of(g.polygon(i)), tolerance_of(options));
     if (regions) *regions = integrator.regions();
+    if (refined) *refined = integrator.refined();
     return row;
 }
 

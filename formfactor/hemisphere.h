@@ -122,6 +122,7 @@ class HemisphereView {
     std::vector<Point2> cells_;
     std::vector<Task> stack_;
     std::vector<double> sum_;
+    std::vector<std::uint8_t> counted_;  // per radiating patch: in touched_
     std::vector<std::uint32_t> touched_;
 };
 

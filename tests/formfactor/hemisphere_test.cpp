@@ -11,6 +11,7 @@
 #include "formfactor/analytic.h"
 #include "formfactor/estimators.h"
 #include "formfactor/hemisphere.h"
+#include "formfactor/receiver.h"
 #include "formfactor_runs.h"
 
 #include <catch2/catch.hpp>
@@ -161,6 +162,53 @@ TEST_CASE("hemisphere: the tree sees in every direction the patch a ray hits fir
     // the floor: from the floor under it, a point is inside that cube and sees only its back faces.
     REQUIRE(check_against_rays(room_with_cubes(), 1.0, 7) > 3000);
     REQUIRE(check_against_rays(room_with_resting_cube(), 0.5, 3) > 3000);
+}
+
+TEST_CASE("hemisphere: a view's factors equal Receiver's, the integrand of the entries refined alone", "[formfactor][hemisphere]") {
+    // The second phase integrates single entries with Receiver (the occluders in the shaft,
+    // clipped and subtracted) where the first used views: the two must be one integrand. From
+    // random points on every 5th patch of the room with cubes (floating, and resting on the
+    // floor), every entry's factor by each, with all other patches as Receiver's occluders.
+    // They agree within 1e-9 but at a few points in a thousand, where the view comes out short
+    // by up to 3.3e-7 (the defect the closure test names), and each entry is listed once.
+    for (const auto &[scene, h] : {std::pair{room_with_cubes(), 1.0}, std::pair{room_with_resting_cube(), 0.5}}) {
+        const PatchMesh mesh = mesh_scene(scene, {.max_edge = h});
+        const formfactor::PatchGeometry g(mesh);
+        Rng rng(11, 0);
+        std::vector<std::pair<std::uint32_t, double>> seen;
+        int compared = 0, nonzero = 0, beyond = 0;
+        double worst = 0;
+        for (std::uint32_t i = 0; i < mesh.radiating_patches; i += 5) {
+            formfactor::HemisphereView view(mesh, g, i);
+            const Patch &pi = mesh.patches[i];
+            const formfactor::Plane plane_i{pi.normal, glm::dot(pi.normal, pi.centroid)};
+            for (int p = 0; p < 3; ++p) {
+                const Point3 x = g.sample(i, {rng.uniform(), rng.uniform()});
+                view.view(x, seen);
+                std::vector<double> f(mesh.radiating_patches, 0.0);
+                for (std::size_t k = 0; k < seen.size(); ++k) {
+                    REQUIRE((k == 0 || seen[k - 1].first < seen[k].first));
+                    f[seen[k].first] = seen[k].second;
+                }
+                for (std::uint32_t j = 0; j < mesh.radiating_patches; ++j) {
+                    if (j == i) continue;
+                    formfactor::Receiver receiver(g.polygon(j), mesh.patches[j].normal, plane_i);
+                    std::vector<std::uint32_t> occluders;
+                    for (std::uint32_t k = 0; k < mesh.patches.size(); ++k)
+                        if (k != i && k != j) occluders.push_back(k);
+                    const double r = receiver.empty() ? 0.0 : receiver.visible_factor(x, pi.normal, occluders, g);
+                    INFO(scene.name << ": from patch " << i << " at (" << x.x << ", " << x.y << ", " << x.z << ") to " << j << ": view "
+                                    << f[j] << ", Receiver " << r);
+                    REQUIRE(std::abs(f[j] - r) < 1e-6);
+                    worst = std::max(worst, std::abs(f[j] - r));
+                    ++compared, nonzero += r > 0, beyond += std::abs(f[j] - r) > 1e-9;
+                }
+            }
+        }
+        INFO(scene.name << ": " << compared << " entries, " << nonzero << " seen, " << beyond << " differ by more than 1e-9, worst by " << worst);
+        REQUIRE(nonzero > 1000);
+        REQUIRE(beyond <= nonzero / 1000);
+    }
 }
 
 TEST_CASE("hemisphere: closed shells are found by their edges, and which way they face", "[formfactor][hemisphere]") {

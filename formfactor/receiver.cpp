@@ -1,0 +1,180 @@
+// The exact point-to-visible-polygon factor (receiver.h).
+#include "formfactor/receiver.h"
+
+#include "formfactor/analytic.h"
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+
+namespace lambert::formfactor {
+
+namespace {
+
+double signed_area(const Point2 *p, std::size_t n) {
+    double a = 0;
+    for (std::size_t k = 0, l = n - 1; k < n; l = k++) a += p[l].x * p[k].y - p[k].x * p[l].y;
+    return 0.5 * a;
+}
+
+}  // namespace
+
+Receiver::Receiver(std::span<const Point3> polygon, const Normal3 &normal, const Plane &outer_plane) : n_(normal) {
+    clip(polygon, outer_plane, 0.0, J_);
+    if (J_.n < 3) return;
+    o_ = J_.v[0];
+    u_ = glm::normalize(J_.v[1] - J_.v[0]);
+    v_ = glm::cross(n_, u_);
+    d_ = glm::dot(n_, o_);
+    for (int k = 0; k < J_.n; ++k) J2_.push_back(to_plane(J_.v[k]));
+    area_ = signed_area(J2_.data(), J2_.size());
+    snap_ = 1e-12 * std::sqrt(std::abs(area_));
+    centroid_ = Point3(0.0);
+    for (int k = 0; k < J_.n; ++k) centroid_ += J_.v[k] / double(J_.n);
+}
+
+double Receiver::visible_factor(const Point3 &x, const Normal3 &nx, std::span<const std::uint32_t> occluders, const PatchGeometry &g) {
+    const double dx = glm::dot(n_, x) - d_;
+    if (dx <= 0) return 0;
+    // The cone from x over J: a plane through x and each edge, and J's own plane.
+    std::array<Plane, 33> cone;
+    int nc = 0;
+    for (int k = 0, l = J_.n - 1; k < J_.n; l = k++) {
+        Vector3 normal = glm::cross(J_.v[l] - x, J_.v[k] - x);
+        const double len = glm::length(normal);
+        if (len <= 0) continue;
+        normal /= len;
+        if (glm::dot(normal, centroid_ - x) < 0) normal = -normal;
+        cone[nc++] = {normal, glm::dot(normal, x)};
+    }
+    cone[nc++] = {n_, d_};
+    verts_.assign(J2_.begin(), J2_.end());
+    pieces_.assign(1, {0, static_cast<std::uint32_t>(J2_.size())});
+    bool hidden = false;
+    Polygon3 buffers[2];
+    for (std::uint32_t occluder : occluders) {
+        // Clip to the cone, ping-ponging between two buffers (the first clip reads the patch).
+        std::span<const Point3> in = g.polygon(occluder);
+        Polygon3 *out = &buffers[0];
+        for (int k = 0; k < nc && in.size() >= 3; ++k) {
+            clip(in, cone[k], 0.0, *out);
+            in = out->span();
+            out = out == &buffers[0] ? &buffers[1] : &buffers[0];
+        }
+        const Polygon3 &a = *(out == &buffers[0] ? &buffers[1] : &buffers[0]);
+        if (a.n < 3) continue;
+        // Central projection from x onto J's plane: p ↦ x + (p − x) dx / (dx − d(p)); inside
+        // the cone, 0 < d(p) < dx, so the shadow lands inside J.
+        shadow_.clear();
+        for (int k = 0; k < a.n; ++k) {
+            const double dp = glm::dot(n_, a.v[k]) - d_;
+            const Point2 q = to_plane(x + (a.v[k] - x) * (dx / (dx - dp)));
+            if (shadow_.empty() || glm::length(q - shadow_.back()) > snap_) shadow_.push_back(q);
+        }
+        while (shadow_.size() > 1 && glm::length(shadow_.front() - shadow_.back()) <= snap_) shadow_.pop_back();
+        if (shadow_.size() < 3) continue;
+        const double area = signed_area(shadow_.data(), shadow_.size());
+        if (std::abs(area) <= 1e-14 * area_) continue;  // seen edge-on
+        if (area < 0) std::reverse(shadow_.begin(), shadow_.end());
+        shadow_lo_ = shadow_hi_ = shadow_[0];
+        for (const Point2 &q : shadow_) shadow_lo_ = glm::min(shadow_lo_, q), shadow_hi_ = glm::max(shadow_hi_, q);
+        subtract();
+        hidden = true;
+        if (pieces_.empty()) return 0;
+    }
+    if (!hidden) return analytic::contour_sum(x, nx, J_.span());
+    double sum = 0;
+    for (const Piece &p : pieces_) {
+        lifted_.resize(p.count);
+        for (std::uint32_t k = 0; k < p.count; ++k) lifted_[k] = o_ + verts_[p.first + k].x * u_ + verts_[p.first + k].y * v_;
+        sum += analytic::contour_sum(x, nx, lifted_);
+    }
+    return std::max(0.0, sum);
+}
+
+/// The part of a convex polygon where side(q) > 0. Corners closer than the snap distance
+/// to the one before are dropped: a cut through a corner would otherwise leave a zero-length
+/// edge, whose undefined direction breaks the separating-axis test.
+template <class Side>
+void Receiver::clip2(const std::vector<Point2> &in, Side side, std::vector<Point2> &out) const {
+    out.clear();
+    const std::size_t n = in.size();
+    auto push = [&](const Point2 &q) {
+        if (out.empty() || glm::length(q - out.back()) > snap_) out.push_back(q);
+    };
+    double s_prev = side(in[n - 1]);
+    for (std::size_t k = 0; k < n; ++k) {
+        const Point2 &p = in[(k + n - 1) % n], &q = in[k];
+        const double s = side(q);
+        if ((s > 0) != (s_prev > 0)) push(p + (s_prev / (s_prev - s)) * (q - p));
+        if (s > 0) push(q);
+        s_prev = s;
+    }
+    while (out.size() > 1 && glm::length(out.front() - out.back()) <= snap_) out.pop_back();
+}
+
+/// pieces_ minus the convex shadow_ (counter-clockwise): each piece that overlaps it is cut
+/// along the shadow's edges; the parts outside are kept, the part inside dropped.
+void Receiver::subtract() {
+    next_verts_.clear();
+    next_pieces_.clear();
+    const std::size_t ns = shadow_.size();
+    for (const Piece &piece : pieces_) {
+        const Point2 *p = verts_.data() + piece.first;
+        if (disjoint(p, piece.count)) {
+            emit(p, piece.count);
+            continue;
+        }
+        current_.assign(p, p + piece.count);
+        for (std::size_t e = 0, l = ns - 1; e < ns && current_.size() >= 3; l = e++) {
+            const Point2 a = shadow_[l], d = shadow_[e] - shadow_[l];
+            auto inside = [&](const Point2 &q) { return d.x * (q.y - a.y) - d.y * (q.x - a.x); };
+            clip2(current_, [&](const Point2 &q) { return -inside(q); }, outside_);
+            if (outside_.size() >= 3) emit(outside_.data(), outside_.size());
+            clip2(current_, inside, kept_);
+            std::swap(current_, kept_);
+        }
+    }
+    std::swap(verts_, next_verts_);
+    std::swap(pieces_, next_pieces_);
+}
+
+/// Separating-axis test of a convex piece against the shadow (edges of either).
+bool Receiver::disjoint(const Point2 *p, std::size_t n) const {
+    Point2 lo = p[0], hi = p[0];
+    for (std::size_t k = 1; k < n; ++k) lo = glm::min(lo, p[k]), hi = glm::max(hi, p[k]);
+    if (hi.x <= shadow_lo_.x || hi.y <= shadow_lo_.y || lo.x >= shadow_hi_.x || lo.y >= shadow_hi_.y) return true;
+    const std::size_t ns = shadow_.size();
+    for (std::size_t e = 0, l = ns - 1; e < ns; l = e++) {
+        const Point2 a = shadow_[l], d = shadow_[e] - shadow_[l];
+        bool any_inside = false;
+        for (std::size_t k = 0; k < n && !any_inside; ++k) any_inside = d.x * (p[k].y - a.y) - d.y * (p[k].x - a.x) > 0;
+        if (!any_inside) return true;
+    }
+    for (std::size_t e = 0, l = n - 1; e < n; l = e++) {
+        const Point2 a = p[l], d = p[e] - p[l];
+        bool any_inside = false;
+        for (std::size_t k = 0; k < ns && !any_inside; ++k) any_inside = d.x * (shadow_[k].y - a.y) - d.y * (shadow_[k].x - a.x) > 0;
+        if (!any_inside) return true;
+    }
+    return false;
+}
+
+void Receiver::emit(const Point2 *p, std::size_t n) {
+    if (signed_area(p, n) <= 1e-14 * area_) return;  // a sliver left by a cut along an edge
+    next_pieces_.push_back({static_cast<std::uint32_t>(next_verts_.size()), static_cast<std::uint32_t>(n)});
+    next_verts_.insert(next_verts_.end(), p, p + n);
+}
+
+void shaft_occluders(const PatchGeometry &g, std::span<const Point3> region, const Plane &receiver_plane,
+                     std::span<const Point3> receiver, std::span<const std::uint32_t> candidates, std::vector<std::uint32_t> &out) {
+    out.clear();
+    Polygon3 front;
+    clip(region, receiver_plane, 0.0, front);
+    Shaft shaft;
+    if (front.n < 3 || !shaft.build(front.span(), receiver)) return;
+    for (std::uint32_t k : candidates)
+        if (shaft.reaches(g.polygon(k))) out.push_back(k);
+}
+
+}  // namespace lambert::formfactor

@@ -1,0 +1,55 @@
+// Internal to formfactor/: the exact factor from a point to the part of a patch that none of a
+// set of occluders hides (as Walton's View3D computes it: projection of the obstructions onto
+// the receiver and polygon subtraction). The `adaptive` estimator integrates it over the outer
+// patch; `hemisphere` uses it to refine single entries of a row (hemisphere.cpp).
+#pragma once
+
+#include "formfactor/estimators.h"
+
+#include <span>
+#include <vector>
+
+namespace lambert::formfactor {
+
+/// The receiver A_l as seen from the outer patch's plane, and scratch space for f(x).
+class Receiver {
+  public:
+    /// The part of the receiver polygon in front of the outer patch's plane.
+    Receiver(std::span<const Point3> polygon, const Normal3 &normal, const Plane &outer_plane);
+    bool empty() const { return J_.n < 3 || area_ <= 0; }
+    std::span<const Point3> polygon() const { return J_.span(); }
+
+    /// f(x): the factor from x (on a patch of normal nx) to the part of the receiver that none
+    /// of the occluders hides. From x, each occluder is clipped to the cone over the receiver and
+    /// projected centrally onto its plane, and the shadows are subtracted from it, leaving convex
+    /// pieces whose point-to-polygon factors (Lambert's contour formula) sum to f(x).
+    double visible_factor(const Point3 &x, const Normal3 &nx, std::span<const std::uint32_t> occluders, const PatchGeometry &g);
+
+  private:
+    struct Piece {  // a convex polygon in the receiver's plane, by its (u, v) coordinates
+        std::uint32_t first, count;
+    };
+    Point2 to_plane(const Point3 &p) const { return {glm::dot(p - o_, u_), glm::dot(p - o_, v_)}; }
+    void subtract();
+    bool disjoint(const Point2 *p, std::size_t n) const;
+    template <class Side>
+    void clip2(const std::vector<Point2> &in, Side side, std::vector<Point2> &out) const;
+    void emit(const Point2 *p, std::size_t n);
+
+    Polygon3 J_;
+    Normal3 n_;
+    Point3 o_{0.0}, centroid_{0.0};
+    Vector3 u_{0.0}, v_{0.0};
+    Point2 shadow_lo_{0.0}, shadow_hi_{0.0};
+    double d_ = 0, area_ = 0, snap_ = 0;
+    std::vector<Point2> J2_, verts_, next_verts_, shadow_, current_, outside_, kept_;
+    std::vector<Piece> pieces_, next_pieces_;
+    std::vector<Point3> lifted_;
+};
+
+/// The patches among `candidates` that reach into the shaft (convex hull) of the part of
+/// `region` in front of the receiver's plane and the receiver polygon, in the candidates' order.
+void shaft_occluders(const PatchGeometry &g, std::span<const Point3> region, const Plane &receiver_plane,
+                     std::span<const Point3> receiver, std::span<const std::uint32_t> candidates, std::vector<std::uint32_t> &out);
+
+}  // namespace lambert::formfactor
