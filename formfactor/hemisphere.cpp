@@ -586,13 +586,35 @@ class RowIntegrator {
             for (const auto &[j, e] : cells[k].error) E[j] += e;
         }
         std::sort(entries.begin(), entries.end());
+        // Phase 2. The views' row sum is exact where their points' factors sum to a constant (1 in
+        // a closed enclosure), so the other entries' errors sum to minus the change of those refined
+        // alone. That change goes back onto them in proportion to their error estimates, which
+        // keeps the row's sum, and counts in their estimates; an entry that this takes over the
+        // tolerance is refined alone too.
+        double correction = 0;  // Σ over the entries refined alone of their change
         refined_ = 0;
-        for (std::uint32_t j : entries)
-            if (E[j] > tolerance) {
-                check_interrupt();
-                refine_entry(j, cells, active, tolerance, F[j], E[j]);
-                ++refined_;
-            }
+        for (;;) {
+            double weight = 0;  // Σ of the other entries' estimates
+            for (std::uint32_t j : entries)
+                if (mark_[j] != 2) weight += E[j];
+            auto share = [&](std::uint32_t j) { return weight > 0 ? correction * E[j] / weight : 0.0; };
+            bool more = false;
+            for (std::uint32_t j : entries)
+                if (mark_[j] != 2 && E[j] + std::abs(share(j)) > tolerance) {
+                    check_interrupt();
+                    const double before = F[j];
+                    refine_entry(j, cells, active, tolerance, F[j], E[j]);
+                    correction += F[j] - before;
+                    mark_[j] = 2, ++refined_, more = true;
+                }
+            if (more) continue;
+            for (std::uint32_t j : entries)
+                if (mark_[j] != 2) {
+                    const double s = share(j);
+                    F[j] -= s, E[j] += std::abs(s);
+                }
+            break;
+        }
         std::vector<RowEntry> row;
         row.reserve(entries.size());
         for (std::uint32_t j : entries) {

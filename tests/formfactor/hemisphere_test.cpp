@@ -59,10 +59,22 @@ TEST_CASE("hemisphere: each point's factors tile what it sees: closed rows sum t
     // The closed cube at a coarse tolerance (the entries are only good to it) and the room with
     // four floating cubes: every row sums to 1 up to 1e-6. (In the room a few points in a
     // thousand come out short by up to 3.3e-7 of their hemisphere, a defect not yet traced; every
-    // other point sums to 1 within 1e-9.)
+    // other point sums to 1 within 1e-9.) At a tight tolerance entries are refined alone, and
+    // what they change goes back onto the row's other entries: the sum stays.
     const Run cube = run_method(load_scene("furnace_box"), Method::hemisphere, 0.34, 1e-1);
     INFO("furnace box: max |row sum − 1| = " << max_row_error(cube.F));
     REQUIRE(max_row_error(cube.F) < 1e-9);
+    const Run tight = run_method(load_scene("furnace_box"), Method::hemisphere, 0.34, 1e-6);
+    const formfactor::PatchGeometry g(tight.mesh);
+    int refined = 0;
+    for (std::uint32_t i = 0; i < tight.mesh.radiating_patches; ++i) {
+        int r = 0;
+        formfactor::hemisphere_row(tight.mesh, g, i, {.method = Method::hemisphere, .tolerance = 1e-6}, nullptr, &r);
+        refined += r;
+    }
+    INFO("furnace box at 1e-6: " << refined << " entries refined alone, max |row sum − 1| = " << max_row_error(tight.F));
+    REQUIRE(refined > 0);
+    REQUIRE(max_row_error(tight.F) < 1e-9);
     const Run room = run_method(room_with_cubes(), Method::hemisphere, 1.5, 1e-2);
     INFO("room with cubes: max |row sum − 1| = " << max_row_error(room.F));
     REQUIRE(max_row_error(room.F) < 1e-6);
