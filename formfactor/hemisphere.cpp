@@ -588,16 +588,20 @@ class RowIntegrator {
         std::sort(entries.begin(), entries.end());
         // Phase 2. The views' row sum is exact where their points' factors sum to a constant (1 in
         // a closed enclosure), so the other entries' errors sum to minus the change of those refined
-        // alone. That change goes back onto them in proportion to their error estimates, which
-        // keeps the row's sum, and counts in their estimates; an entry that this takes over the
-        // tolerance is refined alone too.
+        // alone. That change goes back onto them in proportion to their error estimates (capped at
+        // their values where it takes away, so that none goes negative), which keeps the row's sum,
+        // and counts in their estimates; an entry that this takes over the tolerance is refined
+        // alone too.
         double correction = 0;  // Σ over the entries refined alone of their change
         refined_ = 0;
         for (;;) {
-            double weight = 0;  // Σ of the other entries' estimates
+            auto weight_of = [&](std::uint32_t j) { return correction > 0 ? std::min(E[j], F[j]) : E[j]; };
+            double weight = 0;  // Σ of the other entries' weights
             for (std::uint32_t j : entries)
-                if (mark_[j] != 2) weight += E[j];
-            auto share = [&](std::uint32_t j) { return weight > 0 ? correction * E[j] / weight : 0.0; };
+                if (mark_[j] != 2) weight += weight_of(j);
+            // (If the others hold less than the correction takes, each gives its whole weight.)
+            const double scale = weight <= 0 ? 0.0 : correction > 0 ? std::min(1.0, correction / weight) : correction / weight;
+            auto share = [&](std::uint32_t j) { return scale * weight_of(j); };
             bool more = false;
             for (std::uint32_t j : entries)
                 if (mark_[j] != 2 && E[j] + std::abs(share(j)) > tolerance) {

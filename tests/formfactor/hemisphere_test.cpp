@@ -75,6 +75,10 @@ TEST_CASE("hemisphere: each point's factors tile what it sees: closed rows sum t
     INFO("furnace box at 1e-6: " << refined << " entries refined alone, max |row sum − 1| = " << max_row_error(tight.F));
     REQUIRE(refined > 0);
     REQUIRE(max_row_error(tight.F) < 1e-9);
+    double least = 0;  // what goes back onto the other entries never takes one below 0
+    for (const Run *r : {&tight, &cube})
+        for (std::size_t i = 0; i < r->F.size(); ++i) r->F.for_each_in_row(i, [&](std::size_t, double f, double) { least = std::min(least, f); });
+    REQUIRE(least == 0.0);
     const Run room = run_method(room_with_cubes(), Method::hemisphere, 1.5, 1e-2);
     INFO("room with cubes: max |row sum − 1| = " << max_row_error(room.F));
     REQUIRE(max_row_error(room.F) < 1e-6);
@@ -258,6 +262,9 @@ TEST_CASE("hemisphere: agrees with adaptive on an obstructed room to 1e-4 on eve
         hemi.F.for_each_in_row(i, [&](std::size_t, double, double e) { largest_estimate = std::max(largest_estimate, e); });
     INFO("largest error estimate " << largest_estimate);
     REQUIRE(largest_estimate <= 1e-4);
+    double least = 0;
+    for (std::size_t i = 0; i < hemi.F.size(); ++i) hemi.F.for_each_in_row(i, [&](std::size_t, double f, double) { least = std::min(least, f); });
+    REQUIRE(least == 0.0);
     int compared = 0;
     double worst = 0;
     for (Eigen::Index g = 0; g < hemi.S.F.rows(); ++g)
