@@ -65,12 +65,19 @@ double Receiver::visible_factor(const Point3 &x, const Normal3 &nx, std::span<co
         if (a.n < 3) continue;
         // Central projection from x onto J's plane: p ↦ x + (p − x) dx / (dx − d(p)); inside
         // the cone, 0 < d(p) < dx, so the shadow lands inside J.
+        // A corner as far from J's plane as x is can only be x's own level on a cone plane through
+        // x: an occluder in patch i's plane, seen edge-on, which hides nothing (shaft culling drops
+        // those before they get here; this keeps the division finite).
         shadow_.clear();
-        for (int k = 0; k < a.n; ++k) {
+        bool edge_on = false;
+        for (int k = 0; k < a.n && !edge_on; ++k) {
             const double dp = glm::dot(n_, a.v[k]) - d_;
+            edge_on = !(dx - dp > 0);
+            if (edge_on) break;
             const Point2 q = to_plane(x + (a.v[k] - x) * (dx / (dx - dp)));
             if (shadow_.empty() || glm::length(q - shadow_.back()) > snap_) shadow_.push_back(q);
         }
+        if (edge_on) continue;
         while (shadow_.size() > 1 && glm::length(shadow_.front() - shadow_.back()) <= snap_) shadow_.pop_back();
         if (shadow_.size() < 3) continue;
         const double area = signed_area(shadow_.data(), shadow_.size());

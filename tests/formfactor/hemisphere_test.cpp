@@ -184,7 +184,8 @@ TEST_CASE("hemisphere: a view's factors equal Receiver's, the integrand of the e
     // The second phase integrates single entries with Receiver (the occluders in the shaft,
     // clipped and subtracted) where the first used views: the two must be one integrand. From
     // random points on every 5th patch of the room with cubes (floating, and resting on the
-    // floor), every entry's factor by each, with all other patches as Receiver's occluders.
+    // floor), every entry's factor by each, Receiver's occluders being the patches in the shaft
+    // of patch i and A_j, as the second phase takes them.
     // They agree within 1e-9 but at a few points in a thousand, where the view comes out short
     // by up to 3.3e-7 (the defect the closure test names), and each entry is listed once.
     for (const auto &[scene, h] : {std::pair{room_with_cubes(), 1.0}, std::pair{room_with_resting_cube(), 0.5}}) {
@@ -198,6 +199,10 @@ TEST_CASE("hemisphere: a view's factors equal Receiver's, the integrand of the e
             formfactor::HemisphereView view(mesh, g, i);
             const Patch &pi = mesh.patches[i];
             const formfactor::Plane plane_i{pi.normal, glm::dot(pi.normal, pi.centroid)};
+            std::vector<std::vector<std::uint32_t>> others(mesh.radiating_patches);  // every patch but i and j
+            for (std::uint32_t j = 0; j < mesh.radiating_patches; ++j)
+                for (std::uint32_t k = 0; k < mesh.patches.size(); ++k)
+                    if (k != i && k != j) others[j].push_back(k);
             for (int p = 0; p < 3; ++p) {
                 const Point3 x = g.sample(i, {rng.uniform(), rng.uniform()});
                 view.view(x, seen);
@@ -209,9 +214,9 @@ TEST_CASE("hemisphere: a view's factors equal Receiver's, the integrand of the e
                 for (std::uint32_t j = 0; j < mesh.radiating_patches; ++j) {
                     if (j == i) continue;
                     formfactor::Receiver receiver(g.polygon(j), mesh.patches[j].normal, plane_i);
+                    const formfactor::Plane plane_j{mesh.patches[j].normal, glm::dot(mesh.patches[j].normal, mesh.patches[j].centroid)};
                     std::vector<std::uint32_t> occluders;
-                    for (std::uint32_t k = 0; k < mesh.patches.size(); ++k)
-                        if (k != i && k != j) occluders.push_back(k);
+                    if (!receiver.empty()) formfactor::shaft_occluders(g, g.polygon(i), plane_j, receiver.polygon(), others[j], occluders);
                     const double r = receiver.empty() ? 0.0 : receiver.visible_factor(x, pi.normal, occluders, g);
                     INFO(scene.name << ": from patch " << i << " at (" << x.x << ", " << x.y << ", " << x.z << ") to " << j << ": view "
                                     << f[j] << ", Receiver " << r);
