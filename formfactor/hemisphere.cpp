@@ -588,20 +588,26 @@ class RowIntegrator {
         std::sort(entries.begin(), entries.end());
         // Phase 2. The views' row sum is exact where their points' factors sum to a constant (1 in
         // a closed enclosure), so the other entries' errors sum to minus the change of those refined
-        // alone. That change goes back onto them in proportion to their error estimates (capped at
-        // their values where it takes away, so that none goes negative), which keeps the row's sum,
-        // and counts in their estimates; an entry that this takes over the tolerance is refined
-        // alone too.
+        // alone. That change goes back onto them, which keeps the row's sum, and counts in their
+        // estimates: first in proportion to their error estimates (capped at their values where it
+        // takes away, so that none goes negative), and what those cannot hold in proportion to the
+        // values (an under-resolved edge shared with a neighbour leaves a little too much on every
+        // entry that fills the rest of the hemisphere). An entry that this takes over the tolerance
+        // is refined alone too.
         double correction = 0;  // Σ over the entries refined alone of their change
         refined_ = 0;
         for (;;) {
-            auto weight_of = [&](std::uint32_t j) { return correction > 0 ? std::min(E[j], F[j]) : E[j]; };
-            double weight = 0;  // Σ of the other entries' weights
+            auto first_of = [&](std::uint32_t j) { return correction > 0 ? std::min(E[j], F[j]) : E[j]; };
+            auto second_of = [&](std::uint32_t j) { return correction > 0 ? F[j] - first_of(j) : F[j]; };
+            double first = 0, second = 0;  // Σ of the other entries' weights
             for (std::uint32_t j : entries)
-                if (mark_[j] != 2) weight += weight_of(j);
-            // (If the others hold less than the correction takes, each gives its whole weight.)
-            const double scale = weight <= 0 ? 0.0 : correction > 0 ? std::min(1.0, correction / weight) : correction / weight;
-            auto share = [&](std::uint32_t j) { return scale * weight_of(j); };
+                if (mark_[j] != 2) first += first_of(j), second += second_of(j);
+            // Scales such that Σ shares = correction where the values allow (≤ 1 where they are taken).
+            auto scale = [&](double amount, double budget) {
+                return budget <= 0 ? 0.0 : amount > 0 ? std::min(1.0, amount / budget) : amount / budget;
+            };
+            const double s1 = scale(correction, first), s2 = scale(correction - s1 * first, second);
+            auto share = [&](std::uint32_t j) { return s1 * first_of(j) + s2 * second_of(j); };
             bool more = false;
             for (std::uint32_t j : entries)
                 if (mark_[j] != 2 && E[j] + std::abs(share(j)) > tolerance) {
