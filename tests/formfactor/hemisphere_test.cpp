@@ -1,9 +1,10 @@
 // The `hemisphere` estimator (whole rows by exact hidden-surface removal from each Gauss point).
 // Checked against closed forms (the analytic scenes, a fully hidden pair, half a midplane),
 // per point against ray casting (the patch the tree says a direction meets is the one the ray
-// hits first, with closed shells' back faces left out), against the independent `adaptive` estimator on an obstructed room (within the
-// two error estimates), and for closure: each point's factors tile what it sees, so every row of
-// a closed enclosure sums to 1 up to rounding, whatever the tolerance.
+// hits first, with closed shells' back faces left out) and against Receiver (the integrand of the
+// entries refined alone), against the independent `adaptive` estimator on an obstructed room, and
+// for closure: each point's factors tile what it sees, so every row of a closed enclosure sums to
+// 1 up to rounding, whatever the tolerance, entries refined alone included.
 #include "core/brute_force_visibility.h"
 #include "core/frame.h"
 #include "core/rng.h"
