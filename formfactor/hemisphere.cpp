@@ -526,10 +526,10 @@ class RowIntegrator {
         return c;
     }
 
-    /// |fine_j − coarse_j| of a cell (0 where neither has j).
-    static double error_at(const Cell &c, std::uint32_t j) {
-        const auto it = std::lower_bound(c.error.begin(), c.error.end(), j, [](const auto &e, std::uint32_t q) { return e.first < q; });
-        return it != c.error.end() && it->first == j ? it->second : 0.0;
+    /// Entry j of a sparse row (0 where it has none).
+    static double value_at(const SparseRow &r, std::uint32_t j) {
+        const auto it = std::lower_bound(r.begin(), r.end(), j, [](const auto &e, std::uint32_t q) { return e.first < q; });
+        return it != r.end() && it->first == j ? it->second : 0.0;
     }
 
     /// Phase 1 (views): splits, while some entry's error estimate (the sum of its cells'
@@ -561,7 +561,7 @@ class RowIntegrator {
             std::size_t pick = 0;
             double share = -1;
             for (std::size_t a = 0; a < active.size(); ++a) {
-                const double e = error_at(cells[active[a]], worst);
+                const double e = value_at(cells[active[a]].error, worst);
                 if (e > share) share = e, pick = a;
             }
             const std::size_t split_cell = active[pick];
@@ -657,10 +657,6 @@ class RowIntegrator {
             std::array<double, 4> child_rules;
             double fine, error;
         };
-        auto at = [j](const SparseRow &r) {
-            const auto it = std::lower_bound(r.begin(), r.end(), j, [](const auto &e, std::uint32_t q) { return e.first < q; });
-            return it != r.end() && it->first == j ? it->second : 0.0;
-        };
         auto rule = [&](const Region &r, std::span<const std::uint32_t> occluders) {
             quadrature::patch_rule(r.corners.span(), 2, nodes_);
             double sum = 0;
@@ -671,8 +667,8 @@ class RowIntegrator {
         double value = 0, error = 0;
         for (std::size_t k : active) {
             const Cell &c = cells[k];
-            EntryCell e{c.region, {}, {}, at(c.fine), at(c.error)};
-            for (int m = 0; m < 4; ++m) e.child_rules[m] = at(c.child_rules[m]);
+            EntryCell e{c.region, {}, {}, value_at(c.fine, j), value_at(c.error, j)};
+            for (int m = 0; m < 4; ++m) e.child_rules[m] = value_at(c.child_rules[m], j);
             shaft_occluders(g_, c.region.corners.span(), plane_j, receiver.polygon(), candidates, e.occluders);
             value += e.fine, error += e.error;
             ecells.push_back(std::move(e));
