@@ -86,7 +86,8 @@ class HemisphereView {
         }
     };
     struct Task {
-        int node;
+        Task() {}  // not value-initialised: emplace_back() would zero all 64 corners
+        int node = 0;
         Poly poly;
     };
 
