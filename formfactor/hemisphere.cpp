@@ -22,7 +22,12 @@
 //     the region budget is spent.
 // The first phase's split is not only for the entries over the tolerance: at 20 points the
 // estimates of partly hidden entries can be 10× short (shadows that fall between every point),
-// and the split's 64 points resolve those for the whole row. No random numbers.
+// and the split's 64 points resolve those for the whole row. A shadow can still fall between
+// all of a cell's points: the rules then agree on the unoccluded value. Where a cell's shaft to
+// A_j holds occluders and none of its points saw a shadow on A_j (the views' rule equals the
+// unoccluded one, or Receiver saw none), the cell's error estimate is its whole value (the entry
+// lies between 0 and it); this sends such entries into the second phase, and keeps it splitting
+// until the shadow is found or the shafts are clear. No random numbers.
 #include "formfactor/hemisphere.h"
 
 #include "core/interrupt.h"
@@ -586,6 +591,11 @@ class RowIntegrator {
             for (const auto &[j, e] : cells[k].error) E[j] += e;
         }
         std::sort(entries.begin(), entries.end());
+        // Shadows between every point: an entry whose views saw no shadow in some cell, though
+        // occluders stand in the cell's shaft, may be too large by up to that cell's value (the
+        // entries at most the tolerance cannot be off by more).
+        for (std::uint32_t j : entries)
+            if (F[j] > tolerance && E[j] <= tolerance) E[j] = std::max(E[j], unsampled_shadows(j, cells, active));
         // Phase 2. The views' row sum is exact where their points' factors sum to a constant (1 in
         // a closed enclosure), so the other entries' errors sum to minus the change of those refined
         // alone. That change goes back onto them, which keeps the row's sum, and counts in their
@@ -635,6 +645,53 @@ class RowIntegrator {
         return row;
     }
 
+    /// Whether some point of the views' fine rule in cell c saw a shadow on A_j: where none did,
+    /// the rule equals the unoccluded one (f_j ≤ f0_j at every point, with positive weights).
+    bool views_saw_shadow(const Cell &c, std::uint32_t j, Receiver &receiver) {
+        const std::array<Region, 4> children = split(c.region);
+        for (int m = 0; m < 4; ++m) {
+            quadrature::patch_rule(children[m].corners.span(), 2, nodes_);
+            double f0 = 0;
+            for (const quadrature::Node &node : nodes_) f0 += node.w * receiver.visible_factor(node.x, mesh_.patches[i_].normal, {}, g_);
+            if (value_at(c.child_rules[m], j) < f0 * children[m].fraction * (1 - 1e-9)) return true;
+        }
+        return false;
+    }
+
+    /// The occluders that the shaft from all of patch i to the part of A_j in front of it holds.
+    void entry_candidates(std::uint32_t j, const Receiver &receiver, std::vector<std::uint32_t> &out) const {
+        out.clear();
+        const Patch &pj = mesh_.patches[j];
+        Polygon3 front;
+        clip(g_.polygon(i_), Plane{pj.normal, glm::dot(pj.normal, pj.centroid)}, 0.0, front);
+        Shaft shaft;
+        if (front.n >= 3 && shaft.build(front.span(), receiver.polygon())) g_.bvh.collect(shaft, i_, j, out);
+    }
+
+    /// Σ of the values of entry j's cells whose shafts hold occluders while no point of the views
+    /// saw a shadow on A_j (see refine_entry): what such shadows can take away at most.
+    double unsampled_shadows(std::uint32_t j, const std::vector<Cell> &cells, const std::vector<std::size_t> &active) {
+        const Patch &pi = mesh_.patches[i_], &pj = mesh_.patches[j];
+        Receiver receiver(g_.polygon(j), pj.normal, Plane{pi.normal, glm::dot(pi.normal, pi.centroid)});
+        if (receiver.empty()) return 0;
+        bool have_candidates = false;
+        std::vector<std::uint32_t> &candidates = candidates_, &occluders = occluders_;
+        double bound = 0;
+        for (std::size_t k : active) {
+            const Cell &c = cells[k];
+            const double fine = value_at(c.fine, j);
+            if (fine <= 0 || views_saw_shadow(c, j, receiver)) continue;
+            if (!have_candidates) {
+                entry_candidates(j, receiver, candidates), have_candidates = true;
+                if (candidates.empty()) return 0;
+            }
+            shaft_occluders(g_, c.region.corners.span(), Plane{pj.normal, glm::dot(pj.normal, pj.centroid)}, receiver.polygon(),
+                            candidates, occluders);
+            if (!occluders.empty()) bound += fine;
+        }
+        return bound;
+    }
+
     /// One entry's integral refined alone from the row's final cells: the cell that contributes
     /// most to E_j is split while E_j exceeds the tolerance, f_j coming from Receiver (exact
     /// visibility through the occluders in the cell's shaft to A_j) instead of whole views.
@@ -645,23 +702,30 @@ class RowIntegrator {
         Receiver receiver(g_.polygon(j), pj.normal, plane_i);
         if (receiver.empty()) return;
         std::vector<std::uint32_t> candidates;
-        {
-            Polygon3 front;
-            clip(g_.polygon(i_), plane_j, 0.0, front);
-            Shaft shaft;
-            if (front.n >= 3 && shaft.build(front.span(), receiver.polygon())) g_.bvh.collect(shaft, i_, j, candidates);
-        }
+        entry_candidates(j, receiver, candidates);
         struct EntryCell {
             Region region;
             std::vector<std::uint32_t> occluders;
             std::array<double, 4> child_rules;
             double fine, error;
         };
-        auto rule = [&](const Region &r, std::span<const std::uint32_t> occluders) {
+        // `shadowed` is or-ed with whether some point saw an occluder's shadow on A_j.
+        auto rule = [&](const Region &r, std::span<const std::uint32_t> occluders, bool &shadowed) {
             quadrature::patch_rule(r.corners.span(), 2, nodes_);
             double sum = 0;
-            for (const quadrature::Node &node : nodes_) sum += node.w * receiver.visible_factor(node.x, pi.normal, occluders, g_);
+            for (const quadrature::Node &node : nodes_) {
+                bool s = false;
+                sum += node.w * receiver.visible_factor(node.x, pi.normal, occluders, g_, &s);
+                shadowed |= s;
+            }
             return sum * r.fraction;
+        };
+        // A cell whose shaft holds occluders while none of its points sees their shadow on A_j:
+        // the shadow falls between the points, and the rules agree on the unoccluded value however
+        // much of A_j it hides. The entry lies between 0 and that value, which becomes the cell's
+        // error estimate until splits find the shadow or leave it out of the shafts.
+        auto unsampled_shadow = [&](EntryCell &e, bool shadowed) {
+            if (!shadowed && !e.occluders.empty()) e.error = std::max(e.error, e.fine);
         };
         std::vector<EntryCell> ecells;
         double value = 0, error = 0;
@@ -670,6 +734,7 @@ class RowIntegrator {
             EntryCell e{c.region, {}, {}, value_at(c.fine, j), value_at(c.error, j)};
             for (int m = 0; m < 4; ++m) e.child_rules[m] = value_at(c.child_rules[m], j);
             shaft_occluders(g_, c.region.corners.span(), plane_j, receiver.polygon(), candidates, e.occluders);
+            if (!e.occluders.empty() && e.fine > 0) unsampled_shadow(e, views_saw_shadow(c, j, receiver));
             value += e.fine, error += e.error;
             ecells.push_back(std::move(e));
         }
@@ -690,8 +755,10 @@ class RowIntegrator {
                 EntryCell e{children[m], {}, {}, 0, 0};
                 shaft_occluders(g_, children[m].corners.span(), plane_j, receiver.polygon(), parent, e.occluders);
                 const std::array<Region, 4> grandchildren = split(children[m]);
-                for (int q = 0; q < 4; ++q) e.fine += e.child_rules[q] = rule(grandchildren[q], e.occluders);
+                bool shadowed = false;
+                for (int q = 0; q < 4; ++q) e.fine += e.child_rules[q] = rule(grandchildren[q], e.occluders, shadowed);
                 e.error = std::abs(e.fine - coarse[m]);
+                unsampled_shadow(e, shadowed);
                 value += e.fine, error += e.error;
                 ecells.push_back(std::move(e));
                 heap.push_back(ecells.size() - 1);
@@ -717,7 +784,7 @@ class RowIntegrator {
     HemisphereView view_;
     std::vector<double> acc_, error_;
     std::vector<std::uint8_t> mark_, in_rule_;  // per patch: an entry of the row; in the rule being summed
-    std::vector<std::uint32_t> touched_;
+    std::vector<std::uint32_t> touched_, candidates_, occluders_;
     std::vector<quadrature::Node> nodes_;
     SparseRow seen_;
     int regions_ = 0;

@@ -33,7 +33,9 @@ Receiver::Receiver(std::span<const Point3> polygon, const Normal3 &normal, const
     for (int k = 0; k < J_.n; ++k) centroid_ += J_.v[k] / double(J_.n);
 }
 
-double Receiver::visible_factor(const Point3 &x, const Normal3 &nx, std::span<const std::uint32_t> occluders, const PatchGeometry &g) {
+double Receiver::visible_factor(const Point3 &x, const Normal3 &nx, std::span<const std::uint32_t> occluders, const PatchGeometry &g,
+                                bool *shadowed) {
+    if (shadowed) *shadowed = false;
     const double dx = glm::dot(n_, x) - d_;
     if (dx <= 0) return 0;
     // The cone from x over J: a plane through x and each edge, and J's own plane.
@@ -87,6 +89,7 @@ double Receiver::visible_factor(const Point3 &x, const Normal3 &nx, std::span<co
         for (const Point2 &q : shadow_) shadow_lo_ = glm::min(shadow_lo_, q), shadow_hi_ = glm::max(shadow_hi_, q);
         subtract();
         hidden = true;
+        if (shadowed) *shadowed = true;
         if (pieces_.empty()) return 0;
     }
     if (!hidden) return analytic::contour_sum(x, nx, J_.span());

@@ -23,7 +23,9 @@ class Receiver {
     /// of the occluders hides. From x, each occluder is clipped to the cone over the receiver and
     /// projected centrally onto its plane, and the shadows are subtracted from it, leaving convex
     /// pieces whose point-to-polygon factors (Lambert's contour formula) sum to f(x).
-    double visible_factor(const Point3 &x, const Normal3 &nx, std::span<const std::uint32_t> occluders, const PatchGeometry &g);
+    /// `shadowed`, when given, is set if some occluder's shadow falls on the receiver.
+    double visible_factor(const Point3 &x, const Normal3 &nx, std::span<const std::uint32_t> occluders, const PatchGeometry &g,
+                          bool *shadowed = nullptr);
 
   private:
     struct Piece {  // a convex polygon in the receiver's plane, by its (u, v) coordinates

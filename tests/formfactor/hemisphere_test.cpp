@@ -1,5 +1,6 @@
 // The `hemisphere` estimator (whole rows by exact hidden-surface removal from each Gauss point).
-// Checked against closed forms (the analytic scenes, a fully hidden pair, half a midplane),
+// Checked against closed forms (the analytic scenes, a fully hidden pair, half a midplane, a
+// small block whose shadow falls between every point of the views),
 // per point against ray casting (the patch the tree says a direction meets is the one the ray
 // hits first, with closed shells' back faces left out) and against Receiver (the integrand of the
 // entries refined alone), against the independent `adaptive` estimator on an obstructed room, and
@@ -18,6 +19,7 @@
 #include <catch2/catch.hpp>
 
 #include <algorithm>
+#include <array>
 #include <sstream>
 
 using namespace lambert;
@@ -94,6 +96,44 @@ TEST_CASE("hemisphere: an obstruction is exactly as large as what it hides", "[f
     const Run half = run_method(squares_with(0, 0.5, 0, 1, 0.5), Method::hemisphere, 0.5, 1e-6);
     INFO("half: " << half.S.F(0, 1) << ", exact " << open / 2);
     REQUIRE(std::abs(half.S.F(0, 1) - open / 2) < 1e-5 * open / 2);
+}
+
+TEST_CASE("hemisphere: a shadow that falls between every point of the views is found", "[formfactor][hemisphere]") {
+    // A 0.04-wide square hovers 0.01 above the middle of the bottom square, which is meshed into
+    // 4 × 4 patches. The block hides part of the top square only from the points of
+    // [0.4747, 0.5253]², and the views' points on the four patches around the middle have
+    // coordinates 0.276, 0.303, 0.349, 0.401, 0.447, 0.474 (and their mirror images): no view sees
+    // its shadow, and each of those entries' rules agree on the open value. Both guards are needed:
+    // the views' estimates are within the tolerance (the first phase must flag the entries), and
+    // refining them alone must not trust rules that still miss the shadow. Exact:
+    // F = F_open − ∫ F(x → H(x)) dx, H(x) the block's central projection from x onto the top (an
+    // axis-aligned square, clipped to it), by the midpoint rule over the points it hides anything from.
+    const double a = 0.48, b = 0.52, h = 0.01;
+    const Point3 up(0, 0, 1);
+    auto deficit = [&](int m) {
+        const double lo = (a - h) / (1 - h), hi = b / (1 - h), step = (hi - lo) / m;
+        double sum = 0;
+        for (int p = 0; p < m; ++p)
+            for (int q = 0; q < m; ++q) {
+                const Point3 x(lo + (p + 0.5) * step, lo + (q + 0.5) * step, 0);
+                const double u0 = std::max(0.0, x.x + (a - x.x) / h), u1 = std::min(1.0, x.x + (b - x.x) / h);
+                const double v0 = std::max(0.0, x.y + (a - x.y) / h), v1 = std::min(1.0, x.y + (b - x.y) / h);
+                if (u1 <= u0 || v1 <= v0) continue;
+                const std::array<Point3, 4> hidden{Point3(u0, v0, 1), Point3(u0, v1, 1), Point3(u1, v1, 1), Point3(u1, v0, 1)};
+                sum += analytic::point_to_polygon(x, up, hidden, -up) * step * step;
+            }
+        return sum;
+    };
+    const double d100 = deficit(100), d200 = deficit(200);
+    const double tolerance = 3e-5;
+    INFO("deficit " << d200 << " (" << d100 << " at half the resolution)");
+    REQUIRE(std::abs(d200 - d100) < tolerance / 10);  // the midpoint rule has converged far below the tolerance
+    REQUIRE(d200 > 10 * tolerance);                   // a rule that misses the shadow is far outside it
+    const double exact = analytic::parallel_rectangles(1, 1, 1) - d200;
+    const Run r = run_method(squares_with(a, b, a, b, h), Method::hemisphere, 0.25, tolerance);  // entries within 3e-5: so is their mean
+    const double F = r.S.F(0, 1);
+    INFO("F " << F << " (error estimate " << r.S.E(0, 1) << "), exact " << exact);
+    REQUIRE(std::abs(F - exact) < tolerance);
 }
 
 namespace {
