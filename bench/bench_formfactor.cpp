@@ -8,7 +8,9 @@
 //     perpendicular unit squares.
 //  4. Obstructed enclosures (a closed room with a grid of floating cubes): time of hybrid,
 //     adaptive and hemisphere, each one's largest difference from a reference (adaptive at
-//     tolerance 1e-5, every entry of about 11 rows), and the closure error max |Σ_j F_ij − 1|
+//     tolerance 1e-5, every entry of about 11 rows, and by reciprocity the same columns: every
+//     row is checked there), how many checked entries are off by more than 1e-4, and the
+//     closure error max |Σ_j F_ij − 1|
 //     (exact: 1 in every row; a measure of accuracy for hybrid and adaptive, not for
 //     hemisphere, whose points each sum to 1). At 2401 surfaces adaptive is timed on every 16th
 //     row and scaled (marked).
@@ -218,11 +220,25 @@ int main(int argc, char **argv) {
             }
             std::printf("  %zu surfaces, %zu patches; reference: adaptive at tolerance 1e-5 on %zu rows (%.0f s)\n", scene.surfaces.size(),
                         mesh.patches.size(), sampled.size(), seconds_since(reference_start));
-            auto worst_difference = [&](auto value) {
-                double worst = 0;
-                for (std::size_t r = 0; r < sampled.size(); ++r)
-                    for (std::size_t j = 0; j < n; ++j) worst = std::max(worst, std::abs(value(sampled[r], j) - reference[r][j]));
-                return worst;
+            // Each reference row i also gives column i by reciprocity, F_ji = A_i F_ij / A_j: every
+            // row of the matrix is checked at the sampled columns.
+            struct Difference {
+                double rows = 0, columns = 0;
+                std::size_t over = 0;  // entries off by more than `limit`
+            };
+            auto worst_difference = [&](auto value, double limit) {
+                Difference d;
+                for (std::size_t r = 0; r < sampled.size(); ++r) {
+                    const std::uint32_t i = sampled[r];
+                    for (std::size_t j = 0; j < n; ++j) {
+                        if (j == i) continue;
+                        const double row = std::abs(value(i, j) - reference[r][j]);
+                        const double column = std::abs(value(j, i) - reference[r][j] * mesh.patches[i].area / mesh.patches[j].area);
+                        d.rows = std::max(d.rows, row), d.columns = std::max(d.columns, column);
+                        d.over += (row > limit) + (column > limit);
+                    }
+                }
+                return d;
             };
             struct Run {
                 Method method;
@@ -230,7 +246,7 @@ int main(int argc, char **argv) {
                 double tolerance;
             };
             std::vector<Run> runs = {{Method::hybrid, 4, 0},        {Method::hybrid, 16, 0},         {Method::adaptive, 0, 1e-2},
-                                     {Method::hemisphere, 0, 1e-3}, {Method::hemisphere, 0, 3e-4}};
+                                     {Method::hemisphere, 0, 1e-3}, {Method::hemisphere, 0, 3e-4}, {Method::hemisphere, 0, 1e-4}};
             if (per_side == 8) runs.push_back({Method::adaptive, 0, 1e-3});
             for (const Run &run : runs) {
                 formfactor::Options o = options(run.method, run.samples, run.tolerance);
@@ -253,14 +269,21 @@ int main(int argc, char **argv) {
                 const double seconds = seconds_since(start);
                 const formfactor::Diagnostics d = formfactor::diagnose(F, mesh);
                 const double closure = std::max(std::abs(d.row_sum_max - 1), std::abs(d.row_sum_min - 1));
-                const double worst = worst_difference([&](std::size_t i, std::size_t j) { return F.value(i, j); });
-                std::printf("    %-10s %-17s: %7.2f s, max |F - reference| %.2e, closure error max %.2e, reciprocity max %.2e\n",
-                            formfactor::method_name(run.method), setting.c_str(), seconds, worst, closure, d.reciprocity_max);
+                const double limit = 1e-4;  // the accuracy asked of obstructed enclosures
+                const Difference worst = worst_difference([&](std::size_t i, std::size_t j) { return F.value(i, j); }, limit);
+                std::printf("    %-10s %-17s: %7.2f s, max |F - reference| rows %.2e columns %.2e (%zu of %zu over %.0e), closure error max "
+                            "%.2e, reciprocity max %.2e\n",
+                            formfactor::method_name(run.method), setting.c_str(), seconds, worst.rows, worst.columns, worst.over,
+                            2 * sampled.size() * (n - 1), limit, closure, d.reciprocity_max);
                 std::fflush(stdout);
                 out["obstructed"].push_back({{"surfaces", scene.surfaces.size()}, {"patches", mesh.patches.size()},
                                              {"method", formfactor::method_name(run.method)}, {"samples", run.samples},
-                                             {"tolerance", run.tolerance}, {"seconds", seconds}, {"max_error_vs_reference", worst},
-                                             {"reference_rows", sampled.size()}, {"closure_error_max", closure},
+                                             {"tolerance", run.tolerance}, {"seconds", seconds},
+                                             {"max_error_vs_reference", std::max(worst.rows, worst.columns)},
+                                             {"max_error_rows", worst.rows}, {"max_error_columns", worst.columns},
+                                             {"entries_checked", 2 * sampled.size() * (n - 1)}, {"error_limit", limit},
+                                             {"entries_over_limit", worst.over}, {"reference_rows", sampled.size()},
+                                             {"closure_error_max", closure},
                                              {"reciprocity_max", d.reciprocity_max}});
             }
         }
