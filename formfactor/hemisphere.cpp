@@ -27,7 +27,9 @@
 // A_j holds occluders and none of its points saw a shadow on A_j (the views' rule equals the
 // unoccluded one, or Receiver saw none), the cell's error estimate is its whole value (the entry
 // lies between 0 and it); this sends such entries into the second phase, and keeps it splitting
-// until the shadow is found or the shafts are clear. No random numbers.
+// until the shadow is found or the shafts are clear. Where A_j stands on patch i (a panel on a
+// floor patch that its foot line crosses), f_j jumps inside the cells: that entry is refined
+// alone from the part of patch i in front of A_j's plane. No random numbers.
 #include "formfactor/hemisphere.h"
 
 #include "core/interrupt.h"
@@ -80,6 +82,32 @@ double contour(const Point2 *p, std::size_t n) {
         sum += std::atan2(s, glm::dot(a, b)) * c.z / s;
     }
     return sum / (2 * std::numbers::pi);
+}
+
+double segment_distance(const Point3 &p, const Point3 &a, const Point3 &b) {
+    const Vector3 d = b - a;
+    const double dd = glm::dot(d, d);
+    const double t = dd > 0 ? std::clamp(glm::dot(p - a, d) / dd, 0.0, 1.0) : 0.0;
+    return glm::length(p - (a + t * d));
+}
+
+/// The distance between segment [a, b] and a convex polygon in the same plane (normal n, corners
+/// counter-clockwise about it): 0 where they meet (the segment clipped to the polygon's edges,
+/// Cyrus–Beck), else the least corner-to-segment distance.
+double segment_polygon_distance(const Point3 &a, const Point3 &b, std::span<const Point3> polygon, const Normal3 &n) {
+    double t0 = 0, t1 = 1;
+    for (std::size_t k = 0, l = polygon.size() - 1; k < polygon.size(); l = k++) {
+        const Vector3 inward = glm::cross(n, polygon[k] - polygon[l]);
+        const double sa = glm::dot(inward, a - polygon[l]), sb = glm::dot(inward, b - polygon[l]);
+        if (sa < 0 && sb < 0) t0 = 2, t1 = -1;
+        else if (sa < 0) t0 = std::max(t0, sa / (sa - sb));
+        else if (sb < 0) t1 = std::min(t1, sa / (sa - sb));
+    }
+    if (t0 <= t1) return 0;
+    double d = std::numeric_limits<double>::infinity();
+    for (std::size_t k = 0, l = polygon.size() - 1; k < polygon.size(); l = k++)
+        d = std::min({d, segment_distance(polygon[k], a, b), segment_distance(a, polygon[l], polygon[k]), segment_distance(b, polygon[l], polygon[k])});
+    return d;
 }
 
 }  // namespace
@@ -593,9 +621,11 @@ class RowIntegrator {
         std::sort(entries.begin(), entries.end());
         // Shadows between every point: an entry whose views saw no shadow in some cell, though
         // occluders stand in the cell's shaft, may be too large by up to that cell's value (the
-        // entries at most the tolerance cannot be off by more).
+        // entries at most the tolerance cannot be off by more). An entry that stands on patch i
+        // is refined alone whatever its estimate.
         for (std::uint32_t j : entries)
-            if (F[j] > tolerance && E[j] <= tolerance) E[j] = std::max(E[j], unsampled_shadows(j, cells, active));
+            if (F[j] > tolerance && E[j] <= tolerance)
+                E[j] = std::max(E[j], stands_on(j) ? F[j] : unsampled_shadows(j, cells, active));
         // Phase 2. The views' row sum is exact where their points' factors sum to a constant (1 in
         // a closed enclosure), so the other entries' errors sum to minus the change of those refined
         // alone. That change goes back onto them, which keeps the row's sum, and counts in their
@@ -643,6 +673,29 @@ class RowIntegrator {
         }
         regions_ = regions;
         return row;
+    }
+
+    /// Whether A_j stands on patch i: its plane cuts patch i along a line that A_j touches
+    /// (within 1e-9 of the scene's size). f_j is 0 behind the plane and jumps, where A_j meets
+    /// patch i, to as much as ½ in front of it: a jump across the views' cells that their rules
+    /// cannot resolve, however they agree.
+    bool stands_on(std::uint32_t j) const {
+        const Patch &pj = mesh_.patches[j];
+        const Plane plane_j{pj.normal, glm::dot(pj.normal, pj.centroid)};
+        const auto c = g_.polygon(i_);
+        const double size = g_.diameter[i_];
+        // The cut: the corners on the plane and where edges cross it (patch i is convex: two points).
+        const double eps = 1e-12 * size;
+        std::array<Point3, 2> cut;
+        int n = 0;
+        bool ahead = false, behind = false;
+        for (std::size_t k = 0, l = c.size() - 1; k < c.size(); l = k++) {
+            const double sl = plane_j.side(c[l]), sk = plane_j.side(c[k]);
+            ahead |= sk > eps, behind |= sk < -eps;
+            if (n < 2 && std::abs(sk) <= eps) cut[n++] = c[k];
+            else if (n < 2 && ((sl > eps && sk < -eps) || (sl < -eps && sk > eps))) cut[n++] = c[l] + (sl / (sl - sk)) * (c[k] - c[l]);
+        }
+        return ahead && behind && n == 2 && segment_polygon_distance(cut[0], cut[1], g_.polygon(j), pj.normal) <= 1e-9 * g_.scene_diagonal;
     }
 
     /// Whether some point of the views' fine rule in cell c saw a shadow on A_j: where none did,
@@ -729,7 +782,28 @@ class RowIntegrator {
         };
         std::vector<EntryCell> ecells;
         double value = 0, error = 0;
+        std::vector<Polygon3> parts;
+        const bool afresh = stands_on(j) && !front_part(g_.polygon(i_), plane_j, parts);
+        if (afresh) {
+            // A_j stands on patch i: the integral starts afresh over the part of patch i in front
+            // of A_j's plane (a fan of triangles), where f_j has no jump, and the views' cells are
+            // left aside.
+            const double whole = glm::length(vector_area(g_.polygon(i_)));
+            for (const Polygon3 &part : parts) {
+                EntryCell e{Region::of(part.span(), glm::length(vector_area(part.span())) / whole), {}, {}, 0, 0};
+                shaft_occluders(g_, part.span(), plane_j, receiver.polygon(), candidates, e.occluders);
+                bool shadowed = false;
+                const double coarse = rule(e.region, e.occluders, shadowed);
+                const std::array<Region, 4> children = split(e.region);
+                for (int m = 0; m < 4; ++m) e.fine += e.child_rules[m] = rule(children[m], e.occluders, shadowed);
+                e.error = std::abs(e.fine - coarse);
+                unsampled_shadow(e, shadowed);
+                value += e.fine, error += e.error;
+                ecells.push_back(std::move(e));
+            }
+        }
         for (std::size_t k : active) {
+            if (afresh) break;
             const Cell &c = cells[k];
             EntryCell e{c.region, {}, {}, value_at(c.fine, j), value_at(c.error, j)};
             for (int m = 0; m < 4; ++m) e.child_rules[m] = value_at(c.child_rules[m], j);

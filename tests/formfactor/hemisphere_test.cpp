@@ -1,9 +1,9 @@
 // The `hemisphere` estimator (whole rows by exact hidden-surface removal from each Gauss point).
 // Checked against closed forms (the analytic scenes, a fully hidden pair, half a midplane, a
-// small block whose shadow falls between every point of the views),
-// per point against ray casting (the patch the tree says a direction meets is the one the ray
-// hits first, with closed shells' back faces left out) and against Receiver (the integrand of the
-// entries refined alone), against the independent `adaptive` estimator on an obstructed room, and
+// small block whose shadow falls between every point of the views, a panel standing across a
+// patch), per point against ray casting (the patch the tree says a direction meets is the one
+// the ray hits first, with closed shells' back faces left out) and against Receiver (the
+// integrand of the entries refined alone), against the independent `adaptive` estimator on an obstructed room, and
 // for closure: each point's factors tile what it sees, so every row of a closed enclosure sums to
 // 1 up to rounding, whatever the tolerance, entries refined alone included.
 #include "core/brute_force_visibility.h"
@@ -134,6 +134,23 @@ TEST_CASE("hemisphere: a shadow that falls between every point of the views is f
     const double F = r.S.F(0, 1);
     INFO("F " << F << " (error estimate " << r.S.E(0, 1) << "), exact " << exact);
     REQUIRE(std::abs(F - exact) < tolerance);
+}
+
+TEST_CASE("hemisphere: a panel standing across a patch where the factor jumps", "[formfactor][hemisphere]") {
+    // A unit panel stands on the unit floor along x = 0.4, facing +x. The floor is meshed into
+    // triangles with the ends of the panel's foot among their corners, and three of them reach
+    // across the foot line. From behind it f = 0; in front it rises at once to ½ (the panel fills
+    // half the hemisphere at its foot): a jump inside the views' cells. Exact: the front part, a
+    // 0.6 × 1 rectangle, shares an edge with the panel at right angles (C-14), and
+    // F = 0.6 F_front→panel.
+    const Scene scene = parse_scene_json(R"({"name": "panel", "surfaces": [
+      {"name": "floor", "material": {"rho": 0.5}, "type": "rectangle", "corner": [0, 0, 0], "edge1": [1, 0, 0], "edge2": [0, 1, 0]},
+      {"name": "panel", "material": {"rho": 0.5, "E": 1}, "type": "rectangle", "corner": [0.4, 0, 0], "edge1": [0, 1, 0], "edge2": [0, 0, 1]}]})",
+                                         "panel", ".");
+    const double exact = 0.6 * analytic::perpendicular_rectangles(1, 0.6, 1), tolerance = 1e-5;
+    const Run r = run_method(scene, Method::hemisphere, 1.0, tolerance);
+    INFO("F " << r.S.F(0, 1) << " (error estimate " << r.S.E(0, 1) << "), exact " << exact);
+    REQUIRE(std::abs(r.S.F(0, 1) - exact) < tolerance);
 }
 
 namespace {
