@@ -19,7 +19,9 @@ cmake --build build-sanitize -j"$(nproc)" >> build-sanitize.log 2>&1 || { grep -
 # One test is left out here: the pairs/rays convergence study (16× the samples on six scenes)
 # takes 6.5 minutes under ASan; its code runs in the other form-factor tests.
 # The interruption test's one-second limit is for the release build; here the code runs 5-20× slower.
-(cd build-sanitize && ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 LAMBERT_STOP_MS=4000 \
+# So does the setup before the first row (meshing, the patch BVH and shells): the signal waits
+# longer too (DELAY), or --keep-partial can be stopped before it has a row to keep.
+(cd build-sanitize && ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 LAMBERT_STOP_MS=4000 DELAY=4 \
   ctest --output-on-failure -j"$(nproc)" -E "pairs and rays are within 5")
 
 echo "== fuzz smoke =="

@@ -11,6 +11,8 @@ fail() { echo "FAIL: $*"; exit 1; }
 limit_ms=${LAMBERT_STOP_MS:-1000}
 
 # interrupt SIGNAL OUTDIR ARGS...: runs lambert ARGS for DELAY (1.5) s, sends SIGNAL, checks the exit.
+# DELAY must outlast the setup before the first row: a signal there gives --keep-partial nothing to
+# keep, and the watchdog stops the run 0.6 s later if the setup is still going (sanitizer builds).
 interrupt() {
   local signal=$1 out=$2; shift 2
   mkdir -p "$out"
