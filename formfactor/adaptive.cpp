@@ -154,8 +154,6 @@ class Integrator {
     std::vector<quadrature::Node> nodes_;
 };
 
-Plane plane_of(const Patch &p) { return {p.normal, glm::dot(p.normal, p.centroid)}; }
-
 }  // namespace
 
 SymmetricEstimate adaptive_pair(const PatchMesh &mesh, const PatchGeometry &g, std::uint32_t i, std::uint32_t j, const Options &options,

@@ -34,6 +34,9 @@ struct PatchGeometry {
     std::vector<Point3> shell_lo, shell_hi;
 };
 
+/// The plane a patch lies in, its normal pointing to the side it faces.
+inline Plane plane_of(const Patch &p) { return {p.normal, glm::dot(p.normal, p.centroid)}; }
+
 /// Fills g.shell, g.shell_outward and the shells' boxes from g's corners (PatchGeometry's constructor calls it).
 void find_shells(PatchGeometry &g);
 

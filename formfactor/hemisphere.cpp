@@ -681,7 +681,7 @@ class RowIntegrator {
     /// cannot resolve, however they agree.
     bool stands_on(std::uint32_t j) const {
         const Patch &pj = mesh_.patches[j];
-        const Plane plane_j{pj.normal, glm::dot(pj.normal, pj.centroid)};
+        const Plane plane_j = plane_of(pj);
         const auto c = g_.polygon(i_);
         const double size = g_.diameter[i_];
         // The cut: the corners on the plane and where edges cross it (patch i is convex: two points).
@@ -714,9 +714,8 @@ class RowIntegrator {
     /// The occluders that the shaft from all of patch i to the part of A_j in front of it holds.
     void entry_candidates(std::uint32_t j, const Receiver &receiver, std::vector<std::uint32_t> &out) const {
         out.clear();
-        const Patch &pj = mesh_.patches[j];
         Polygon3 front;
-        clip(g_.polygon(i_), Plane{pj.normal, glm::dot(pj.normal, pj.centroid)}, 0.0, front);
+        clip(g_.polygon(i_), plane_of(mesh_.patches[j]), 0.0, front);
         Shaft shaft;
         if (front.n >= 3 && shaft.build(front.span(), receiver.polygon())) g_.bvh.collect(shaft, i_, j, out);
     }
@@ -724,8 +723,9 @@ class RowIntegrator {
     /// Σ of the values of entry j's cells whose shafts hold occluders while no point of the views
     /// saw a shadow on A_j (see refine_entry): what such shadows can take away at most.
     double unsampled_shadows(std::uint32_t j, const std::vector<Cell> &cells, const std::vector<std::size_t> &active) {
-        const Patch &pi = mesh_.patches[i_], &pj = mesh_.patches[j];
-        Receiver receiver(g_.polygon(j), pj.normal, Plane{pi.normal, glm::dot(pi.normal, pi.centroid)});
+        const Patch &pj = mesh_.patches[j];
+        const Plane plane_j = plane_of(pj);
+        Receiver receiver(g_.polygon(j), pj.normal, plane_of(mesh_.patches[i_]));
         if (receiver.empty()) return 0;
         bool have_candidates = false;
         std::vector<std::uint32_t> &candidates = candidates_, &occluders = occluders_;
@@ -738,8 +738,7 @@ class RowIntegrator {
                 entry_candidates(j, receiver, candidates), have_candidates = true;
                 if (candidates.empty()) return 0;
             }
-            shaft_occluders(g_, c.region.corners.span(), Plane{pj.normal, glm::dot(pj.normal, pj.centroid)}, receiver.polygon(),
-                            candidates, occluders);
+            shaft_occluders(g_, c.region.corners.span(), plane_j, receiver.polygon(), candidates, occluders);
             if (!occluders.empty()) bound += fine;
         }
         return bound;
@@ -751,7 +750,7 @@ class RowIntegrator {
     void refine_entry(std::uint32_t j, const std::vector<Cell> &cells, const std::vector<std::size_t> &active, double tolerance,
                       double &F, double &E) {
         const Patch &pi = mesh_.patches[i_], &pj = mesh_.patches[j];
-        const Plane plane_i{pi.normal, glm::dot(pi.normal, pi.centroid)}, plane_j{pj.normal, glm::dot(pj.normal, pj.centroid)};
+        const Plane plane_i = plane_of(pi), plane_j = plane_of(pj);
         Receiver receiver(g_.polygon(j), pj.normal, plane_i);
         if (receiver.empty()) return;
         std::vector<std::uint32_t> candidates;
@@ -780,6 +779,18 @@ class RowIntegrator {
         auto unsampled_shadow = [&](EntryCell &e, bool shadowed) {
             if (!shadowed && !e.occluders.empty()) e.error = std::max(e.error, e.fine);
         };
+        // A new cell over region r: its fine rule (its children's rules, by Receiver) against
+        // `coarse`, with the occluders of its shaft among `within`; `shadowed`: whether the coarse
+        // rule's points saw a shadow, where they are new too.
+        auto new_cell = [&](const Region &r, std::span<const std::uint32_t> within, double coarse, bool shadowed) {
+            EntryCell e{r, {}, {}, 0, 0};
+            shaft_occluders(g_, r.corners.span(), plane_j, receiver.polygon(), within, e.occluders);
+            const std::array<Region, 4> children = split(r);
+            for (int m = 0; m < 4; ++m) e.fine += e.child_rules[m] = rule(children[m], e.occluders, shadowed);
+            e.error = std::abs(e.fine - coarse);
+            unsampled_shadow(e, shadowed);
+            return e;
+        };
         std::vector<EntryCell> ecells;
         double value = 0, error = 0;
         std::vector<Polygon3> parts;
@@ -790,20 +801,17 @@ class RowIntegrator {
             // left aside.
             const double whole = glm::length(vector_area(g_.polygon(i_)));
             for (const Polygon3 &part : parts) {
-                EntryCell e{Region::of(part.span(), glm::length(vector_area(part.span())) / whole), {}, {}, 0, 0};
-                shaft_occluders(g_, part.span(), plane_j, receiver.polygon(), candidates, e.occluders);
+                const Region root = Region::of(part.span(), glm::length(vector_area(part.span())) / whole);
+                std::vector<std::uint32_t> occluders;
+                shaft_occluders(g_, part.span(), plane_j, receiver.polygon(), candidates, occluders);
                 bool shadowed = false;
-                const double coarse = rule(e.region, e.occluders, shadowed);
-                const std::array<Region, 4> children = split(e.region);
-                for (int m = 0; m < 4; ++m) e.fine += e.child_rules[m] = rule(children[m], e.occluders, shadowed);
-                e.error = std::abs(e.fine - coarse);
-                unsampled_shadow(e, shadowed);
+                const double coarse = rule(root, occluders, shadowed);
+                EntryCell e = new_cell(root, occluders, coarse, shadowed);
                 value += e.fine, error += e.error;
                 ecells.push_back(std::move(e));
             }
         }
-        for (std::size_t k : active) {
-            if (afresh) break;
+        if (!afresh) for (std::size_t k : active) {
             const Cell &c = cells[k];
             EntryCell e{c.region, {}, {}, value_at(c.fine, j), value_at(c.error, j)};
             for (int m = 0; m < 4; ++m) e.child_rules[m] = value_at(c.child_rules[m], j);
@@ -826,13 +834,7 @@ class RowIntegrator {
             const std::array<double, 4> coarse = ecells[worst].child_rules;
             const std::vector<std::uint32_t> parent = std::move(ecells[worst].occluders);
             for (int m = 0; m < 4; ++m) {
-                EntryCell e{children[m], {}, {}, 0, 0};
-                shaft_occluders(g_, children[m].corners.span(), plane_j, receiver.polygon(), parent, e.occluders);
-                const std::array<Region, 4> grandchildren = split(children[m]);
-                bool shadowed = false;
-                for (int q = 0; q < 4; ++q) e.fine += e.child_rules[q] = rule(grandchildren[q], e.occluders, shadowed);
-                e.error = std::abs(e.fine - coarse[m]);
-                unsampled_shadow(e, shadowed);
+                EntryCell e = new_cell(children[m], parent, coarse[m], false);
                 value += e.fine, error += e.error;
                 ecells.push_back(std::move(e));
                 heap.push_back(ecells.size() - 1);
