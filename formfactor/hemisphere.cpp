@@ -52,8 +52,13 @@ constexpr int kMaxRegions = 1024;  // regions of each entry refined alone
 
 template <class P>
 double signed_area(const P &p) {
+    // Fanned from the first corner: with absolute coordinates, far out near the horizon, the
+    // products would cancel to nothing.
     double a = 0;
-    for (int k = 0, l = p.n - 1; k < p.n; l = k++) a += p.v[l].x * p.v[k].y - p.v[k].x * p.v[l].y;
+    for (int k = 1; k + 1 < p.n; ++k) {
+        const Vector2 u = p.v[k] - p.v[0], w = p.v[k + 1] - p.v[0];
+        a += u.x * w.y - u.y * w.x;
+    }
     return 0.5 * a;
 }
 
@@ -63,11 +68,20 @@ double signed_area(const P &p) {
 template <class P>
 bool sliver(const P &p) {
     if (p.n < 3) return true;
+    // One pass: the bounding box, the least squared distance from the origin, and twice the
+    // signed area, from the first corner (far out, near the horizon, the products of absolute
+    // coordinates would cancel to nothing).
     Point2 lo = p.v[0], hi = p.v[0];
-    double r2 = glm::dot(p.v[0], p.v[0]);
-    for (int k = 1; k < p.n; ++k) lo = glm::min(lo, p.v[k]), hi = glm::max(hi, p.v[k]), r2 = std::min(r2, glm::dot(p.v[k], p.v[k]));
+    double r2 = glm::dot(p.v[0], p.v[0]), a = 0;
+    for (int k = 1; k < p.n; ++k) {
+        lo = glm::min(lo, p.v[k]), hi = glm::max(hi, p.v[k]), r2 = std::min(r2, glm::dot(p.v[k], p.v[k]));
+        if (k + 1 < p.n) {
+            const Vector2 u = p.v[k] - p.v[0], w = p.v[k + 1] - p.v[0];
+            a += u.x * w.y - u.y * w.x;
+        }
+    }
     const double diagonal = glm::length(hi - lo);
-    return 2 * std::abs(signed_area(p)) <= 1e-12 * diagonal * (1 + std::sqrt(r2));
+    return std::abs(a) <= 1e-12 * diagonal * (1 + std::sqrt(r2));
 }
 
 /// The contour integral over a convex polygon in the plane at unit height (counter-clockwise):
@@ -128,7 +142,7 @@ double HemisphereView::tolerance(const Poly &p) {
 /// line (tolerance(p)) go to both. Edges keep their tags (the source edge they lie on); new edges
 /// along the line get `line_tag`. Returns 1 (all in front) or −1 (all behind) without writing
 /// the parts, 0 when it cut.
-int HemisphereView::split(const Poly &p, double eps, const Line &line, int line_tag, Poly &front, Poly &back) {
+int HemisphereView::split(const Poly &p, double eps, const Line &line, int line_tag, Poly &front, Poly &back, Cut *cut) {
     front.n = back.n = 0;
     std::array<double, kCorners> s;
     std::array<int, kCorners> c;
@@ -140,6 +154,8 @@ int HemisphereView::split(const Poly &p, double eps, const Line &line, int line_
     }
     if (!any_back) return 1;
     if (!any_front) return -1;
+    int chord = 0;  // chord points found
+    Point2 chord_points[2];
     for (int k = 0; k < p.n; ++k) {
         const int m = k + 1 == p.n ? 0 : k + 1;
         const int cp = c[k], cq = c[m], t = p.tag[k];
@@ -148,19 +164,38 @@ int HemisphereView::split(const Poly &p, double eps, const Line &line, int line_
             if (cq < 0) {
                 const Point2 x = p.v[k] + (s[k] / (s[k] - s[m])) * (p.v[m] - p.v[k]);
                 front.push(x, line_tag), back.push(x, t);
+                if (chord < 2) chord_points[chord++] = x;
             }
         } else if (cp < 0) {
             back.push(p.v[k], t);
             if (cq > 0) {
                 const Point2 x = p.v[k] + (s[k] / (s[k] - s[m])) * (p.v[m] - p.v[k]);
                 back.push(x, line_tag), front.push(x, t);
+                if (chord < 2) chord_points[chord++] = x;
             }
         } else {  // on the line: a corner of both
             front.push(p.v[k], cq < 0 ? line_tag : t);
             back.push(p.v[k], cq > 0 ? line_tag : t);
+            if (chord < 2) chord_points[chord++] = p.v[k];
         }
     }
+    if (cut) {
+        cut->a = chord_points[0], cut->b = chord < 2 ? chord_points[0] : chord_points[1];
+        int f = 0, b = 0;
+        for (int k = 1; k < p.n; ++k) f = s[k] > s[f] ? k : f, b = s[k] < s[b] ? k : b;
+        cut->front = p.v[f], cut->back = p.v[b];
+    }
     return 0;
+}
+
+bool HemisphereView::surely_solid(const Cut &cut, const Point2 &corner, const Box &box) {
+    // The part is convex and holds the chord's ends and the corner. sliver() compares its doubled
+    // area with 1e-12 · diagonal · (1 + distance from the origin), both at most the fragment's
+    // box's (2 |half| and |centre| + |half|, by their 1-norms); twice that, against rounding.
+    const double diagonal = 2 * (box.half.x + box.half.y);
+    const double radius = std::abs(box.centre.x) + std::abs(box.centre.y) + box.half.x + box.half.y;
+    const Vector2 u = cut.b - cut.a, w = corner - cut.a;
+    return std::abs(u.x * w.y - u.y * w.x) > 2e-12 * diagonal * (1 + radius);
 }
 
 void HemisphereView::copy(const Poly &from, Poly &to) {
@@ -299,10 +334,15 @@ double HemisphereView::highest(int source, const Point2 *p, std::size_t n) const
     return h;
 }
 
-double HemisphereView::lowest(int source, const Poly &p) const {
-    double h = std::numeric_limits<double>::infinity();
-    for (int k = 0; k < p.n; ++k) h = std::min(h, depth(source, p.v[k]));
-    return h;
+HemisphereView::Shape HemisphereView::measure(int source, const Poly &p) const {
+    Point2 lo = p.v[0], hi = lo;
+    double scale = 1, low = std::numeric_limits<double>::infinity();
+    for (int k = 0; k < p.n; ++k) {
+        lo = glm::min(lo, p.v[k]), hi = glm::max(hi, p.v[k]);
+        scale = std::max(scale, std::abs(p.v[k].x) + std::abs(p.v[k].y));
+        low = std::min(low, depth(source, p.v[k]));
+    }
+    return {{0.5 * (lo + hi), 0.5 * (hi - lo)}, 1e-12 * scale, low};
 }
 
 int HemisphereView::new_leaf(int label, const Poly *polygon, int parent) {
@@ -376,47 +416,48 @@ void HemisphereView::insert(int source, const Poly &polygon) {
     stack_.resize(1);
     stack_[0].node = 0;
     copy(polygon, stack_[0].poly);
-    Poly cur, front, back;
+    Poly buffers[2];
+    Poly *cur = &buffers[0], *front = &buffers[1];
     while (!stack_.empty()) {
         int at = stack_.back().node;
-        copy(stack_.back().poly, cur);
+        copy(stack_.back().poly, *cur);
         stack_.pop_back();
         // What changes only when the fragment is cut: its least height, its rounding scale, and
         // its bounding box (centre and half extent), through which most lines are passed at once.
-        double low = lowest(source, cur), eps = tolerance(cur);
-        Box box = Box::of(cur);
+        Shape shape = measure(source, *cur);
         // Down the tree while the fragment lies on one side of each line.
         for (;;) {
             const Node &node = nodes_[at];
-            if (low >= node.top) {  // hidden everywhere below this node
+            if (shape.low >= node.top) {  // hidden everywhere below this node
                 at = -1;
                 break;
             }
             if (node.front < 0) break;
-            const int clear = box.side(node.line, eps);
+            const int clear = shape.box.side(node.line, shape.eps);
             if (clear != 0) {
                 at = clear > 0 ? node.front : node.back;
                 continue;
             }
-            const int side = split(cur, eps, node.line, -1, front, back);
+            // The part behind goes straight onto the stack (and off again if nothing is kept).
+            stack_.emplace_back();
+            Task &task = stack_.back();
+            Cut cut;
+            const int side = split(*cur, shape.eps, node.line, -1, *front, task.poly, &cut);
+            if (side != 0 || (!surely_solid(cut, cut.back, shape.box) && sliver(task.poly))) stack_.pop_back();
+            else task.node = node.back;
             if (side > 0) at = node.front;
             else if (side < 0) at = node.back;
             else {
-                if (!sliver(back)) {
-                    stack_.emplace_back();
-                    stack_.back().node = node.back;
-                    copy(back, stack_.back().poly);
-                }
-                if (sliver(front)) {
+                if (!surely_solid(cut, cut.front, shape.box) && sliver(*front)) {
                     at = -1;
                     break;
                 }
                 at = node.front;
-                copy(front, cur);
-                low = lowest(source, cur), eps = tolerance(cur), box = Box::of(cur);
+                std::swap(cur, front);
+                shape = measure(source, *cur);
             }
         }
-        if (at >= 0) settle(at, source, cur);
+        if (at >= 0) settle(at, source, *cur);
     }
 }
 

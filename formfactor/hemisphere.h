@@ -54,7 +54,7 @@ class HemisphereView {
         double low, high;         // its corners' least and greatest height
         int shell;                // PatchGeometry::shell of its patch
     };
-    struct Node {
+    struct alignas(64) Node {  // one cache line: a descent touches one line per node
         Line line;
         int front = -1, back = -1;  // inner node: children; leaf: front = -1
         int label = -1;             // leaf: source index, −1 nothing
@@ -85,6 +85,11 @@ class HemisphereView {
             return c - r > eps ? 1 : (c + r < -eps ? -1 : 0);
         }
     };
+    struct Shape {  // what a fragment's descent needs of it, until it is cut
+        Box box;
+        double eps;  // tolerance(p)
+        double low;  // its least height
+    };
     struct Task {
         Task() {}  // not value-initialised: emplace_back() would zero all 64 corners
         int node = 0;
@@ -92,7 +97,16 @@ class HemisphereView {
     };
 
     static double tolerance(const Poly &p);
-    static int split(const Poly &p, double eps, const Line &line, int line_tag, Poly &front, Poly &back);
+    struct Cut {  // what split() saw of a cut: the chord along the line, each part's farthest corner from it
+        Point2 a{0.0}, b{0.0};
+        Point2 front{0.0}, back{0.0};
+    };
+    static int split(const Poly &p, double eps, const Line &line, int line_tag, Poly &front, Poly &back, Cut *cut = nullptr);
+    /// Whether a part of a cut is certainly no sliver, from the cut alone: the part holds the
+    /// triangle of the chord and its farthest corner (Cut::front or Cut::back), whose area is
+    /// compared with the greatest threshold that sliver() can set for any part of the fragment
+    /// (box its bounding box).
+    static bool surely_solid(const Cut &cut, const Point2 &corner, const Box &box);
     static void copy(const Poly &from, Poly &to);
     void insert(int source, const Poly &polygon);
     void settle(int leaf, int source, const Poly &g);
@@ -100,7 +114,8 @@ class HemisphereView {
     double depth(int source, const Point2 &p) const;
     int new_leaf(int label, const Poly *polygon, int parent);
     double highest(int source, const Point2 *p, std::size_t n) const;
-    double lowest(int source, const Poly &p) const;
+    /// The fragment's bounding box, rounding scale (tolerance) and least height, in one pass.
+    Shape measure(int source, const Poly &p) const;
 
     const PatchMesh &mesh_;
     Point3 origin_{0.0};
