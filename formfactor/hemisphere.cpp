@@ -155,7 +155,7 @@ int HemisphereView::split(const Poly &p, double eps, const Line &line, int line_
     if (!any_back) return 1;
     if (!any_front) return -1;
     int chord = 0;  // chord points found
-    Point2 chord_points[2];
+    std::array<Point2, 2> chord_points{Point2(0.0), Point2(0.0)};
     for (int k = 0; k < p.n; ++k) {
         const int m = k + 1 == p.n ? 0 : k + 1;
         const int cp = c[k], cq = c[m], t = p.tag[k];
