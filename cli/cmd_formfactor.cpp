@@ -101,7 +101,8 @@ void run(const FormFactorOptions &o) {
     comment << "Lambert form factors F_ij (row i: fraction of the energy leaving patch i that reaches patch j)\n"
             << "scene " << scene.source << ", " << F.size() << " patches, method " << o.ff.method << ", " << accuracy
             << ", seed " << o.ff.seed << "\n"
-            << "raw reciprocity error max " << d.reciprocity_max << " mean " << d.reciprocity_mean << "; row sums min "
+            << "raw reciprocity error max " << d.reciprocity_max << " mean " << d.reciprocity_mean << ", absolute max "
+            << d.reciprocity_absolute_max << "; row sums min "
             << d.row_sum_min << " max " << d.row_sum_max << " mean " << d.row_sum_mean << "\n";
     if (!corrections.empty()) comment << "corrections:" << corrections << "\n";
     if (F.partial) comment << partial_rows_comment(F, "--keep-partial");
@@ -126,8 +127,9 @@ void run(const FormFactorOptions &o) {
         std::fprintf(stderr, "%s: %zu patches, method %s, %s, %s storage, %zu entries, %.2f s\n", scene.source.c_str(),
                      F.size(), o.ff.method.c_str(), accuracy.c_str(), F.storage() == formfactor::Storage::dense ? "dense" : "sparse",
                      F.nonzeros(), seconds);
-        std::fprintf(stderr, "  reciprocity |A_i F_ij - A_j F_ji| / max: max %.3g, mean %.3g over %zu pairs (before corrections)\n",
-                     d.reciprocity_max, d.reciprocity_mean, d.pairs_checked);
+        std::fprintf(stderr, "  reciprocity |A_i F_ij - A_j F_ji| / max: max %.3g, mean %.3g over %zu pairs; / max(A_i, A_j): max %.3g "
+                     "(before corrections)\n",
+                     d.reciprocity_max, d.reciprocity_mean, d.pairs_checked, d.reciprocity_absolute_max);
         std::fprintf(stderr, "  row sums: min %.6f, max %.6f, mean %.6f (before corrections)\n", d.row_sum_min, d.row_sum_max, d.row_sum_mean);
         if (!corrections.empty()) std::fprintf(stderr, "  corrections:%s\n", corrections.c_str());
     }

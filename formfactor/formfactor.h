@@ -135,6 +135,10 @@ FormFactors compute(const PatchMesh &mesh, const Visibility &visibility, const O
 /// Reciprocity and closure as computed, before any correction.
 struct Diagnostics {
     double reciprocity_max = 0, reciprocity_mean = 0;  // |A_i F_ij − A_j F_ji| / max(A_i F_ij, A_j F_ji), over pairs with either > 0
+    // max |A_i F_ij − A_j F_ji| / max(A_i, A_j) over the same pairs: in the units of an entry, at
+    // most twice the larger of the two entries' absolute errors (the relative figure is 1 for a
+    // pair that one side sees and the other does not, however small).
+    double reciprocity_absolute_max = 0;
     double row_sum_min = 0, row_sum_max = 0, row_sum_mean = 0;
     std::size_t pairs_checked = 0;
 };

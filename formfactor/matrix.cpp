@@ -198,6 +198,7 @@ Diagnostics diagnose(const FormFactors &F, const PatchMesh &mesh) {
             if (m <= 0) return;
             const double rel = std::abs(a - b) / m;
             d.reciprocity_max = std::max(d.reciprocity_max, rel);
+            d.reciprocity_absolute_max = std::max(d.reciprocity_absolute_max, std::abs(a - b) / std::max(Ai, mesh.patches[j].area));
             sum_rel += rel;
             ++d.pairs_checked;
         });

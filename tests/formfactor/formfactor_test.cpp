@@ -14,6 +14,7 @@
 #include <unsupported/Eigen/SparseExtra>
 
 #include <fstream>
+#include <tuple>
 
 using namespace lambert;
 using formfactor::Method;
@@ -251,6 +252,23 @@ TEST_CASE("formfactor: reciprocity averaging and closure scaling", "[formfactor]
     formfactor::FormFactors averaged = r.F;
     formfactor::average_reciprocity(averaged, r.mesh);
     REQUIRE(formfactor::diagnose(averaged, r.mesh).reciprocity_max < 1e-12);
+    REQUIRE(formfactor::diagnose(averaged, r.mesh).reciprocity_absolute_max < 1e-15);
+    // One entry moved by δ after averaging, between patches of different areas (the Cornell
+    // box's): the absolute figure is that pair's A_i δ / max(A_i, A_j), in either direction.
+    {
+        Run c = run("cornell", Method::rays, 150, 64, 2, 0, formfactor::Storage::dense);
+        formfactor::average_reciprocity(c.F, c.mesh);
+        std::size_t i = 0, j = 1;
+        while (j < c.F.size() && (c.F.value(i, j) == 0 || std::abs(c.mesh.patches[i].area - c.mesh.patches[j].area) < 1e-3)) ++j;
+        REQUIRE(j < c.F.size());
+        const double Ai = c.mesh.patches[i].area, Aj = c.mesh.patches[j].area, delta = 1e-3;
+        for (const auto &[p, q, Ap] : {std::tuple{i, j, Ai}, std::tuple{j, i, Aj}}) {
+            formfactor::FormFactors moved = c.F;
+            moved.dense_F_(p, q) += delta;
+            INFO("pair " << p << " -> " << q << ", areas " << Ai << " and " << Aj);
+            REQUIRE(formfactor::diagnose(moved, c.mesh).reciprocity_absolute_max == Approx(Ap * delta / std::max(Ai, Aj)).epsilon(1e-6));
+        }
+    }
     formfactor::FormFactors closed = r.F;
     formfactor::scale_closure(closed, r.mesh);
     const formfactor::Diagnostics c = formfactor::diagnose(closed, r.mesh);
