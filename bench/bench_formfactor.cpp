@@ -272,9 +272,9 @@ int main(int argc, char **argv) {
                 const double limit = 1e-4;  // the accuracy asked of obstructed enclosures
                 const Difference worst = worst_difference([&](std::size_t i, std::size_t j) { return F.value(i, j); }, limit);
                 std::printf("    %-10s %-17s: %7.2f s, max |F - reference| rows %.2e columns %.2e (%zu of %zu over %.0e), closure error max "
-                            "%.2e, reciprocity max %.2e\n",
+                            "%.2e, reciprocity max %.2e (absolute %.2e)\n",
                             formfactor::method_name(run.method), setting.c_str(), seconds, worst.rows, worst.columns, worst.over,
-                            2 * sampled.size() * (n - 1), limit, closure, d.reciprocity_max);
+                            2 * sampled.size() * (n - 1), limit, closure, d.reciprocity_max, d.reciprocity_absolute_max);
                 std::fflush(stdout);
                 out["obstructed"].push_back({{"surfaces", scene.surfaces.size()}, {"patches", mesh.patches.size()},
                                              {"method", formfactor::method_name(run.method)}, {"samples", run.samples},
@@ -284,7 +284,8 @@ int main(int argc, char **argv) {
                                              {"entries_checked", 2 * sampled.size() * (n - 1)}, {"error_limit", limit},
                                              {"entries_over_limit", worst.over}, {"reference_rows", sampled.size()},
                                              {"closure_error_max", closure},
-                                             {"reciprocity_max", d.reciprocity_max}});
+                                             {"reciprocity_max", d.reciprocity_max},
+                                             {"reciprocity_absolute_max", d.reciprocity_absolute_max}});
             }
         }
     }
