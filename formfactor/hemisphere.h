@@ -72,13 +72,8 @@ class HemisphereView {
         std::array<int, kCorners> tag;
         void push(const Point2 &p, int t);
     };
-    struct Box {  // a bounding box by its centre and half extent
+    struct Box {  // a bounding box by its centre and half extent (measure() makes a fragment's)
         Point2 centre{0.0}, half{0.0};
-        static Box of(const Poly &p) {
-            Point2 lo = p.v[0], hi = lo;
-            for (int k = 1; k < p.n; ++k) lo = glm::min(lo, p.v[k]), hi = glm::max(hi, p.v[k]);
-            return {0.5 * (lo + hi), 0.5 * (hi - lo)};
-        }
         /// 1: all of it beyond eps in front of the line, −1: beyond eps behind, 0: neither.
         int side(const Line &l, double eps) const {
             const double c = l.side(centre), r = std::abs(l.a) * half.x + std::abs(l.b) * half.y;
