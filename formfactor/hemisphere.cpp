@@ -40,6 +40,7 @@
 #include <cmath>
 #include <numbers>
 #include <numeric>
+#include <optional>
 #include <stdexcept>
 
 namespace lambert::formfactor {
@@ -68,20 +69,11 @@ double signed_area(const P &p) {
 template <class P>
 bool sliver(const P &p) {
     if (p.n < 3) return true;
-    // One pass: the bounding box, the least squared distance from the origin, and twice the
-    // signed area, from the first corner (far out, near the horizon, the products of absolute
-    // coordinates would cancel to nothing).
     Point2 lo = p.v[0], hi = p.v[0];
-    double r2 = glm::dot(p.v[0], p.v[0]), a = 0;
-    for (int k = 1; k < p.n; ++k) {
-        lo = glm::min(lo, p.v[k]), hi = glm::max(hi, p.v[k]), r2 = std::min(r2, glm::dot(p.v[k], p.v[k]));
-        if (k + 1 < p.n) {
-            const Vector2 u = p.v[k] - p.v[0], w = p.v[k + 1] - p.v[0];
-            a += u.x * w.y - u.y * w.x;
-        }
-    }
+    double r2 = glm::dot(p.v[0], p.v[0]);
+    for (int k = 1; k < p.n; ++k) lo = glm::min(lo, p.v[k]), hi = glm::max(hi, p.v[k]), r2 = std::min(r2, glm::dot(p.v[k], p.v[k]));
     const double diagonal = glm::length(hi - lo);
-    return std::abs(a) <= 1e-12 * diagonal * (1 + std::sqrt(r2));
+    return 2 * std::abs(signed_area(p)) <= 1e-12 * diagonal * (1 + std::sqrt(r2));
 }
 
 /// The contour integral over a convex polygon in the plane at unit height (counter-clockwise):
@@ -821,14 +813,15 @@ class RowIntegrator {
             if (!shadowed && !e.occluders.empty()) e.error = std::max(e.error, e.fine);
         };
         // A new cell over region r: its fine rule (its children's rules, by Receiver) against
-        // `coarse`, with the occluders of its shaft among `within`; `shadowed`: whether the coarse
-        // rule's points saw a shadow, where they are new too.
-        auto new_cell = [&](const Region &r, std::span<const std::uint32_t> within, double coarse, bool shadowed) {
+        // `coarse` (its own rule, computed here when not given), with the occluders of its shaft
+        // among `within`; `shadowed`: whether a given coarse rule's points saw a shadow.
+        auto new_cell = [&](const Region &r, std::span<const std::uint32_t> within, std::optional<double> coarse, bool shadowed) {
             EntryCell e{r, {}, {}, 0, 0};
             shaft_occluders(g_, r.corners.span(), plane_j, receiver.polygon(), within, e.occluders);
+            if (!coarse) coarse = rule(r, e.occluders, shadowed);
             const std::array<Region, 4> children = split(r);
             for (int m = 0; m < 4; ++m) e.fine += e.child_rules[m] = rule(children[m], e.occluders, shadowed);
-            e.error = std::abs(e.fine - coarse);
+            e.error = std::abs(e.fine - *coarse);
             unsampled_shadow(e, shadowed);
             return e;
         };
@@ -843,23 +836,20 @@ class RowIntegrator {
             const double whole = glm::length(vector_area(g_.polygon(i_)));
             for (const Polygon3 &part : parts) {
                 const Region root = Region::of(part.span(), glm::length(vector_area(part.span())) / whole);
-                std::vector<std::uint32_t> occluders;
-                shaft_occluders(g_, part.span(), plane_j, receiver.polygon(), candidates, occluders);
-                bool shadowed = false;
-                const double coarse = rule(root, occluders, shadowed);
-                EntryCell e = new_cell(root, occluders, coarse, shadowed);
+                EntryCell e = new_cell(root, candidates, std::nullopt, false);
                 value += e.fine, error += e.error;
                 ecells.push_back(std::move(e));
             }
-        }
-        if (!afresh) for (std::size_t k : active) {
-            const Cell &c = cells[k];
-            EntryCell e{c.region, {}, {}, value_at(c.fine, j), value_at(c.error, j)};
-            for (int m = 0; m < 4; ++m) e.child_rules[m] = value_at(c.child_rules[m], j);
-            shaft_occluders(g_, c.region.corners.span(), plane_j, receiver.polygon(), candidates, e.occluders);
-            if (!e.occluders.empty() && e.fine > 0) unsampled_shadow(e, views_saw_shadow(c, j, receiver));
-            value += e.fine, error += e.error;
-            ecells.push_back(std::move(e));
+        } else {
+            for (std::size_t k : active) {
+                const Cell &c = cells[k];
+                EntryCell e{c.region, {}, {}, value_at(c.fine, j), value_at(c.error, j)};
+                for (int m = 0; m < 4; ++m) e.child_rules[m] = value_at(c.child_rules[m], j);
+                shaft_occluders(g_, c.region.corners.span(), plane_j, receiver.polygon(), candidates, e.occluders);
+                if (!e.occluders.empty() && e.fine > 0) unsampled_shadow(e, views_saw_shadow(c, j, receiver));
+                value += e.fine, error += e.error;
+                ecells.push_back(std::move(e));
+            }
         }
         std::vector<std::size_t> heap(ecells.size());
         std::iota(heap.begin(), heap.end(), std::size_t{0});
