@@ -60,8 +60,34 @@ PatchGeometry::PatchGeometry(const PatchMesh &mesh) {
         const double a0 = glm::length(glm::cross(c[1] - c[0], c[2] - c[0])), a1 = glm::length(glm::cross(c[2] - c[0], c[3] - c[0]));
         first_fan_fraction[i] = a0 / (a0 + a1);
     }
-    bvh = PolygonBvh(corners, count);
+    find_blockers(*this, mesh);
+    bvh = PolygonBvh(corners, count, blocks);
     find_shells(*this);
+}
+
+void find_blockers(PatchGeometry &g, const PatchMesh &mesh) {
+    const std::size_t n = g.corners.size();
+    g.blocks.assign(n, 0);
+    const double eps = 1e-9 * g.scene_diagonal;
+    // Patches of one surface come one after another and mostly share its plane: the last plane's
+    // answer is reused while the plane stays the same.
+    Plane last{Vector3(0.0), 0.0};
+    bool last_blocks = false, have_last = false;
+    for (std::uint32_t k = 0; k < n; ++k) {
+        const Plane h = plane_of(mesh.patches[k]);
+        if (have_last && glm::length(h.n - last.n) <= 1e-12 && std::abs(h.d - last.d) <= eps) {
+            g.blocks[k] = last_blocks;
+            continue;
+        }
+        bool ahead = false, behind = false;
+        for (std::uint32_t m = 0; m < n && !(ahead && behind); ++m)
+            for (const Point3 &p : g.polygon(m)) {
+                const double s = h.side(p);
+                ahead |= s > eps, behind |= s < -eps;
+            }
+        last = h, last_blocks = ahead && behind, have_last = true;
+        g.blocks[k] = last_blocks;
+    }
 }
 
 namespace {

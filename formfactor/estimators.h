@@ -23,7 +23,12 @@ struct PatchGeometry {
     double scene_diagonal = 0;               // of every patch's bounding box
     std::vector<std::uint8_t> parallelogram;
     std::vector<double> first_fan_fraction;  // area of triangle (0,1,2) over the quad's area
-    PolygonBvh bvh;                          // every patch, obstruction-only ones included (shaft culling)
+    // blocks[k]: patch k can block a segment between two points of the scene, because scene
+    // corners lie more than 1e-9 of its size on both sides of its plane. A patch on the scene's
+    // convex hull (a room's wall) can only touch such a segment at an end or run along it in its
+    // plane, which hides nothing that cosines do not already weigh 0.
+    std::vector<std::uint8_t> blocks;
+    PolygonBvh bvh;  // the patches that can block, obstruction-only ones included (shaft culling)
     // Closed shells: sets of patches that join edge to edge (corners welded within 1e-9 of the
     // scene's size), every edge shared by exactly two of them with opposite directions, so that
     // they bound a volume. shell[k]: the shell patch k belongs to, −1 none. shell_outward[s]: the
@@ -36,6 +41,9 @@ struct PatchGeometry {
 
 /// The plane a patch lies in, its normal pointing to the side it faces.
 inline Plane plane_of(const Patch &p) { return {p.normal, glm::dot(p.normal, p.centroid)}; }
+
+/// Fills g.blocks from g's corners and the patches' planes (PatchGeometry's constructor calls it).
+void find_blockers(PatchGeometry &g, const PatchMesh &mesh);
 
 /// Fills g.shell, g.shell_outward and the shells' boxes from g's corners (PatchGeometry's constructor calls it).
 void find_shells(PatchGeometry &g);

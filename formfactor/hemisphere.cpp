@@ -20,25 +20,31 @@
 //     where a view costs milliseconds, and the entries left are a few percent of the row.
 //     The region that contributes most to E_j is split until E_j is within the tolerance or
 //     the region budget is spent.
-// The first phase's split is not only for the entries over the tolerance: at 20 points the
-// estimates of partly hidden entries can be 10× short (shadows that fall between every point),
-// and the split's 64 points resolve those for the whole row. A shadow can still fall between
+// The first phase always splits once, whether or not some entry is over the tolerance: at 20
+// points the estimates of partly hidden entries can be 10× short (shadows that fall between
+// every point), and the split's 64 points resolve those for the whole row. A shadow can still fall between
 // all of a cell's points: the rules then agree on the unoccluded value. Where a cell's shaft to
 // A_j holds occluders and none of its points saw a shadow on A_j (the views' rule equals the
 // unoccluded one, or Receiver saw none), the cell's error estimate is its whole value (the entry
 // lies between 0 and it); this sends such entries into the second phase, and keeps it splitting
-// until the shadow is found or the shafts are clear. Where A_j stands on patch i (a panel on a
-// floor patch that its foot line crosses), f_j jumps inside the cells: that entry is refined
-// alone from the part of patch i in front of A_j's plane. No random numbers.
+// until the shadow is found or the shafts are clear. Where f_j jumps inside the cells (A_j, or a
+// blocker in its shaft, stands on patch i: a panel whose foot line crosses a floor patch, a box
+// resting across one), that entry is refined alone afresh over the pieces of patch i cut along
+// those planes; so is an entry whose plane cuts patch i with none of the views' points in front
+// of it. Where most of what patch i faces cannot block (PatchGeometry::blocks), the entries whose
+// shafts hold no blocker take the contour formula at each point directly and the trees hold only
+// the rest (choose_views): the views still give every entry at each point. No random numbers.
 #include "formfactor/hemisphere.h"
 
 #include "core/interrupt.h"
+#include "formfactor/analytic.h"
 #include "formfactor/quadrature.h"
 #include "formfactor/receiver.h"
 
 #include <algorithm>
 #include <cmath>
 #include <numbers>
+#include <iterator>
 #include <numeric>
 #include <optional>
 #include <stdexcept>
@@ -196,7 +202,8 @@ void HemisphereView::copy(const Poly &from, Poly &to) {
     std::copy(from.tag.begin(), from.tag.begin() + from.n, to.tag.begin());
 }
 
-HemisphereView::HemisphereView(const PatchMesh &mesh, const PatchGeometry &g, std::uint32_t i) : mesh_(mesh) {
+HemisphereView::HemisphereView(const PatchMesh &mesh, const PatchGeometry &g, std::uint32_t i, const std::vector<std::uint8_t> *include)
+    : mesh_(mesh), cull_shells_(include == nullptr) {
     const Patch &pi = mesh.patches[i];
     origin_ = pi.centroid;
     n_ = pi.normal;
@@ -205,7 +212,7 @@ HemisphereView::HemisphereView(const PatchMesh &mesh, const PatchGeometry &g, st
     b_ = glm::cross(n_, t_);
     const double lift = kLift * g.scene_diagonal;
     for (std::uint32_t k = 0; k < mesh.patches.size(); ++k) {
-        if (k == i) continue;
+        if (k == i || (include && !(*include)[k])) continue;
         Source s{};
         s.patch = k;
         std::array<Point3, 4> local;
@@ -359,7 +366,7 @@ void HemisphereView::view(const Point3 &x, std::vector<std::pair<std::uint32_t, 
     nodes_.push_back({});  // the root: one leaf, nothing seen
     Poly projected;
     for (std::size_t k = 0; k < sources_.size(); ++k) e_[k] = sources_[k].d - (sources_[k].n.x * x_.x + sources_[k].n.y * x_.y);
-    find_hidden_shells();
+    if (cull_shells_) find_hidden_shells();
     for (const int k : sequence_) {
         const Source &s = sources_[k];
         if (s.shell >= 0 && cull_[s.shell] && e_[k] >= 0) continue;  // the back of a shell seen from outside it
@@ -554,18 +561,36 @@ void for_each_difference(const SparseRow &a, const SparseRow &b, Visit visit) {
 class RowIntegrator {
   public:
     RowIntegrator(const PatchMesh &mesh, const PatchGeometry &g, std::uint32_t i)
-        : mesh_(mesh), g_(g), i_(i), view_(mesh, g, i), acc_(mesh.radiating_patches, 0.0), error_(mesh.radiating_patches, 0.0),
+        : mesh_(mesh), g_(g), i_(i), acc_(mesh.radiating_patches, 0.0), error_(mesh.radiating_patches, 0.0),
           mark_(mesh.radiating_patches, 0), in_rule_(mesh.radiating_patches, 0) {}
+
+    /// Row i, increasing j.
+    std::vector<RowEntry> integrate(double tolerance) {
+        const bool partial = choose_views();
+        find_standing();
+        find_jumps();
+        if (!partial || viewed_ > 0) view_.emplace(mesh_, g_, i_, partial ? &include_ : nullptr);
+        return integrate_views(Region::of(g_.polygon(i_)), tolerance);
+    }
 
     /// The region's 2 × 2 Gauss rule: Σ_k w_k f(x_k) · fraction.
     SparseRow rule(const Region &r) {
         quadrature::patch_rule(r.corners.span(), 2, nodes_);
         touched_.clear();
+        const Normal3 &ni = mesh_.patches[i_].normal;
         for (const quadrature::Node &node : nodes_) {
-            view_.view(node.x, seen_);
-            for (const auto &[j, f] : seen_) {
-                if (!in_rule_[j]) in_rule_[j] = 1, touched_.push_back(j);
-                acc_[j] += node.w * r.fraction * f;
+            if (view_) {
+                view_->view(node.x, seen_);
+                for (const auto &[j, f] : seen_) {
+                    if (!in_views_.empty() && !in_views_[j]) continue;
+                    if (!in_rule_[j]) in_rule_[j] = 1, touched_.push_back(j);
+                    acc_[j] += node.w * r.fraction * f;
+                }
+            }
+            for (const Clear &c : clear_) {  // what x sees of A_j: its part in front of i's plane, from the front
+                const double f = c.plane.side(node.x) > 0 ? analytic::contour_sum(node.x, ni, c.corners()) : 0.0;
+                if (!in_rule_[c.j]) in_rule_[c.j] = 1, touched_.push_back(c.j);
+                acc_[c.j] += node.w * r.fraction * f;
             }
         }
         std::sort(touched_.begin(), touched_.end());
@@ -598,11 +623,55 @@ class RowIntegrator {
         return it != r.end() && it->first == j ? it->second : 0.0;
     }
 
+    /// What the views are made of. Where at least half of the patches in front of i's plane can
+    /// block (PatchGeometry::blocks), the trees hold everything and give every entry: returns
+    /// false. Otherwise each entry's shaft from patch i is searched for blockers first (a shaft
+    /// costs about as much as one tree spends on ten entries). An entry whose shaft holds none
+    /// has f_j(x) = F(x → A_j) at every x of patch i, by the contour formula alone: it goes to
+    /// clear_. The trees hold only the other entries (in_views_) and the blockers in front of i's
+    /// plane (include_). Returns true. Either way a view gives every entry at its point, so its
+    /// factors still sum to what the point sees in all.
+    bool choose_views() {
+        const Plane plane_i = plane_of(mesh_.patches[i_]);
+        const double lift = kLift * g_.scene_diagonal;
+        std::size_t sources = 0, blockers = 0;
+        include_.assign(mesh_.patches.size(), 0);
+        for (std::uint32_t k = 0; k < mesh_.patches.size(); ++k) {
+            if (k == i_) continue;
+            const auto c = g_.polygon(k);
+            if (std::none_of(c.begin(), c.end(), [&](const Point3 &p) { return plane_i.side(p) > lift; })) continue;
+            ++sources;
+            if (g_.blocks[k]) ++blockers, include_[k] = 1;
+        }
+        if (2 * blockers >= sources) return false;
+        in_views_.assign(mesh_.radiating_patches, 0);
+        is_clear_.assign(mesh_.radiating_patches, 0);
+        for (std::uint32_t j = 0; j < mesh_.radiating_patches; ++j) {
+            if (j == i_ || !faces_each_other(mesh_, g_, i_, j)) continue;
+            const Receiver receiver(g_.polygon(j), mesh_.patches[j].normal, plane_i);
+            if (receiver.empty()) continue;
+            if (blockers > 0) {
+                entry_candidates(j, receiver, candidates_);
+                if (!candidates_.empty()) {
+                    include_[j] = in_views_[j] = 1, ++viewed_;
+                    continue;
+                }
+            }
+            const auto front = receiver.polygon();
+            if (front.size() > 5) throw std::logic_error("hemisphere: a patch's front part has more than 5 corners");
+            Clear c{j, static_cast<int>(front.size()), {}, plane_of(mesh_.patches[j])};
+            std::copy(front.begin(), front.end(), c.polygon.begin());
+            clear_.push_back(c);
+            is_clear_[j] = 1;
+        }
+        return true;
+    }
+
     /// Phase 1 (views): splits, while some entry's error estimate (the sum of its cells'
     /// |fine_j − coarse_j|) exceeds the tolerance and at most kViewSplits times, the cell that
     /// contributes most to the worst entry's. Phase 2: every entry still over the tolerance is
     /// refined alone (refine_entry).
-    std::vector<RowEntry> integrate(const Region &root, double tolerance) {
+    std::vector<RowEntry> integrate_views(const Region &root, double tolerance) {
         std::vector<Cell> cells;  // the final cells, and cleared ones that were split
         std::vector<std::size_t> active;
         cells.push_back(make_cell(root, rule(root)));
@@ -617,13 +686,15 @@ class RowIntegrator {
         };
         add_errors(cells[0], 1);
         int regions = 1;
-        while (regions < 1 + 3 * kViewSplits) {
+        // The first split is made whatever the estimates say: it is what finds the shadows that
+        // fall between the first 20 points. Further ones while some E_j exceeds the tolerance.
+        while (regions < 1 + 3 * kViewSplits && !entries.empty()) {
             check_interrupt();
             std::uint32_t worst = 0;
             double largest = 0;
             for (std::uint32_t j : entries)
                 if (E[j] > largest || (E[j] == largest && j < worst)) largest = E[j], worst = j;
-            if (largest <= tolerance) break;
+            if (largest <= tolerance && regions > 1) break;
             std::size_t pick = 0;
             double share = -1;
             for (std::size_t a = 0; a < active.size(); ++a) {
@@ -651,14 +722,34 @@ class RowIntegrator {
             for (const auto &[j, f] : cells[k].fine) F[j] += f;
             for (const auto &[j, e] : cells[k].error) E[j] += e;
         }
+        // An entry whose f_j jumps inside patch i (find_jumps) is refined alone whatever its
+        // estimate: E ≥ 1 until then (every entry lies in [0, 1]). The views may not even have
+        // seen it: the strip of patch i on one side of a plane that cuts it can fall between
+        // every point.
+        // So is an entry whose plane cuts patch i with no point of the views in front of it: only
+        // that part of patch i sees A_j, and a thin strip can hold none of the points.
+        std::vector<Point3> points;  // the final cells' fine rules' points
+        for (std::size_t k : active)
+            for (const Region &child : split(cells[k].region)) {
+                quadrature::patch_rule(child.corners.span(), 2, nodes_);
+                for (const quadrature::Node &node : nodes_) points.push_back(node.x);
+            }
+        auto none_in_front = [&](std::uint32_t j) {
+            const Plane plane_j = plane_of(mesh_.patches[j]);
+            return std::none_of(points.begin(), points.end(), [&](const Point3 &x) { return plane_j.side(x) > 0; });
+        };
+        for (std::uint32_t j = 0; j < mesh_.radiating_patches; ++j) {
+            const bool jumps = !jumps_.empty() && jumps_[j];
+            if (!jumps && (F[j] != 0 || j == i_ || !cuts_patch_i(j) || !none_in_front(j) || !faces_each_other(mesh_, g_, i_, j))) continue;
+            if (!mark_[j]) mark_[j] = 1, entries.push_back(j);
+            E[j] = std::max(E[j], 1.0);
+        }
         std::sort(entries.begin(), entries.end());
         // Shadows between every point: an entry whose views saw no shadow in some cell, though
         // occluders stand in the cell's shaft, may be too large by up to that cell's value (the
-        // entries at most the tolerance cannot be off by more). An entry that stands on patch i
-        // is refined alone whatever its estimate.
+        // entries at most the tolerance cannot be off by more).
         for (std::uint32_t j : entries)
-            if (F[j] > tolerance && E[j] <= tolerance)
-                E[j] = std::max(E[j], stands_on(j) ? F[j] : unsampled_shadows(j, cells, active));
+            if (F[j] > tolerance && E[j] <= tolerance) E[j] = std::max(E[j], unsampled_shadows(j, cells, active));
         // Phase 2. The views' row sum is exact where their points' factors sum to a constant (1 in
         // a closed enclosure), so the other entries' errors sum to minus the change of those refined
         // alone. That change goes back onto them, which keeps the row's sum, and counts in their
@@ -708,6 +799,15 @@ class RowIntegrator {
         return row;
     }
 
+    /// Whether A_j's plane cuts patch i (corners more than a relative 1e-12 on both sides).
+    bool cuts_patch_i(std::uint32_t j) const {
+        const Plane plane_j = plane_of(mesh_.patches[j]);
+        const double eps = 1e-12 * g_.diameter[i_];
+        bool ahead = false, behind = false;
+        for (const Point3 &p : g_.polygon(i_)) ahead |= plane_j.side(p) > eps, behind |= plane_j.side(p) < -eps;
+        return ahead && behind;
+    }
+
     /// Whether A_j stands on patch i: its plane cuts patch i along a line that A_j touches
     /// (within 1e-9 of the scene's size). f_j is 0 behind the plane and jumps, where A_j meets
     /// patch i, to as much as ½ in front of it: a jump across the views' cells that their rules
@@ -729,6 +829,73 @@ class RowIntegrator {
             else if (n < 2 && ((sl > eps && sk < -eps) || (sl < -eps && sk > eps))) cut[n++] = c[l] + (sl / (sl - sk)) * (c[k] - c[l]);
         }
         return ahead && behind && n == 2 && segment_polygon_distance(cut[0], cut[1], g_.polygon(j), pj.normal) <= 1e-9 * g_.scene_diagonal;
+    }
+
+    /// standing_[k]: blocker k stands on patch i (stands_on), so that what it hides from a point
+    /// of patch i changes at once where the point crosses its plane.
+    void find_standing() {
+        standing_.clear();
+        for (std::uint32_t k = 0; k < mesh_.patches.size(); ++k)
+            if (k != i_ && g_.blocks[k] && stands_on(k)) standing_.push_back(k);
+    }
+
+    /// The blockers standing on patch i in the shaft from patch i to A_j.
+    std::vector<std::uint32_t> standing_in_shaft(std::uint32_t j) {
+        std::vector<std::uint32_t> out;
+        if (standing_.empty() || clear(j)) return out;
+        const Patch &pj = mesh_.patches[j];
+        Receiver receiver(g_.polygon(j), pj.normal, plane_of(mesh_.patches[i_]));
+        if (receiver.empty()) return out;
+        entry_candidates(j, receiver, candidates_);
+        std::set_intersection(candidates_.begin(), candidates_.end(), standing_.begin(), standing_.end(), std::back_inserter(out));
+        return out;
+    }
+
+    /// jumps_[j]: f_j jumps inside patch i. A_j stands on it (f_j is 0 behind A_j's plane and up
+    /// to ½ just in front), or a blocker in its shaft does (a box resting on a floor patch hides
+    /// all of A_j from the points under it, and maybe little from those just beside it). The
+    /// views' rules cannot resolve a jump across their cells, however they agree. Empty where
+    /// nothing stands on patch i (A_j standing on it is a blocker too: its plane cuts patch i).
+    void find_jumps() {
+        jumps_.clear();
+        if (standing_.empty()) return;
+        jumps_.assign(mesh_.radiating_patches, 0);
+        for (std::uint32_t j = 0; j < mesh_.radiating_patches; ++j)
+            if (j != i_ && faces_each_other(mesh_, g_, i_, j))
+                jumps_[j] = std::binary_search(standing_.begin(), standing_.end(), j) || !standing_in_shaft(j).empty();
+    }
+
+    /// The regions an entry's integral starts from afresh: the part of patch i in front of A_j's
+    /// plane, cut along the planes of the blockers in `standing` (both sides kept), so that f_j
+    /// has no jump inside any; each piece whole at 3 or 4 corners, else a fan of triangles.
+    std::vector<Region> pieces(std::uint32_t j, std::span<const std::uint32_t> standing) const {
+        std::vector<Polygon3> parts, next;
+        front_part(g_.polygon(i_), plane_of(mesh_.patches[j]), parts);
+        const double whole = glm::length(vector_area(g_.polygon(i_)));
+        for (std::uint32_t k : standing) {
+            const Plane h = plane_of(mesh_.patches[k]), behind{-h.n, -h.d};
+            next.clear();
+            for (const Polygon3 &p : parts)
+                for (const Plane &side : {h, behind}) {
+                    Polygon3 q;
+                    clip(p.span(), side, 0.0, q);
+                    if (q.n >= 3 && glm::length(vector_area(q.span())) > 1e-12 * whole) next.push_back(q);
+                }
+            parts.swap(next);
+        }
+        std::vector<Region> out;
+        for (const Polygon3 &p : parts) {
+            if (p.n <= 4) {
+                out.push_back(Region::of(p.span(), glm::length(vector_area(p.span())) / whole));
+                continue;
+            }
+            for (int k = 1; k + 1 < p.n; ++k) {
+                const std::array<Point3, 3> t{p.v[0], p.v[k], p.v[k + 1]};
+                const double a = glm::length(vector_area(t));
+                if (a > 0) out.push_back(Region::of(t, a / whole));
+            }
+        }
+        return out;
     }
 
     /// Whether some point of the views' fine rule in cell c saw a shadow on A_j: where none did,
@@ -756,6 +923,7 @@ class RowIntegrator {
     /// Σ of the values of entry j's cells whose shafts hold occluders while no point of the views
     /// saw a shadow on A_j (see refine_entry): what such shadows can take away at most.
     double unsampled_shadows(std::uint32_t j, const std::vector<Cell> &cells, const std::vector<std::size_t> &active) {
+        if (clear(j)) return 0;
         const Patch &pj = mesh_.patches[j];
         const Plane plane_j = plane_of(pj);
         Receiver receiver(g_.polygon(j), pj.normal, plane_of(mesh_.patches[i_]));
@@ -787,7 +955,7 @@ class RowIntegrator {
         Receiver receiver(g_.polygon(j), pj.normal, plane_i);
         if (receiver.empty()) return;
         std::vector<std::uint32_t> candidates;
-        entry_candidates(j, receiver, candidates);
+        if (!clear(j)) entry_candidates(j, receiver, candidates);
         struct EntryCell {
             Region region;
             std::vector<std::uint32_t> occluders;
@@ -828,14 +996,14 @@ class RowIntegrator {
         std::vector<EntryCell> ecells;
         double value = 0, error = 0;
         std::vector<Polygon3> parts;
-        const bool afresh = stands_on(j) && !front_part(g_.polygon(i_), plane_j, parts);
+        const std::vector<std::uint32_t> standing = standing_in_shaft(j);
+        const bool unseen = std::all_of(active.begin(), active.end(), [&](std::size_t k) { return value_at(cells[k].fine, j) == 0 && value_at(cells[k].error, j) == 0; });
+        const bool afresh = !standing.empty() || ((stands_on(j) || unseen) && !front_part(g_.polygon(i_), plane_j, parts));
         if (afresh) {
-            // A_j stands on patch i: the integral starts afresh over the part of patch i in front
-            // of A_j's plane (a fan of triangles), where f_j has no jump, and the views' cells are
-            // left aside.
-            const double whole = glm::length(vector_area(g_.polygon(i_)));
-            for (const Polygon3 &part : parts) {
-                const Region root = Region::of(part.span(), glm::length(vector_area(part.span())) / whole);
+            // f_j jumps inside patch i (find_jumps), or A_j's plane cuts patch i and the views saw
+            // nothing of it: the integral starts afresh over the pieces of patch i in which f_j has
+            // no jump (pieces()), and the views' cells are left aside.
+            for (const Region &root : pieces(j, standing)) {
                 EntryCell e = new_cell(root, candidates, std::nullopt, false);
                 value += e.fine, error += e.error;
                 ecells.push_back(std::move(e));
@@ -881,14 +1049,29 @@ class RowIntegrator {
 
     int refined() const { return refined_; }
 
+    /// Whether entry j's shaft from patch i holds nothing that can block (choose_views).
+    bool clear(std::uint32_t j) const { return !is_clear_.empty() && is_clear_[j]; }
+
     int regions() const { return regions_; }
 
   private:
     const PatchMesh &mesh_;
     const PatchGeometry &g_;
     std::uint32_t i_;
-    int refined_ = 0;
-    HemisphereView view_;
+    int refined_ = 0, viewed_ = 0;
+    struct Clear {  // an entry whose shaft holds nothing that can block
+        std::uint32_t j;
+        int n;
+        std::array<Point3, 5> polygon;  // A_j's part in front of i's plane (a quad cut once)
+        Plane plane;                    // A_j's
+        std::span<const Point3> corners() const { return {polygon.data(), static_cast<std::size_t>(n)}; }
+    };
+    std::vector<Clear> clear_;
+    std::vector<std::uint8_t> is_clear_;  // per radiating patch: in clear_
+    std::optional<HemisphereView> view_;
+    std::vector<std::uint32_t> standing_;  // find_standing(), increasing
+    std::vector<std::uint8_t> jumps_;      // find_jumps()
+    std::vector<std::uint8_t> include_, in_views_;  // choose_views: the patches the views hold, the entries they give
     std::vector<double> acc_, error_;
     std::vector<std::uint8_t> mark_, in_rule_;  // per patch: an entry of the row; in the rule being summed
     std::vector<std::uint32_t> touched_, candidates_, occluders_;
@@ -902,7 +1085,7 @@ class RowIntegrator {
 std::vector<RowEntry> hemisphere_row(const PatchMesh &mesh, const PatchGeometry &g, std::uint32_t i, const Options &options,
                                      int *regions, int *refined) {
     RowIntegrator integrator(mesh, g, i);
-    std::vector<RowEntry> row = integrator.integrate(Region::of(g.polygon(i)), tolerance_of(options));
+    std::vector<RowEntry> row = integrator.integrate(tolerance_of(options));
     if (regions) *regions = integrator.regions();
     if (refined) *refined = integrator.refined();
     return row;

@@ -29,7 +29,11 @@ class HemisphereView {
     /// The scene as seen from the front of patch i: every patch but i, clipped to the half-space
     /// 1e-9 of the scene's size above i's plane (so that projections stay finite; the band cut
     /// off is seen at elevations of order 1e-9 and weighs their square).
-    HemisphereView(const PatchMesh &mesh, const PatchGeometry &g, std::uint32_t i);
+    /// With `include`, only the patches k with (*include)[k]: the factors of the patches it
+    /// holds are then exact for those whose every blocker it holds too. Closed shells' back faces
+    /// are then not left out (which side of a shell x is on is found from the shell's faces, and
+    /// some may be missing); what hides them is in the view, so this only costs time.
+    HemisphereView(const PatchMesh &mesh, const PatchGeometry &g, std::uint32_t i, const std::vector<std::uint8_t> *include = nullptr);
 
     /// f_j(x) = F(x → the part of A_j that x sees) for every radiating patch j that x sees the
     /// front of, increasing j, into `out` (replaced). x lies on patch i.
@@ -125,6 +129,7 @@ class HemisphereView {
     std::vector<double> nearest_;
     std::vector<int> facing_;
     // Per view:
+    bool cull_shells_ = true;           // whether back faces of closed shells may be left out
     std::vector<std::uint8_t> cull_;    // per shell: x is on the side its normals face (its back faces are hidden)
     Point2 x_{0.0};                     // x in i's frame
     std::vector<double> e_;             // per source: d − n · x (< 0: x sees its front)

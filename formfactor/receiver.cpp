@@ -38,6 +38,7 @@ double Receiver::visible_factor(const Point3 &x, const Normal3 &nx, std::span<co
     if (shadowed) *shadowed = false;
     const double dx = glm::dot(n_, x) - d_;
     if (dx <= 0) return 0;
+    if (occluders.empty()) return analytic::contour_sum(x, nx, J_.span());
     // The cone from x over J: a plane through x and each edge, and J's own plane.
     std::array<Plane, 33> cone;
     int nc = 0;
@@ -179,6 +180,7 @@ void Receiver::emit(const Point2 *p, std::size_t n) {
 void shaft_occluders(const PatchGeometry &g, std::span<const Point3> region, const Plane &receiver_plane,
                      std::span<const Point3> receiver, std::span<const std::uint32_t> candidates, std::vector<std::uint32_t> &out) {
     out.clear();
+    if (candidates.empty()) return;
     Polygon3 front;
     clip(region, receiver_plane, 0.0, front);
     Shaft shaft;

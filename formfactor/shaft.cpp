@@ -147,17 +147,18 @@ bool Shaft::reaches(std::span<const Point3> polygon) const {
     return glm::length(vector_area(in)) > tolerance_ * tolerance_;
 }
 
-PolygonBvh::PolygonBvh(const std::vector<std::array<Point3, 4>> &corners, const std::vector<int> &count)
+PolygonBvh::PolygonBvh(const std::vector<std::array<Point3, 4>> &corners, const std::vector<int> &count,
+                       const std::vector<std::uint8_t> &include)
     : corners_(corners), count_(count) {
-    const std::size_t n = corners.size();
-    std::vector<Point3> lo(n), hi(n), centre(n);
-    for (std::size_t i = 0; i < n; ++i) {
+    std::vector<Point3> lo(corners.size()), hi(corners.size()), centre(corners.size());
+    for (std::uint32_t i = 0; i < corners.size(); ++i) {
+        if (!include.empty() && !include[i]) continue;
         lo[i] = hi[i] = corners[i][0];
         for (int k = 1; k < count[i]; ++k) lo[i] = glm::min(lo[i], corners[i][k]), hi[i] = glm::max(hi[i], corners[i][k]);
         centre[i] = 0.5 * (lo[i] + hi[i]);
+        items_.push_back(i);
     }
-    items_.resize(n);
-    std::iota(items_.begin(), items_.end(), 0u);
+    const std::size_t n = items_.size();
     if (n == 0) return;
     nodes_.reserve(2 * n);
     nodes_.push_back({});

@@ -73,7 +73,9 @@ class Shaft {
 class PolygonBvh {
   public:
     PolygonBvh() = default;
-    explicit PolygonBvh(const std::vector<std::array<Point3, 4>> &corners, const std::vector<int> &count);
+    /// Over the polygons k with include[k] (all of them when `include` is empty).
+    explicit PolygonBvh(const std::vector<std::array<Point3, 4>> &corners, const std::vector<int> &count,
+                        const std::vector<std::uint8_t> &include = {});
     /// Appends the polygons (but skip_a, skip_b) that reach into the shaft, in increasing order.
     void collect(const Shaft &shaft, std::uint32_t skip_a, std::uint32_t skip_b, std::vector<std::uint32_t> &out) const;
 

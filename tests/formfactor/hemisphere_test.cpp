@@ -153,6 +153,55 @@ TEST_CASE("hemisphere: a panel standing across a patch where the factor jumps", 
     REQUIRE(std::abs(r.S.F(0, 1) - exact) < tolerance);
 }
 
+TEST_CASE("hemisphere: a box resting across a patch hides what is behind it from the points under it", "[formfactor][hemisphere]") {
+    // A box rests on the unit floor over x ∈ [0.4, 1] (no bottom face), and a unit panel stands
+    // at the floor's edge x = 0, facing +x. From the points under the box the panel is hidden;
+    // from those beside it, x < 0.4, nothing hides it: f jumps along the box's foot x = 0.4,
+    // inside the floor's one patch. Exact: F = 0.4 F(0.4 × 1 rectangle → panel), the two at
+    // right angles along a shared edge (C-14).
+    const Scene scene = parse_scene_json(R"({"name": "box", "surfaces": [
+      {"name": "floor", "material": {"rho": 0.5}, "type": "rectangle", "corner": [0, 0, 0], "edge1": [1, 0, 0], "edge2": [0, 1, 0]},
+      {"name": "panel", "material": {"rho": 0.5, "E": 1}, "type": "rectangle", "corner": [0, 0, 0], "edge1": [0, 1, 0], "edge2": [0, 0, 1]},
+      {"name": "box", "material": {"rho": 0.5}, "type": "box", "min": [0.4, 0, 0], "max": [1, 1, 1], "omit": ["-z"]}]})",
+                                         "box", ".");
+    const double exact = 0.4 * analytic::perpendicular_rectangles(1, 0.4, 1), tolerance = 1e-6;
+    const Run r = run_method(scene, Method::hemisphere, 1.0, tolerance);
+    INFO("F " << r.S.F(0, 1) << " (error estimate " << r.S.E(0, 1) << "), exact " << exact);
+    REQUIRE(std::abs(r.S.F(0, 1) - exact) < 10 * tolerance);
+    REQUIRE(std::abs(r.S.F(0, 1) - exact) <= r.S.E(0, 1));
+}
+
+TEST_CASE("hemisphere: a patch seen only from a strip of the row's patch that holds no point of the views", "[formfactor][hemisphere]") {
+    // A panel hovers over the unit floor in the plane x = 0.02, facing −x, over z ∈ [0.3, 0.6].
+    // Only the strip x < 0.02 of the floor sees it; the views' 84 points all have x > 0.026.
+    // Exact, by superposition along the shared edge line: F = 0.02 (F_0.6 − F_0.3), F_h the
+    // factor from the 0.02 × 1 strip to a 1 × h rectangle at right angles along its edge.
+    const Scene scene = parse_scene_json(R"({"name": "strip", "surfaces": [
+      {"name": "floor", "material": {"rho": 0.5}, "type": "rectangle", "corner": [0, 0, 0], "edge1": [1, 0, 0], "edge2": [0, 1, 0]},
+      {"name": "panel", "material": {"rho": 0.5, "E": 1}, "type": "rectangle", "corner": [0.02, 0, 0.3], "edge1": [0, 0, 0.3], "edge2": [0, 1, 0]}]})",
+                                         "strip", ".");
+    const double exact = 0.02 * (analytic::perpendicular_rectangles(0.6, 0.02, 1) - analytic::perpendicular_rectangles(0.3, 0.02, 1));
+    const double tolerance = 1e-7;
+    const Run r = run_method(scene, Method::hemisphere, 1.0, tolerance);
+    INFO("F " << r.S.F(0, 1) << " (error estimate " << r.S.E(0, 1) << "), exact " << exact);
+    REQUIRE(exact > 1e-4);
+    REQUIRE(std::abs(r.S.F(0, 1) - exact) < 10 * tolerance);
+}
+
+TEST_CASE("hemisphere: what can block is told apart from the scene's hull", "[formfactor][hemisphere]") {
+    // A patch whose plane has the whole scene on one side hides nothing: the room's walls, the
+    // two squares. The floating cubes' faces and the obstruction between the squares can.
+    const PatchMesh room = mesh_scene(room_with_cubes(), {.max_edge = 1.5});
+    const formfactor::PatchGeometry g(room);
+    for (std::uint32_t k = 0; k < room.patches.size(); ++k) {
+        INFO("patch " << k << " of " << room.surfaces[room.patches[k].surface].name);
+        REQUIRE(g.blocks[k] == (room.patches[k].surface != 0));
+    }
+    const PatchMesh squares = mesh_scene(squares_with(0.2, 0.7, 0.1, 0.9, 0.5), {.max_edge = 0.5});
+    const formfactor::PatchGeometry h(squares);
+    for (std::uint32_t k = 0; k < squares.patches.size(); ++k) REQUIRE(h.blocks[k] == (squares.patches[k].surface == 2));
+}
+
 namespace {
 
 /// From a few points on every `stride`-th patch, 64 cosine-distributed directions each: the patch
