@@ -30,7 +30,8 @@
 // until the shadow is found or the shafts are clear. Where f_j jumps inside the cells (A_j, or a
 // blocker in its shaft, stands on patch i: a panel whose foot line crosses a floor patch, a box
 // resting across one), that entry is refined alone afresh over the pieces of patch i cut along
-// those planes; so is an entry whose plane cuts patch i with none of the views' points in front
+// those planes; so is an entry that touches an edge of patch i along only part of it (cut where
+// the contact ends), and one whose plane cuts patch i with none of the views' points in front
 // of it. Where most of what patch i faces cannot block (PatchGeometry::blocks), the entries whose
 // shafts hold no blocker take the contour formula at each point directly and the trees hold only
 // the rest (choose_views): the views still give every entry at each point. No random numbers.
@@ -43,8 +44,8 @@
 
 #include <algorithm>
 #include <cmath>
-#include <numbers>
 #include <iterator>
+#include <numbers>
 #include <numeric>
 #include <optional>
 #include <stdexcept>
@@ -568,7 +569,7 @@ class RowIntegrator {
     std::vector<RowEntry> integrate(double tolerance) {
         const bool partial = choose_views();
         find_standing();
-        find_jumps();
+        find_afresh();
         if (!partial || viewed_ > 0) view_.emplace(mesh_, g_, i_, partial ? &include_ : nullptr);
         return integrate_views(Region::of(g_.polygon(i_)), tolerance);
     }
@@ -722,11 +723,10 @@ class RowIntegrator {
             for (const auto &[j, f] : cells[k].fine) F[j] += f;
             for (const auto &[j, e] : cells[k].error) E[j] += e;
         }
-        // An entry whose f_j jumps inside patch i (find_jumps) is refined alone whatever its
+        // An entry that the views' rules cannot resolve (find_afresh) is refined alone whatever its
         // estimate: E ≥ 1 until then (every entry lies in [0, 1]). The views may not even have
         // seen it: the strip of patch i on one side of a plane that cuts it can fall between
-        // every point.
-        // So is an entry whose plane cuts patch i with no point of the views in front of it: only
+        // every point. So is an entry whose plane cuts patch i with no point of the views in front of it: only
         // that part of patch i sees A_j, and a thin strip can hold none of the points.
         std::vector<Point3> points;  // the final cells' fine rules' points
         for (std::size_t k : active)
@@ -739,8 +739,7 @@ class RowIntegrator {
             return std::none_of(points.begin(), points.end(), [&](const Point3 &x) { return plane_j.side(x) > 0; });
         };
         for (std::uint32_t j = 0; j < mesh_.radiating_patches; ++j) {
-            const bool jumps = !jumps_.empty() && jumps_[j];
-            if (!jumps && (F[j] != 0 || j == i_ || !cuts_patch_i(j) || !none_in_front(j) || !faces_each_other(mesh_, g_, i_, j))) continue;
+            if (!afresh_[j] && (F[j] != 0 || j == i_ || !cuts_patch_i(j) || !none_in_front(j) || !faces_each_other(mesh_, g_, i_, j))) continue;
             if (!mark_[j]) mark_[j] = 1, entries.push_back(j);
             E[j] = std::max(E[j], 1.0);
         }
@@ -851,29 +850,67 @@ class RowIntegrator {
         return out;
     }
 
-    /// jumps_[j]: f_j jumps inside patch i. A_j stands on it (f_j is 0 behind A_j's plane and up
-    /// to ½ just in front), or a blocker in its shaft does (a box resting on a floor patch hides
-    /// all of A_j from the points under it, and maybe little from those just beside it). The
-    /// views' rules cannot resolve a jump across their cells, however they agree. Empty where
-    /// nothing stands on patch i (A_j standing on it is a blocker too: its plane cuts patch i).
-    void find_jumps() {
-        jumps_.clear();
-        if (standing_.empty()) return;
-        jumps_.assign(mesh_.radiating_patches, 0);
+    /// afresh_[j]: the views' rules cannot resolve f_j, however they agree, and entry j is
+    /// integrated afresh over pieces of patch i (pieces()). Either f_j jumps inside patch i: A_j
+    /// stands on it (f_j is 0 behind A_j's plane and up to ½ just in front), or a blocker in its
+    /// shaft does (a box resting on a floor patch hides all of A_j from the points under it, and
+    /// maybe little from those just beside it). Or A_j touches an edge of patch i along only part
+    /// of it (contact_cuts).
+    void find_afresh() {
+        afresh_.assign(mesh_.radiating_patches, 0);
         for (std::uint32_t j = 0; j < mesh_.radiating_patches; ++j)
             if (j != i_ && faces_each_other(mesh_, g_, i_, j))
-                jumps_[j] = std::binary_search(standing_.begin(), standing_.end(), j) || !standing_in_shaft(j).empty();
+                afresh_[j] = std::binary_search(standing_.begin(), standing_.end(), j) || !standing_in_shaft(j).empty() ||
+                            !contact_cuts(j).empty();
+    }
+
+    /// Where A_j touches an edge of patch i along only part of it (non-conforming meshes: a wall
+    /// patch on a floor patch's edge, offset), f_j is singular at the contact's ends, and where
+    /// such an end lies inside the edge no cell's rules see it: their estimates can be 6× short.
+    /// The planes through those ends across the edge, which cut patch i so that they become
+    /// corners (as at a shared edge's ends, where the rules converge).
+    std::vector<Plane> contact_cuts(std::uint32_t j) const {
+        std::vector<Plane> out;
+        const Plane plane_i = plane_of(mesh_.patches[i_]), plane_j = plane_of(mesh_.patches[j]);
+        const double eps = 1e-9 * g_.scene_diagonal;
+        const auto c = g_.polygon(i_);
+        // Patch i's edge on A_j's plane.
+        int edge = -1;
+        for (std::size_t k = 0, l = c.size() - 1; k < c.size(); l = k++)
+            if (std::abs(plane_j.side(c[l])) <= eps && std::abs(plane_j.side(c[k])) <= eps) edge = static_cast<int>(l);
+        if (edge < 0) return out;
+        const Point3 a = c[edge], b = c[(edge + 1) % c.size()];
+        const Vector3 d = b - a;
+        const double dd = glm::dot(d, d);
+        // A_j's points on patch i's plane: its corners on it and where its edges cross it.
+        double lo = std::numeric_limits<double>::infinity(), hi = -lo;
+        const auto q = g_.polygon(j);
+        for (std::size_t k = 0, l = q.size() - 1; k < q.size(); l = k++) {
+            const double sl = plane_i.side(q[l]), sk = plane_i.side(q[k]);
+            auto add = [&](const Point3 &p) { const double t = glm::dot(p - a, d) / dd; lo = std::min(lo, t), hi = std::max(hi, t); };
+            if (std::abs(sk) <= eps) add(q[k]);
+            if ((sl > eps && sk < -eps) || (sl < -eps && sk > eps)) add(q[l] + (sl / (sl - sk)) * (q[k] - q[l]));
+        }
+        const double t_eps = eps / std::sqrt(dd);
+        if (!(hi > t_eps && lo < 1 - t_eps) || hi - lo <= t_eps) return out;  // no contact along the edge
+        const Vector3 n = d / std::sqrt(dd);
+        for (double t : {lo, hi})
+            if (t > t_eps && t < 1 - t_eps) out.push_back({n, glm::dot(n, a + t * d)});
+        return out;
     }
 
     /// The regions an entry's integral starts from afresh: the part of patch i in front of A_j's
-    /// plane, cut along the planes of the blockers in `standing` (both sides kept), so that f_j
-    /// has no jump inside any; each piece whole at 3 or 4 corners, else a fan of triangles.
+    /// plane, cut along the planes of the blockers in `standing` and of contact_cuts(j) (both
+    /// sides kept), so that f_j has no jump inside any and its singular points are corners;
+    /// triangles whole, quads cut across into nearly square ones, larger pieces fanned.
     std::vector<Region> pieces(std::uint32_t j, std::span<const std::uint32_t> standing) const {
         std::vector<Polygon3> parts, next;
         front_part(g_.polygon(i_), plane_of(mesh_.patches[j]), parts);
         const double whole = glm::length(vector_area(g_.polygon(i_)));
-        for (std::uint32_t k : standing) {
-            const Plane h = plane_of(mesh_.patches[k]), behind{-h.n, -h.d};
+        std::vector<Plane> cuts = contact_cuts(j);
+        for (std::uint32_t k : standing) cuts.push_back(plane_of(mesh_.patches[k]));
+        for (const Plane &h : cuts) {
+            const Plane behind{-h.n, -h.d};
             next.clear();
             for (const Polygon3 &p : parts)
                 for (const Plane &side : {h, behind}) {
@@ -885,7 +922,23 @@ class RowIntegrator {
         }
         std::vector<Region> out;
         for (const Polygon3 &p : parts) {
-            if (p.n <= 4) {
+            if (p.n == 4) {
+                // A cut leaves slender quads (a strip 0.05 wide along a 0.33 edge), whose rules
+                // see nothing at the scale of their width, where a singular corner's structure
+                // is: cut across into nearly square quads.
+                const Vector3 u = 0.5 * ((p.v[1] - p.v[0]) + (p.v[2] - p.v[3])), v = 0.5 * ((p.v[3] - p.v[0]) + (p.v[2] - p.v[1]));
+                const double lu = glm::length(u), lv = glm::length(v);
+                const int m = static_cast<int>(std::clamp(std::round(std::max(lu, lv) / std::max(std::min(lu, lv), 1e-300)), 1.0, 64.0));
+                for (int k = 0; k < m; ++k) {
+                    const double s0 = double(k) / m, s1 = double(k + 1) / m;
+                    auto at = [&](double a, double b) { return (1 - a) * (1 - b) * p.v[0] + a * (1 - b) * p.v[1] + a * b * p.v[2] + (1 - a) * b * p.v[3]; };
+                    const std::array<Point3, 4> q = lu >= lv ? std::array{at(s0, 0), at(s1, 0), at(s1, 1), at(s0, 1)}
+                                                             : std::array{at(0, s0), at(1, s0), at(1, s1), at(0, s1)};
+                    out.push_back(Region::of(q, glm::length(vector_area(q)) / whole));
+                }
+                continue;
+            }
+            if (p.n == 3) {
                 out.push_back(Region::of(p.span(), glm::length(vector_area(p.span())) / whole));
                 continue;
             }
@@ -998,11 +1051,12 @@ class RowIntegrator {
         std::vector<Polygon3> parts;
         const std::vector<std::uint32_t> standing = standing_in_shaft(j);
         const bool unseen = std::all_of(active.begin(), active.end(), [&](std::size_t k) { return value_at(cells[k].fine, j) == 0 && value_at(cells[k].error, j) == 0; });
-        const bool afresh = !standing.empty() || ((stands_on(j) || unseen) && !front_part(g_.polygon(i_), plane_j, parts));
+        const bool afresh = !standing.empty() || !contact_cuts(j).empty() || ((stands_on(j) || unseen) && !front_part(g_.polygon(i_), plane_j, parts));
         if (afresh) {
-            // f_j jumps inside patch i (find_jumps), or A_j's plane cuts patch i and the views saw
-            // nothing of it: the integral starts afresh over the pieces of patch i in which f_j has
-            // no jump (pieces()), and the views' cells are left aside.
+            // The views' rules cannot resolve f_j (find_afresh), or A_j's plane cuts patch i and
+            // they saw nothing of it: the integral starts afresh over pieces of patch i in which
+            // f_j has no jump and its singular points are corners (pieces()), and the views'
+            // cells are left aside.
             for (const Region &root : pieces(j, standing)) {
                 EntryCell e = new_cell(root, candidates, std::nullopt, false);
                 value += e.fine, error += e.error;
@@ -1070,7 +1124,7 @@ class RowIntegrator {
     std::vector<std::uint8_t> is_clear_;  // per radiating patch: in clear_
     std::optional<HemisphereView> view_;
     std::vector<std::uint32_t> standing_;  // find_standing(), increasing
-    std::vector<std::uint8_t> jumps_;      // find_jumps()
+    std::vector<std::uint8_t> afresh_;     // find_afresh()
     std::vector<std::uint8_t> include_, in_views_;  // choose_views: the patches the views hold, the entries they give
     std::vector<double> acc_, error_;
     std::vector<std::uint8_t> mark_, in_rule_;  // per patch: an entry of the row; in the rule being summed

@@ -188,6 +188,31 @@ TEST_CASE("hemisphere: a patch seen only from a strip of the row's patch that ho
     REQUIRE(std::abs(r.S.F(0, 1) - exact) < 10 * tolerance);
 }
 
+TEST_CASE("hemisphere: a patch touching part of an edge, as on meshes that do not conform", "[formfactor][hemisphere]") {
+    // A 0.3 × 1/3 wall patch stands on the edge of a floor patch offset along it, as a partition's
+    // patch on a floor meshed apart: the floor touches the wall's foot over z ∈ [0.195, 1/3]
+    // only, and reaches under it. f is singular at the contact's end z = 0.195, inside the
+    // wall's edge, where the views' cells put it between their points: at 1e-4 their estimate
+    // (7.6e-5) was 6× short of the error (4.7e-4). Cut there, the wall leaves a slender strip
+    // beyond the contact's end (the second case: 0.046 × 1/3 beyond z = 0.287), whose rules
+    // missed the corner's structure (3.4e-4 off, estimate 8.6e-5) until it was cut across.
+    // Against the independent `adaptive` at 1e-10.
+    for (const char *floor : {R"("corner": [-0.11724137931034484, 0, 0.19540229885057])", R"("corner": [-0.27586206896551724, 0, -0.05747126436781609])"}) {
+        const Scene scene = parse_scene_json(std::string(R"({"name": "contact", "surfaces": [
+      {"name": "wall", "material": {"rho": 0.5, "E": 1}, "type": "rectangle", "corner": [0, 0, 0], "edge1": [0, 0.3, 0], "edge2": [0, 0, 0.3333333333333333]},
+      {"name": "floor", "material": {"rho": 0.5}, "type": "rectangle", )") + floor + R"(, "edge1": [0, 0, 0.3448275862068966], "edge2": [0.3448275862068966, 0, 0]}]})",
+                                             "contact", ".");
+        const double reference = run_method(scene, Method::adaptive, 2.0, 1e-10).S.F(0, 1);
+        for (double tolerance : {1e-4, 1e-5}) {
+            const Run r = run_method(scene, Method::hemisphere, 2.0, tolerance);
+            INFO(floor << ", tolerance " << tolerance << ": F " << r.S.F(0, 1) << " (error estimate " << r.S.E(0, 1) << "), adaptive "
+                       << reference);
+            REQUIRE(std::abs(r.S.F(0, 1) - reference) < tolerance);
+            REQUIRE(std::abs(r.S.F(0, 1) - reference) <= r.S.E(0, 1));
+        }
+    }
+}
+
 TEST_CASE("hemisphere: what can block is told apart from the scene's hull", "[formfactor][hemisphere]") {
     // A patch whose plane has the whole scene on one side hides nothing: the room's walls, the
     // two squares. The floating cubes' faces and the obstruction between the squares can.
