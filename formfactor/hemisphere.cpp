@@ -870,7 +870,18 @@ class RowIntegrator {
     /// The planes through those ends across the edge, which cut patch i so that they become
     /// corners (as at a shared edge's ends, where the rules converge).
     std::vector<Plane> contact_cuts(std::uint32_t j) const {
-        std::vector<Plane> out;
+        const std::optional<Contact> c = contact(j);
+        return c ? c->cuts : std::vector<Plane>{};
+    }
+
+    /// Where A_j touches an edge of patch i: the segment of the edge it touches, and the planes
+    /// through the segment's ends that lie inside the edge, across it (contact_cuts).
+    struct Contact {
+        Point3 a, b;
+        std::vector<Plane> cuts;
+    };
+    std::optional<Contact> contact(std::uint32_t j) const {
+        Contact out;
         const Plane plane_i = plane_of(mesh_.patches[i_]), plane_j = plane_of(mesh_.patches[j]);
         const double eps = 1e-9 * g_.scene_diagonal;
         const auto c = g_.polygon(i_);
@@ -878,7 +889,7 @@ class RowIntegrator {
         int edge = -1;
         for (std::size_t k = 0, l = c.size() - 1; k < c.size(); l = k++)
             if (std::abs(plane_j.side(c[l])) <= eps && std::abs(plane_j.side(c[k])) <= eps) edge = static_cast<int>(l);
-        if (edge < 0) return out;
+        if (edge < 0) return std::nullopt;
         const Point3 a = c[edge], b = c[(edge + 1) % c.size()];
         const Vector3 d = b - a;
         const double dd = glm::dot(d, d);
@@ -892,10 +903,11 @@ class RowIntegrator {
             if ((sl > eps && sk < -eps) || (sl < -eps && sk > eps)) add(q[l] + (sl / (sl - sk)) * (q[k] - q[l]));
         }
         const double t_eps = eps / std::sqrt(dd);
-        if (!(hi > t_eps && lo < 1 - t_eps) || hi - lo <= t_eps) return out;  // no contact along the edge
+        if (!(hi > t_eps && lo < 1 - t_eps) || hi - lo <= t_eps) return std::nullopt;  // no contact along the edge
         const Vector3 n = d / std::sqrt(dd);
         for (double t : {lo, hi})
-            if (t > t_eps && t < 1 - t_eps) out.push_back({n, glm::dot(n, a + t * d)});
+            if (t > t_eps && t < 1 - t_eps) out.cuts.push_back({n, glm::dot(n, a + t * d)});
+        out.a = a + std::max(lo, 0.0) * d, out.b = a + std::min(hi, 1.0) * d;
         return out;
     }
 
@@ -1033,6 +1045,20 @@ class RowIntegrator {
         auto unsampled_shadow = [&](EntryCell &e, bool shadowed) {
             if (!shadowed && !e.occluders.empty()) e.error = std::max(e.error, e.fine);
         };
+        // Where A_j touches an edge of patch i, f_j has a logarithmic singularity along the contact,
+        // and a cell on it can have rules that agree by chance (a cell 0.09 wide: 7.3e-5 apart,
+        // 2.8e-4 off). Such a cell counts its whole value as its error until it is at most an
+        // eighth of patch i's size.
+        const std::optional<Contact> touch = contact(j);
+        auto on_contact = [&](EntryCell &e) {
+            if (!touch) return;
+            const auto c = e.region.corners.span();
+            double size = 0;
+            for (std::size_t a = 0; a < c.size(); ++a)
+                for (std::size_t b = a + 1; b < c.size(); ++b) size = std::max(size, glm::length(c[a] - c[b]));
+            if (size > g_.diameter[i_] / 8 && segment_polygon_distance(touch->a, touch->b, c, pi.normal) <= 1e-9 * g_.scene_diagonal)
+                e.error = std::max(e.error, e.fine);
+        };
         // A new cell over region r: its fine rule (its children's rules, by Receiver) against
         // `coarse` (its own rule, computed here when not given), with the occluders of its shaft
         // among `within`; `shadowed`: whether a given coarse rule's points saw a shadow.
@@ -1044,6 +1070,7 @@ class RowIntegrator {
             for (int m = 0; m < 4; ++m) e.fine += e.child_rules[m] = rule(children[m], e.occluders, shadowed);
             e.error = std::abs(e.fine - *coarse);
             unsampled_shadow(e, shadowed);
+            on_contact(e);
             return e;
         };
         std::vector<EntryCell> ecells;
@@ -1051,7 +1078,7 @@ class RowIntegrator {
         std::vector<Polygon3> parts;
         const std::vector<std::uint32_t> standing = standing_in_shaft(j);
         const bool unseen = std::all_of(active.begin(), active.end(), [&](std::size_t k) { return value_at(cells[k].fine, j) == 0 && value_at(cells[k].error, j) == 0; });
-        const bool afresh = !standing.empty() || !contact_cuts(j).empty() || ((stands_on(j) || unseen) && !front_part(g_.polygon(i_), plane_j, parts));
+        const bool afresh = !standing.empty() || (touch && !touch->cuts.empty()) || ((stands_on(j) || unseen) && !front_part(g_.polygon(i_), plane_j, parts));
         if (afresh) {
             // The views' rules cannot resolve f_j (find_afresh), or A_j's plane cuts patch i and
             // they saw nothing of it: the integral starts afresh over pieces of patch i in which
@@ -1069,6 +1096,7 @@ class RowIntegrator {
                 for (int m = 0; m < 4; ++m) e.child_rules[m] = value_at(c.child_rules[m], j);
                 shaft_occluders(g_, c.region.corners.span(), plane_j, receiver.polygon(), candidates, e.occluders);
                 if (!e.occluders.empty() && e.fine > 0) unsampled_shadow(e, views_saw_shadow(c, j, receiver));
+                on_contact(e);
                 value += e.fine, error += e.error;
                 ecells.push_back(std::move(e));
             }

@@ -195,9 +195,12 @@ TEST_CASE("hemisphere: a patch touching part of an edge, as on meshes that do no
     // wall's edge, where the views' cells put it between their points: at 1e-4 their estimate
     // (7.6e-5) was 6× short of the error (4.7e-4). Cut there, the wall leaves a slender strip
     // beyond the contact's end (the second case: 0.046 × 1/3 beyond z = 0.287), whose rules
-    // missed the corner's structure (3.4e-4 off, estimate 8.6e-5) until it was cut across.
-    // Against the independent `adaptive` at 1e-10.
-    for (const char *floor : {R"("corner": [-0.11724137931034484, 0, 0.19540229885057])", R"("corner": [-0.27586206896551724, 0, -0.05747126436781609])"}) {
+    // missed the corner's structure (3.4e-4 off, estimate 8.6e-5) until it was cut across. Cut
+    // across, the cell on the contact (the third case: 0.09 × 0.08) had rules 7.3e-5 apart and
+    // was 2.8e-4 off, until cells on a contact were split to an eighth of the patch. Against the
+    // independent `adaptive` at 1e-10.
+    for (const char *floor : {R"("corner": [-0.11724137931034484, 0, 0.19540229885057])", R"("corner": [-0.27586206896551724, 0, -0.05747126436781609])",
+                              R"("corner": [-0.27586206896551724, 0, 0.2413793103448276])"}) {
         const Scene scene = parse_scene_json(std::string(R"({"name": "contact", "surfaces": [
       {"name": "wall", "material": {"rho": 0.5, "E": 1}, "type": "rectangle", "corner": [0, 0, 0], "edge1": [0, 0.3, 0], "edge2": [0, 0, 0.3333333333333333]},
       {"name": "floor", "material": {"rho": 0.5}, "type": "rectangle", )") + floor + R"(, "edge1": [0, 0, 0.3448275862068966], "edge2": [0.3448275862068966, 0, 0]}]})",
