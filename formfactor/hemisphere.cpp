@@ -726,8 +726,10 @@ class RowIntegrator {
         // An entry that the views' rules cannot resolve (find_afresh) is refined alone whatever its
         // estimate: E ≥ 1 until then (every entry lies in [0, 1]). The views may not even have
         // seen it: the strip of patch i on one side of a plane that cuts it can fall between
-        // every point. So is an entry whose plane cuts patch i with no point of the views in front of it: only
-        // that part of patch i sees A_j, and a thin strip can hold none of the points.
+        // every point. So is an entry that touches an edge of patch i (its cells on the contact
+        // are split small: see refine_entry), and one whose plane cuts patch i with no point of
+        // the views in front of it: only that part of patch i sees A_j, and a thin strip can hold
+        // none of the points.
         std::vector<Point3> points;  // the final cells' fine rules' points
         for (std::size_t k : active)
             for (const Region &child : split(cells[k].region)) {
@@ -739,7 +741,8 @@ class RowIntegrator {
             return std::none_of(points.begin(), points.end(), [&](const Point3 &x) { return plane_j.side(x) > 0; });
         };
         for (std::uint32_t j = 0; j < mesh_.radiating_patches; ++j) {
-            if (!afresh_[j] && (F[j] != 0 || j == i_ || !cuts_patch_i(j) || !none_in_front(j) || !faces_each_other(mesh_, g_, i_, j))) continue;
+            if (j == i_ || !faces_each_other(mesh_, g_, i_, j)) continue;
+            if (!afresh_[j] && !contact(j) && (F[j] != 0 || !cuts_patch_i(j) || !none_in_front(j))) continue;
             if (!mark_[j]) mark_[j] = 1, entries.push_back(j);
             E[j] = std::max(E[j], 1.0);
         }
