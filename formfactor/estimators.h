@@ -24,9 +24,9 @@ struct PatchGeometry {
     std::vector<std::uint8_t> parallelogram;
     std::vector<double> first_fan_fraction;  // area of triangle (0,1,2) over the quad's area
     // blocks[k]: patch k can block a segment between two points of the scene, because scene
-    // corners lie more than 1e-9 of its size on both sides of its plane. A patch on the scene's
-    // convex hull (a room's wall) can only touch such a segment at an end or run along it in its
-    // plane, which hides nothing that cosines do not already weigh 0.
+    // corners lie more than 1e-9 of the scene's size on both sides of its plane. A patch on the
+    // scene's convex hull (a room's wall) can only touch such a segment at an end or run along
+    // it in its plane, which hides nothing that cosines do not already weigh 0.
     std::vector<std::uint8_t> blocks;
     PolygonBvh bvh;  // the patches that can block, obstruction-only ones included (shaft culling)
     // Closed shells: sets of patches that join edge to edge (corners welded within 1e-9 of the
