@@ -73,19 +73,14 @@ void find_blockers(PatchGeometry &g, const PatchMesh &mesh) {
     // answer is reused while the plane stays the same.
     Plane last{Vector3(0.0), 0.0};
     bool last_blocks = false, have_last = false;
+    const PolygonBvh all(g.corners, g.count);  // whether a plane has corners on both sides, without a scan of all
     for (std::uint32_t k = 0; k < n; ++k) {
         const Plane h = plane_of(mesh.patches[k]);
         if (have_last && glm::length(h.n - last.n) <= 1e-12 && std::abs(h.d - last.d) <= eps) {
             g.blocks[k] = last_blocks;
             continue;
         }
-        bool ahead = false, behind = false;
-        for (std::uint32_t m = 0; m < n && !(ahead && behind); ++m)
-            for (const Point3 &p : g.polygon(m)) {
-                const double s = h.side(p);
-                ahead |= s > eps, behind |= s < -eps;
-            }
-        last = h, last_blocks = ahead && behind, have_last = true;
+        last = h, last_blocks = all.reaches_beyond(h, eps) && all.reaches_beyond({-h.n, -h.d}, eps), have_last = true;
         g.blocks[k] = last_blocks;
     }
 }

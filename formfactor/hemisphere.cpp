@@ -742,7 +742,7 @@ class RowIntegrator {
         };
         for (std::uint32_t j = 0; j < mesh_.radiating_patches; ++j) {
             if (j == i_ || !faces_each_other(mesh_, g_, i_, j)) continue;
-            if (!afresh_[j] && !contact(j) && (F[j] != 0 || !cuts_patch_i(j) || !none_in_front(j))) continue;
+            if (!afresh_[j] && !contact_of(j) && (F[j] != 0 || !cuts_patch_i(j) || !none_in_front(j))) continue;
             if (!mark_[j]) mark_[j] = 1, entries.push_back(j);
             E[j] = std::max(E[j], 1.0);
         }
@@ -815,22 +815,20 @@ class RowIntegrator {
     /// patch i, to as much as ½ in front of it: a jump across the views' cells that their rules
     /// cannot resolve, however they agree.
     bool stands_on(std::uint32_t j) const {
+        if (!cuts_patch_i(j)) return false;
         const Patch &pj = mesh_.patches[j];
         const Plane plane_j = plane_of(pj);
         const auto c = g_.polygon(i_);
-        const double size = g_.diameter[i_];
         // The cut: the corners on the plane and where edges cross it (patch i is convex: two points).
-        const double eps = 1e-12 * size;
+        const double eps = 1e-12 * g_.diameter[i_];
         std::array<Point3, 2> cut;
         int n = 0;
-        bool ahead = false, behind = false;
-        for (std::size_t k = 0, l = c.size() - 1; k < c.size(); l = k++) {
+        for (std::size_t k = 0, l = c.size() - 1; k < c.size() && n < 2; l = k++) {
             const double sl = plane_j.side(c[l]), sk = plane_j.side(c[k]);
-            ahead |= sk > eps, behind |= sk < -eps;
-            if (n < 2 && std::abs(sk) <= eps) cut[n++] = c[k];
-            else if (n < 2 && ((sl > eps && sk < -eps) || (sl < -eps && sk > eps))) cut[n++] = c[l] + (sl / (sl - sk)) * (c[k] - c[l]);
+            if (std::abs(sk) <= eps) cut[n++] = c[k];
+            else if ((sl > eps && sk < -eps) || (sl < -eps && sk > eps)) cut[n++] = c[l] + (sl / (sl - sk)) * (c[k] - c[l]);
         }
-        return ahead && behind && n == 2 && segment_polygon_distance(cut[0], cut[1], g_.polygon(j), pj.normal) <= 1e-9 * g_.scene_diagonal;
+        return n == 2 && segment_polygon_distance(cut[0], cut[1], g_.polygon(j), pj.normal) <= 1e-9 * g_.scene_diagonal;
     }
 
     /// standing_[k]: blocker k stands on patch i (stands_on), so that what it hides from a point
@@ -841,7 +839,8 @@ class RowIntegrator {
             if (k != i_ && g_.blocks[k] && stands_on(k)) standing_.push_back(k);
     }
 
-    /// The blockers standing on patch i in the shaft from patch i to A_j.
+    /// The blockers standing on patch i in the shaft from patch i to A_j (find_afresh keeps them:
+    /// standing_of).
     std::vector<std::uint32_t> standing_in_shaft(std::uint32_t j) {
         std::vector<std::uint32_t> out;
         if (standing_.empty() || clear(j)) return out;
@@ -858,27 +857,33 @@ class RowIntegrator {
     /// stands on it (f_j is 0 behind A_j's plane and up to ½ just in front), or a blocker in its
     /// shaft does (a box resting on a floor patch hides all of A_j from the points under it, and
     /// maybe little from those just beside it). Or A_j touches an edge of patch i along only part
-    /// of it (contact_cuts).
+    /// of it (Contact::cuts). What it finds on the way is kept for refine_entry: each entry's
+    /// blockers standing on patch i in its shaft (standing_of) and its contact (contact_of).
     void find_afresh() {
         afresh_.assign(mesh_.radiating_patches, 0);
-        for (std::uint32_t j = 0; j < mesh_.radiating_patches; ++j)
-            if (j != i_ && faces_each_other(mesh_, g_, i_, j))
-                afresh_[j] = std::binary_search(standing_.begin(), standing_.end(), j) || !standing_in_shaft(j).empty() ||
-                            !contact_cuts(j).empty();
+        standing_of_.clear(), contacts_.clear();
+        for (std::uint32_t j = 0; j < mesh_.radiating_patches; ++j) {
+            if (j == i_ || !faces_each_other(mesh_, g_, i_, j)) continue;
+            std::vector<std::uint32_t> standing = standing_in_shaft(j);
+            std::optional<Contact> touch = contact(j);
+            afresh_[j] = std::binary_search(standing_.begin(), standing_.end(), j) || !standing.empty() || (touch && !touch->cuts.empty());
+            if (!standing.empty()) standing_of_.emplace_back(j, std::move(standing));
+            if (touch) contacts_.emplace_back(j, std::move(*touch));
+        }
     }
 
-    /// Where A_j touches an edge of patch i along only part of it (non-conforming meshes: a wall
-    /// patch on a floor patch's edge, offset), f_j is singular at the contact's ends, and where
-    /// such an end lies inside the edge no cell's rules see it: their estimates can be 6× short.
-    /// The planes through those ends across the edge, which cut patch i so that they become
-    /// corners (as at a shared edge's ends, where the rules converge).
-    std::vector<Plane> contact_cuts(std::uint32_t j) const {
-        const std::optional<Contact> c = contact(j);
-        return c ? c->cuts : std::vector<Plane>{};
+    /// Entry j's blockers standing on patch i in its shaft, increasing (find_afresh).
+    std::span<const std::uint32_t> standing_of(std::uint32_t j) const {
+        const auto it = std::lower_bound(standing_of_.begin(), standing_of_.end(), j, [](const auto &e, std::uint32_t k) { return e.first < k; });
+        return it != standing_of_.end() && it->first == j ? std::span<const std::uint32_t>(it->second) : std::span<const std::uint32_t>{};
     }
 
     /// Where A_j touches an edge of patch i: the segment of the edge it touches, and the planes
-    /// through the segment's ends that lie inside the edge, across it (contact_cuts).
+    /// through the segment's ends that lie inside the edge, across it. Where A_j touches an edge
+    /// along only part of it (non-conforming meshes: a wall patch on a floor patch's edge,
+    /// offset), f_j is singular at the contact's ends, and where such an end lies inside the edge
+    /// no cell's rules see it: their estimates can be 6× short. The cuts make those ends corners
+    /// of the pieces (as at a shared edge's ends, where the rules converge).
     struct Contact {
         Point3 a, b;
         std::vector<Plane> cuts;
@@ -914,15 +919,21 @@ class RowIntegrator {
         return out;
     }
 
+    /// Entry j's contact with an edge of patch i, or null (find_afresh).
+    const Contact *contact_of(std::uint32_t j) const {
+        const auto it = std::lower_bound(contacts_.begin(), contacts_.end(), j, [](const auto &e, std::uint32_t k) { return e.first < k; });
+        return it != contacts_.end() && it->first == j ? &it->second : nullptr;
+    }
+
     /// The regions an entry's integral starts from afresh: the part of patch i in front of A_j's
-    /// plane, cut along the planes of the blockers in `standing` and of contact_cuts(j) (both
+    /// plane, cut along the planes of the blockers in `standing` and of the contact's cuts (both
     /// sides kept), so that f_j has no jump inside any and its singular points are corners;
     /// triangles whole, quads cut across into nearly square ones, larger pieces fanned.
-    std::vector<Region> pieces(std::uint32_t j, std::span<const std::uint32_t> standing) const {
+    std::vector<Region> pieces(std::uint32_t j, std::span<const std::uint32_t> standing, const Contact *touch) const {
         std::vector<Polygon3> parts, next;
         front_part(g_.polygon(i_), plane_of(mesh_.patches[j]), parts);
         const double whole = glm::length(vector_area(g_.polygon(i_)));
-        std::vector<Plane> cuts = contact_cuts(j);
+        std::vector<Plane> cuts = touch ? touch->cuts : std::vector<Plane>{};
         for (std::uint32_t k : standing) cuts.push_back(plane_of(mesh_.patches[k]));
         for (const Plane &h : cuts) {
             const Plane behind{-h.n, -h.d};
@@ -953,15 +964,9 @@ class RowIntegrator {
                 }
                 continue;
             }
-            if (p.n == 3) {
-                out.push_back(Region::of(p.span(), glm::length(vector_area(p.span())) / whole));
-                continue;
-            }
-            for (int k = 1; k + 1 < p.n; ++k) {
-                const std::array<Point3, 3> t{p.v[0], p.v[k], p.v[k + 1]};
-                const double a = glm::length(vector_area(t));
-                if (a > 0) out.push_back(Region::of(t, a / whole));
-            }
+            next.clear();
+            fan(p.span(), next);  // a triangle stays whole (the cuts above dropped slivers)
+            for (const Polygon3 &t : next) out.push_back(Region::of(t.span(), glm::length(vector_area(t.span())) / whole));
         }
         return out;
     }
@@ -1052,7 +1057,7 @@ class RowIntegrator {
         // and a cell on it can have rules that agree by chance (a cell 0.09 wide: 7.3e-5 apart,
         // 2.8e-4 off). Such a cell counts its whole value as its error until it is at most an
         // eighth of patch i's size.
-        const std::optional<Contact> touch = contact(j);
+        const Contact *touch = contact_of(j);
         auto on_contact = [&](EntryCell &e) {
             if (!touch) return;
             const auto c = e.region.corners.span();
@@ -1079,7 +1084,7 @@ class RowIntegrator {
         std::vector<EntryCell> ecells;
         double value = 0, error = 0;
         std::vector<Polygon3> parts;
-        const std::vector<std::uint32_t> standing = standing_in_shaft(j);
+        const std::span<const std::uint32_t> standing = standing_of(j);
         const bool unseen = std::all_of(active.begin(), active.end(), [&](std::size_t k) { return value_at(cells[k].fine, j) == 0 && value_at(cells[k].error, j) == 0; });
         const bool afresh = !standing.empty() || (touch && !touch->cuts.empty()) || ((stands_on(j) || unseen) && !front_part(g_.polygon(i_), plane_j, parts));
         if (afresh) {
@@ -1087,7 +1092,7 @@ class RowIntegrator {
             // they saw nothing of it: the integral starts afresh over pieces of patch i in which
             // f_j has no jump and its singular points are corners (pieces()), and the views'
             // cells are left aside.
-            for (const Region &root : pieces(j, standing)) {
+            for (const Region &root : pieces(j, standing, touch)) {
                 EntryCell e = new_cell(root, candidates, std::nullopt, false);
                 value += e.fine, error += e.error;
                 ecells.push_back(std::move(e));
@@ -1156,6 +1161,8 @@ class RowIntegrator {
     std::optional<HemisphereView> view_;
     std::vector<std::uint32_t> standing_;  // find_standing(), increasing
     std::vector<std::uint8_t> afresh_;     // find_afresh()
+    std::vector<std::pair<std::uint32_t, std::vector<std::uint32_t>>> standing_of_;  // find_afresh(): standing_of, increasing j
+    std::vector<std::pair<std::uint32_t, Contact>> contacts_;                         // find_afresh(): contact_of, increasing j
     std::vector<std::uint8_t> include_, in_views_;  // choose_views: the patches the views hold, the entries they give
     std::vector<double> acc_, error_;
     std::vector<std::uint8_t> mark_, in_rule_;  // per patch: an entry of the row; in the rule being summed

@@ -42,14 +42,17 @@ bool front_part(std::span<const Point3> polygon, const Plane &h, std::vector<Pol
     }
     clip(polygon, h, 0.0, clipped);
     if (front) *front = clipped;
-    if (clipped.n < 3) return false;
-    for (int k = 1; k + 1 < clipped.n; ++k) {
+    if (clipped.n >= 3) fan(clipped.span(), out);
+    return false;
+}
+
+void fan(std::span<const Point3> polygon, std::vector<Polygon3> &out) {
+    for (std::size_t k = 1; k + 1 < polygon.size(); ++k) {
         Polygon3 t;
         t.n = 3;
-        t.v[0] = clipped.v[0], t.v[1] = clipped.v[k], t.v[2] = clipped.v[k + 1];
+        t.v[0] = polygon[0], t.v[1] = polygon[k], t.v[2] = polygon[k + 1];
         if (glm::length(vector_area(t.span())) > 0) out.push_back(t);
     }
-    return false;
 }
 
 Region Region::of(std::span<const Point3> polygon, double fraction) {
@@ -218,6 +221,29 @@ void PolygonBvh::collect(const Shaft &shaft, std::uint32_t skip_a, std::uint32_t
         }
     }
     std::sort(out.begin() + static_cast<std::ptrdiff_t>(start), out.end());
+}
+
+bool PolygonBvh::reaches_beyond(const Plane &h, double offset) const {
+    if (nodes_.empty()) return false;
+    std::array<std::uint32_t, 128> stack;
+    int top = 0;
+    stack[top++] = 0;
+    while (top > 0) {
+        const Node &node = nodes_[stack[--top]];
+        const Point3 far{h.n.x > 0 ? node.hi.x : node.lo.x, h.n.y > 0 ? node.hi.y : node.lo.y, h.n.z > 0 ? node.hi.z : node.lo.z};
+        if (h.side(far) <= offset) continue;  // the box's farthest corner in front of the plane
+        if (node.count == 0) {
+            stack[top++] = node.first;
+            stack[top++] = node.first + 1;
+            continue;
+        }
+        for (std::uint32_t k = node.first; k < node.first + node.count; ++k) {
+            const std::uint32_t p = items_[k];
+            for (int c = 0; c < count_[p]; ++c)
+                if (h.side(corners_[p][c]) > offset) return true;
+        }
+    }
+    return false;
 }
 
 }  // namespace lambert::formfactor

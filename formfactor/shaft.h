@@ -37,6 +37,10 @@ void clip(std::span<const Point3> polygon, const Plane &h, double offset, Polygo
 /// polygon came out whole; `front`, if given, receives the front part as one polygon.
 bool front_part(std::span<const Point3> polygon, const Plane &h, std::vector<Polygon3> &out, Polygon3 *front = nullptr);
 
+/// Appends to `out` the fan of triangles from a convex polygon's first corner, leaving out those
+/// of zero area.
+void fan(std::span<const Point3> polygon, std::vector<Polygon3> &out);
+
 /// A piece of a patch for an adaptive rule: 3 or 4 corners, and its area over the patch's.
 struct Region {
     Polygon3 corners;
@@ -78,6 +82,9 @@ class PolygonBvh {
                         const std::vector<std::uint8_t> &include = {});
     /// Appends the polygons (but skip_a, skip_b) that reach into the shaft, in increasing order.
     void collect(const Shaft &shaft, std::uint32_t skip_a, std::uint32_t skip_b, std::vector<std::uint32_t> &out) const;
+    /// Whether some corner of the polygons lies more than `offset` in front of the plane
+    /// (h.side > offset); the boxes that lie wholly at most that far are skipped.
+    bool reaches_beyond(const Plane &h, double offset) const;
 
   private:
     struct Node {

@@ -10,6 +10,7 @@
 
 #include <catch2/catch.hpp>
 
+#include <limits>
 #include <sstream>
 
 using namespace lambert;
@@ -182,4 +183,40 @@ TEST_CASE("shaft: every polygon a segment between the two patches hits is report
         }
     }
     REQUIRE(hits > 100);  // the check above had something to check
+}
+
+TEST_CASE("bvh: reaches_beyond agrees with a scan of every corner, also for planes through the extreme corner",
+          "[formfactor][adaptive]") {
+    Rng rng(12, 0);
+    auto point = [&](double s) { return Point3(s * (2 * rng.uniform() - 1), s * (2 * rng.uniform() - 1), s * (2 * rng.uniform() - 1)); };
+    std::vector<std::array<Point3, 4>> corners;
+    std::vector<int> count;
+    for (int k = 0; k < 500; ++k) {
+        const Point3 o = point(2), e1 = point(0.3), e2 = point(0.3);
+        if (k % 2) corners.push_back({o, o + e1, o + e1 + e2, o + e2}), count.push_back(4);
+        else corners.push_back({o, o + e1, o + e2, o}), count.push_back(3);
+    }
+    const formfactor::PolygonBvh bvh(corners, count);
+    int beyond = 0, not_beyond = 0;
+    for (int t = 0; t < 400; ++t) {
+        const Vector3 n = glm::normalize(Vector3(point(1)));
+        // Through a random corner, through the corner farthest along n, and just inside it.
+        double far = -std::numeric_limits<double>::infinity();
+        for (std::size_t k = 0; k < corners.size(); ++k)
+            for (int c = 0; c < count[k]; ++c) far = std::max(far, glm::dot(n, corners[k][c]));
+        const auto k0 = static_cast<std::size_t>(rng.uniform() * static_cast<double>(corners.size()));
+        for (const double d : {glm::dot(n, corners[k0][0]), far, far - 1e-9, far + 1e-9}) {
+            const formfactor::Plane h{n, d};
+            for (const double offset : {0.0, 1e-9, -1e-9}) {
+                bool brute = false;
+                for (std::size_t k = 0; k < corners.size(); ++k)
+                    for (int c = 0; c < count[k]; ++c) brute |= h.side(corners[k][c]) > offset;
+                INFO("plane " << t << ", d " << d << ", offset " << offset);
+                REQUIRE(bvh.reaches_beyond(h, offset) == brute);
+                (brute ? beyond : not_beyond)++;
+            }
+        }
+    }
+    REQUIRE(beyond > 1000);  // both answers were checked many times
+    REQUIRE(not_beyond > 1000);
 }
