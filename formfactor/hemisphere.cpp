@@ -724,25 +724,17 @@ class RowIntegrator {
             for (const auto &[j, e] : cells[k].error) E[j] += e;
         }
         // An entry that the views' rules cannot resolve (find_afresh) is refined alone whatever its
-        // estimate: E ≥ 1 until then (every entry lies in [0, 1]). The views may not even have
-        // seen it: the strip of patch i on one side of a plane that cuts it can fall between
-        // every point. So is an entry that touches an edge of patch i (its cells on the contact
-        // are split small: see refine_entry), and one whose plane cuts patch i with no point of
-        // the views in front of it: only that part of patch i sees A_j, and a thin strip can hold
-        // none of the points.
-        std::vector<Point3> points;  // the final cells' fine rules' points
-        for (std::size_t k : active)
-            for (const Region &child : split(cells[k].region)) {
-                quadrature::patch_rule(child.corners.span(), 2, nodes_);
-                for (const quadrature::Node &node : nodes_) points.push_back(node.x);
-            }
-        auto none_in_front = [&](std::uint32_t j) {
-            const Plane plane_j = plane_of(mesh_.patches[j]);
-            return std::none_of(points.begin(), points.end(), [&](const Point3 &x) { return plane_j.side(x) > 0; });
-        };
+        // estimate: E ≥ 1 until then (every entry lies in [0, 1]). So is an entry that touches an
+        // edge of patch i (its cells on the contact are split small: see refine_entry), and one
+        // whose plane cuts patch i: f_j is 0 behind the plane and, in front, falls to 0 at it
+        // like the distance (a kink; a jump where A_j stands on patch i). Where the cells' points
+        // all lie in front, the rules integrate the front's smooth continuation over the whole
+        // cell, negative behind, and agree on it (a floor patch cut 0.19 into its 0.34 width by
+        // a cabinet face's plane: 1.5e-4 short, estimate 2.4e-5). A thin strip in front can hold
+        // no point at all. Integrated afresh over the front part (refine_entry), f_j is smooth.
         for (std::uint32_t j = 0; j < mesh_.radiating_patches; ++j) {
             if (j == i_ || !faces_each_other(mesh_, g_, i_, j)) continue;
-            if (!afresh_[j] && !contact_of(j) && (F[j] != 0 || !cuts_patch_i(j) || !none_in_front(j))) continue;
+            if (!afresh_[j] && !contact_of(j) && !cuts_patch_i(j)) continue;
             if (!mark_[j]) mark_[j] = 1, entries.push_back(j);
             E[j] = std::max(E[j], 1.0);
         }
@@ -815,11 +807,16 @@ class RowIntegrator {
     /// patch i, to as much as ½ in front of it: a jump across the views' cells that their rules
     /// cannot resolve, however they agree.
     bool stands_on(std::uint32_t j) const {
-        if (!cuts_patch_i(j)) return false;
-        const Patch &pj = mesh_.patches[j];
-        const Plane plane_j = plane_of(pj);
+        const std::optional<std::array<Point3, 2>> cut = chord(j);
+        return cut && segment_polygon_distance((*cut)[0], (*cut)[1], g_.polygon(j), mesh_.patches[j].normal) <= 1e-9 * g_.scene_diagonal;
+    }
+
+    /// Where A_j's plane cuts patch i (cuts_patch_i): the chord between the corners on the plane
+    /// and where edges cross it (patch i is convex: two points).
+    std::optional<std::array<Point3, 2>> chord(std::uint32_t j) const {
+        if (!cuts_patch_i(j)) return std::nullopt;
+        const Plane plane_j = plane_of(mesh_.patches[j]);
         const auto c = g_.polygon(i_);
-        // The cut: the corners on the plane and where edges cross it (patch i is convex: two points).
         const double eps = 1e-12 * g_.diameter[i_];
         std::array<Point3, 2> cut;
         int n = 0;
@@ -828,7 +825,8 @@ class RowIntegrator {
             if (std::abs(sk) <= eps) cut[n++] = c[k];
             else if ((sl > eps && sk < -eps) || (sl < -eps && sk > eps)) cut[n++] = c[l] + (sl / (sl - sk)) * (c[k] - c[l]);
         }
-        return n == 2 && segment_polygon_distance(cut[0], cut[1], g_.polygon(j), pj.normal) <= 1e-9 * g_.scene_diagonal;
+        if (n != 2) return std::nullopt;
+        return cut;
     }
 
     /// standing_[k]: blocker k stands on patch i (stands_on), so that what it hides from a point
@@ -878,12 +876,14 @@ class RowIntegrator {
         return it != standing_of_.end() && it->first == j ? std::span<const std::uint32_t>(it->second) : std::span<const std::uint32_t>{};
     }
 
-    /// Where A_j touches an edge of patch i: the segment of the edge it touches, and the planes
-    /// through the segment's ends that lie inside the edge, across it. Where A_j touches an edge
-    /// along only part of it (non-conforming meshes: a wall patch on a floor patch's edge,
-    /// offset), f_j is singular at the contact's ends, and where such an end lies inside the edge
-    /// no cell's rules see it: their estimates can be 6× short. The cuts make those ends corners
-    /// of the pieces (as at a shared edge's ends, where the rules converge).
+    /// Where A_j touches an edge of patch i, or the chord that its plane cuts through patch i
+    /// (A_j stands on it): the segment of the edge or chord it touches, and the planes through
+    /// the segment's ends that lie inside the edge or chord, across it. Along the contact f_j is
+    /// logarithmically singular. Where A_j touches along only part of it (non-conforming meshes:
+    /// a wall patch on a floor patch's edge, offset; a cabinet face's patch standing on a floor
+    /// patch), f_j is singular at the contact's ends too, and where such an end lies inside the
+    /// edge no cell's rules see it: their estimates can be 6× short. The cuts make those ends
+    /// corners of the pieces (as at a shared edge's ends, where the rules converge).
     struct Contact {
         Point3 a, b;
         std::vector<Plane> cuts;
@@ -897,8 +897,10 @@ class RowIntegrator {
         int edge = -1;
         for (std::size_t k = 0, l = c.size() - 1; k < c.size(); l = k++)
             if (std::abs(plane_j.side(c[l])) <= eps && std::abs(plane_j.side(c[k])) <= eps) edge = static_cast<int>(l);
-        if (edge < 0) return std::nullopt;
-        const Point3 a = c[edge], b = c[(edge + 1) % c.size()];
+        Point3 a, b;
+        if (edge >= 0) a = c[edge], b = c[(edge + 1) % c.size()];
+        else if (const std::optional<std::array<Point3, 2>> cut = chord(j)) a = (*cut)[0], b = (*cut)[1];
+        else return std::nullopt;
         const Vector3 d = b - a;
         const double dd = glm::dot(d, d);
         // A_j's points on patch i's plane: its corners on it and where its edges cross it.
@@ -1085,12 +1087,11 @@ class RowIntegrator {
         double value = 0, error = 0;
         std::vector<Polygon3> parts;
         const std::span<const std::uint32_t> standing = standing_of(j);
-        const bool unseen = std::all_of(active.begin(), active.end(), [&](std::size_t k) { return value_at(cells[k].fine, j) == 0 && value_at(cells[k].error, j) == 0; });
-        const bool afresh = !standing.empty() || (touch && !touch->cuts.empty()) || ((stands_on(j) || unseen) && !front_part(g_.polygon(i_), plane_j, parts));
+        const bool afresh = !standing.empty() || (touch && !touch->cuts.empty()) || (cuts_patch_i(j) && !front_part(g_.polygon(i_), plane_j, parts));
         if (afresh) {
-            // The views' rules cannot resolve f_j (find_afresh), or A_j's plane cuts patch i and
-            // they saw nothing of it: the integral starts afresh over pieces of patch i in which
-            // f_j has no jump and its singular points are corners (pieces()), and the views'
+            // The views' rules cannot resolve f_j (find_afresh), or A_j's plane cuts patch i
+            // (integrate_views): the integral starts afresh over pieces of patch i in which f_j
+            // has no jump or kink and its singular points are corners (pieces()), and the views'
             // cells are left aside.
             for (const Region &root : pieces(j, standing, touch)) {
                 EntryCell e = new_cell(root, candidates, std::nullopt, false);

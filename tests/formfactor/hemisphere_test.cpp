@@ -188,6 +188,57 @@ TEST_CASE("hemisphere: a patch seen only from a strip of the row's patch that ho
     REQUIRE(std::abs(r.S.F(0, 1) - exact) < 10 * tolerance);
 }
 
+TEST_CASE("hemisphere: a patch whose plane cuts the row's patch away from it", "[formfactor][hemisphere]") {
+    // A cabinet face's patch hovers 0.3 above a floor patch of the office scene (room 10 × 3 × 10
+    // at --max-edge 0.35), in a plane that cuts the floor patch 0.55 into its width. Behind the
+    // plane f = 0; in front it falls to 0 at the plane like the distance: a kink 0.1 into the
+    // views' right-hand cells, where all their points lie in front. Their rules integrated the
+    // front's continuation over the whole cell and agreed: 1.5e-4 short, estimate 2.4e-5 at 1e-4.
+    // Against the independent `adaptive` at 1e-10.
+    const Scene scene = parse_scene_json(R"({"name": "kink", "surfaces": [
+      {"name": "floor", "material": {"rho": 0.5}, "type": "rectangle", "corner": [0, 0, 0], "edge1": [0.3448275862068966, 0, 0], "edge2": [0, 0.3448275862068966, 0]},
+      {"name": "panel", "material": {"rho": 0.5, "E": 1}, "type": "rectangle", "corner": [0.18965517241379, 0.0804597701149425, 0.3], "edge1": [0, 0.3333333333333333, 0], "edge2": [0, 0, 0.3]}]})",
+                                         "kink", ".");
+    const double reference = run_method(scene, Method::adaptive, 1.0, 1e-10).S.F(0, 1);
+    for (double tolerance : {1e-3, 1e-4, 1e-5}) {
+        const Run r = run_method(scene, Method::hemisphere, 1.0, tolerance);
+        INFO("tolerance " << tolerance << ": F " << r.S.F(0, 1) << " (error estimate " << r.S.E(0, 1) << "), adaptive " << reference);
+        REQUIRE(std::abs(r.S.F(0, 1) - reference) < tolerance);
+        REQUIRE(std::abs(r.S.F(0, 1) - reference) <= r.S.E(0, 1));
+    }
+}
+
+TEST_CASE("hemisphere: a floor patch of the office scene under a cabinet's edge", "[formfactor][hemisphere]") {
+    // The office scene's floor patch at x ∈ [9.31, 9.66], z ∈ [6.90, 7.24], and the cabinet
+    // [8, 9.5] × [0, 1.5] × [6, 8] that stands across it, meshed as there. The cabinet's face
+    // x = 9.5 cuts the patch; its patches over z ∈ [6.67, 7] and [7, 7.33] stand on the patch
+    // along that chord, each along part of it: f is singular where the contact ends, at z = 7,
+    // inside the chord. Not cut there, the two were 1.4e-4 off (estimates 8e-5) with the
+    // patch's corners in the second order below; the patches above them were up to 1.5e-4 off
+    // (estimate 2.3e-5) in the first order, from the kink along the chord (the test above).
+    // Every entry of the floor's row against the independent `adaptive` at 1e-10.
+    for (const char *floor : {R"("corner": [9.310344827586206, 0, 6.896551724137931], "edge1": [0, 0, 0.3448275862068966], "edge2": [0.3448275862068966, 0, 0])",
+                              R"("corner": [9.310344827586206, 0, 7.241379310344827], "edge1": [0.3448275862068966, 0, 0], "edge2": [0, 0, -0.3448275862068966])"}) {
+        const Scene scene = parse_scene_json(std::string(R"({"name": "cabinet", "surfaces": [
+      {"name": "floor", "material": {"rho": 0.5}, "type": "rectangle", )") + floor + R"(},
+      {"name": "cabinet", "material": {"rho": 0.5, "E": 1}, "type": "box", "min": [8, 0, 6], "max": [9.5, 1.5, 8]}]})",
+                                             "cabinet", ".");
+        const Run reference = run_method(scene, Method::adaptive, 0.35, 1e-10);
+        const double tolerance = 1e-4;
+        const Run r = run_method(scene, Method::hemisphere, 0.35, tolerance);
+        REQUIRE(r.mesh.surfaces[0].patch_count == 1);
+        int seen = 0;
+        for (std::size_t j = 1; j < r.F.size(); ++j) {
+            const double exact = reference.F.value(0, j), F = r.F.value(0, j), E = r.F.std_error(0, j);
+            INFO(floor << ": entry " << j << ": F " << F << " (error estimate " << E << "), adaptive " << exact);
+            REQUIRE(std::abs(F - exact) < tolerance);
+            REQUIRE(std::abs(F - exact) <= E);
+            seen += exact > 1e-3;
+        }
+        REQUIRE(seen >= 10);  // the patches of the cabinet's face x = 9.5 nearest the floor patch
+    }
+}
+
 TEST_CASE("hemisphere: a patch touching part of an edge, as on meshes that do not conform", "[formfactor][hemisphere]") {
     // A 0.3 × 1/3 wall patch stands on the edge of a floor patch offset along it, as a partition's
     // patch on a floor meshed apart: the floor touches the wall's foot over z ∈ [0.195, 1/3]
