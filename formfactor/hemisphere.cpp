@@ -30,11 +30,13 @@
 // until the shadow is found or the shafts are clear. Where f_j jumps inside the cells (A_j, or a
 // blocker in its shaft, stands on patch i: a panel whose foot line crosses a floor patch, a box
 // resting across one), that entry is refined alone afresh over the pieces of patch i cut along
-// those planes; so is an entry that touches an edge of patch i along only part of it (cut where
-// the contact ends), and one whose plane cuts patch i with none of the views' points in front
-// of it. Where most of what patch i faces cannot block (PatchGeometry::blocks), the entries whose
-// shafts hold no blocker take the contour formula at each point directly and the trees hold only
-// the rest (choose_views): the views still give every entry at each point. No random numbers.
+// those planes; so is an entry that touches an edge or chord of patch i (cut where the contact
+// ends), and one whose plane cuts patch i (f_j has a kink along the cut). Where most of what
+// patch i faces cannot block (PatchGeometry::blocks), the entries whose shafts hold no blocker
+// take the contour formula directly and the trees hold only the rest (choose_views): those at
+// least patch i's size away whose 2 × 2 and 3 × 3 Gauss rules agree within 1e-9 (and a hundredth
+// of the tolerance) are integrated alone by the latter, the others at each point of the views.
+// No random numbers.
 #include "formfactor/hemisphere.h"
 
 #include "core/interrupt.h"
@@ -57,6 +59,10 @@ namespace {
 constexpr double kLift = 1e-9;  // clip height above the emitter's plane, relative to the scene's size
 constexpr int kViewSplits = 1;     // splits of the first phase (views): up to 20 + 64 points per row
 constexpr int kMaxRegions = 1024;  // regions of each entry refined alone
+// Far clear entries (integrate_far): |Q3 − Q2| at most a hundredth of the tolerance and at most
+// 1e-9, so that the row sums stay exact to about 1e-9 (with 1e-2 of the tolerance alone, rows of
+// an empty room at 1e-4 summed to 1 only within 1.9e-7; 1e-9 keeps them within 1e-9).
+constexpr double kFarShare = 1e-2, kFarAgreement = 1e-9;
 
 template <class P>
 double signed_area(const P &p) {
@@ -567,7 +573,7 @@ class RowIntegrator {
 
     /// Row i, increasing j.
     std::vector<RowEntry> integrate(double tolerance) {
-        const bool partial = choose_views();
+        const bool partial = choose_views(tolerance);
         find_standing();
         find_afresh();
         if (!partial || viewed_ > 0) view_.emplace(mesh_, g_, i_, partial ? &include_ : nullptr);
@@ -624,6 +630,14 @@ class RowIntegrator {
         return it != r.end() && it->first == j ? it->second : 0.0;
     }
 
+    struct Clear {  // an entry whose shaft holds nothing that can block
+        std::uint32_t j;
+        int n;
+        std::array<Point3, 5> polygon;  // A_j's part in front of i's plane (a quad cut once)
+        Plane plane;                    // A_j's
+        std::span<const Point3> corners() const { return {polygon.data(), static_cast<std::size_t>(n)}; }
+    };
+
     /// What the views are made of. Where at least half of the patches in front of i's plane can
     /// block (PatchGeometry::blocks), the trees hold everything and give every entry: returns
     /// false. Otherwise each entry's shaft from patch i is searched for blockers first (a shaft
@@ -632,7 +646,7 @@ class RowIntegrator {
     /// clear_. The trees hold only the other entries (in_views_) and the blockers in front of i's
     /// plane (include_). Returns true. Either way a view gives every entry at its point, so its
     /// factors still sum to what the point sees in all.
-    bool choose_views() {
+    bool choose_views(double tolerance) {
         const Plane plane_i = plane_of(mesh_.patches[i_]);
         const double lift = kLift * g_.scene_diagonal;
         std::size_t sources = 0, blockers = 0;
@@ -662,9 +676,41 @@ class RowIntegrator {
             if (front.size() > 5) throw std::logic_error("hemisphere: a patch's front part has more than 5 corners");
             Clear c{j, static_cast<int>(front.size()), {}, plane_of(mesh_.patches[j])};
             std::copy(front.begin(), front.end(), c.polygon.begin());
+            if (integrate_far(c, tolerance)) {
+                is_clear_[j] = 2;
+                continue;
+            }
             clear_.push_back(c);
             is_clear_[j] = 1;
         }
+        return true;
+    }
+
+    /// A clear entry at least patch i's size away from it, whose plane does not cut it: f_j is
+    /// smooth over patch i, and its 3 × 3 Gauss rule is taken, with |Q3 − Q2| as the error,
+    /// where that is small enough (kFarShare, kFarAgreement; far_). Its 13 points replace the
+    /// views' 84. The views' row sum then lacks Σ_far f_j at each point, a smooth function that
+    /// their rule integrates as closely as these rules do, so the second phase's correction
+    /// still holds and the row's sum moves by at most the far entries' errors.
+    bool integrate_far(const Clear &c, double tolerance) {
+        const std::uint32_t j = c.j;
+        if (cuts_patch_i(j)) return false;
+        const auto pi = g_.polygon(i_), pj = g_.polygon(j);
+        // A lower bound on the distance between the patches, from spheres about their centroids.
+        const Point3 ci = mesh_.patches[i_].centroid, cj = mesh_.patches[j].centroid;
+        double ri = 0, rj = 0;
+        for (const Point3 &p : pi) ri = std::max(ri, glm::length(p - ci));
+        for (const Point3 &p : pj) rj = std::max(rj, glm::length(p - cj));
+        if (!(glm::length(ci - cj) - ri - rj >= g_.diameter[i_])) return false;
+        const Normal3 &ni = mesh_.patches[i_].normal;
+        double q[2] = {0, 0};
+        for (int order : {2, 3}) {
+            quadrature::patch_rule(pi, order, nodes_);
+            for (const quadrature::Node &node : nodes_) q[order - 2] += node.w * analytic::contour_sum(node.x, ni, c.corners());
+        }
+        const double error = std::abs(q[1] - q[0]);
+        if (error > std::min(kFarShare * tolerance, kFarAgreement)) return false;
+        far_.push_back({j, q[1], error});
         return true;
     }
 
@@ -733,7 +779,7 @@ class RowIntegrator {
         // a cabinet face's plane: 1.5e-4 short, estimate 2.4e-5). A thin strip in front can hold
         // no point at all. Integrated afresh over the front part (refine_entry), f_j is smooth.
         for (std::uint32_t j = 0; j < mesh_.radiating_patches; ++j) {
-            if (j == i_ || !faces_each_other(mesh_, g_, i_, j)) continue;
+            if (j == i_ || !faces_each_other(mesh_, g_, i_, j) || far(j)) continue;
             if (!afresh_[j] && !contact_of(j) && !cuts_patch_i(j)) continue;
             if (!mark_[j]) mark_[j] = 1, entries.push_back(j);
             E[j] = std::max(E[j], 1.0);
@@ -784,11 +830,14 @@ class RowIntegrator {
             break;
         }
         std::vector<RowEntry> row;
-        row.reserve(entries.size());
+        row.reserve(entries.size() + far_.size());
+        auto far_entry = far_.begin();  // merged in: both increase in j
         for (std::uint32_t j : entries) {
+            for (; far_entry != far_.end() && far_entry->j < j; ++far_entry) row.push_back(*far_entry);
             row.push_back({j, F[j], E[j]});
             E[j] = 0, mark_[j] = 0;
         }
+        row.insert(row.end(), far_entry, far_.end());
         regions_ = regions;
         return row;
     }
@@ -933,7 +982,11 @@ class RowIntegrator {
     /// triangles whole, quads cut across into nearly square ones, larger pieces fanned.
     std::vector<Region> pieces(std::uint32_t j, std::span<const std::uint32_t> standing, const Contact *touch) const {
         std::vector<Polygon3> parts, next;
-        front_part(g_.polygon(i_), plane_of(mesh_.patches[j]), parts);
+        Polygon3 front;  // one convex polygon: a quad stays a quad (cut across below), not a fan
+        if (!front_part(g_.polygon(i_), plane_of(mesh_.patches[j]), parts, &front)) {
+            parts.clear();
+            if (front.n >= 3) parts.push_back(front);
+        }
         const double whole = glm::length(vector_area(g_.polygon(i_)));
         std::vector<Plane> cuts = touch ? touch->cuts : std::vector<Plane>{};
         for (std::uint32_t k : standing) cuts.push_back(plane_of(mesh_.patches[k]));
@@ -1142,6 +1195,8 @@ class RowIntegrator {
 
     /// Whether entry j's shaft from patch i holds nothing that can block (choose_views).
     bool clear(std::uint32_t j) const { return !is_clear_.empty() && is_clear_[j]; }
+    /// Whether entry j is clear and integrated alone, apart from the views (integrate_far).
+    bool far(std::uint32_t j) const { return !is_clear_.empty() && is_clear_[j] == 2; }
 
     int regions() const { return regions_; }
 
@@ -1150,15 +1205,9 @@ class RowIntegrator {
     const PatchGeometry &g_;
     std::uint32_t i_;
     int refined_ = 0, viewed_ = 0;
-    struct Clear {  // an entry whose shaft holds nothing that can block
-        std::uint32_t j;
-        int n;
-        std::array<Point3, 5> polygon;  // A_j's part in front of i's plane (a quad cut once)
-        Plane plane;                    // A_j's
-        std::span<const Point3> corners() const { return {polygon.data(), static_cast<std::size_t>(n)}; }
-    };
     std::vector<Clear> clear_;
-    std::vector<std::uint8_t> is_clear_;  // per radiating patch: in clear_
+    std::vector<std::uint8_t> is_clear_;  // per radiating patch: 1 in clear_, 2 in far_
+    std::vector<RowEntry> far_;           // integrate_far(), increasing j
     std::optional<HemisphereView> view_;
     std::vector<std::uint32_t> standing_;  // find_standing(), increasing
     std::vector<std::uint8_t> afresh_;     // find_afresh()

@@ -188,6 +188,34 @@ TEST_CASE("hemisphere: a patch seen only from a strip of the row's patch that ho
     REQUIRE(std::abs(r.S.F(0, 1) - exact) < 10 * tolerance);
 }
 
+TEST_CASE("hemisphere: far entries integrated alone keep every entry within its estimate and the rows summing to 1",
+          "[formfactor][hemisphere]") {
+    // An empty 6 × 3 × 6 room: nothing can block, so the entries at least a patch's size away
+    // whose 2 × 2 and 3 × 3 rules agree within 1e-9 are integrated alone (integrate_far), the
+    // rest at the views' points. Every entry against the independent `adaptive` at 1e-10, and
+    // every row's sum: the far entries' errors are what it can lose (with their rules agreeing
+    // to a hundredth of the tolerance alone, rows of a 10 × 3 × 10 room summed to 1 within 1.9e-7
+    // only).
+    const Scene scene = parse_scene_json(
+        R"({"name": "room", "surfaces": [{"name": "room", "material": {"rho": 0.5, "E": 1}, "type": "box", "min": [0,0,0], "max": [6,3,6], "normals": "inward"}]})",
+        "room", ".");
+    const Run reference = run_method(scene, Method::adaptive, 1.0, 1e-10);
+    const double tolerance = 1e-4;
+    const Run r = run_method(scene, Method::hemisphere, 1.0, tolerance);
+    REQUIRE(r.F.size() == 144);
+    int tiny = 0;  // entries above 1e-4 with estimates of at most 1e-9: the far ones, and maybe a few others
+    for (std::size_t i = 0; i < r.F.size(); ++i)
+        for (std::size_t j = 0; j < r.F.size(); ++j) {
+            const double exact = reference.F.value(i, j), F = r.F.value(i, j), E = r.F.std_error(i, j);
+            INFO("entry " << i << ", " << j << ": F " << F << " (error estimate " << E << "), adaptive " << exact);
+            REQUIRE(std::abs(F - exact) <= E + reference.F.std_error(i, j));
+            tiny += F > 1e-4 && E <= 1e-9;
+        }
+    REQUIRE(tiny > 1000);
+    INFO("max |row sum − 1| = " << max_row_error(r.F));
+    REQUIRE(max_row_error(r.F) < 1e-8);
+}
+
 TEST_CASE("hemisphere: a patch whose plane cuts the row's patch away from it", "[formfactor][hemisphere]") {
     // A cabinet face's patch hovers 0.3 above a floor patch of the office scene (room 10 × 3 × 10
     // at --max-edge 0.35), in a plane that cuts the floor patch 0.55 into its width. Behind the
