@@ -28,6 +28,13 @@ OutputFile::OutputFile(std::filesystem::path target) : target_(std::move(target)
     const std::filesystem::path dir = target_.has_parent_path() ? target_.parent_path() : ".";
     if (!std::filesystem::is_directory(dir))
         throw InputError(target_.string(), "output directory '" + dir.string() + "' does not exist");
+    std::error_code ec;
+    const std::filesystem::file_status status = std::filesystem::status(target_, ec);
+    if (!ec && std::filesystem::is_directory(status)) throw InputError(target_.string(), "is a directory; expected a file name");
+    if (!ec && std::filesystem::exists(status) && !std::filesystem::is_regular_file(status)) {
+        temp_ = target_, in_place_ = true;
+        return;
+    }
     std::string name = ".";  // built step by step: GCC 12 warns (-Wrestrict, falsely) on "." + std::string
     name += target_.stem().string();
     name += ".tmp" + std::to_string(::getpid()) + "-" + std::to_string(counter++);
@@ -38,6 +45,7 @@ OutputFile::OutputFile(std::filesystem::path target) : target_(std::move(target)
 }
 
 OutputFile::~OutputFile() {
+    if (in_place_) return;
     if (!committed_) {
         std::error_code ec;
         std::filesystem::remove(temp_, ec);
@@ -47,6 +55,10 @@ OutputFile::~OutputFile() {
 }
 
 void OutputFile::commit() {
+    if (in_place_) {
+        committed_ = true;
+        return;
+    }
     std::error_code ec;
     std::filesystem::rename(temp_, target_, ec);
     if (ec) throw InputError(target_.string(), "cannot write: " + ec.message());

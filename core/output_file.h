@@ -1,6 +1,8 @@
 // OutputFile: write a result under a temporary name beside its target, then rename it into
 // place, so that a failed or interrupted run never leaves a truncated file where a result is
 // expected. The temporary keeps the target's extension (image writers choose the format by it).
+// A target that exists and is not a regular file (/dev/null, /dev/stdout, a pipe) is written in
+// place: renamed over, a device node would be replaced by a regular file.
 #pragma once
 
 #include <filesystem>
@@ -24,6 +26,7 @@ class OutputFile {
   private:
     std::filesystem::path target_, temp_;
     bool committed_ = false;
+    bool in_place_ = false;  // the target is a device or pipe: temp_ is the target itself
 };
 
 /// Removes every OutputFile temporary still open (the interrupt watchdog, before it ends the process).
