@@ -1146,11 +1146,15 @@ class RowIntegrator {
             // (integrate_views): the integral starts afresh over pieces of patch i in which f_j
             // has no jump or kink and its singular points are corners (pieces()), and the views'
             // cells are left aside.
-            for (const Region &root : pieces(j, standing, touch)) {
-                EntryCell e = new_cell(root, candidates, std::nullopt, false);
-                value += e.fine, error += e.error;
-                ecells.push_back(std::move(e));
-            }
+            // Each piece is split once whatever its estimates say, as the views' first phase is:
+            // at one piece's 20 points the shadows of nearby blockers can fall between them (a
+            // grid wall patch cut by a cube top's plane came out 2.0e-4 off, estimate 7.1e-5).
+            for (const Region &root : pieces(j, standing, touch))
+                for (const Region &r : split(root)) {
+                    EntryCell e = new_cell(r, candidates, std::nullopt, false);
+                    value += e.fine, error += e.error;
+                    ecells.push_back(std::move(e));
+                }
         } else {
             for (std::size_t k : active) {
                 const Cell &c = cells[k];
