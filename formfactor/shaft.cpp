@@ -200,50 +200,47 @@ PolygonBvh::PolygonBvh(const std::vector<std::array<Point3, 4>> &corners, const 
     }
 }
 
-void PolygonBvh::collect(const Shaft &shaft, std::uint32_t skip_a, std::uint32_t skip_b, std::vector<std::uint32_t> &out) const {
-    const std::size_t start = out.size();
-    if (nodes_.empty()) return;
-    std::array<std::uint32_t, 128> stack;
-    int top = 0;
-    stack[top++] = 0;
-    while (top > 0) {
-        const Node &node = nodes_[stack[--top]];
-        if (shaft.excludes_box(node.lo, node.hi)) continue;
-        if (node.count == 0) {
-            stack[top++] = node.first;
-            stack[top++] = node.first + 1;
-            continue;
-        }
-        for (std::uint32_t k = node.first; k < node.first + node.count; ++k) {
-            const std::uint32_t p = items_[k];
-            if (p == skip_a || p == skip_b) continue;
-            if (shaft.reaches({corners_[p].data(), static_cast<std::size_t>(count_[p])})) out.push_back(p);
-        }
-    }
-    std::sort(out.begin() + static_cast<std::ptrdiff_t>(start), out.end());
-}
-
-bool PolygonBvh::reaches_beyond(const Plane &h, double offset) const {
+template <class Skip, class Visit>
+bool PolygonBvh::traverse(Skip skip, Visit visit) const {
     if (nodes_.empty()) return false;
     std::array<std::uint32_t, 128> stack;
     int top = 0;
     stack[top++] = 0;
     while (top > 0) {
         const Node &node = nodes_[stack[--top]];
-        const Point3 far{h.n.x > 0 ? node.hi.x : node.lo.x, h.n.y > 0 ? node.hi.y : node.lo.y, h.n.z > 0 ? node.hi.z : node.lo.z};
-        if (h.side(far) <= offset) continue;  // the box's farthest corner in front of the plane
+        if (skip(node)) continue;
         if (node.count == 0) {
             stack[top++] = node.first;
             stack[top++] = node.first + 1;
             continue;
         }
-        for (std::uint32_t k = node.first; k < node.first + node.count; ++k) {
-            const std::uint32_t p = items_[k];
-            for (int c = 0; c < count_[p]; ++c)
-                if (h.side(corners_[p][c]) > offset) return true;
-        }
+        for (std::uint32_t k = node.first; k < node.first + node.count; ++k)
+            if (visit(items_[k])) return true;
     }
     return false;
+}
+
+void PolygonBvh::collect(const Shaft &shaft, std::uint32_t skip_a, std::uint32_t skip_b, std::vector<std::uint32_t> &out) const {
+    const std::size_t start = out.size();
+    traverse([&](const Node &node) { return shaft.excludes_box(node.lo, node.hi); },
+             [&](std::uint32_t p) {
+                 if (p != skip_a && p != skip_b && shaft.reaches({corners_[p].data(), static_cast<std::size_t>(count_[p])})) out.push_back(p);
+                 return false;
+             });
+    std::sort(out.begin() + static_cast<std::ptrdiff_t>(start), out.end());
+}
+
+bool PolygonBvh::reaches_beyond(const Plane &h, double offset) const {
+    return traverse(
+        [&](const Node &node) {  // the box's farthest corner in front of the plane is at most `offset` in front
+            const Point3 far{h.n.x > 0 ? node.hi.x : node.lo.x, h.n.y > 0 ? node.hi.y : node.lo.y, h.n.z > 0 ? node.hi.z : node.lo.z};
+            return h.side(far) <= offset;
+        },
+        [&](std::uint32_t p) {
+            for (int c = 0; c < count_[p]; ++c)
+                if (h.side(corners_[p][c]) > offset) return true;
+            return false;
+        });
 }
 
 }  // namespace lambert::formfactor

@@ -91,6 +91,10 @@ class PolygonBvh {
         Point3 lo, hi;
         std::uint32_t first, count;  // leaf: items [first, first + count); inner: count = 0, children first, first + 1
     };
+    /// Depth first over the nodes that skip(node) keeps, visit(item) on each item of their
+    /// leaves; stops at once where visit returns true. Returns whether it stopped.
+    template <class Skip, class Visit>
+    bool traverse(Skip skip, Visit visit) const;
     std::vector<Node> nodes_;
     std::vector<std::uint32_t> items_;
     std::vector<std::array<Point3, 4>> corners_;
