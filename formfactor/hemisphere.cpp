@@ -20,22 +20,24 @@
 //     where a view costs milliseconds, and the entries left are a few percent of the row.
 //     The region that contributes most to E_j is split until E_j is within the tolerance or
 //     the region budget is spent.
-// The first phase always splits once, whether or not some entry is over the tolerance: at 20
-// points the estimates of partly hidden entries can be 10× short (shadows that fall between
-// every point), and the split's 64 points resolve those for the whole row. A shadow can still fall between
-// all of a cell's points: the rules then agree on the unoccluded value. Where a cell's shaft to
-// A_j holds occluders and none of its points saw a shadow on A_j (the views' rule equals the
-// unoccluded one, or Receiver saw none), the cell's error estimate is its whole value (the entry
-// lies between 0 and it); this sends such entries into the second phase, and keeps it splitting
-// until the shadow is found or the shafts are clear. Where f_j jumps inside the cells (A_j, or a
-// blocker in its shaft, stands on patch i: a panel whose foot line crosses a floor patch, a box
-// resting across one), that entry is refined alone afresh over the pieces of patch i cut along
-// those planes; so is an entry that touches an edge or chord of patch i (cut where the contact
-// ends), and one whose plane cuts patch i (f_j has a kink along the cut). Where most of what
-// patch i faces cannot block (PatchGeometry::blocks), the entries whose shafts hold no blocker
-// take the contour formula directly and the trees hold only the rest (choose_views): those at
-// least patch i's size away whose 2 × 2 and 3 × 3 Gauss rules agree within 1e-9 (and a hundredth
-// of the tolerance) are integrated alone by the latter, the others at each point of the views.
+// The first phase always splits once, whether or not some entry is over the tolerance: with the
+// four quarters' 16 points alone the estimates of partly hidden entries can be 10× short
+// (shadows that fall between every point), and the split's 64 points resolve those for the
+// whole row (the whole patch's own 2 × 2 rule is then never needed, and not made). A shadow can
+// still fall between all of a cell's points: the rules then agree on the unoccluded value.
+// Where a cell's shaft to A_j holds occluders and none of its points saw a shadow on A_j (the
+// views' rule equals the unoccluded one, or Receiver saw none), the cell's error estimate is
+// its whole value (the entry lies between 0 and it); this sends such entries into the second
+// phase, and keeps it splitting until the shadow is found or the shafts are clear. Where f_j
+// jumps inside the cells (A_j, or a blocker in its shaft, stands on patch i: a panel whose foot
+// line crosses a floor patch, a box resting across one), that entry is refined alone afresh
+// over the pieces of patch i cut along those planes; so is an entry that touches an edge or
+// chord of patch i (cut where the contact ends), and one whose plane cuts patch i (f_j has a
+// kink along the cut). Where most of what patch i faces cannot block (PatchGeometry::blocks),
+// the entries whose shafts hold no blocker take the contour formula directly and the trees hold
+// only the rest (choose_views): those at least patch i's size away whose 2 × 2 and 3 × 3 Gauss
+// rules agree within 1e-9 (and a hundredth of the tolerance) are integrated alone by the
+// latter, the others at each point of the views.
 // No random numbers.
 #include "formfactor/hemisphere.h"
 
@@ -57,7 +59,7 @@ namespace lambert::formfactor {
 namespace {
 
 constexpr double kLift = 1e-9;  // clip height above the emitter's plane, relative to the scene's size
-constexpr int kViewSplits = 1;     // splits of the first phase (views): up to 20 + 64 points per row
+constexpr int kViewSplits = 1;     // splits of the first phase (views): 16 + 64 points per row
 constexpr int kMaxRegions = 1024;  // regions of each entry refined alone
 // Far clear entries (integrate_far): |Q3 − Q2| at most a hundredth of the tolerance and at most
 // 1e-9, so that the row sums stay exact to about 1e-9 (with 1e-2 of the tolerance alone, rows of
@@ -689,7 +691,7 @@ class RowIntegrator {
     /// A clear entry at least patch i's size away from it, whose plane does not cut it: f_j is
     /// smooth over patch i, and its 3 × 3 Gauss rule is taken, with |Q3 − Q2| as the error,
     /// where that is small enough (kFarShare, kFarAgreement; far_). Its 13 points replace the
-    /// views' 84. The views' row sum then lacks Σ_far f_j at each point, a smooth function that
+    /// views' 80. The views' row sum then lacks Σ_far f_j at each point, a smooth function that
     /// their rule integrates as closely as these rules do, so the second phase's correction
     /// still holds and the row's sum moves by at most the far entries' errors.
     bool integrate_far(const Clear &c, double tolerance) {
@@ -721,7 +723,10 @@ class RowIntegrator {
     std::vector<RowEntry> integrate_views(const Region &root, double tolerance) {
         std::vector<Cell> cells;  // the final cells, and cleared ones that were split
         std::vector<std::size_t> active;
-        cells.push_back(make_cell(root, rule(root)));
+        // The root's own 2 × 2 rule would serve only the root's estimate, which the forced split
+        // below replaces: its four views are not made (an empty coarse rule; the root's "errors"
+        // are then its fine values, which only list the row's entries).
+        cells.push_back(make_cell(root, {}));
         active.push_back(0);
         std::vector<double> &E = error_;
         std::vector<std::uint32_t> entries;  // every j that some cell has an error for
@@ -734,7 +739,8 @@ class RowIntegrator {
         add_errors(cells[0], 1);
         int regions = 1;
         // The first split is made whatever the estimates say: it is what finds the shadows that
-        // fall between the first 20 points. Further ones while some E_j exceeds the tolerance.
+        // fall between the first 16 points. Further ones (kViewSplits > 1) while some E_j exceeds
+        // the tolerance.
         while (regions < 1 + 3 * kViewSplits && !entries.empty()) {
             check_interrupt();
             std::uint32_t worst = 0;
@@ -1147,8 +1153,9 @@ class RowIntegrator {
             // has no jump or kink and its singular points are corners (pieces()), and the views'
             // cells are left aside.
             // Each piece is split once whatever its estimates say, as the views' first phase is:
-            // at one piece's 20 points the shadows of nearby blockers can fall between them (a
-            // grid wall patch cut by a cube top's plane came out 2.0e-4 off, estimate 7.1e-5).
+            // at one piece's 20 points (its own rule's and its quarters') the shadows of nearby
+            // blockers can fall between them (a grid wall patch cut by a cube top's plane came out
+            // 2.0e-4 off, estimate 7.1e-5).
             for (const Region &root : pieces(j, standing, touch))
                 for (const Region &r : split(root)) {
                     EntryCell e = new_cell(r, candidates, std::nullopt, false);

@@ -173,7 +173,7 @@ TEST_CASE("hemisphere: a box resting across a patch hides what is behind it from
 
 TEST_CASE("hemisphere: a patch seen only from a strip of the row's patch that holds no point of the views", "[formfactor][hemisphere]") {
     // A panel hovers over the unit floor in the plane x = 0.02, facing −x, over z ∈ [0.3, 0.6].
-    // Only the strip x < 0.02 of the floor sees it; the views' 84 points all have x > 0.026.
+    // Only the strip x < 0.02 of the floor sees it; the views' 80 points all have x > 0.026.
     // Exact, by superposition along the shared edge line: F = 0.02 (F_0.6 − F_0.3), F_h the
     // factor from the 0.02 × 1 strip to a 1 × h rectangle at right angles along its edge.
     const Scene scene = parse_scene_json(R"({"name": "strip", "surfaces": [
