@@ -247,6 +247,7 @@ HemisphereView::HemisphereView(const PatchMesh &mesh, const PatchGeometry &g, st
         s.d = glm::dot(nk, poly[0] - origin_);
         s.order = glm::length(mesh.patches[k].centroid - origin_) - 0.5 * g.diameter[k];
         s.shell = g.shell[k];
+        s.blocks = g.blocks[k] != 0;
         s.low = s.high = s.q[0].z;
         for (int m = 1; m < s.count; ++m) s.low = std::min(s.low, s.q[m].z), s.high = std::max(s.high, s.q[m].z);
         sources_.push_back(s);
@@ -257,8 +258,7 @@ HemisphereView::HemisphereView(const PatchMesh &mesh, const PatchGeometry &g, st
     e_.resize(sources_.size());
     lines_.resize(sources_.size());
     visible_.assign(sources_.size(), 0);
-    sequence_.resize(sources_.size());
-    std::iota(sequence_.begin(), sequence_.end(), 0);
+    for (int k = 0; k < static_cast<int>(sources_.size()); ++k) (sources_[k].blocks ? sequence_ : hull_).push_back(k);
     sum_.assign(mesh.radiating_patches, 0.0);
     counted_.assign(mesh.radiating_patches, 0);
     // The shells whose boxes keep clear of patch i's: patch i, being connected, lies on one side.
@@ -376,17 +376,11 @@ void HemisphereView::view(const Point3 &x, std::vector<std::pair<std::uint32_t, 
     Poly projected;
     for (std::size_t k = 0; k < sources_.size(); ++k) e_[k] = sources_[k].d - (sources_[k].n.x * x_.x + sources_[k].n.y * x_.y);
     if (cull_shells_) find_hidden_shells();
+    touched_.clear();
     for (const int k : sequence_) {
         const Source &s = sources_[k];
         if (s.shell >= 0 && cull_[s.shell] && e_[k] >= 0) continue;  // the back of a shell seen from outside it
-        projected.n = 0;
-        for (int m = 0; m < s.count; ++m) {  // corners that project onto the one before are dropped: no zero-length edge
-            const Point2 p = Point2(s.q[m].x - x_.x, s.q[m].y - x_.y) / s.q[m].z;
-            if (projected.n == 0 || p != projected.v[projected.n - 1]) projected.v[projected.n] = p, projected.tag[projected.n] = projected.n, ++projected.n;
-        }
-        while (projected.n > 1 && projected.v[0] == projected.v[projected.n - 1]) --projected.n;
-        if (signed_area(projected) < 0) std::reverse(projected.v.begin(), projected.v.begin() + projected.n);
-        if (sliver(projected)) continue;  // seen edge-on
+        if (!project(k, projected)) continue;                        // seen edge-on
         std::array<Line, 5> &lines = lines_[k];
         for (int m = 0; m < projected.n; ++m) {
             const Point2 p = projected.v[m], q = projected.v[m + 1 == projected.n ? 0 : m + 1];
@@ -398,8 +392,11 @@ void HemisphereView::view(const Point3 &x, std::vector<std::pair<std::uint32_t, 
         }
         insert(k, projected);
     }
+    // What cannot block: behind everything its projection overlaps. One seen from the back, or
+    // one that radiates nothing (obstruction-only), gives nothing and hides nothing.
+    for (const int k : hull_)
+        if (e_[k] < 0 && sources_[k].patch < mesh_.radiating_patches && project(k, projected)) add_hull(k, projected);
     // Sum the contour integrals of the leaves seen from the front.
-    touched_.clear();
     std::fill(visible_.begin(), visible_.end(), 0);
     for (const Node &node : nodes_) {
         if (node.front >= 0) continue;
@@ -420,7 +417,20 @@ void HemisphereView::view(const Point3 &x, std::vector<std::pair<std::uint32_t, 
     std::stable_partition(sequence_.begin(), sequence_.end(), [&](int k) { return visible_[k] != 0; });
 }
 
-void HemisphereView::insert(int source, const Poly &polygon) {
+bool HemisphereView::project(int source, Poly &out) const {
+    const Source &s = sources_[source];
+    out.n = 0;
+    for (int m = 0; m < s.count; ++m) {  // corners that project onto the one before are dropped: no zero-length edge
+        const Point2 p = Point2(s.q[m].x - x_.x, s.q[m].y - x_.y) / s.q[m].z;
+        if (out.n == 0 || p != out.v[out.n - 1]) out.v[out.n] = p, out.tag[out.n] = out.n, ++out.n;
+    }
+    while (out.n > 1 && out.v[0] == out.v[out.n - 1]) --out.n;
+    if (signed_area(out) < 0) std::reverse(out.v.begin(), out.v.begin() + out.n);
+    return !sliver(out);
+}
+
+template <class Leaf>
+void HemisphereView::descend(int source, const Poly &polygon, Leaf &&leaf) {
     stack_.resize(1);
     stack_[0].node = 0;
     copy(polygon, stack_[0].poly);
@@ -465,8 +475,23 @@ void HemisphereView::insert(int source, const Poly &polygon) {
                 shape = measure(source, *cur);
             }
         }
-        if (at >= 0) settle(at, source, *cur);
+        if (at >= 0) leaf(at, *cur);
     }
+}
+
+void HemisphereView::insert(int source, const Poly &polygon) {
+    descend(source, polygon, [&](int leaf, const Poly &g) { settle(leaf, source, g); });
+}
+
+// A source that cannot block lies behind every blocker whose leaves its projection reaches, and
+// nothing comes after it there: its fragments in empty leaves are what it shows, summed at once.
+void HemisphereView::add_hull(int source, const Poly &polygon) {
+    const std::uint32_t patch = sources_[source].patch;
+    descend(source, polygon, [&](int leaf, const Poly &g) {
+        if (nodes_[leaf].label >= 0) return;
+        if (!counted_[patch]) counted_[patch] = 1, touched_.push_back(patch);
+        sum_[patch] += contour(g.v.data(), static_cast<std::size_t>(g.n));
+    });
 }
 
 void HemisphereView::settle(int leaf, int source, const Poly &g) {
@@ -536,7 +561,20 @@ int HemisphereView::seen(const Vector3 &d) const {
     const Point2 p(glm::dot(d, t_) / h, glm::dot(d, b_) / h);
     int k = 0;
     while (nodes_[k].front >= 0) k = nodes_[k].line.side(p) > 0 ? nodes_[k].front : nodes_[k].back;
-    return nodes_[k].label < 0 ? -1 : static_cast<int>(sources_[nodes_[k].label].patch);
+    if (nodes_[k].label >= 0) return static_cast<int>(sources_[nodes_[k].label].patch);
+    // Nothing that can block: the one patch of those that cannot whose projection holds p.
+    Poly projected;
+    for (const int s : hull_) {
+        if (sources_[s].shell >= 0 && cull_[sources_[s].shell] && e_[s] >= 0) continue;
+        if (!project(s, projected)) continue;
+        bool inside = true;
+        for (int m = 0; m < projected.n && inside; ++m) {
+            const Point2 a = projected.v[m], b = projected.v[m + 1 == projected.n ? 0 : m + 1];
+            inside = (b.x - a.x) * (p.y - a.y) - (b.y - a.y) * (p.x - a.x) >= 0;
+        }
+        if (inside) return static_cast<int>(sources_[s].patch);
+    }
+    return -1;
 }
 
 namespace {

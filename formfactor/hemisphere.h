@@ -11,6 +11,11 @@
 // sees is then the contour integral over the leaves labelled j; they tile what x sees, so in a
 // closed enclosure the factors of one point sum to 1 up to rounding. The back faces of closed
 // shells (PatchGeometry::shell) are left out from points on the side their normals face.
+// Patches that cannot block (PatchGeometry::blocks: those on the scene's convex hull, a room's
+// walls) are not inserted. Nothing lies behind them, so no two of them overlap as seen from a
+// point of the scene, and only patches that can block hide them: after those are in the tree,
+// each of them goes down it, and its fragments that reach empty leaves are its factor, summed
+// at once. The tree holds the blockers alone and is not cut further by the wall patches.
 #pragma once
 
 #include "formfactor/estimators.h"
@@ -57,6 +62,7 @@ class HemisphereView {
         double order;             // insertion order: distance from i's centroid
         double low, high;         // its corners' least and greatest height
         int shell;                // PatchGeometry::shell of its patch
+        bool blocks;              // PatchGeometry::blocks of its patch
     };
     struct alignas(64) Node {  // one cache line: a descent touches one line per node
         Line line;
@@ -107,7 +113,16 @@ class HemisphereView {
     /// (box its bounding box).
     static bool surely_solid(const Cut &cut, const Point2 &corner, const Box &box);
     static void copy(const Poly &from, Poly &to);
+    /// The source's central projection, counter-clockwise, its edges tagged 0, 1, …; false if
+    /// it is seen edge-on.
+    bool project(int source, Poly &out) const;
+    /// Down the tree with the source's projection: leaf(node, fragment) at every leaf that a
+    /// fragment of it reaches unhidden (Node::top), slivers dropped.
+    template <class Leaf> void descend(int source, const Poly &polygon, Leaf &&leaf);
     void insert(int source, const Poly &polygon);
+    /// A source that cannot block: its factor is summed at once, and the tree left as it is
+    /// (see view()).
+    void add_hull(int source, const Poly &polygon);
     void settle(int leaf, int source, const Poly &g);
     void find_hidden_shells();
     double depth(int source, const Point2 &p) const;
@@ -120,7 +135,8 @@ class HemisphereView {
     Point3 origin_{0.0};
     Vector3 t_{0.0}, b_{0.0}, n_{0.0};
     std::vector<Source> sources_;
-    std::vector<int> sequence_;           // insertion order of the sources
+    std::vector<int> sequence_;           // insertion order of the sources that can block
+    std::vector<int> hull_;               // the sources that cannot block (PatchGeometry::blocks)
     std::vector<std::uint8_t> visible_;   // per source: seen by the last view
     std::vector<std::uint8_t> outward_;   // per shell: PatchGeometry::shell_outward
     std::vector<std::uint8_t> apart_;     // per shell: its box and patch i's are apart

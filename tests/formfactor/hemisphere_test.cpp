@@ -60,9 +60,10 @@ TEST_CASE("hemisphere: 1e-5 relative on every closed-form case, obstructed inclu
 
 TEST_CASE("hemisphere: each point's factors tile what it sees: closed rows sum to 1 at any tolerance", "[formfactor][hemisphere]") {
     // The closed cube at a coarse tolerance (the entries are only good to it) and the room with
-    // four floating cubes: every row sums to 1 up to 1e-6. (In the room a few points in a
-    // thousand come out short by up to 3.3e-7 of their hemisphere, a defect not yet traced; every
-    // other point sums to 1 within 1e-9.) At a tight tolerance entries are refined alone, and
+    // four floating cubes: every row sums to 1 up to 1e-6. (The room's rows sum to 1 within
+    // 2.2e-8; with its walls in the trees, a few points in a thousand came out short by up to
+    // 3.3e-7 of their hemisphere and the rows within 5e-8: a leaf can hold a smaller polygon than
+    // its region, see the design notes.) At a tight tolerance entries are refined alone, and
     // what they change goes back onto the row's other entries: the sum stays.
     const Run cube = run_method(load_scene("furnace_box"), Method::hemisphere, 0.34, 1e-1);
     INFO("furnace box: max |row sum − 1| = " << max_row_error(cube.F));
@@ -400,8 +401,9 @@ TEST_CASE("hemisphere: a view's factors equal Receiver's, the integrand of the e
     // random points on every 5th patch of the room with cubes (floating, and resting on the
     // floor), every entry's factor by each, Receiver's occluders being the patches in the shaft
     // of patch i and A_j, as the second phase takes them.
-    // They agree within 1e-9 but at a few points in a thousand, where the view comes out short
-    // by up to 3.3e-7 (the defect the closure test names), and each entry is listed once.
+    // They agree within 1e-9 at all but one of ~60 000 seen entries (3.7e-9 apart), and each
+    // entry is listed once. (While the walls were in the trees, 8 differed: the defect the
+    // closure test names.)
     for (const auto &[scene, h] : {std::pair{room_with_cubes(), 1.0}, std::pair{room_with_resting_cube(), 0.5}}) {
         const PatchMesh mesh = mesh_scene(scene, {.max_edge = h});
         const formfactor::PatchGeometry g(mesh);
@@ -442,7 +444,7 @@ TEST_CASE("hemisphere: a view's factors equal Receiver's, the integrand of the e
         }
         INFO(scene.name << ": " << compared << " entries, " << nonzero << " seen, " << beyond << " differ by more than 1e-9, worst by " << worst);
         REQUIRE(nonzero > 1000);
-        REQUIRE(beyond <= nonzero / 1000);
+        REQUIRE(beyond <= nonzero / 10000);
     }
 }
 
