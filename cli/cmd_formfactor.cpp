@@ -73,6 +73,7 @@ void run(const FormFactorOptions &o) {
             std::printf("  row %u by exact hidden-surface removal from 2 × 2 Gauss points per region of A_i; regions at the end: %d;\n"
                         "  entries then refined alone: %d (tolerance %.3g on each entry's error estimate)\n", i, debug.regions,
                         debug.refined, formfactor::tolerance_of(options));
+            std::printf("  this entry: %s\n", debug.how.c_str());
         } else if (debug.quadrature_order) {
             std::printf("  Gauss points on A_i: %d × %d; unoccluded F = %.12g (exact inner integral)\n", debug.quadrature_order,
                         debug.quadrature_order, debug.unoccluded);

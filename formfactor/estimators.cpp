@@ -356,9 +356,10 @@ Estimate estimate_pair(const PatchMesh &mesh, const PatchGeometry &geometry, std
                        const Visibility &visibility, const Options &options, PairDebug *debug) {
     if (options.method == Method::adaptive) return adaptive_pair(mesh, geometry, i, j, options, debug).ij;
     if (options.method == Method::hemisphere) {
-        int regions = 0, refined = 0;
-        const std::vector<RowEntry> row = hemisphere_row(mesh, geometry, i, options, &regions, &refined);
-        if (debug) debug->regions = regions, debug->refined = refined;
+        RowDebug row_debug;
+        row_debug.entry = j;
+        const std::vector<RowEntry> row = hemisphere_row(mesh, geometry, i, options, &row_debug);
+        if (debug) debug->regions = row_debug.regions, debug->refined = row_debug.refined, debug->how = row_debug.how;
         for (const RowEntry &e : row)
             if (e.j == j) return {e.F, e.E};
         return {};

@@ -71,11 +71,18 @@ struct SymmetricEstimate {
 SymmetricEstimate adaptive_pair(const PatchMesh &mesh, const PatchGeometry &g, std::uint32_t i, std::uint32_t j, const Options &options,
                                 PairDebug *debug);
 
-/// The `hemisphere` estimator's row i (hemisphere.cpp): entries with F or E non-zero, increasing j;
-/// `regions`, if given, receives the number of regions the views' integral ended with, and
-/// `refined` the number of entries refined alone after it.
+/// What hemisphere_row() tells of its work, if asked.
+struct RowDebug {
+    static constexpr std::uint32_t kNone = 0xffffffffu;
+    int regions = 0;               // regions the views' integral ended with
+    int refined = 0;               // entries refined alone after it
+    std::vector<std::uint32_t> far;  // the entries integrated alone by the far rule, apart from the views (increasing j)
+    std::uint32_t entry = kNone;   // in: an entry j to describe
+    std::string how;               // out: how entry j was computed
+};
+/// The `hemisphere` estimator's row i (hemisphere.cpp): entries with F or E non-zero, increasing j.
 std::vector<RowEntry> hemisphere_row(const PatchMesh &mesh, const PatchGeometry &g, std::uint32_t i, const Options &options,
-                                     int *regions = nullptr, int *refined = nullptr);
+                                     RowDebug *debug = nullptr);
 
 Estimate estimate_pair(const PatchMesh &mesh, const PatchGeometry &geometry, std::uint32_t i, std::uint32_t j,
                        const Visibility &visibility, const Options &options, PairDebug *debug);

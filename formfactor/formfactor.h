@@ -71,6 +71,7 @@ struct PairDebug {
     int occluders = 0;             // adaptive: patches reaching into the pair's shaft
     int regions = 0;               // adaptive: sub-regions of the outer patch the integral ended with; hemisphere: the row's views'
     int refined = 0;               // hemisphere: entries of the row refined alone after the views
+    std::string how;               // hemisphere: how the entry was computed
     bool outer_is_j = false;       // adaptive: the outer integral ran over A_j (the smaller patch)
 };
 

@@ -52,7 +52,9 @@
 #include <numbers>
 #include <numeric>
 #include <optional>
+#include <sstream>
 #include <stdexcept>
+#include <string>
 
 namespace lambert::formfactor {
 
@@ -1194,13 +1196,16 @@ class RowIntegrator {
             // at one piece's 20 points (its own rule's and its quarters') the shadows of nearby
             // blockers can fall between them (a grid wall patch cut by a cube top's plane came out
             // 2.0e-4 off, estimate 7.1e-5).
-            for (const Region &root : pieces(j, standing, touch))
+            const std::vector<Region> roots = pieces(j, standing, touch);
+            alone_.push_back({j, static_cast<int>(roots.size()), 0, static_cast<int>(standing.size())});
+            for (const Region &root : roots)
                 for (const Region &r : split(root)) {
                     EntryCell e = new_cell(r, candidates, std::nullopt, false);
                     value += e.fine, error += e.error;
                     ecells.push_back(std::move(e));
                 }
         } else {
+            alone_.push_back({j, 0, 0, 0});
             for (std::size_t k : active) {
                 const Cell &c = cells[k];
                 EntryCell e{c.region, {}, {}, value_at(c.fine, j), value_at(c.error, j)};
@@ -1238,9 +1243,43 @@ class RowIntegrator {
         F = 0, E = 0;
         std::sort(heap.begin(), heap.end());
         for (std::size_t k : heap) F += ecells[k].fine, E += ecells[k].error;
+        alone_.back().regions = regions;
+    }
+
+    /// How entry j of the row was computed (after integrate(); for --debug-pair).
+    std::string describe(std::uint32_t j) const {
+        std::ostringstream s;
+        if (j == i_ || j >= mesh_.radiating_patches || !faces_each_other(mesh_, g_, i_, j)) return "no entry: the patches do not face each other";
+        if (far(j)) {
+            s << "clear (no blocker in its shaft from patch i) and at least patch i's size away: integrated alone by the\n"
+                 "  contour formula at a 3 × 3 Gauss rule over patch i, |Q3 − Q2| (the 2 × 2 rule's difference) as its error";
+            return s.str();
+        }
+        s << (clear(j) ? "clear (no blocker in its shaft from patch i): the contour formula at each of the views' points"
+                       : "in the views: the exact visible factor at each of their points");
+        const auto alone = std::find_if(alone_.begin(), alone_.end(), [&](const Alone &a) { return a.j == j; });
+        if (alone == alone_.end()) return s.str();
+        s << ";\n  then refined alone (Receiver: the occluders in each region's shaft, clipped and subtracted),\n  ";
+        if (alone->pieces == 0) s << "from the views' regions";
+        else {
+            s << "afresh over " << alone->pieces << " pieces of patch i (";
+            const char *sep = "";
+            if (std::binary_search(standing_.begin(), standing_.end(), j)) s << sep << "A_j stands on patch i", sep = "; ";
+            if (alone->standing > 0) s << sep << alone->standing << " blockers in its shaft stand on patch i", sep = "; ";
+            if (const Contact *c = contact_of(j); c && !c->cuts.empty()) s << sep << "A_j touches part of an edge or chord of patch i", sep = "; ";
+            if (cuts_patch_i(j)) s << sep << "A_j's plane cuts patch i", sep = "; ";
+            s << ")";
+        }
+        s << ", " << alone->regions << " regions at the end";
+        return s.str();
     }
 
     int refined() const { return refined_; }
+    std::vector<std::uint32_t> far_entries() const {
+        std::vector<std::uint32_t> out;
+        for (const RowEntry &e : far_) out.push_back(e.j);
+        return out;
+    }
 
     /// Whether entry j's shaft from patch i holds nothing that can block (choose_views).
     bool clear(std::uint32_t j) const { return !is_clear_.empty() && is_clear_[j]; }
@@ -1257,6 +1296,13 @@ class RowIntegrator {
     std::vector<Clear> clear_;
     std::vector<std::uint8_t> is_clear_;  // per radiating patch: 1 in clear_, 2 in far_
     std::vector<RowEntry> far_;           // integrate_far(), increasing j
+    struct Alone {                        // an entry refined alone (refine_entry)
+        std::uint32_t j;
+        int pieces;    // afresh over this many pieces of patch i; 0: from the views' regions
+        int regions;   // regions at the end
+        int standing;  // blockers standing on patch i in its shaft
+    };
+    std::vector<Alone> alone_;
     std::optional<HemisphereView> view_;
     std::vector<std::uint32_t> standing_;  // find_standing(), increasing
     std::vector<std::uint8_t> afresh_;     // find_afresh()
@@ -1274,11 +1320,14 @@ class RowIntegrator {
 }  // namespace
 
 std::vector<RowEntry> hemisphere_row(const PatchMesh &mesh, const PatchGeometry &g, std::uint32_t i, const Options &options,
-                                     int *regions, int *refined) {
+                                     RowDebug *debug) {
     RowIntegrator integrator(mesh, g, i);
     std::vector<RowEntry> row = integrator.integrate(tolerance_of(options));
-    if (regions) *regions = integrator.regions();
-    if (refined) *refined = integrator.refined();
+    if (debug) {
+        debug->regions = integrator.regions(), debug->refined = integrator.refined();
+        debug->far = integrator.far_entries();
+        if (debug->entry != RowDebug::kNone) debug->how = integrator.describe(debug->entry);
+    }
     return row;
 }
 

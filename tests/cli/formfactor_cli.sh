@@ -44,6 +44,11 @@ done
 cmp -s <(grep -v '^%' "$dir/A1.mtx") <(grep -v '^%' "$dir/A2.mtx") || fail "adaptive F differs between 1 and 2 threads, seeds 1 and 2"
 out=$("$lambert" formfactor obstructed_squares --max-edge 0.5 --method adaptive --debug-pair 0,4)
 echo "$out" | grep -q "patches reaching into the shaft: [1-9]" || fail "adaptive debug output: $out"
+# hemisphere: --debug-pair says how the entry was computed (the views, or the contour formula alone).
+out=$("$lambert" formfactor obstructed_squares --max-edge 0.5 --method hemisphere --debug-pair 0,5)
+echo "$out" | grep -q "this entry: in the views" || fail "hemisphere debug output (obstructed): $out"
+out=$("$lambert" formfactor parallel_squares --max-edge 0.25 --method hemisphere --debug-pair 0,16)
+echo "$out" | grep -q "this entry: clear" || fail "hemisphere debug output (clear): $out"
 
 # Errors: one line naming the place, non-zero exit, nothing written.
 err=$("$lambert" formfactor parallel_squares --debug-pair 1,x 2>&1 >/dev/null) && fail "bad --debug-pair accepted"

@@ -72,9 +72,9 @@ TEST_CASE("hemisphere: each point's factors tile what it sees: closed rows sum t
     const formfactor::PatchGeometry g(tight.mesh);
     int refined = 0;
     for (std::uint32_t i = 0; i < tight.mesh.radiating_patches; ++i) {
-        int r = 0;
-        formfactor::hemisphere_row(tight.mesh, g, i, {.method = Method::hemisphere, .tolerance = 1e-6}, nullptr, &r);
-        refined += r;
+        formfactor::RowDebug debug;
+        formfactor::hemisphere_row(tight.mesh, g, i, {.method = Method::hemisphere, .tolerance = 1e-6}, &debug);
+        refined += debug.refined;
     }
     INFO("furnace box at 1e-6: " << refined << " entries refined alone, max |row sum − 1| = " << max_row_error(tight.F));
     REQUIRE(refined > 0);
@@ -193,28 +193,62 @@ TEST_CASE("hemisphere: far entries integrated alone keep every entry within its 
           "[formfactor][hemisphere]") {
     // An empty 6 × 3 × 6 room: nothing can block, so the entries at least a patch's size away
     // whose 2 × 2 and 3 × 3 rules agree within 1e-9 are integrated alone (integrate_far), the
-    // rest at the views' points. Every entry against the independent `adaptive` at 1e-10, and
-    // every row's sum: the far entries' errors are what it can lose (with their rules agreeing
-    // to a hundredth of the tolerance alone, rows of a 10 × 3 × 10 room summed to 1 within 1.9e-7
-    // only).
+    // rest at the views' points. The rows must still sum to 1: the far entries' errors are what
+    // they can lose (with the rules agreeing to a hundredth of the tolerance alone, rows of a
+    // 10 × 3 × 10 room summed to 1 within 1.9e-7 only). With 1 × 1 patches only 16 entries of
+    // the matrix are far: every entry there against the independent `adaptive` at 1e-10. With
+    // 0.5 × 0.5 patches most are: every 25th far entry against `adaptive`, and what
+    // --debug-pair says of it.
     const Scene scene = parse_scene_json(
         R"({"name": "room", "surfaces": [{"name": "room", "material": {"rho": 0.5, "E": 1}, "type": "box", "min": [0,0,0], "max": [6,3,6], "normals": "inward"}]})",
         "room", ".");
-    const Run reference = run_method(scene, Method::adaptive, 1.0, 1e-10);
     const double tolerance = 1e-4;
-    const Run r = run_method(scene, Method::hemisphere, 1.0, tolerance);
-    REQUIRE(r.F.size() == 144);
-    int tiny = 0;  // entries above 1e-4 with estimates of at most 1e-9: the far ones, and maybe a few others
-    for (std::size_t i = 0; i < r.F.size(); ++i)
-        for (std::size_t j = 0; j < r.F.size(); ++j) {
-            const double exact = reference.F.value(i, j), F = r.F.value(i, j), E = r.F.std_error(i, j);
-            INFO("entry " << i << ", " << j << ": F " << F << " (error estimate " << E << "), adaptive " << exact);
-            REQUIRE(std::abs(F - exact) <= E + reference.F.std_error(i, j));
-            tiny += F > 1e-4 && E <= 1e-9;
-        }
-    REQUIRE(tiny > 1000);
-    INFO("max |row sum − 1| = " << max_row_error(r.F));
+    const formfactor::Options hemisphere{.method = Method::hemisphere, .tolerance = tolerance};
+    {
+        const Run reference = run_method(scene, Method::adaptive, 1.0, 1e-10);
+        const Run r = run_method(scene, Method::hemisphere, 1.0, tolerance);
+        REQUIRE(r.F.size() == 144);
+        for (std::size_t i = 0; i < r.F.size(); ++i)
+            for (std::size_t j = 0; j < r.F.size(); ++j) {
+                const double exact = reference.F.value(i, j), F = r.F.value(i, j), E = r.F.std_error(i, j);
+                INFO("entry " << i << ", " << j << ": F " << F << " (error estimate " << E << "), adaptive " << exact);
+                REQUIRE(std::abs(F - exact) <= E + reference.F.std_error(i, j));
+            }
+        INFO("1 × 1 patches: max |row sum − 1| = " << max_row_error(r.F));
+        REQUIRE(max_row_error(r.F) < 1e-8);
+    }
+    const Run r = run_method(scene, Method::hemisphere, 0.5, tolerance);
+    REQUIRE(r.F.size() == 576);
+    INFO("0.5 × 0.5 patches: max |row sum − 1| = " << max_row_error(r.F));
     REQUIRE(max_row_error(r.F) < 1e-8);
+    const formfactor::PatchGeometry g(r.mesh);
+    const auto quads = r.mesh.index_quads();
+    const RayScene rays(r.mesh.vertices, quads);
+    const formfactor::Options adaptive{.method = Method::adaptive, .tolerance = 1e-10};
+    std::size_t far = 0, checked = 0;
+    for (std::uint32_t i = 0; i < r.mesh.radiating_patches; ++i) {
+        formfactor::RowDebug debug;
+        formfactor::hemisphere_row(r.mesh, g, i, hemisphere, &debug);
+        for (std::uint32_t j : debug.far) {
+            if (far++ % 25 != 0) continue;
+            const double F = r.F.value(i, j), E = r.F.std_error(i, j);
+            const formfactor::Estimate exact = formfactor::estimate_pair(r.mesh, i, j, rays, adaptive);
+            INFO("far entry " << i << ", " << j << ": F " << F << " (error estimate " << E << "), adaptive " << exact.value);
+            REQUIRE(E <= 1e-9);
+            REQUIRE(std::abs(F - exact.value) <= E + exact.std_error);
+            ++checked;
+        }
+        if (i == 0) {
+            REQUIRE(!debug.far.empty());
+            formfactor::RowDebug one;
+            one.entry = debug.far.front();
+            formfactor::hemisphere_row(r.mesh, g, i, hemisphere, &one);
+            INFO(one.how);
+            REQUIRE(one.how.starts_with("clear (no blocker in its shaft from patch i) and at least patch i's size away"));
+        }
+    }
+    INFO(far << " far entries, " << checked << " checked");
+    REQUIRE(far > 50000);
 }
 
 TEST_CASE("hemisphere: a patch whose plane cuts the row's patch away from it", "[formfactor][hemisphere]") {
