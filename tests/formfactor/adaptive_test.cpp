@@ -24,6 +24,24 @@ using test::run_method;
 using test::squares_with;
 using test::surface_index;
 
+/// Random polygons in a box of half side 2, alternately triangles and parallelograms whose
+/// edges have coordinates within ±edge: corners and corner counts, as PolygonBvh takes them.
+struct RandomPolygons {
+    std::vector<std::array<Point3, 4>> corners;
+    std::vector<int> count;
+    RandomPolygons(Rng &rng, int n, double edge) {
+        for (int k = 0; k < n; ++k) {
+            const Point3 o = random_point(rng, 2), e1 = random_point(rng, edge), e2 = random_point(rng, edge);
+            if (k % 2) corners.push_back({o, o + e1, o + e1 + e2, o + e2}), count.push_back(4);
+            else corners.push_back({o, o + e1, o + e2, o}), count.push_back(3);
+        }
+    }
+    /// A point uniform in the cube [−s, s]³.
+    static Point3 random_point(Rng &rng, double s) {
+        return Point3(s * (2 * rng.uniform() - 1), s * (2 * rng.uniform() - 1), s * (2 * rng.uniform() - 1));
+    }
+};
+
 /// A closed 4 × 3 × 5 room (normals inward) with a 1 × 1 × 1 cube in it (normals outward).
 Scene room_with_cube() {
     return parse_scene_json(R"({"name": "nested", "surfaces": [
@@ -133,15 +151,9 @@ TEST_CASE("adaptive: no random numbers: the same bits for any seed and thread co
 TEST_CASE("shaft: every polygon a segment between the two patches hits is reported, and the BVH finds the same as brute force",
           "[formfactor][adaptive]") {
     Rng rng(11, 0);
-    auto point = [&](double s) { return Point3(s * (2 * rng.uniform() - 1), s * (2 * rng.uniform() - 1), s * (2 * rng.uniform() - 1)); };
     // Random triangles and parallelograms in a box; A and B two of them.
-    std::vector<std::array<Point3, 4>> corners;
-    std::vector<int> count;
-    for (int k = 0; k < 300; ++k) {
-        const Point3 o = point(2), e1 = point(0.4), e2 = point(0.4);
-        if (k % 2) corners.push_back({o, o + e1, o + e1 + e2, o + e2}), count.push_back(4);
-        else corners.push_back({o, o + e1, o + e2, o}), count.push_back(3);
-    }
+    const RandomPolygons polygons(rng, 300, 0.4);
+    const auto &[corners, count] = polygons;
     const formfactor::PolygonBvh bvh(corners, count);
     auto polygon = [&](std::uint32_t k) { return std::span<const Point3>(corners[k].data(), static_cast<std::size_t>(count[k])); };
     auto uniform_point = [&](std::uint32_t k) {
@@ -188,18 +200,12 @@ TEST_CASE("shaft: every polygon a segment between the two patches hits is report
 TEST_CASE("bvh: reaches_beyond agrees with a scan of every corner, also for planes through the extreme corner",
           "[formfactor][adaptive]") {
     Rng rng(12, 0);
-    auto point = [&](double s) { return Point3(s * (2 * rng.uniform() - 1), s * (2 * rng.uniform() - 1), s * (2 * rng.uniform() - 1)); };
-    std::vector<std::array<Point3, 4>> corners;
-    std::vector<int> count;
-    for (int k = 0; k < 500; ++k) {
-        const Point3 o = point(2), e1 = point(0.3), e2 = point(0.3);
-        if (k % 2) corners.push_back({o, o + e1, o + e1 + e2, o + e2}), count.push_back(4);
-        else corners.push_back({o, o + e1, o + e2, o}), count.push_back(3);
-    }
+    const RandomPolygons polygons(rng, 500, 0.3);
+    const auto &[corners, count] = polygons;
     const formfactor::PolygonBvh bvh(corners, count);
     int beyond = 0, not_beyond = 0;
     for (int t = 0; t < 400; ++t) {
-        const Vector3 n = glm::normalize(Vector3(point(1)));
+        const Vector3 n = glm::normalize(Vector3(RandomPolygons::random_point(rng, 1)));
         // Through a random corner, through the corner farthest along n, and just inside it.
         double far = -std::numeric_limits<double>::infinity();
         for (std::size_t k = 0; k < corners.size(); ++k)
