@@ -302,6 +302,43 @@ TEST_CASE("hemisphere: a floor patch of the office scene under a cabinet's edge"
     }
 }
 
+TEST_CASE("hemisphere: an entry integrated afresh splits its pieces, or shadows fall between their points",
+          "[formfactor][hemisphere]") {
+    // The office scene (a 10 × 3 × 10 room, two desks, two cabinets and a partition at
+    // --max-edge 0.35): floor patch 868, x ∈ [9.31, 9.66], z ∈ [5.86, 6.21], has the cabinet
+    // [8, 9.5] × [0, 1.5] × [6, 8] standing across its corner, so its entries whose shafts hold
+    // the cabinet are integrated afresh over pieces cut along the cabinet's faces x = 9.5 and
+    // z = 6. Entries 343, 344 and 352 (the wall x = 10 beside the cabinet, 0.5 ≤ y ≤ 0.83) are
+    // partly hidden by it. With the pieces no larger than a quarter of the patch left unsplit,
+    // the cabinet's shadow fell between their points: 2.4–3.7e-5 off with estimates of 3–4e-6.
+    // Split, within their estimates. Against the independent `adaptive` at 1e-9.
+    const Scene scene = parse_scene_json(R"({"name": "office", "materials": {"m": {"rho": 0.5, "E": 1}}, "surfaces": [
+      {"name": "room", "material": "m", "type": "box", "min": [0, 0, 0], "max": [10, 3, 10], "normals": "inward"},
+      {"name": "desk1", "material": "m", "type": "box", "min": [1, 0.7, 1], "max": [3, 0.75, 2]},
+      {"name": "desk2", "material": "m", "type": "box", "min": [6, 0.7, 1], "max": [8, 0.75, 2]},
+      {"name": "cab1", "material": "m", "type": "box", "min": [1, 0, 7], "max": [2, 2, 9]},
+      {"name": "cab2", "material": "m", "type": "box", "min": [8, 0, 6], "max": [9.5, 1.5, 8]},
+      {"name": "partition", "material": "m", "type": "box", "min": [4.5, 0, 3], "max": [4.6, 1.8, 7]}]})",
+                                         "office", ".");
+    const PatchMesh mesh = mesh_scene(scene, {.max_edge = 0.35});
+    REQUIRE(mesh.patches.size() == 3328);
+    const std::uint32_t i = 868;
+    REQUIRE(glm::length(mesh.patches[i].centroid - Point3(9.4827586, 0, 6.0344828)) < 1e-6);
+    const formfactor::PatchGeometry g(mesh);
+    const double tolerance = 1e-4;
+    const std::vector<formfactor::RowEntry> row = formfactor::hemisphere_row(mesh, g, i, {.method = Method::hemisphere, .tolerance = tolerance});
+    const auto quads = mesh.index_quads();
+    const RayScene rays(mesh.vertices, quads);
+    for (std::uint32_t j : {343u, 344u, 352u}) {
+        const auto entry = std::find_if(row.begin(), row.end(), [&](const formfactor::RowEntry &e) { return e.j == j; });
+        REQUIRE(entry != row.end());
+        const formfactor::Estimate exact = formfactor::estimate_pair(mesh, i, j, rays, {.method = Method::adaptive, .tolerance = 1e-9});
+        INFO("entry " << i << ", " << j << ": F " << entry->F << " (error estimate " << entry->E << "), adaptive " << exact.value);
+        REQUIRE(exact.value > 2e-3);  // the cabinet hides part of a sizeable factor
+        REQUIRE(std::abs(entry->F - exact.value) <= entry->E + exact.std_error);
+    }
+}
+
 TEST_CASE("hemisphere: a patch touching part of an edge, as on meshes that do not conform", "[formfactor][hemisphere]") {
     // A 0.3 × 1/3 wall patch stands on the edge of a floor patch offset along it, as a partition's
     // patch on a floor meshed apart: the floor touches the wall's foot over z ∈ [0.195, 1/3]
