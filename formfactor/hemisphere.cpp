@@ -249,7 +249,6 @@ HemisphereView::HemisphereView(const PatchMesh &mesh, const PatchGeometry &g, st
         s.d = glm::dot(nk, poly[0] - origin_);
         s.order = glm::length(mesh.patches[k].centroid - origin_) - 0.5 * g.diameter[k];
         s.shell = g.shell[k];
-        s.blocks = g.blocks[k] != 0;
         s.low = s.high = s.q[0].z;
         for (int m = 1; m < s.count; ++m) s.low = std::min(s.low, s.q[m].z), s.high = std::max(s.high, s.q[m].z);
         sources_.push_back(s);
@@ -260,7 +259,7 @@ HemisphereView::HemisphereView(const PatchMesh &mesh, const PatchGeometry &g, st
     e_.resize(sources_.size());
     lines_.resize(sources_.size());
     visible_.assign(sources_.size(), 0);
-    for (int k = 0; k < static_cast<int>(sources_.size()); ++k) (sources_[k].blocks ? sequence_ : hull_).push_back(k);
+    for (int k = 0; k < static_cast<int>(sources_.size()); ++k) (g.blocks[sources_[k].patch] ? sequence_ : hull_).push_back(k);
     sum_.assign(mesh.radiating_patches, 0.0);
     counted_.assign(mesh.radiating_patches, 0);
     // The shells whose boxes keep clear of patch i's: patch i, being connected, lies on one side.
@@ -1197,7 +1196,7 @@ class RowIntegrator {
             // blockers can fall between them (a grid wall patch cut by a cube top's plane came out
             // 2.0e-4 off, estimate 7.1e-5).
             const std::vector<Region> roots = pieces(j, standing, touch);
-            alone_.push_back({j, static_cast<int>(roots.size()), 0, static_cast<int>(standing.size())});
+            alone_.push_back({j, static_cast<int>(roots.size()), 0});
             for (const Region &root : roots)
                 for (const Region &r : split(root)) {
                     EntryCell e = new_cell(r, candidates, std::nullopt, false);
@@ -1205,7 +1204,7 @@ class RowIntegrator {
                     ecells.push_back(std::move(e));
                 }
         } else {
-            alone_.push_back({j, 0, 0, 0});
+            alone_.push_back({j, 0, 0});
             for (std::size_t k : active) {
                 const Cell &c = cells[k];
                 EntryCell e{c.region, {}, {}, value_at(c.fine, j), value_at(c.error, j)};
@@ -1265,7 +1264,7 @@ class RowIntegrator {
             s << "afresh over " << alone->pieces << " pieces of patch i (";
             const char *sep = "";
             if (std::binary_search(standing_.begin(), standing_.end(), j)) s << sep << "A_j stands on patch i", sep = "; ";
-            if (alone->standing > 0) s << sep << alone->standing << " blockers in its shaft stand on patch i", sep = "; ";
+            if (const std::size_t n = standing_of(j).size(); n > 0) s << sep << n << " blockers in its shaft stand on patch i", sep = "; ";
             if (const Contact *c = contact_of(j); c && !c->cuts.empty()) s << sep << "A_j touches part of an edge or chord of patch i", sep = "; ";
             if (cuts_patch_i(j)) s << sep << "A_j's plane cuts patch i", sep = "; ";
             s << ")";
@@ -1298,9 +1297,8 @@ class RowIntegrator {
     std::vector<RowEntry> far_;           // integrate_far(), increasing j
     struct Alone {                        // an entry refined alone (refine_entry)
         std::uint32_t j;
-        int pieces;    // afresh over this many pieces of patch i; 0: from the views' regions
-        int regions;   // regions at the end
-        int standing;  // blockers standing on patch i in its shaft
+        int pieces;   // afresh over this many pieces of patch i; 0: from the views' regions
+        int regions;  // regions at the end
     };
     std::vector<Alone> alone_;
     std::optional<HemisphereView> view_;

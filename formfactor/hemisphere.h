@@ -62,7 +62,6 @@ class HemisphereView {
         double order;             // insertion order: distance from i's centroid
         double low, high;         // its corners' least and greatest height
         int shell;                // PatchGeometry::shell of its patch
-        bool blocks;              // PatchGeometry::blocks of its patch
     };
     struct alignas(64) Node {  // one cache line: a descent touches one line per node
         Line line;
