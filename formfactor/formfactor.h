@@ -81,10 +81,17 @@ struct PairDebug {
 Estimate estimate_pair(const PatchMesh &mesh, std::uint32_t i, std::uint32_t j, const Visibility &visibility,
                        const Options &options, PairDebug *debug = nullptr);
 
+/// What a FormFactors' E holds: standard errors of independent random estimates (`pairs`,
+/// `hybrid`, `rays`), which add in quadrature, or quadrature error estimates (`adaptive`,
+/// `hemisphere`), which are not random and add as they are: a sum's error is at most the sum of
+/// its terms' errors, and the entries of a row can all be off the same way.
+enum class Errors { standard, estimate };
+
 /// The #R by #R matrix F and its standard errors E (same storage).
 class FormFactors {
   public:
     std::size_t size() const { return n_; }
+    Errors errors = Errors::standard;
     /// After an interrupted compute() with keep_partial: the rows computed (the others are empty).
     std::vector<std::uint32_t> rows_done;
     bool partial = false;
@@ -153,8 +160,9 @@ void average_reciprocity(FormFactors &F, const PatchMesh &mesh);
 int scale_closure(FormFactors &F, const PatchMesh &mesh, double tolerance = 1e-12);
 
 /// Surface-to-surface matrix over the radiating surfaces: F_GH = Σ_{i∈G, j∈H} A_i F_ij / A_G,
-/// and its standard error assuming independent entries (an upper bound for `rays`, whose
-/// entries in a row are negatively correlated).
+/// and its error: for standard errors (FormFactors::errors), assuming independent entries (an
+/// upper bound for `rays`, whose entries in a row are negatively correlated); for error
+/// estimates, the same sum over the entries' estimates.
 struct SurfaceMatrix {
     std::vector<std::string> names;
     std::vector<double> areas;

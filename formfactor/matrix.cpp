@@ -83,6 +83,7 @@ FormFactors compute(const PatchMesh &mesh, const Visibility &visibility, const O
     }
     FormFactors F;
     F.n_ = n;
+    F.errors = options.method == Method::adaptive || options.method == Method::hemisphere ? Errors::estimate : Errors::standard;
     if (dense) {
         F.dense_F_.setZero(static_cast<Eigen::Index>(n), static_cast<Eigen::Index>(n));
         F.dense_E_.setZero(static_cast<Eigen::Index>(n), static_cast<Eigen::Index>(n));
@@ -221,14 +222,16 @@ void symmetrise(FormFactors &F, const PatchMesh &mesh) {
         const Eigen::MatrixXd G = A.asDiagonal() * F.dense_F_;
         const Eigen::MatrixXd EG = A.asDiagonal() * F.dense_E_;
         F.dense_F_ = A.cwiseInverse().asDiagonal() * (0.5 * (G + G.transpose()));
-        F.dense_E_ = A.cwiseInverse().asDiagonal() * (0.5 * (EG.cwiseAbs2() + EG.transpose().cwiseAbs2()).cwiseSqrt());
+        if (F.errors == Errors::estimate) F.dense_E_ = A.cwiseInverse().asDiagonal() * (0.5 * (EG + EG.transpose()));
+        else F.dense_E_ = A.cwiseInverse().asDiagonal() * (0.5 * (EG.cwiseAbs2() + EG.transpose().cwiseAbs2()).cwiseSqrt());
         return;
     }
     const FormFactors original = F;
     F.transform([&](std::size_t i, std::size_t j, double Fij, double Eij) {
         const double Ai = mesh.patches[i].area, Aj = mesh.patches[j].area;
         const double G = 0.5 * (Ai * Fij + Aj * original.value(j, i));
-        const double EG = 0.5 * std::hypot(Ai * Eij, Aj * original.std_error(j, i));
+        const double a = Ai * Eij, b = Aj * original.std_error(j, i);
+        const double EG = 0.5 * (F.errors == Errors::estimate ? a + b : std::hypot(a, b));
         return std::pair{G / Ai, EG / Ai};
     });
 }
@@ -281,17 +284,18 @@ SurfaceMatrix aggregate_surfaces(const FormFactors &F, const PatchMesh &mesh) {
     }
     const auto m = static_cast<Eigen::Index>(S.names.size());
     S.F.setZero(m, m);
-    Eigen::MatrixXd var = Eigen::MatrixXd::Zero(m, m);
+    Eigen::MatrixXd var = Eigen::MatrixXd::Zero(m, m);  // Σ of (A_i E_ij)², or of A_i E_ij (Errors::estimate)
+    const bool linear = F.errors == Errors::estimate;
     for (std::size_t i = 0; i < F.size(); ++i) {
         const int G = index[mesh.patches[i].surface];
         const double Ai = mesh.patches[i].area;
         F.for_each_in_row(i, [&](std::size_t j, double Fij, double Eij) {
             const int H = index[mesh.patches[j].surface];
             S.F(G, H) += Ai * Fij;
-            var(G, H) += (Ai * Eij) * (Ai * Eij);
+            var(G, H) += linear ? Ai * Eij : (Ai * Eij) * (Ai * Eij);
         });
     }
-    S.E = var.cwiseSqrt();
+    S.E = linear ? var : Eigen::MatrixXd(var.cwiseSqrt());
     for (Eigen::Index G = 0; G < m; ++G) {
         S.F.row(G) /= S.areas[G];
         S.E.row(G) /= S.areas[G];
