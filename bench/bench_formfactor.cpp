@@ -224,18 +224,20 @@ int main(int argc, char **argv) {
             // row of the matrix is checked at the sampled columns.
             struct Difference {
                 double rows = 0, columns = 0;
-                std::size_t over = 0;  // entries off by more than `limit`
+                std::size_t over = 0;     // entries off by more than `limit`
+                std::size_t outside = 0;  // entries off by more than their error estimate, the reference's tolerance and 1e-9
             };
-            auto worst_difference = [&](auto value, double limit) {
+            auto worst_difference = [&](const formfactor::FormFactors &F, double limit) {
                 Difference d;
                 for (std::size_t r = 0; r < sampled.size(); ++r) {
                     const std::uint32_t i = sampled[r];
                     for (std::size_t j = 0; j < n; ++j) {
                         if (j == i) continue;
-                        const double row = std::abs(value(i, j) - reference[r][j]);
-                        const double column = std::abs(value(j, i) - reference[r][j] * mesh.patches[i].area / mesh.patches[j].area);
+                        const double exact_ij = reference[r][j], exact_ji = reference[r][j] * mesh.patches[i].area / mesh.patches[j].area;
+                        const double row = std::abs(F.value(i, j) - exact_ij), column = std::abs(F.value(j, i) - exact_ji);
                         d.rows = std::max(d.rows, row), d.columns = std::max(d.columns, column);
                         d.over += (row > limit) + (column > limit);
+                        d.outside += (row > F.std_error(i, j) + 1e-5 * exact_ij + 1e-9) + (column > F.std_error(j, i) + 1e-5 * exact_ji + 1e-9);
                     }
                 }
                 return d;
@@ -270,11 +272,11 @@ int main(int argc, char **argv) {
                 const formfactor::Diagnostics d = formfactor::diagnose(F, mesh);
                 const double closure = std::max(std::abs(d.row_sum_max - 1), std::abs(d.row_sum_min - 1));
                 const double limit = 1e-4;  // the accuracy asked of obstructed enclosures
-                const Difference worst = worst_difference([&](std::size_t i, std::size_t j) { return F.value(i, j); }, limit);
-                std::printf("    %-10s %-17s: %7.2f s, max |F - reference| rows %.2e columns %.2e (%zu of %zu over %.0e), closure error max "
-                            "%.2e, reciprocity max %.2e (absolute %.2e)\n",
-                            formfactor::method_name(run.method), setting.c_str(), seconds, worst.rows, worst.columns, worst.over,
-                            2 * sampled.size() * (n - 1), limit, closure, d.reciprocity_max, d.reciprocity_absolute_max);
+                const Difference worst = worst_difference(F, limit);
+                std::printf("    %-10s %-17s: %7.2f s, max |F - reference| rows %.2e columns %.2e (%zu of %zu over %.0e", formfactor::method_name(run.method),
+                            setting.c_str(), seconds, worst.rows, worst.columns, worst.over, 2 * sampled.size() * (n - 1), limit);
+                if (deterministic) std::printf("; %zu outside their error estimates", worst.outside);
+                std::printf("), closure error max %.2e, reciprocity max %.2e (absolute %.2e)\n", closure, d.reciprocity_max, d.reciprocity_absolute_max);
                 std::fflush(stdout);
                 out["obstructed"].push_back({{"surfaces", scene.surfaces.size()}, {"patches", mesh.patches.size()},
                                              {"method", formfactor::method_name(run.method)}, {"samples", run.samples},
@@ -283,6 +285,7 @@ int main(int argc, char **argv) {
                                              {"max_error_rows", worst.rows}, {"max_error_columns", worst.columns},
                                              {"entries_checked", 2 * sampled.size() * (n - 1)}, {"error_limit", limit},
                                              {"entries_over_limit", worst.over}, {"reference_rows", sampled.size()},
+                                             {"entries_outside_estimate", deterministic ? nlohmann::json(worst.outside) : nlohmann::json()},
                                              {"closure_error_max", closure},
                                              {"reciprocity_max", d.reciprocity_max},
                                              {"reciprocity_absolute_max", d.reciprocity_absolute_max}});

@@ -10,34 +10,41 @@
 // its four children's (fine), and entry j's error estimate is E_j = Σ over the regions of
 // |fine_j − coarse_j| (the coarse rule's error: the usual conservative estimate for the fine
 // value returned).
-//  1. Views: the whole row is the integrand. While some E_j exceeds the tolerance (absolute,
-//     per entry), the region that contributes most to the largest E_j is split, at most
-//     kViewSplits times. A view costs ~1–3 µs per entry it sees, and a split gives every entry
-//     of the row a level more at once.
-//  2. Entries alone: each j whose E_j still exceeds the tolerance goes on from the row's regions
-//     by itself (refine_entry), its f_j computed by Receiver (receiver.h: the occluders in the
+//  1. Views, in two levels over the row's pieces of patch i (the whole patch, or its pieces cut
+//     along the planes of blockers standing on it: a box resting across a floor patch hides all
+//     of A_j from the points under it and maybe little from those beside it, a jump no rule
+//     resolves). The first level gives every entry: each piece's own rule and its quarters'
+//     (20 points per piece) over everything the views hold. The second splits each piece once
+//     for the entries that need it (64 points per piece), with views that hold only those
+//     entries and the blockers in their shafts: an entry whose estimate exceeds the tolerance
+//     (absolute, per entry); one less than patch i's size away (f_j is then near-singular at
+//     the first level's scale: a cabinet face's patch 0.02 from a floor patch's corner came out
+//     7.6e-5 off with an estimate of 3.3e-5); and one with sharp shadows (an occluder in its
+//     shaft so near patch i, compared with A_j, that its shadow's edge on patch i is narrower
+//     than half the patch; a floor patch 0.1 from a cabinet, seeing the ceiling past it: 6e-5
+//     off, estimate 6.7e-6). Where the second level's trees would hold most of what the
+//     first's do (a grid of cubes, where most entries have sharp shadows; rows where most of
+//     what patch i faces can block), every entry takes it in the first level's trees. A view
+//     costs ~0.5 µs per patch it holds, and elsewhere most entries of a row need neither:
+//     their 20 points per piece cost a quarter of the 80 that every entry once took.
+//  2. Entries alone: each j whose E_j still exceeds the tolerance goes on from its cells by
+//     itself (refine_entry), its f_j computed by Receiver (receiver.h: the occluders in the
 //     region's shaft to A_j, clipped and subtracted) instead of by views: a few µs per point,
 //     where a view costs milliseconds, and the entries left are a few percent of the row.
 //     The region that contributes most to E_j is split until E_j is within the tolerance or
 //     the region budget is spent.
-// The first phase always splits once, whether or not some entry is over the tolerance: with the
-// four quarters' 16 points alone the estimates of partly hidden entries can be 10× short
-// (shadows that fall between every point), and the split's 64 points resolve those for the
-// whole row (the whole patch's own 2 × 2 rule is then never needed, and not made). A shadow can
-// still fall between all of a cell's points: the rules then agree on the unoccluded value.
-// Where a cell's shaft to A_j holds occluders and none of its points saw a shadow on A_j (the
-// views' rule equals the unoccluded one, or Receiver saw none), the cell's error estimate is
-// its whole value (the entry lies between 0 and it); this sends such entries into the second
-// phase, and keeps it splitting until the shadow is found or the shafts are clear. Where f_j
-// jumps inside the cells (A_j, or a blocker in its shaft, stands on patch i: a panel whose foot
-// line crosses a floor patch, a box resting across one), that entry is refined alone afresh
-// over the pieces of patch i cut along those planes; so is an entry that touches an edge or
-// chord of patch i (cut where the contact ends), and one whose plane cuts patch i (f_j has a
-// kink along the cut). Where most of what patch i faces cannot block (PatchGeometry::blocks),
-// the entries whose shafts hold no blocker take the contour formula directly and the trees hold
-// only the rest (choose_views): those at least patch i's size away whose 2 × 2 and 3 × 3 Gauss
-// rules agree within 1e-9 (and a hundredth of the tolerance) are integrated alone by the
-// latter, the others at each point of the views.
+// A shadow can still fall between all of a cell's points: the rules then agree on the
+// unoccluded value. Where a cell's shaft to A_j holds occluders and none of its points saw a
+// shadow on A_j (the views' rule equals the unoccluded one, or Receiver saw none), the cell's
+// error estimate is its whole value (the entry lies between 0 and it); this sends such entries
+// on, and keeps phase 2 splitting until the shadow is found or the shafts are clear. An entry
+// that touches an edge or chord of patch i along part of it is refined alone afresh over pieces
+// of its own, cut also where the contact ends; so is one whose plane cuts patch i (f_j has a
+// kink along the cut) but not along one of the row's cuts. Where most of what patch i faces
+// cannot block (PatchGeometry::blocks), the entries whose shafts hold no blocker take the
+// contour formula directly and the trees hold only the rest (choose_views): those at least
+// patch i's size away whose 2 × 2 and 3 × 3 Gauss rules agree within 1e-9 (and a hundredth of
+// the tolerance) are integrated alone by the latter, the others at each point of the views.
 // No random numbers.
 #include "formfactor/hemisphere.h"
 
@@ -61,7 +68,11 @@ namespace lambert::formfactor {
 namespace {
 
 constexpr double kLift = 1e-9;  // clip height above the emitter's plane, relative to the scene's size
-constexpr int kViewSplits = 1;     // splits of the first phase (views): 16 + 64 points per row
+// An entry's shadows are sharp (RowIntegrator::sharp_shadows) where their edges' penumbrae on
+// patch i are narrower than this share of its size, twice the first level's point spacing (a
+// quarter took the office's misses beyond their estimates by over 1e-5 from 5085 to 1702 of
+// 5.9 M entries, a half to 1103, for 25 s and 28 s more than none; the whole matrix 49, 74, 77 s).
+constexpr double kSharp = 0.5;
 constexpr int kMaxRegions = 1024;  // regions of each entry refined alone
 // Far clear entries (integrate_far): |Q3 − Q2| at most a hundredth of the tolerance and at most
 // 1e-9, so that the row sums stay exact to about 1e-9 (with 1e-2 of the tolerance alone, rows of
@@ -615,27 +626,34 @@ class RowIntegrator {
     /// Row i, increasing j.
     std::vector<RowEntry> integrate(double tolerance) {
         const bool partial = choose_views(tolerance);
-        find_standing();
+        find_row_cuts();
         find_afresh();
         if (!partial || viewed_ > 0) view_.emplace(mesh_, g_, i_, partial ? &include_ : nullptr);
-        return integrate_views(Region::of(g_.polygon(i_)), tolerance);
+        whole_second_ = !partial;  // most of what patch i faces can block: its shadows are everywhere
+        return integrate_views(row_pieces(), tolerance);
     }
 
-    /// The region's 2 × 2 Gauss rule: Σ_k w_k f(x_k) · fraction.
-    SparseRow rule(const Region &r) {
+    /// The region's 2 × 2 Gauss rule, Σ_k w_k f(x_k) · fraction, over the entries of a level of
+    /// the views: all of them (false), or only those of the second (true: near_view_).
+    SparseRow rule(const Region &r, bool second) {
         quadrature::patch_rule(r.corners.span(), 2, nodes_);
         touched_.clear();
         const Normal3 &ni = mesh_.patches[i_].normal;
+        HemisphereView *view = second && !whole_second_ ? (near_view_ ? &*near_view_ : nullptr) : (view_ ? &*view_ : nullptr);
+        // The views' factors of the entries they give (not the clear ones, which the views may
+        // hold as blockers of others).
+        auto wanted = [&](std::uint32_t j) { return (!second || near_[j]) && (in_views_.empty() || in_views_[j]); };
         for (const quadrature::Node &node : nodes_) {
-            if (view_) {
-                view_->view(node.x, seen_);
+            if (view) {
+                view->view(node.x, seen_);
                 for (const auto &[j, f] : seen_) {
-                    if (!in_views_.empty() && !in_views_[j]) continue;
+                    if (!wanted(j)) continue;
                     if (!in_rule_[j]) in_rule_[j] = 1, touched_.push_back(j);
                     acc_[j] += node.w * r.fraction * f;
                 }
             }
             for (const Clear &c : clear_) {  // what x sees of A_j: its part in front of i's plane, from the front
+                if (second && !near_[c.j]) continue;
                 const double f = c.plane.side(node.x) > 0 ? analytic::contour_sum(node.x, ni, c.corners()) : 0.0;
                 if (!in_rule_[c.j]) in_rule_[c.j] = 1, touched_.push_back(c.j);
                 acc_[c.j] += node.w * r.fraction * f;
@@ -655,10 +673,10 @@ class RowIntegrator {
         SparseRow error;  // |fine_j − coarse_j|
     };
 
-    Cell make_cell(const Region &r, const SparseRow &coarse) {
+    Cell make_cell(const Region &r, const SparseRow &coarse, bool second) {
         Cell c{r, {}, {}, {}};
         const std::array<Region, 4> children = split(r);
-        for (int k = 0; k < 4; ++k) c.child_rules[k] = rule(children[k]);
+        for (int k = 0; k < 4; ++k) c.child_rules[k] = rule(children[k], second);
         const std::array<const SparseRow *, 4> parts{&c.child_rules[0], &c.child_rules[1], &c.child_rules[2], &c.child_rules[3]};
         add_rows(parts, c.fine);
         for_each_difference(c.fine, coarse, [&](std::uint32_t j, double d) { c.error.push_back({j, std::abs(d)}); });
@@ -702,6 +720,7 @@ class RowIntegrator {
         if (2 * blockers >= sources) return false;
         in_views_.assign(mesh_.radiating_patches, 0);
         is_clear_.assign(mesh_.radiating_patches, 0);
+        sharp_.assign(mesh_.radiating_patches, 0);
         for (std::uint32_t j = 0; j < mesh_.radiating_patches; ++j) {
             if (j == i_ || !faces_each_other(mesh_, g_, i_, j)) continue;
             const Receiver receiver(g_.polygon(j), mesh_.patches[j].normal, plane_i);
@@ -710,6 +729,7 @@ class RowIntegrator {
                 entry_candidates(j, receiver, candidates_);
                 if (!candidates_.empty()) {
                     include_[j] = in_views_[j] = 1, ++viewed_;
+                    sharp_[j] = sharp_shadows(j, candidates_);
                     continue;
                 }
             }
@@ -727,6 +747,34 @@ class RowIntegrator {
         return true;
     }
 
+    /// The radius of a sphere about patch k's centroid that holds it.
+    double radius(std::uint32_t k) const {
+        double r = 0;
+        for (const Point3 &p : g_.polygon(k)) r = std::max(r, glm::length(p - mesh_.patches[k].centroid));
+        return r;
+    }
+
+    /// A lower bound on the distance between patches a and b, from spheres about their centroids.
+    double separation(std::uint32_t a, std::uint32_t b) const {
+        return glm::length(mesh_.patches[a].centroid - mesh_.patches[b].centroid) - radius(a) - radius(b);
+    }
+    double separation(std::uint32_t j) const { return separation(i_, j); }
+
+    /// Whether an occluder in entry j's shaft lies so near patch i, compared with A_j, that the
+    /// edge of its shadow on patch i (as A_j's points cast it) is sharp at the scale of patch i
+    /// (kSharp):
+    /// that edge's penumbra is about diam(A_j) · a / b wide (a, b: the occluder's distances from
+    /// patch i and from A_j), here bounded from below with a ≥ the spheres' separation and b ≤
+    /// the centroids' distance and both radii.
+    bool sharp_shadows(std::uint32_t j, std::span<const std::uint32_t> occluders) const {
+        const double dj = g_.diameter[j], limit = kSharp * g_.diameter[i_];
+        for (std::uint32_t k : occluders) {
+            const double a = std::max(0.0, separation(k)), b = glm::length(mesh_.patches[k].centroid - mesh_.patches[j].centroid) + radius(k) + radius(j);
+            if (dj * a < limit * b) return true;
+        }
+        return false;
+    }
+
     /// A clear entry at least patch i's size away from it, whose plane does not cut it: f_j is
     /// smooth over patch i, and its 3 × 3 Gauss rule is taken, with |Q3 − Q2| as the error,
     /// where that is small enough (kFarShare, kFarAgreement; far_). Its 13 points replace the
@@ -736,13 +784,8 @@ class RowIntegrator {
     bool integrate_far(const Clear &c, double tolerance) {
         const std::uint32_t j = c.j;
         if (cuts_patch_i(j)) return false;
-        const auto pi = g_.polygon(i_), pj = g_.polygon(j);
-        // A lower bound on the distance between the patches, from spheres about their centroids.
-        const Point3 ci = mesh_.patches[i_].centroid, cj = mesh_.patches[j].centroid;
-        double ri = 0, rj = 0;
-        for (const Point3 &p : pi) ri = std::max(ri, glm::length(p - ci));
-        for (const Point3 &p : pj) rj = std::max(rj, glm::length(p - cj));
-        if (!(glm::length(ci - cj) - ri - rj >= g_.diameter[i_])) return false;
+        const auto pi = g_.polygon(i_);
+        if (!(separation(j) >= g_.diameter[i_])) return false;
         const Normal3 &ni = mesh_.patches[i_].normal;
         double q[2] = {0, 0};
         for (int order : {2, 3}) {
@@ -755,65 +798,94 @@ class RowIntegrator {
         return true;
     }
 
-    /// Phase 1 (views): splits, while some entry's error estimate (the sum of its cells'
-    /// |fine_j − coarse_j|) exceeds the tolerance and at most kViewSplits times, the cell that
-    /// contributes most to the worst entry's. Phase 2: every entry still over the tolerance is
-    /// refined alone (refine_entry).
-    std::vector<RowEntry> integrate_views(const Region &root, double tolerance) {
-        std::vector<Cell> cells;  // the final cells, and cleared ones that were split
-        std::vector<std::size_t> active;
-        // The root's own 2 × 2 rule would serve only the root's estimate, which the forced split
-        // below replaces: its four views are not made (an empty coarse rule; the root's "errors"
-        // are then its fine values, which only list the row's entries).
-        cells.push_back(make_cell(root, {}));
-        active.push_back(0);
+    /// Phase 1 (views) in two levels, over the row's pieces of patch i (row_pieces). The first
+    /// gives every entry: each piece's 2 × 2 rule and its quarters' (20 views of everything the
+    /// views hold), the quarters' sum the value and its difference from the piece's rule the error
+    /// estimate. The second splits every piece for the entries that need it (near_: their
+    /// estimates exceed the tolerance, they lie less than patch i's size away or have sharp
+    /// shadows, or phase 2 starts from their cells whatever their estimates), with views that
+    /// hold only those entries and the blockers in their shafts (near_view_). Phase 2: every
+    /// entry still over the tolerance is refined alone (refine_entry).
+    std::vector<RowEntry> integrate_views(const std::vector<Region> &roots, double tolerance) {
+        std::vector<Cell> cells;  // the first level's cells, then the second level's
+        std::vector<std::size_t> first_level, second_level;
+        for (const Region &root : roots) {
+            check_interrupt();
+            // With every entry in the second level, the first level's rules serve only as its
+            // coarse ones: the pieces' own rules are not made.
+            cells.push_back(make_cell(root, whole_second_ ? SparseRow{} : rule(root, false), false));
+            first_level.push_back(cells.size() - 1);
+        }
         std::vector<double> &E = error_;
+        std::vector<double> F(acc_.size(), 0.0);
         std::vector<std::uint32_t> entries;  // every j that some cell has an error for
-        auto add_errors = [&](const Cell &c, double sign) {
-            for (const auto &[j, e] : c.error) {
-                if (!mark_[j]) mark_[j] = 1, entries.push_back(j);
-                E[j] += sign * e;
+        auto add = [&](const std::vector<std::size_t> &level, auto wanted) {
+            for (std::size_t k : level) {
+                for (const auto &[j, f] : cells[k].fine)
+                    if (wanted(j)) F[j] += f;
+                for (const auto &[j, e] : cells[k].error) {
+                    if (!wanted(j)) continue;
+                    E[j] += e;
+                    if (!mark_[j]) mark_[j] = 1, entries.push_back(j);
+                }
             }
         };
-        add_errors(cells[0], 1);
-        int regions = 1;
-        // The first split is made whatever the estimates say: it is what finds the shadows that
-        // fall between the first 16 points. Further ones (kViewSplits > 1) while some E_j exceeds
-        // the tolerance.
-        while (regions < 1 + 3 * kViewSplits && !entries.empty()) {
-            check_interrupt();
-            std::uint32_t worst = 0;
-            double largest = 0;
+        add(first_level, [](std::uint32_t) { return true; });
+        std::sort(entries.begin(), entries.end());
+        // The second level's entries. Shadows between every point count in the first level's
+        // estimates (unsampled_shadows), so that an entry whose 20 points per piece all miss a
+        // shadow in its shaft goes on. Where the second level's trees would hold most of what
+        // the first level's hold (where most of what patch i faces can block, and in a grid of
+        // cubes, where most entries have sharp shadows), every entry takes the second level in
+        // the first level's trees: a tree costs about the same for any entries it gives.
+        near_.assign(mesh_.radiating_patches, 0);
+        std::vector<std::uint8_t> hold(mesh_.patches.size(), 0);  // what the second level's views hold
+        std::size_t held = 0;
+        bool any_near = false;
+        for (std::uint32_t j : entries) {
+            if (afresh_[j]) continue;  // integrated afresh over pieces of its own: the views' values are not used
+            if (!whole_second_ && !contact_of(j) && !kinked(j) && E[j] <= tolerance && separation(j) >= g_.diameter[i_] && !sharp_[j]) {
+                if (F[j] > tolerance) E[j] = std::max(E[j], unsampled_shadows(j, cells, first_level));
+                if (E[j] <= tolerance) continue;
+            }
+            near_[j] = 1, any_near = true;
+            if (whole_second_ || clear(j)) continue;  // clear: by the contour formula at each point (rule)
+            if (!hold[j]) hold[j] = 1, ++held;
+            const Receiver receiver(g_.polygon(j), mesh_.patches[j].normal, plane_of(mesh_.patches[i_]));
+            if (receiver.empty()) continue;
+            entry_candidates(j, receiver, candidates_);
+            for (std::uint32_t k : candidates_)
+                if (!hold[k]) hold[k] = 1, ++held;
+        }
+        // The first level's row sum is the exact one where its points' factors sum to a constant
+        // (1 in a closed enclosure): the second level's change goes back onto the other entries
+        // with phase 2's (see there).
+        double correction = 0;
+        if (any_near) {
+            if (!whole_second_ && view_ && 2 * held > view_->size()) {
+                whole_second_ = true;
+                for (std::uint32_t j : entries) near_[j] = !afresh_[j];
+            } else if (!whole_second_ && held > 0) {
+                near_view_.emplace(mesh_, g_, i_, &hold);
+            }
+            for (std::size_t r : first_level) {
+                check_interrupt();
+                const std::array<Region, 4> quarters = split(cells[r].region);
+                for (int k = 0; k < 4; ++k) {
+                    SparseRow coarse;  // the quarter's first-level rule, over the second level's entries
+                    for (const auto &e : cells[r].child_rules[k])
+                        if (near_[e.first]) coarse.push_back(e);
+                    cells.push_back(make_cell(quarters[k], coarse, true));
+                    second_level.push_back(cells.size() - 1);
+                }
+            }
             for (std::uint32_t j : entries)
-                if (E[j] > largest || (E[j] == largest && j < worst)) largest = E[j], worst = j;
-            if (largest <= tolerance && regions > 1) break;
-            std::size_t pick = 0;
-            double share = -1;
-            for (std::size_t a = 0; a < active.size(); ++a) {
-                const double e = value_at(cells[active[a]].error, worst);
-                if (e > share) share = e, pick = a;
-            }
-            const std::size_t split_cell = active[pick];
-            active.erase(active.begin() + static_cast<std::ptrdiff_t>(pick));
-            add_errors(cells[split_cell], -1);
-            const std::array<Region, 4> children = split(cells[split_cell].region);
-            std::array<SparseRow, 4> child_rules = std::move(cells[split_cell].child_rules);
-            cells[split_cell] = {};
-            for (int k = 0; k < 4; ++k) {
-                cells.push_back(make_cell(children[k], child_rules[k]));
-                add_errors(cells.back(), 1);
-                active.push_back(cells.size() - 1);
-            }
-            regions += 3;
+                if (near_[j]) correction -= F[j], F[j] = E[j] = 0;
+            add(second_level, [&](std::uint32_t j) { return near_[j] != 0; });
+            for (std::uint32_t j : entries)
+                if (near_[j]) correction += F[j];
         }
-        // F_ij = Σ over the final cells of fine_j; its error Σ |fine_j − coarse_j|, summed afresh.
-        std::sort(active.begin(), active.end());
-        std::vector<double> F(acc_.size(), 0.0);
-        for (std::uint32_t j : entries) E[j] = 0;
-        for (std::size_t k : active) {
-            for (const auto &[j, f] : cells[k].fine) F[j] += f;
-            for (const auto &[j, e] : cells[k].error) E[j] += e;
-        }
+        auto cells_of = [&](std::uint32_t j) -> const std::vector<std::size_t> & { return near_[j] ? second_level : first_level; };
         // An entry that the views' rules cannot resolve (find_afresh) is refined alone whatever its
         // estimate: E ≥ 1 until then (every entry lies in [0, 1]). So is an entry that touches an
         // edge of patch i (its cells on the contact are split small: see refine_entry), and one
@@ -825,16 +897,16 @@ class RowIntegrator {
         // no point at all. Integrated afresh over the front part (refine_entry), f_j is smooth.
         for (std::uint32_t j = 0; j < mesh_.radiating_patches; ++j) {
             if (j == i_ || !faces_each_other(mesh_, g_, i_, j) || far(j)) continue;
-            if (!afresh_[j] && !contact_of(j) && !cuts_patch_i(j)) continue;
+            if (!afresh_[j] && !contact_of(j) && !kinked(j)) continue;
             if (!mark_[j]) mark_[j] = 1, entries.push_back(j);
             E[j] = std::max(E[j], 1.0);
         }
         std::sort(entries.begin(), entries.end());
         // Shadows between every point: an entry whose views saw no shadow in some cell, though
         // occluders stand in the cell's shaft, may be too large by up to that cell's value (the
-        // entries at most the tolerance cannot be off by more).
+        // entries at most the tolerance cannot be off by more). The first level's were counted above.
         for (std::uint32_t j : entries)
-            if (F[j] > tolerance && E[j] <= tolerance) E[j] = std::max(E[j], unsampled_shadows(j, cells, active));
+            if (near_[j] && F[j] > tolerance && E[j] <= tolerance) E[j] = std::max(E[j], unsampled_shadows(j, cells, second_level));
         // Phase 2. The views' row sum is exact where their points' factors sum to a constant (1 in
         // a closed enclosure), so the other entries' errors sum to minus the change of those refined
         // alone. That change goes back onto them, which keeps the row's sum, and counts in their
@@ -843,7 +915,7 @@ class RowIntegrator {
         // values (an under-resolved edge shared with a neighbour leaves a little too much on every
         // entry that fills the rest of the hemisphere). An entry that this takes over the tolerance
         // is refined alone too.
-        double correction = 0;  // Σ over the entries refined alone of their change
+        // `correction` goes on as Σ over the entries refined alone of their change.
         refined_ = 0;
         for (;;) {
             auto first_of = [&](std::uint32_t j) { return correction > 0 ? std::min(E[j], F[j]) : E[j]; };
@@ -862,7 +934,7 @@ class RowIntegrator {
                 if (mark_[j] != 2 && E[j] + std::abs(share(j)) > tolerance) {
                     check_interrupt();
                     const double before = F[j];
-                    refine_entry(j, cells, active, tolerance, F[j], E[j]);
+                    refine_entry(j, cells, cells_of(j), tolerance, F[j], E[j]);
                     correction += F[j] - before;
                     mark_[j] = 2, ++refined_, more = true;
                 }
@@ -883,7 +955,7 @@ class RowIntegrator {
             E[j] = 0, mark_[j] = 0;
         }
         row.insert(row.end(), far_entry, far_.end());
-        regions_ = regions;
+        regions_ = static_cast<int>(second_level.empty() ? first_level.size() : second_level.size());
         return row;
     }
 
@@ -923,51 +995,56 @@ class RowIntegrator {
         return cut;
     }
 
-    /// standing_[k]: blocker k stands on patch i (stands_on), so that what it hides from a point
-    /// of patch i changes at once where the point crosses its plane.
-    void find_standing() {
-        standing_.clear();
+    /// row_cuts_: the planes of the blockers that stand on patch i (stands_on), each once. What
+    /// such a blocker hides from a point of patch i changes at once where the point crosses its
+    /// plane (a box resting on a floor patch hides all of A_j from the points under it, and maybe
+    /// little from those just beside it).
+    void find_row_cuts() {
+        row_cuts_.clear();
         for (std::uint32_t k = 0; k < mesh_.patches.size(); ++k)
-            if (k != i_ && g_.blocks[k] && stands_on(k)) standing_.push_back(k);
+            if (k != i_ && g_.blocks[k] && stands_on(k) && !on_row_cut(*chord(k))) row_cuts_.push_back(plane_of(mesh_.patches[k]));
     }
 
-    /// The blockers standing on patch i in the shaft from patch i to A_j (find_afresh keeps them:
-    /// standing_of).
-    std::vector<std::uint32_t> standing_in_shaft(std::uint32_t j) {
-        std::vector<std::uint32_t> out;
-        if (standing_.empty() || clear(j)) return out;
-        const Patch &pj = mesh_.patches[j];
-        Receiver receiver(g_.polygon(j), pj.normal, plane_of(mesh_.patches[i_]));
-        if (receiver.empty()) return out;
-        entry_candidates(j, receiver, candidates_);
-        std::set_intersection(candidates_.begin(), candidates_.end(), standing_.begin(), standing_.end(), std::back_inserter(out));
-        return out;
+    /// The pieces of patch i that the views integrate over: the patch cut along row_cuts_ (both
+    /// sides kept), so that no blocker's jump lies inside one (a floor patch under a cabinet's
+    /// edge: the part under it sees nothing, the part beside it the room).
+    std::vector<Region> row_pieces() const {
+        Polygon3 whole;
+        const auto c = g_.polygon(i_);
+        whole.n = static_cast<int>(c.size());
+        std::copy(c.begin(), c.end(), whole.v.begin());
+        return regions_of({whole}, row_cuts_);
+    }
+
+    /// Whether a chord through patch i lies on one of the row's cuts (within 1e-9 of the scene's
+    /// size).
+    bool on_row_cut(const std::array<Point3, 2> &cut) const {
+        const double eps = 1e-9 * g_.scene_diagonal;
+        return std::any_of(row_cuts_.begin(), row_cuts_.end(), [&](const Plane &h) { return std::abs(h.side(cut[0])) <= eps && std::abs(h.side(cut[1])) <= eps; });
+    }
+
+    /// Whether A_j's plane cuts patch i (cuts_patch_i) along a line that is not one of the row's
+    /// cuts: f_j then has a kink inside a piece of the row.
+    bool kinked(std::uint32_t j) const {
+        if (!cuts_patch_i(j)) return false;
+        const std::optional<std::array<Point3, 2>> cut = chord(j);
+        return !cut || !on_row_cut(*cut);
     }
 
     /// afresh_[j]: the views' rules cannot resolve f_j, however they agree, and entry j is
-    /// integrated afresh over pieces of patch i (pieces()). Either f_j jumps inside patch i: A_j
-    /// stands on it (f_j is 0 behind A_j's plane and up to ½ just in front), or a blocker in its
-    /// shaft does (a box resting on a floor patch hides all of A_j from the points under it, and
-    /// maybe little from those just beside it). Or A_j touches an edge of patch i along only part
-    /// of it (Contact::cuts). What it finds on the way is kept for refine_entry: each entry's
-    /// blockers standing on patch i in its shaft (standing_of) and its contact (contact_of).
+    /// integrated afresh over pieces of patch i of its own (pieces()): A_j touches an edge or
+    /// chord of patch i along only part of it (Contact::cuts). The contacts found on the way are
+    /// kept for refine_entry (contact_of).
     void find_afresh() {
         afresh_.assign(mesh_.radiating_patches, 0);
-        standing_of_.clear(), contacts_.clear();
+        contacts_.clear();
         for (std::uint32_t j = 0; j < mesh_.radiating_patches; ++j) {
             if (j == i_ || !faces_each_other(mesh_, g_, i_, j)) continue;
-            std::vector<std::uint32_t> standing = standing_in_shaft(j);
             std::optional<Contact> touch = contact(j);
-            afresh_[j] = std::binary_search(standing_.begin(), standing_.end(), j) || !standing.empty() || (touch && !touch->cuts.empty());
-            if (!standing.empty()) standing_of_.emplace_back(j, std::move(standing));
-            if (touch) contacts_.emplace_back(j, std::move(*touch));
+            if (!touch) continue;
+            afresh_[j] = !touch->cuts.empty();
+            contacts_.emplace_back(j, std::move(*touch));
         }
-    }
-
-    /// Entry j's blockers standing on patch i in its shaft, increasing (find_afresh).
-    std::span<const std::uint32_t> standing_of(std::uint32_t j) const {
-        const auto it = std::lower_bound(standing_of_.begin(), standing_of_.end(), j, [](const auto &e, std::uint32_t k) { return e.first < k; });
-        return it != standing_of_.end() && it->first == j ? std::span<const std::uint32_t>(it->second) : std::span<const std::uint32_t>{};
     }
 
     /// Where A_j touches an edge of patch i, or the chord that its plane cuts through patch i
@@ -1022,19 +1099,25 @@ class RowIntegrator {
     }
 
     /// The regions an entry's integral starts from afresh: the part of patch i in front of A_j's
-    /// plane, cut along the planes of the blockers in `standing` and of the contact's cuts (both
-    /// sides kept), so that f_j has no jump inside any and its singular points are corners;
-    /// triangles whole, quads cut across into nearly square ones, larger pieces fanned.
-    std::vector<Region> pieces(std::uint32_t j, std::span<const std::uint32_t> standing, const Contact *touch) const {
-        std::vector<Polygon3> parts, next;
-        Polygon3 front;  // one convex polygon: a quad stays a quad (cut across below), not a fan
+    /// plane, cut along the row's cuts and the contact's (regions_of), so that f_j has no jump
+    /// inside any and its singular points are corners.
+    std::vector<Region> pieces(std::uint32_t j, const Contact *touch) const {
+        std::vector<Polygon3> parts;
+        Polygon3 front;  // one convex polygon: a quad stays a quad (cut across in regions_of), not a fan
         if (!front_part(g_.polygon(i_), plane_of(mesh_.patches[j]), parts, &front)) {
             parts.clear();
             if (front.n >= 3) parts.push_back(front);
         }
+        std::vector<Plane> cuts = row_cuts_;
+        if (touch) cuts.insert(cuts.end(), touch->cuts.begin(), touch->cuts.end());
+        return regions_of(std::move(parts), cuts);
+    }
+
+    /// Convex parts of patch i cut along planes (both sides kept, slivers dropped), as regions:
+    /// triangles whole, quads cut across into nearly square ones, larger pieces fanned.
+    std::vector<Region> regions_of(std::vector<Polygon3> parts, std::span<const Plane> cuts) const {
+        std::vector<Polygon3> next;
         const double whole = glm::length(vector_area(g_.polygon(i_)));
-        std::vector<Plane> cuts = touch ? touch->cuts : std::vector<Plane>{};
-        for (std::uint32_t k : standing) cuts.push_back(plane_of(mesh_.patches[k]));
         for (const Plane &h : cuts) {
             const Plane behind{-h.n, -h.d};
             next.clear();
@@ -1184,18 +1267,17 @@ class RowIntegrator {
         std::vector<EntryCell> ecells;
         double value = 0, error = 0;
         std::vector<Polygon3> parts;
-        const std::span<const std::uint32_t> standing = standing_of(j);
-        const bool afresh = !standing.empty() || (touch && !touch->cuts.empty()) || (cuts_patch_i(j) && !front_part(g_.polygon(i_), plane_j, parts));
+        const bool afresh = (touch && !touch->cuts.empty()) || (kinked(j) && !front_part(g_.polygon(i_), plane_j, parts));
         if (afresh) {
             // The views' rules cannot resolve f_j (find_afresh), or A_j's plane cuts patch i
-            // (integrate_views): the integral starts afresh over pieces of patch i in which f_j
-            // has no jump or kink and its singular points are corners (pieces()), and the views'
-            // cells are left aside.
-            // Each piece is split once whatever its estimates say, as the views' first phase is:
-            // at one piece's 20 points (its own rule's and its quarters') the shadows of nearby
-            // blockers can fall between them (a grid wall patch cut by a cube top's plane came out
-            // 2.0e-4 off, estimate 7.1e-5).
-            const std::vector<Region> roots = pieces(j, standing, touch);
+            // elsewhere than along the row's cuts (kinked): the integral starts afresh over
+            // pieces of patch i in which f_j has no jump or kink and its singular points are
+            // corners (pieces()), and the views' cells are left aside.
+            // Each piece is split once whatever its estimates say, as the views' second level
+            // is for the entries near patch i: at one piece's 20 points (its own rule's and its
+            // quarters') the shadows of nearby blockers can fall between them (a grid wall patch
+            // cut by a cube top's plane came out 2.0e-4 off, estimate 7.1e-5).
+            const std::vector<Region> roots = pieces(j, touch);
             alone_.push_back({j, static_cast<int>(roots.size()), 0});
             for (const Region &root : roots)
                 for (const Region &r : split(root)) {
@@ -1256,6 +1338,9 @@ class RowIntegrator {
         }
         s << (clear(j) ? "clear (no blocker in its shaft from patch i): the contour formula at each of the views' points"
                        : "in the views: the exact visible factor at each of their points");
+        s << (near_.empty() || !near_[j] ? ",\n  the first level's (each piece's 2 × 2 rule and its quarters')"
+                                         : ",\n  the second level's (each piece's quarters' 2 × 2 rules and their quarters')");
+        if (!row_cuts_.empty()) s << "; patch i cut into " << row_pieces().size() << " pieces along " << row_cuts_.size() << " planes of blockers standing on it";
         const auto alone = std::find_if(alone_.begin(), alone_.end(), [&](const Alone &a) { return a.j == j; });
         if (alone == alone_.end()) return s.str();
         s << ";\n  then refined alone (Receiver: the occluders in each region's shaft, clipped and subtracted),\n  ";
@@ -1263,10 +1348,8 @@ class RowIntegrator {
         else {
             s << "afresh over " << alone->pieces << " pieces of patch i (";
             const char *sep = "";
-            if (std::binary_search(standing_.begin(), standing_.end(), j)) s << sep << "A_j stands on patch i", sep = "; ";
-            if (const std::size_t n = standing_of(j).size(); n > 0) s << sep << n << " blockers in its shaft stand on patch i", sep = "; ";
             if (const Contact *c = contact_of(j); c && !c->cuts.empty()) s << sep << "A_j touches part of an edge or chord of patch i", sep = "; ";
-            if (cuts_patch_i(j)) s << sep << "A_j's plane cuts patch i", sep = "; ";
+            if (kinked(j)) s << sep << "A_j's plane cuts patch i", sep = "; ";
             s << ")";
         }
         s << ", " << alone->regions << " regions at the end";
@@ -1301,10 +1384,12 @@ class RowIntegrator {
         int regions;  // regions at the end
     };
     std::vector<Alone> alone_;
-    std::optional<HemisphereView> view_;
-    std::vector<std::uint32_t> standing_;  // find_standing(), increasing
+    std::optional<HemisphereView> view_, near_view_;  // the views' first level and second (integrate_views)
+    std::vector<std::uint8_t> near_;                 // per radiating patch: an entry of the second level
+    bool whole_second_ = false;                      // every entry takes the second level, in view_
+    std::vector<std::uint8_t> sharp_;                // per radiating patch: sharp_shadows (choose_views; empty where it keeps no shafts)
+    std::vector<Plane> row_cuts_;          // find_row_cuts()
     std::vector<std::uint8_t> afresh_;     // find_afresh()
-    std::vector<std::pair<std::uint32_t, std::vector<std::uint32_t>>> standing_of_;  // find_afresh(): standing_of, increasing j
     std::vector<std::pair<std::uint32_t, Contact>> contacts_;                         // find_afresh(): contact_of, increasing j
     std::vector<std::uint8_t> include_, in_views_;  // choose_views: the patches the views hold, the entries they give
     std::vector<double> acc_, error_;

@@ -44,6 +44,9 @@ class HemisphereView {
     /// front of, increasing j, into `out` (replaced). x lies on patch i.
     void view(const Point3 &x, std::vector<std::pair<std::uint32_t, double>> &out);
 
+    /// How many patches the view holds.
+    std::size_t size() const { return sources_.size(); }
+
     /// After view(x): the patch that x sees in world direction d (−1: none, or d not in front of
     /// i's plane). For tests against ray casting.
     int seen(const Vector3 &d) const;

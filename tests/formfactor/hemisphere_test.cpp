@@ -302,16 +302,21 @@ TEST_CASE("hemisphere: a floor patch of the office scene under a cabinet's edge"
     }
 }
 
-TEST_CASE("hemisphere: an entry integrated afresh splits its pieces, or shadows fall between their points",
+TEST_CASE("hemisphere: the views' second level takes the entries near patch i and those with sharp shadows",
           "[formfactor][hemisphere]") {
     // The office scene (a 10 × 3 × 10 room, two desks, two cabinets and a partition at
-    // --max-edge 0.35): floor patch 868, x ∈ [9.31, 9.66], z ∈ [5.86, 6.21], has the cabinet
-    // [8, 9.5] × [0, 1.5] × [6, 8] standing across its corner, so its entries whose shafts hold
-    // the cabinet are integrated afresh over pieces cut along the cabinet's faces x = 9.5 and
-    // z = 6. Entries 343, 344 and 352 (the wall x = 10 beside the cabinet, 0.5 ≤ y ≤ 0.83) are
-    // partly hidden by it. With the pieces no larger than a quarter of the patch left unsplit,
-    // the cabinet's shadow fell between their points: 2.4–3.7e-5 off with estimates of 3–4e-6.
-    // Split, within their estimates. Against the independent `adaptive` at 1e-9.
+    // --max-edge 0.35). Three rows, each with entries whose first level (20 points per piece of
+    // patch i) is wrong by more than its estimate, against the independent `adaptive` at 1e-9:
+    //  - floor patch 868, x ∈ [9.31, 9.66], z ∈ [5.86, 6.21], has the cabinet [8, 9.5] × [0, 1.5]
+    //    × [6, 8] standing across its corner: the row's pieces are cut along the faces x = 9.5 and
+    //    z = 6. Entries 343, 344 and 352 (the wall x = 10 beside the cabinet, 0.5 ≤ y ≤ 0.83) are
+    //    partly hidden by the cabinet's corner, whose shadow is sharp: at the first level 3.7e-5
+    //    off, estimate 4.2e-6.
+    //  - floor patch 785 at (0.86, 0, 6.72), 0.1 from the cabinet [1, 2] × [0, 2] × [7, 9], sees
+    //    ceiling patch 2142 past it (sharp shadows): at the first level 6.0e-5 off, estimate 6.7e-6.
+    //  - cabinet face patch 3124 (z = 8, x ∈ [8.3, 8.6], y ∈ [0, 0.3]) and floor patch 690, whose
+    //    corner is 0.02 from it (near: f_j is near-singular): at the first level 7.6e-5 off,
+    //    estimate 3.3e-5.
     const Scene scene = parse_scene_json(R"({"name": "office", "materials": {"m": {"rho": 0.5, "E": 1}}, "surfaces": [
       {"name": "room", "material": "m", "type": "box", "min": [0, 0, 0], "max": [10, 3, 10], "normals": "inward"},
       {"name": "desk1", "material": "m", "type": "box", "min": [1, 0.7, 1], "max": [3, 0.75, 2]},
@@ -322,20 +327,24 @@ TEST_CASE("hemisphere: an entry integrated afresh splits its pieces, or shadows 
                                          "office", ".");
     const PatchMesh mesh = mesh_scene(scene, {.max_edge = 0.35});
     REQUIRE(mesh.patches.size() == 3328);
-    const std::uint32_t i = 868;
-    REQUIRE(glm::length(mesh.patches[i].centroid - Point3(9.4827586, 0, 6.0344828)) < 1e-6);
+    REQUIRE(glm::length(mesh.patches[868].centroid - Point3(9.4827586, 0, 6.0344828)) < 1e-6);
+    REQUIRE(glm::length(mesh.patches[785].centroid - Point3(0.86206897, 0, 6.7241379)) < 1e-6);
+    REQUIRE(glm::length(mesh.patches[3124].centroid - Point3(8.45, 0.15, 8)) < 1e-6);
     const formfactor::PatchGeometry g(mesh);
     const double tolerance = 1e-4;
-    const std::vector<formfactor::RowEntry> row = formfactor::hemisphere_row(mesh, g, i, {.method = Method::hemisphere, .tolerance = tolerance});
     const auto quads = mesh.index_quads();
     const RayScene rays(mesh.vertices, quads);
-    for (std::uint32_t j : {343u, 344u, 352u}) {
-        const auto entry = std::find_if(row.begin(), row.end(), [&](const formfactor::RowEntry &e) { return e.j == j; });
-        REQUIRE(entry != row.end());
-        const formfactor::Estimate exact = formfactor::estimate_pair(mesh, i, j, rays, {.method = Method::adaptive, .tolerance = 1e-9});
-        INFO("entry " << i << ", " << j << ": F " << entry->F << " (error estimate " << entry->E << "), adaptive " << exact.value);
-        REQUIRE(exact.value > 2e-3);  // the cabinet hides part of a sizeable factor
-        REQUIRE(std::abs(entry->F - exact.value) <= entry->E + exact.std_error);
+    const std::vector<std::pair<std::uint32_t, std::vector<std::uint32_t>>> cases = {{868, {343, 344, 352}}, {785, {2142}}, {3124, {690}}};
+    for (const auto &[i, entries] : cases) {
+        const std::vector<formfactor::RowEntry> row = formfactor::hemisphere_row(mesh, g, i, {.method = Method::hemisphere, .tolerance = tolerance});
+        for (std::uint32_t j : entries) {
+            const auto entry = std::find_if(row.begin(), row.end(), [&](const formfactor::RowEntry &e) { return e.j == j; });
+            REQUIRE(entry != row.end());
+            const formfactor::Estimate exact = formfactor::estimate_pair(mesh, i, j, rays, {.method = Method::adaptive, .tolerance = 1e-9});
+            INFO("entry " << i << ", " << j << ": F " << entry->F << " (error estimate " << entry->E << "), adaptive " << exact.value);
+            REQUIRE(exact.value > 1e-3);  // a sizeable factor
+            REQUIRE(std::abs(entry->F - exact.value) <= entry->E + exact.std_error);
+        }
     }
 }
 
