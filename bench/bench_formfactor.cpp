@@ -6,15 +6,17 @@
 //     same number of random rays between surface points, measured in the same run.
 //  3. Accuracy per second: error against the closed form versus time, parallel and
 //     perpendicular unit squares.
-//  4. Obstructed enclosures (a closed room with a grid of floating cubes): time of hybrid,
-//     adaptive and hemisphere, each one's largest difference from a reference (adaptive at
-//     tolerance 1e-5, every entry of about 11 rows, and by reciprocity the same columns: every
-//     row is checked there), how many checked entries are off by more than 1e-4, and the
-//     closure error max |Σ_j F_ij − 1|
-//     (exact: 1 in every row; a measure of accuracy for hybrid and adaptive, not for
-//     hemisphere, whose points each sum to 1). At 2401 surfaces adaptive is timed on every 16th
-//     row and scaled (marked).
-// Usage: bench_formfactor [--quick] [--only SECTION] [--json FILE]
+//  4. Obstructed enclosures (a closed room with a grid of floating cubes, and an office with
+//     furniture standing on its floor): time of hybrid, adaptive and hemisphere, each one's
+//     largest difference from a reference (adaptive at tolerance 1e-5, every entry of about 11
+//     rows, and by reciprocity the same columns: every row is checked there), how many checked
+//     entries are off by more than 1e-4 (and, for adaptive and hemisphere, by more than their
+//     error estimates), and the closure error max |Σ_j F_ij − 1| (exact: 1 in every row of the
+//     cube grids; a measure of accuracy for hybrid and adaptive, not for hemisphere, whose
+//     points each sum to 1; in the office the floor patches under the furniture see only their
+//     uncovered part, so 1 there is no error). At 2401 surfaces adaptive is timed on every 16th
+//     row and scaled (marked); the office has no adaptive run.
+// Usage: bench_formfactor [--quick] [--only SECTION] [--scene cube_grid|office] [--json FILE]
 #include "bench/ray_throughput.h"
 #include "core/output_file.h"
 #include "formfactor/analytic.h"
@@ -60,6 +62,16 @@ double timed_rows(const PatchMesh &mesh, const Visibility &vis, const formfactor
     return seconds_since(start) * double(n) / double(rows.size());
 }
 
+// A 10 × 3 × 10 office: two desks (thin slabs), two cabinets standing on the floor and a
+// partition, as in the tests (3328 patches at max_edge 0.35).
+const char *const kOffice = R"({"name": "office", "materials": {"m": {"rho": 0.5, "E": 1}}, "surfaces": [
+  {"name": "room", "material": "m", "type": "box", "min": [0, 0, 0], "max": [10, 3, 10], "normals": "inward"},
+  {"name": "desk1", "material": "m", "type": "box", "min": [1, 0.7, 1], "max": [3, 0.75, 2]},
+  {"name": "desk2", "material": "m", "type": "box", "min": [6, 0.7, 1], "max": [8, 0.75, 2]},
+  {"name": "cab1", "material": "m", "type": "box", "min": [1, 0, 7], "max": [2, 2, 9]},
+  {"name": "cab2", "material": "m", "type": "box", "min": [8, 0, 6], "max": [9.5, 1.5, 8]},
+  {"name": "partition", "material": "m", "type": "box", "min": [4.5, 0, 3], "max": [4.6, 1.8, 7]}]})";
+
 std::string scene_with_cubes(int per_side) {
     // A closed 10 × 3 × 10 room (inward box) with per_side² cubes of side 0.3 floating in it,
     // every cube face a surface of its own.
@@ -89,12 +101,14 @@ int main(int argc, char **argv) {
     bool quick = false;
     int only = 0;  // 0: every section
     std::string json_path = "bench_formfactor.json";
+    std::string only_scene;  // section 4: one scene (empty: all)
     for (int k = 1; k < argc; ++k) {
         if (!std::strcmp(argv[k], "--quick")) quick = true;
         else if (!std::strcmp(argv[k], "--only") && k + 1 < argc) only = std::atoi(argv[++k]);
         else if (!std::strcmp(argv[k], "--json") && k + 1 < argc) json_path = argv[++k];
+        else if (!std::strcmp(argv[k], "--scene") && k + 1 < argc) only_scene = argv[++k];
         else {
-            std::fprintf(stderr, "usage: bench_formfactor [--quick] [--only SECTION] [--json FILE]\n");
+            std::fprintf(stderr, "usage: bench_formfactor [--quick] [--only SECTION] [--scene cube_grid|office] [--json FILE]\n");
             return 2;
         }
     }
@@ -198,10 +212,21 @@ int main(int argc, char **argv) {
 
     }
     if (section(4)) {
-        std::printf("\n4. Obstructed enclosure: a closed room with a grid of floating cubes, one surface per face\n");
-        for (int per_side : quick ? std::vector<int>{8} : std::vector<int>{8, 20}) {
-            const Scene scene = parse_scene_json(scene_with_cubes(per_side), "cube_grid", ".");
-            const PatchMesh mesh = mesh_scene(scene, {.max_edge = 1.0});
+        std::printf("\n4. Obstructed enclosures: a closed room with a grid of floating cubes (one surface per face), and an office\n");
+        struct Case {
+            std::string name, json;
+            double max_edge;
+            int per_side;  // cube grids; 0 for the office
+        };
+        std::vector<Case> cases;
+        for (int per_side : quick ? std::vector<int>{8} : std::vector<int>{8, 20})
+            cases.push_back({"cube_grid", scene_with_cubes(per_side), 1.0, per_side});
+        if (!quick) cases.push_back({"office", kOffice, 0.35, 0});
+        for (const Case &c : cases) {
+            if (!only_scene.empty() && c.name != only_scene) continue;
+            const int per_side = c.per_side;
+            const Scene scene = parse_scene_json(c.json, c.name, ".");
+            const PatchMesh mesh = mesh_scene(scene, {.max_edge = c.max_edge});
             const auto quads = mesh.index_quads();
             const RayScene rays(mesh.vertices, quads);
             const formfactor::PatchGeometry geometry(mesh);
@@ -218,8 +243,8 @@ int main(int argc, char **argv) {
                     if (i != j) reference[k / n][j] = formfactor::adaptive_pair(mesh, geometry, i, j, ref, nullptr).ij.value;
                 });
             }
-            std::printf("  %zu surfaces, %zu patches; reference: adaptive at tolerance 1e-5 on %zu rows (%.0f s)\n", scene.surfaces.size(),
-                        mesh.patches.size(), sampled.size(), seconds_since(reference_start));
+            std::printf("  %s: %zu surfaces, %zu patches; reference: adaptive at tolerance 1e-5 on %zu rows (%.0f s)\n", c.name.c_str(),
+                        scene.surfaces.size(), mesh.patches.size(), sampled.size(), seconds_since(reference_start));
             // Each reference row i also gives column i by reciprocity, F_ji = A_i F_ij / A_j: every
             // row of the matrix is checked at the sampled columns.
             struct Difference {
@@ -250,6 +275,7 @@ int main(int argc, char **argv) {
             std::vector<Run> runs = {{Method::hybrid, 4, 0},        {Method::hybrid, 16, 0},         {Method::adaptive, 0, 1e-2},
                                      {Method::hemisphere, 0, 1e-3}, {Method::hemisphere, 0, 3e-4}, {Method::hemisphere, 0, 1e-4}};
             if (per_side == 8) runs.push_back({Method::adaptive, 0, 1e-3});
+            if (per_side == 0) runs.erase(runs.begin() + 2);  // the office: no `adaptive` (tens of minutes)
             for (const Run &run : runs) {
                 formfactor::Options o = options(run.method, run.samples, run.tolerance);
                 const bool deterministic = run.method == Method::adaptive || run.method == Method::hemisphere;
@@ -261,7 +287,7 @@ int main(int argc, char **argv) {
                     const double seconds = timed_rows(mesh, rays, o, 16);
                     std::printf("    %-10s %-17s: %7.1f s (extrapolated from every 16th row)\n", formfactor::method_name(run.method),
                                 setting.c_str(), seconds);
-                    out["obstructed"].push_back({{"surfaces", scene.surfaces.size()}, {"patches", mesh.patches.size()},
+                    out["obstructed"].push_back({{"scene", c.name}, {"surfaces", scene.surfaces.size()}, {"patches", mesh.patches.size()},
                                                  {"method", formfactor::method_name(run.method)}, {"tolerance", run.tolerance},
                                                  {"seconds", seconds}, {"extrapolated_from_rows", true}});
                     continue;
@@ -278,7 +304,7 @@ int main(int argc, char **argv) {
                 if (deterministic) std::printf("; %zu outside their error estimates", worst.outside);
                 std::printf("), closure error max %.2e, reciprocity max %.2e (absolute %.2e)\n", closure, d.reciprocity_max, d.reciprocity_absolute_max);
                 std::fflush(stdout);
-                out["obstructed"].push_back({{"surfaces", scene.surfaces.size()}, {"patches", mesh.patches.size()},
+                out["obstructed"].push_back({{"scene", c.name}, {"surfaces", scene.surfaces.size()}, {"patches", mesh.patches.size()},
                                              {"method", formfactor::method_name(run.method)}, {"samples", run.samples},
                                              {"tolerance", run.tolerance}, {"seconds", seconds},
                                              {"max_error_vs_reference", std::max(worst.rows, worst.columns)},
