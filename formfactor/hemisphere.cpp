@@ -55,7 +55,6 @@
 
 #include <algorithm>
 #include <cmath>
-#include <iterator>
 #include <numbers>
 #include <numeric>
 #include <optional>
@@ -889,8 +888,8 @@ class RowIntegrator {
         // An entry that the views' rules cannot resolve (find_afresh) is refined alone whatever its
         // estimate: E ≥ 1 until then (every entry lies in [0, 1]). So is an entry that touches an
         // edge of patch i (its cells on the contact are split small: see refine_entry), and one
-        // whose plane cuts patch i: f_j is 0 behind the plane and, in front, falls to 0 at it
-        // like the distance (a kink; a jump where A_j stands on patch i). Where the cells' points
+        // whose plane cuts patch i elsewhere than along the row's cuts (kinked): f_j is 0 behind
+        // the plane and, in front, falls to 0 at it like the distance. Where the cells' points
         // all lie in front, the rules integrate the front's smooth continuation over the whole
         // cell, negative behind, and agree on it (a floor patch cut 0.19 into its 0.34 width by
         // a cabinet face's plane: 1.5e-4 short, estimate 2.4e-5). A thin strip in front can hold
