@@ -766,9 +766,12 @@ class RowIntegrator {
     /// patch i and from A_j), here bounded from below with a ≥ the spheres' separation and b ≤
     /// the centroids' distance and both radii.
     bool sharp_shadows(std::uint32_t j, std::span<const std::uint32_t> occluders) const {
-        const double dj = g_.diameter[j], limit = kSharp * g_.diameter[i_];
+        const double dj = g_.diameter[j], limit = kSharp * g_.diameter[i_], ri = radius(i_), rj = radius(j);
+        const Point3 &ci = mesh_.patches[i_].centroid, &cj = mesh_.patches[j].centroid;
         for (std::uint32_t k : occluders) {
-            const double a = std::max(0.0, separation(k)), b = glm::length(mesh_.patches[k].centroid - mesh_.patches[j].centroid) + radius(k) + radius(j);
+            const Point3 &ck = mesh_.patches[k].centroid;
+            const double rk = radius(k);
+            const double a = std::max(0.0, glm::length(ci - ck) - ri - rk), b = glm::length(ck - cj) + rk + rj;
             if (dj * a < limit * b) return true;
         }
         return false;
