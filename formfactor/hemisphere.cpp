@@ -375,6 +375,7 @@ int HemisphereView::new_leaf(int label, const Poly *polygon, int parent) {
         leaf.top = highest(label, polygon->v.data(), polygon->n);
     }
     nodes_.push_back(leaf);
+    extent_.push_back(label >= 0 ? extent_of(polygon->v.data(), polygon->n) : Extent{});
     return static_cast<int>(nodes_.size()) - 1;
 }
 
@@ -382,8 +383,10 @@ void HemisphereView::view(const Point3 &x, std::vector<std::pair<std::uint32_t, 
     const Vector3 dx = x - origin_;
     x_ = {glm::dot(dx, t_), glm::dot(dx, b_)};
     nodes_.clear();
+    extent_.clear();
     cells_.clear();
     nodes_.push_back({});  // the root: one leaf, nothing seen
+    extent_.push_back({});
     Poly projected;
     for (std::size_t k = 0; k < sources_.size(); ++k) e_[k] = sources_[k].d - (sources_[k].n.x * x_.x + sources_[k].n.y * x_.y);
     if (cull_shells_) find_hidden_shells();
@@ -440,7 +443,7 @@ bool HemisphereView::project(int source, Poly &out) const {
     return !sliver(out);
 }
 
-template <class Leaf>
+template <bool Hull, class Leaf>
 void HemisphereView::descend(int source, const Poly &polygon, Leaf &&leaf) {
     stack_.resize(1);
     stack_[0].node = 0;
@@ -457,9 +460,17 @@ void HemisphereView::descend(int source, const Poly &polygon, Leaf &&leaf) {
         // Down the tree while the fragment lies on one side of each line.
         for (;;) {
             const Node &node = nodes_[at];
-            if (shape.low >= node.top) {  // hidden everywhere below this node
+            // Hidden everywhere below this node: by what its leaves hold, or (what cannot block,
+            // behind everything) by leaves that all hold something.
+            if (Hull ? node.top < std::numeric_limits<double>::infinity() : shape.low >= node.top) {
                 at = -1;
                 break;
+            }
+            if constexpr (Hull) {
+                if (extent_[at].misses(shape.box)) {  // nothing below this node hides any of it
+                    at = kEmpty;
+                    break;
+                }
             }
             if (node.front < 0) break;
             const int clear = shape.box.side(node.line, shape.eps);
@@ -486,20 +497,20 @@ void HemisphereView::descend(int source, const Poly &polygon, Leaf &&leaf) {
                 shape = measure(source, *cur);
             }
         }
-        if (at >= 0) leaf(at, *cur);
+        if (at != -1) leaf(at, *cur);
     }
 }
 
 void HemisphereView::insert(int source, const Poly &polygon) {
-    descend(source, polygon, [&](int leaf, const Poly &g) { settle(leaf, source, g); });
+    descend<false>(source, polygon, [&](int leaf, const Poly &g) { settle(leaf, source, g); });
 }
 
 // A source that cannot block lies behind every blocker whose leaves its projection reaches, and
 // nothing comes after it there: its fragments in empty leaves are what it shows, summed at once.
 void HemisphereView::add_hull(int source, const Poly &polygon) {
     const std::uint32_t patch = sources_[source].patch;
-    descend(source, polygon, [&](int leaf, const Poly &g) {
-        if (nodes_[leaf].label >= 0) return;
+    descend<true>(source, polygon, [&](int leaf, const Poly &g) {
+        if (leaf != kEmpty && nodes_[leaf].label >= 0) return;
         if (!counted_[patch]) counted_[patch] = 1, touched_.push_back(patch);
         sum_[patch] += contour(g.v.data(), static_cast<std::size_t>(g.n));
     });
@@ -554,16 +565,27 @@ void HemisphereView::settle(int leaf, int source, const Poly &g) {
     result.first = static_cast<std::uint32_t>(cells_.size());
     result.count = static_cast<std::uint32_t>(g.n);
     result.top = highest(source, g.v.data(), g.n);
+    extent_[current] = extent_of(g.v.data(), g.n);
     cells_.insert(cells_.end(), g.v.begin(), g.v.begin() + g.n);
-    // Tops only come down (what replaces a label is nearer over its fragment): update the chain
-    // and the ancestors until one does not change.
+    // Tops only come down (what replaces a label is nearer over its fragment) and extents only
+    // grow: update the chain and the ancestors until one does not change.
     bool chain = current != leaf;
     for (int k = nodes_[current].parent; k >= 0; k = nodes_[k].parent) {
-        const double top = std::max(nodes_[nodes_[k].front].top, nodes_[nodes_[k].back].top);
-        if (!chain && top == nodes_[k].top) break;
+        const Node &front = nodes_[nodes_[k].front], &back = nodes_[nodes_[k].back];
+        const double top = std::max(front.top, back.top);
+        const Extent &a = extent_[nodes_[k].front], &b = extent_[nodes_[k].back];
+        const Extent e{glm::min(a.lo, b.lo), glm::max(a.hi, b.hi)};
+        if (!chain && top == nodes_[k].top && e.lo == extent_[k].lo && e.hi == extent_[k].hi) break;
         nodes_[k].top = top;
+        extent_[k] = e;
         if (k == leaf) chain = false;
     }
+}
+
+HemisphereView::Extent HemisphereView::extent_of(const Point2 *p, int n) {
+    Extent e{p[0], p[0]};
+    for (int k = 1; k < n; ++k) e.lo = glm::min(e.lo, p[k]), e.hi = glm::max(e.hi, p[k]);
+    return e;
 }
 
 int HemisphereView::seen(const Vector3 &d) const {

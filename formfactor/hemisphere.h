@@ -119,8 +119,10 @@ class HemisphereView {
     /// it is seen edge-on.
     bool project(int source, Poly &out) const;
     /// Down the tree with the source's projection: leaf(node, fragment) at every leaf that a
-    /// fragment of it reaches unhidden (Node::top), slivers dropped.
-    template <class Leaf> void descend(int source, const Poly &polygon, Leaf &&leaf);
+    /// fragment of it reaches unhidden (Node::top), slivers dropped. With `Hull`, a fragment that
+    /// meets no labelled leaf of the subtree it reaches (Extent) stops there: leaf(kEmpty, it).
+    template <bool Hull, class Leaf> void descend(int source, const Poly &polygon, Leaf &&leaf);
+    static constexpr int kEmpty = -2;
     void insert(int source, const Poly &polygon);
     /// A source that cannot block: its factor is summed at once, and the tree left as it is
     /// (see view()).
@@ -153,6 +155,16 @@ class HemisphereView {
     std::vector<double> e_;             // per source: d − n · x (< 0: x sees its front)
     std::vector<std::array<Line, 5>> lines_;  // per source: its projected edges' lines (inside > 0)
     std::vector<Node> nodes_;
+    // Per node: the bounding box of the cells of the labelled leaves below it (empty: lo > hi).
+    // A fragment of a patch that cannot block whose box misses it lies in empty leaves only.
+    struct Extent {
+        Point2 lo{std::numeric_limits<double>::infinity()}, hi{-std::numeric_limits<double>::infinity()};
+        bool misses(const Box &b) const {
+            return b.centre.x + b.half.x < lo.x || b.centre.x - b.half.x > hi.x || b.centre.y + b.half.y < lo.y || b.centre.y - b.half.y > hi.y;
+        }
+    };
+    std::vector<Extent> extent_;
+    static Extent extent_of(const Point2 *p, int n);
     std::vector<Point2> cells_;
     std::vector<Task> stack_;
     std::vector<double> sum_;
