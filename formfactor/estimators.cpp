@@ -23,6 +23,7 @@
 #include "formfactor/quadrature.h"
 
 #include <algorithm>
+#include <set>
 #include <cmath>
 #include <map>
 #include <numeric>
@@ -63,6 +64,8 @@ PatchGeometry::PatchGeometry(const PatchMesh &mesh) {
     find_blockers(*this, mesh);
     bvh = PolygonBvh(corners, count, blocks);
     find_shells(*this);
+    find_convex_shells(*this, mesh);
+    find_faces(*this, mesh);
 }
 
 void find_blockers(PatchGeometry &g, const PatchMesh &mesh) {
@@ -187,6 +190,107 @@ void find_shells(PatchGeometry &g) {
     }
     g.shell_outward.resize(volume.size());
     for (std::size_t s = 0; s < volume.size(); ++s) g.shell_outward[s] = volume[s] > 0;
+}
+
+void find_convex_shells(PatchGeometry &g, const PatchMesh &mesh) {
+    const std::size_t shells = g.shell_outward.size();
+    g.shell_planes.assign(shells, {});
+    std::vector<std::vector<std::uint32_t>> members(shells);
+    for (std::uint32_t k = 0; k < g.shell.size(); ++k)
+        if (g.shell[k] >= 0) members[g.shell[k]].push_back(k);
+    const double eps = 1e-9 * g.scene_diagonal;
+    for (std::size_t s = 0; s < shells; ++s) {
+        std::vector<Plane> planes;
+        bool convex = true;
+        for (std::uint32_t k : members[s]) {
+            Plane h = plane_of(mesh.patches[k]);
+            if (!g.shell_outward[s]) h = {-h.n, -h.d};
+            const bool known = std::any_of(planes.begin(), planes.end(), [&](const Plane &q) {
+                return glm::length(q.n - h.n) <= 1e-9 && std::abs(q.d - h.d) <= eps;
+            });
+            if (known) continue;
+            if (planes.size() == PatchGeometry::kMaxShellPlanes) {
+                convex = false;
+                break;
+            }
+            planes.push_back(h);
+        }
+        for (std::size_t m = 0; convex && m < members[s].size(); ++m)
+            for (const Point3 &p : g.polygon(members[s][m]))
+                if (std::any_of(planes.begin(), planes.end(), [&](const Plane &h) { return h.side(p) > eps; })) convex = false;
+        if (convex) g.shell_planes[s] = std::move(planes);
+    }
+}
+
+void find_faces(PatchGeometry &g, const PatchMesh &mesh) {
+    const std::size_t n = mesh.patches.size();
+    g.face.assign(n, -1);
+    g.face_patches.clear(), g.face_polygon.clear();
+    const double eps = 1e-9 * g.scene_diagonal;
+    auto coplanar = [&](std::uint32_t a, std::uint32_t b) {
+        const Plane h = plane_of(mesh.patches[a]);
+        if (glm::length(mesh.patches[b].normal - h.n) > 1e-9) return false;
+        const auto c = g.polygon(b);
+        return std::all_of(c.begin(), c.end(), [&](const Point3 &p) { return std::abs(h.side(p)) <= eps; });
+    };
+    // Patches that can block, of one surface, joined across shared edges where coplanar.
+    std::map<std::pair<std::uint32_t, std::uint32_t>, std::vector<std::uint32_t>> edges;
+    for (std::uint32_t k = 0; k < n; ++k) {
+        if (!g.blocks[k]) continue;
+        const Patch &p = mesh.patches[k];
+        for (int m = 0, c = p.vertex_count(); m < c; ++m) {
+            const std::uint32_t a = p.v[m], b = p.v[(m + 1) % c];
+            edges[{std::min(a, b), std::max(a, b)}].push_back(k);
+        }
+    }
+    Components parts(n);
+    for (const auto &[edge, patches] : edges)
+        if (patches.size() == 2 && mesh.patches[patches[0]].surface == mesh.patches[patches[1]].surface && coplanar(patches[0], patches[1]))
+            parts.join(patches[0], patches[1]);
+    std::map<std::uint32_t, std::vector<std::uint32_t>> components;
+    for (std::uint32_t k = 0; k < n; ++k)
+        if (g.blocks[k]) components[parts.find(k)].push_back(k);
+    for (const auto &[root, members] : components) {
+        if (members.size() < 2) continue;
+        // The boundary: the directed edges whose reverse no member has, chained into one loop.
+        std::set<std::pair<std::uint32_t, std::uint32_t>> directed;
+        for (std::uint32_t k : members) {
+            const Patch &p = mesh.patches[k];
+            for (int m = 0, c = p.vertex_count(); m < c; ++m) directed.insert({p.v[m], p.v[(m + 1) % c]});
+        }
+        std::map<std::uint32_t, std::uint32_t> next;
+        bool simple = true;
+        for (const auto &[a, b] : directed)
+            if (!directed.count({b, a})) simple &= next.emplace(a, b).second;
+        if (!simple || next.size() < 3) continue;
+        std::vector<std::uint32_t> loop{next.begin()->first};
+        while (loop.size() <= next.size()) {
+            const auto it = next.find(loop.back());
+            if (it == next.end() || it->second == loop.front()) break;
+            loop.push_back(it->second);
+        }
+        if (loop.size() != next.size() || next.at(loop.back()) != loop.front()) continue;
+        // Its corners: the loop's points where it turns; it must turn the same way everywhere.
+        const Normal3 &normal = mesh.patches[members[0]].normal;
+        std::vector<Point3> corners;
+        bool convex = true;
+        for (std::size_t k = 0; k < loop.size() && convex; ++k) {
+            const Point3 &a = mesh.vertices[loop[(k + loop.size() - 1) % loop.size()]], &b = mesh.vertices[loop[k]],
+                         &c = mesh.vertices[loop[(k + 1) % loop.size()]];
+            const double turn = glm::dot(glm::cross(b - a, c - b), normal);
+            if (std::abs(turn) <= 1e-9 * glm::length(b - a) * glm::length(c - b)) continue;  // straight on
+            if (turn < 0) convex = false;
+            corners.push_back(b);
+        }
+        if (!convex || corners.size() < 3 || corners.size() > PatchGeometry::kMaxFaceCorners) continue;
+        double area = 0;
+        for (std::uint32_t k : members) area += mesh.patches[k].area;
+        if (std::abs(glm::length(vector_area(corners)) - area) > 1e-9 * area) continue;
+        const int f = static_cast<int>(g.face_patches.size());
+        for (std::uint32_t k : members) g.face[k] = f;
+        g.face_patches.push_back(members);
+        g.face_polygon.push_back(std::move(corners));
+    }
 }
 
 Point3 PatchGeometry::sample(std::uint32_t i, Point2 u) const {

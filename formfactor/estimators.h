@@ -37,6 +37,20 @@ struct PatchGeometry {
     std::vector<int> shell;
     std::vector<std::uint8_t> shell_outward;
     std::vector<Point3> shell_lo, shell_hi;
+    // shell_planes[s]: where shell s bounds a convex solid, its faces' distinct planes, normals
+    // out of it (every corner of the shell within 1e-9 of the scene's size behind each); empty
+    // for a shell that is not convex or has more than kMaxShellPlanes of them.
+    static constexpr std::size_t kMaxShellPlanes = 64;
+    std::vector<std::vector<Plane>> shell_planes;
+    // Faces: sets of at least two patches that can block, of one surface and one plane, that
+    // join edge to edge (shared vertex ids) into one convex polygon of at most kMaxFaceCorners
+    // corners (a box's side meshed into a grid). face[k]: the face patch k belongs to, −1 none;
+    // face_patches[f], its patches; face_polygon[f], its corners, counter-clockwise about the
+    // patches' normal. The hemisphere views put the faces in their trees instead of the patches.
+    static constexpr std::size_t kMaxFaceCorners = 8;
+    std::vector<int> face;
+    std::vector<std::vector<std::uint32_t>> face_patches;
+    std::vector<std::vector<Point3>> face_polygon;
 };
 
 /// The plane a patch lies in, its normal pointing to the side it faces.
@@ -47,6 +61,10 @@ void find_blockers(PatchGeometry &g, const PatchMesh &mesh);
 
 /// Fills g.shell, g.shell_outward and the shells' boxes from g's corners (PatchGeometry's constructor calls it).
 void find_shells(PatchGeometry &g);
+/// Fills g.shell_planes from the shells and the patches' planes (PatchGeometry's constructor calls it).
+void find_convex_shells(PatchGeometry &g, const PatchMesh &mesh);
+/// Fills g.face, g.face_patches and g.face_polygon (PatchGeometry's constructor calls it, after find_blockers).
+void find_faces(PatchGeometry &g, const PatchMesh &mesh);
 
 /// Whether some of A_j lies strictly in front of A_i's plane and some of A_i in front of A_j's:
 /// otherwise F_ij = F_ji = 0 exactly (one-sided planar patches).

@@ -822,6 +822,56 @@ class RowIntegrator {
         return true;
     }
 
+    /// Whether one convex solid (PatchGeometry::shell_planes) among the blockers in entry j's
+    /// shaft hides all of A_j's part in front of patch i from all of patch i: F_ij = 0 exactly.
+    /// S's shadow from a point (the points whose segments to it cross S's surface) is convex:
+    /// where the segments from p to two points cross it, the segment from p to a point between
+    /// them crosses the segment joining those crossings, inside S. So S hides all of A_j from a
+    /// point where it hides A_j's corners, and the points from which it hides all of A_j (the
+    /// intersection of the shadows of A_j's points) form a convex set, which holds patch i where
+    /// it holds patch i's corners: every segment from a corner of patch i to a corner of A_j
+    /// must cross S's surface. A segment does where it passes through S taken 1e-9 of the
+    /// scene's size smaller (so that grazing S does not count) and one of its ends lies outside
+    /// S (a segment inside a room, the solid its walls bound, crosses nothing).
+    bool hidden_by_one_shell(std::uint32_t j) {
+        const Receiver receiver(g_.polygon(j), mesh_.patches[j].normal, plane_of(mesh_.patches[i_]));
+        if (receiver.empty()) return true;
+        entry_candidates(j, receiver, candidates_);
+        const double eps = 1e-9 * g_.scene_diagonal;
+        auto crosses = [&](const std::vector<Plane> &solid, const Point3 &a, const Point3 &b) {
+            auto outside = [&](const Point3 &p) { return std::any_of(solid.begin(), solid.end(), [&](const Plane &h) { return h.side(p) > eps; }); };
+            if (!outside(a) && !outside(b)) return false;
+            double t0 = 0, t1 = 1;
+            for (const Plane &h : solid) {
+                const double sa = h.side(a) + eps, sb = h.side(b) + eps;  // ≤ 0 inside the smaller solid
+                if (sa > 0 && sb > 0) return false;
+                if (sa > 0) t0 = std::max(t0, sa / (sa - sb));
+                else if (sb > 0) t1 = std::min(t1, sa / (sa - sb));
+            }
+            return t0 < t1;
+        };
+        int tried = -1;
+        for (std::uint32_t k : candidates_) {
+            const int s = g_.shell[k];
+            if (s < 0 || s == tried || g_.shell_planes[s].empty()) continue;
+            tried = s;  // a shell's patches come one after another more often than not
+            const std::vector<Plane> &solid = g_.shell_planes[s];
+            bool all = true;
+            for (const Point3 &a : g_.polygon(i_))
+                for (const Point3 &b : receiver.polygon())
+                    if (all && !crosses(solid, a, b)) all = false;
+            if (all) return true;
+        }
+        return false;
+    }
+
+    /// Whether entry j takes the views' second level whatever its estimate: it touches an edge of
+    /// patch i or its plane cuts patch i (phase 2 starts from its cells), it is nearer than patch
+    /// i's size, or its shadows are sharp (sharp_shadows).
+    bool second_whatever(std::uint32_t j) const {
+        return contact_of(j) || kinked(j) || separation(j) < g_.diameter[i_] || (!sharp_.empty() && sharp_[j]);
+    }
+
     /// Phase 1 (views) in two levels, over the row's pieces of patch i (row_pieces). The first
     /// gives every entry: each piece's 2 × 2 rule and its quarters' (20 views of everything the
     /// views hold), the quarters' sum the value and its difference from the piece's rule the error
@@ -855,6 +905,14 @@ class RowIntegrator {
             }
         };
         add(first_level, [](std::uint32_t) { return true; });
+        // The entries that take the second level whatever their estimates, also where no point
+        // saw them: the light can fall between every point as shadows can (floor patches under a
+        // desk's edge see ceiling patches through a strip along it: up to 3.1e-5 that no point
+        // of the first level saw, estimate 0). Those that one convex solid hides from all of
+        // patch i are 0.
+        if (!whole_second_ && !in_views_.empty())
+            for (std::uint32_t j = 0; j < mesh_.radiating_patches; ++j)
+                if (in_views_[j] && !mark_[j] && !afresh_[j] && second_whatever(j) && !hidden_by_one_shell(j)) mark_[j] = 1, entries.push_back(j);
         std::sort(entries.begin(), entries.end());
         // The second level's entries. Shadows between every point count in the first level's
         // estimates (unsampled_shadows), so that an entry whose 20 points per piece all miss a
@@ -868,7 +926,7 @@ class RowIntegrator {
         bool any_near = false;
         for (std::uint32_t j : entries) {
             if (afresh_[j]) continue;  // integrated afresh over pieces of its own: the views' values are not used
-            if (!whole_second_ && !contact_of(j) && !kinked(j) && E[j] <= tolerance && separation(j) >= g_.diameter[i_] && !sharp_[j]) {
+            if (!whole_second_ && !second_whatever(j) && E[j] <= tolerance) {
                 if (F[j] > tolerance) E[j] = std::max(E[j], unsampled_shadows(j, cells, first_level));
                 if (E[j] <= tolerance) continue;
             }

@@ -305,7 +305,7 @@ TEST_CASE("hemisphere: a floor patch of the office scene under a cabinet's edge"
 TEST_CASE("hemisphere: the views' second level takes the entries near patch i and those with sharp shadows",
           "[formfactor][hemisphere]") {
     // The office scene (a 10 × 3 × 10 room, two desks, two cabinets and a partition at
-    // --max-edge 0.35). Three rows, each with entries whose first level (20 points per piece of
+    // --max-edge 0.35). Four rows, each with entries whose first level (20 points per piece of
     // patch i) is wrong by more than its estimate, against the independent `adaptive` at 1e-9:
     //  - floor patch 868, x ∈ [9.31, 9.66], z ∈ [5.86, 6.21], has the cabinet [8, 9.5] × [0, 1.5]
     //    × [6, 8] standing across its corner: the row's pieces are cut along the faces x = 9.5 and
@@ -317,6 +317,10 @@ TEST_CASE("hemisphere: the views' second level takes the entries near patch i an
     //  - cabinet face patch 3124 (z = 8, x ∈ [8.3, 8.6], y ∈ [0, 0.3]) and floor patch 690, whose
     //    corner is 0.02 from it (near: f_j is near-singular): at the first level 7.6e-5 off,
     //    estimate 3.3e-5.
+    //  - floor patch 1255, x ∈ [2.76, 3.10], z ∈ [1.03, 1.38], mostly under desk 1 (0.7 high, to
+    //    x = 3), sees ceiling patch 1975 above the desk only through a strip along the desk's
+    //    edge, between every point of the first level: no point saw it, and it came out 0 with
+    //    estimate 0 (adaptive: 3.1e-5). It takes the second level whatever its estimate.
     const Scene scene = parse_scene_json(R"({"name": "office", "materials": {"m": {"rho": 0.5, "E": 1}}, "surfaces": [
       {"name": "room", "material": "m", "type": "box", "min": [0, 0, 0], "max": [10, 3, 10], "normals": "inward"},
       {"name": "desk1", "material": "m", "type": "box", "min": [1, 0.7, 1], "max": [3, 0.75, 2]},
@@ -330,19 +334,26 @@ TEST_CASE("hemisphere: the views' second level takes the entries near patch i an
     REQUIRE(glm::length(mesh.patches[868].centroid - Point3(9.4827586, 0, 6.0344828)) < 1e-6);
     REQUIRE(glm::length(mesh.patches[785].centroid - Point3(0.86206897, 0, 6.7241379)) < 1e-6);
     REQUIRE(glm::length(mesh.patches[3124].centroid - Point3(8.45, 0.15, 8)) < 1e-6);
+    REQUIRE(glm::length(mesh.patches[1255].centroid - Point3(2.9310345, 0, 1.2068966)) < 1e-6);
+    REQUIRE(glm::length(mesh.patches[1975].centroid - Point3(2.5862069, 3, 1.2068966)) < 1e-6);
     const formfactor::PatchGeometry g(mesh);
     const double tolerance = 1e-4;
     const auto quads = mesh.index_quads();
     const RayScene rays(mesh.vertices, quads);
-    const std::vector<std::pair<std::uint32_t, std::vector<std::uint32_t>>> cases = {{868, {343, 344, 352}}, {785, {2142}}, {3124, {690}}};
-    for (const auto &[i, entries] : cases) {
+    struct Case {
+        std::uint32_t i;
+        std::vector<std::uint32_t> entries;
+        double least;  // what adaptive gives them at least: no entry is 0
+    };
+    const std::vector<Case> cases = {{868, {343, 344, 352}, 1e-3}, {785, {2142}, 1e-3}, {3124, {690}, 1e-3}, {1255, {1975}, 2e-5}};
+    for (const auto &[i, entries, least] : cases) {
         const std::vector<formfactor::RowEntry> row = formfactor::hemisphere_row(mesh, g, i, {.method = Method::hemisphere, .tolerance = tolerance});
         for (std::uint32_t j : entries) {
             const auto entry = std::find_if(row.begin(), row.end(), [&](const formfactor::RowEntry &e) { return e.j == j; });
             REQUIRE(entry != row.end());
             const formfactor::Estimate exact = formfactor::estimate_pair(mesh, i, j, rays, {.method = Method::adaptive, .tolerance = 1e-9});
             INFO("entry " << i << ", " << j << ": F " << entry->F << " (error estimate " << entry->E << "), adaptive " << exact.value);
-            REQUIRE(exact.value > 1e-3);  // a sizeable factor
+            REQUIRE(exact.value > least);
             REQUIRE(std::abs(entry->F - exact.value) <= entry->E + exact.std_error);
         }
     }
@@ -547,6 +558,56 @@ TEST_CASE("hemisphere: closed shells are found by their edges, and which way the
     const formfactor::PatchGeometry open(mesh_scene(open_box, {.max_edge = 0.5}));
     REQUIRE(open.shell_outward.empty());
     REQUIRE(std::all_of(open.shell.begin(), open.shell.end(), [](int s) { return s < 0; }));
+}
+
+TEST_CASE("hemisphere: convex solids by their planes, and faces of patches that go in the trees whole", "[formfactor][hemisphere]") {
+    // A room (normals in: its solid is the room's inside) around an L-shaped prism (normals out,
+    // not convex) and a box (convex), at --max-edge 0.5.
+    const Scene scene = parse_scene_json(R"({"name": "solids", "materials": {"m": {"rho": 0.5, "E": 1}}, "surfaces": [
+      {"name": "room", "material": "m", "type": "box", "min": [-1, -1, -1], "max": [5, 2, 3], "normals": "inward"},
+      {"name": "box", "material": "m", "type": "box", "min": [3, 0, 0], "max": [4, 1.5, 1]},
+      {"name": "L", "material": "m", "type": "mesh",
+       "vertices": [[0,0,0], [2,0,0], [2,0,1], [1,0,1], [1,0,2], [0,0,2], [0,1,0], [2,1,0], [2,1,1], [1,1,1], [1,1,2], [0,1,2]],
+       "faces": [[0,1,2,3,4,5], [11,10,9,8,7,6], [0,6,7,1], [1,7,8,2], [2,8,9,3], [3,9,10,4], [4,10,11,5], [5,11,6,0]]}]})",
+                                         "solids", ".");
+    const PatchMesh mesh = mesh_scene(scene, {.max_edge = 0.5});
+    const formfactor::PatchGeometry g(mesh);
+    auto surface_of = [&](std::uint32_t k) { return mesh.surfaces[mesh.patches[k].surface].name; };
+    REQUIRE(g.shell_planes.size() == 3);
+    for (std::uint32_t k = 0; k < mesh.patches.size(); ++k) {
+        REQUIRE(g.shell[k] >= 0);
+        const std::vector<formfactor::Plane> &planes = g.shell_planes[static_cast<std::size_t>(g.shell[k])];
+        INFO("patch " << k << " of " << surface_of(k));
+        REQUIRE(planes.size() == (surface_of(k) == "L" ? 0u : 6u));
+        // The planes face out of the solid: the room's out of its inside, against its normals.
+        for (const formfactor::Plane &h : planes)
+            for (const Point3 &p : g.polygon(k)) REQUIRE(h.side(p) <= 1e-9 * g.scene_diagonal);
+        if (surface_of(k) == "room")
+            REQUIRE(std::any_of(planes.begin(), planes.end(), [&](const formfactor::Plane &h) { return glm::dot(h.n, mesh.patches[k].normal) < -0.999; }));
+    }
+    // Faces: the box's sides and the L's (grids of patches), not the L's ends (not convex) and
+    // not the room's walls (they cannot block). Each face's polygon is the union of its patches.
+    std::vector<int> faces_of(mesh.surfaces.size(), 0);
+    for (std::size_t f = 0; f < g.face_patches.size(); ++f) {
+        const std::vector<std::uint32_t> &patches = g.face_patches[f];
+        REQUIRE(patches.size() >= 2);
+        double area = 0;
+        for (std::uint32_t k : patches) {
+            REQUIRE(g.face[k] == static_cast<int>(f));
+            REQUIRE(mesh.patches[k].surface == mesh.patches[patches[0]].surface);
+            REQUIRE(glm::length(mesh.patches[k].normal - mesh.patches[patches[0]].normal) < 1e-12);
+            area += mesh.patches[k].area;
+        }
+        REQUIRE(g.face_polygon[f].size() == 4);
+        REQUIRE(std::abs(glm::length(vector_area(g.face_polygon[f])) - area) < 1e-9 * area);
+        REQUIRE(glm::dot(vector_area(g.face_polygon[f]), mesh.patches[patches[0]].normal) > 0);
+        ++faces_of[mesh.patches[patches[0]].surface];
+    }
+    REQUIRE(faces_of == std::vector<int>{0, 6, 6});
+    for (std::uint32_t k = 0; k < mesh.patches.size(); ++k)
+        if (surface_of(k) == "L" && std::abs(std::abs(mesh.patches[k].normal.y) - 1) < 1e-12) REQUIRE(g.face[k] < 0);
+    // The trees, with the faces in them whole, see in every direction what a ray hits first.
+    REQUIRE(check_against_rays(scene, 0.5, 5) > 3000);
 }
 
 TEST_CASE("hemisphere: agrees with adaptive on an obstructed room to 1e-4 on every surface pair", "[formfactor][hemisphere]") {
