@@ -232,19 +232,17 @@ HemisphereView::HemisphereView(const PatchMesh &mesh, const PatchGeometry &g, st
     t_ = glm::normalize(c[1] - c[0]);
     b_ = glm::cross(n_, t_);
     const double lift = kLift * g.scene_diagonal;
-    for (std::uint32_t k = 0; k < mesh.patches.size(); ++k) {
-        if (k == i || (include && !(*include)[k])) continue;
-        Source s{};
-        s.patch = k;
-        std::array<Point3, 4> local;
-        const auto poly = g.polygon(k);
+    // The part of a polygon (in plane n · p = d) above the lift, in i's frame; false if none.
+    auto clipped = [&](std::span<const Point3> poly, const Normal3 &nk, Source &s) {
+        s.count = 0;
+        std::array<Point3, PatchGeometry::kMaxFaceCorners> local;
         bool any = false;
         for (std::size_t m = 0; m < poly.size(); ++m) {
             const Vector3 d = poly[m] - origin_;
             local[m] = {glm::dot(d, t_), glm::dot(d, b_), glm::dot(d, n_)};
             any |= local[m].z > lift;
         }
-        if (!any) continue;
+        if (!any) return false;
         // Clip to height > lift (Sutherland–Hodgman on the third coordinate).
         const std::size_t n = poly.size();
         for (std::size_t m = 0; m < n; ++m) {
@@ -253,23 +251,65 @@ HemisphereView::HemisphereView(const PatchMesh &mesh, const PatchGeometry &g, st
             if ((sp > 0) != (sq > 0)) s.q[s.count++] = p + (sp / (sp - sq)) * (q - p);
             if (sq > 0) s.q[s.count++] = q;
         }
-        if (s.count < 3) continue;
-        const Normal3 &nk = mesh.patches[k].normal;
+        if (s.count < 3) return false;
         s.n = {glm::dot(nk, t_), glm::dot(nk, b_), glm::dot(nk, n_)};
         s.d = glm::dot(nk, poly[0] - origin_);
-        s.order = glm::length(mesh.patches[k].centroid - origin_) - 0.5 * g.diameter[k];
-        s.shell = g.shell[k];
         s.low = s.high = s.q[0].z;
         for (int m = 1; m < s.count; ++m) s.low = std::min(s.low, s.q[m].z), s.high = std::max(s.high, s.q[m].z);
+        return true;
+    };
+    // Faces (PatchGeometry::face) go in as one polygon each, where any of their patches is in the
+    // view; their patches then go down the tree by themselves (members_).
+    std::vector<std::vector<Source>> members(g.face_patches.size());
+    std::vector<std::uint8_t> face_in(g.face_patches.size(), 0);
+    for (std::uint32_t k = 0; k < mesh.patches.size(); ++k) {
+        if (k == i || (include && !(*include)[k])) continue;
+        Source s{};
+        s.patch = k;
+        s.shell = g.shell[k];
+        if (!clipped(g.polygon(k), mesh.patches[k].normal, s)) continue;
+        ++patches_;
+        const int f = g.blocks[k] ? g.face[k] : -1;
+        if (f >= 0) {
+            face_in[f] = 1;
+            members[f].push_back(s);
+            continue;
+        }
+        s.order = glm::length(mesh.patches[k].centroid - origin_) - 0.5 * g.diameter[k];
+        sources_.push_back(s);
+    }
+    for (std::size_t f = 0; f < face_in.size(); ++f) {
+        if (!face_in[f]) continue;
+        const std::uint32_t first = g.face_patches[f][0];
+        Source s{};
+        s.patch = kFace;
+        s.shell = g.shell[first];
+        const std::vector<Point3> &poly = g.face_polygon[f];
+        if (!clipped(poly, mesh.patches[first].normal, s)) continue;
+        Point3 centre(0.0);
+        for (const Point3 &p : poly) centre += p / double(poly.size());
+        double radius = 0;
+        for (const Point3 &p : poly) radius = std::max(radius, glm::length(p - centre));
+        s.order = glm::length(centre - origin_) - radius;
+        s.face = static_cast<int>(f);
         sources_.push_back(s);
     }
     // Nearer first: the near polygons split the plane first and hide most of the rest at once.
-    std::sort(sources_.begin(), sources_.end(),
-              [](const Source &a, const Source &b) { return a.order < b.order || (a.order == b.order && a.patch < b.patch); });
+    std::sort(sources_.begin(), sources_.end(), [](const Source &a, const Source &b) {
+        return a.order < b.order || (a.order == b.order && (a.patch < b.patch || (a.patch == b.patch && a.face < b.face)));
+    });
+    members_of_.assign(sources_.size(), {0, 0});
+    for (std::size_t k = 0; k < sources_.size(); ++k) {
+        if (sources_[k].patch != kFace) continue;
+        const std::vector<Source> &m = members[sources_[k].face];
+        members_of_[k] = {static_cast<int>(members_.size()), static_cast<int>(m.size())};
+        members_.insert(members_.end(), m.begin(), m.end());
+    }
     e_.resize(sources_.size());
     lines_.resize(sources_.size());
     visible_.assign(sources_.size(), 0);
-    for (int k = 0; k < static_cast<int>(sources_.size()); ++k) (g.blocks[sources_[k].patch] ? sequence_ : hull_).push_back(k);
+    for (int k = 0; k < static_cast<int>(sources_.size()); ++k)
+        (sources_[k].patch == kFace || g.blocks[sources_[k].patch] ? sequence_ : hull_).push_back(k);
     sum_.assign(mesh.radiating_patches, 0.0);
     counted_.assign(mesh.radiating_patches, 0);
     // The shells whose boxes keep clear of patch i's: patch i, being connected, lies on one side.
@@ -366,7 +406,7 @@ HemisphereView::Shape HemisphereView::measure(int source, const Poly &p) const {
 
 int HemisphereView::new_leaf(int label, const Poly *polygon, int parent) {
     Node leaf;
-    leaf.label = label;
+    leaf.label = leaf.only = label;
     leaf.parent = parent;
     if (label >= 0) {
         leaf.first = static_cast<std::uint32_t>(cells_.size());
@@ -394,8 +434,8 @@ void HemisphereView::view(const Point3 &x, std::vector<std::pair<std::uint32_t, 
     for (const int k : sequence_) {
         const Source &s = sources_[k];
         if (s.shell >= 0 && cull_[s.shell] && e_[k] >= 0) continue;  // the back of a shell seen from outside it
-        if (!project(k, projected)) continue;                        // seen edge-on
-        std::array<Line, 5> &lines = lines_[k];
+        if (!project(s, projected)) continue;                        // seen edge-on
+        std::array<Line, kSourceCorners> &lines = lines_[k];
         for (int m = 0; m < projected.n; ++m) {
             const Point2 p = projected.v[m], q = projected.v[m + 1 == projected.n ? 0 : m + 1];
             const Vector2 d = q - p;
@@ -409,7 +449,7 @@ void HemisphereView::view(const Point3 &x, std::vector<std::pair<std::uint32_t, 
     // What cannot block: behind everything its projection overlaps. One seen from the back, or
     // one that radiates nothing (obstruction-only), gives nothing and hides nothing.
     for (const int k : hull_)
-        if (e_[k] < 0 && sources_[k].patch < mesh_.radiating_patches && project(k, projected)) add_hull(k, projected);
+        if (e_[k] < 0 && sources_[k].patch < mesh_.radiating_patches && project(sources_[k], projected)) add_hull(k, projected);
     // Sum the contour integrals of the leaves seen from the front.
     std::fill(visible_.begin(), visible_.end(), 0);
     for (const Node &node : nodes_) {
@@ -417,9 +457,23 @@ void HemisphereView::view(const Point3 &x, std::vector<std::pair<std::uint32_t, 
         if (node.label >= 0) visible_[node.label] = 1;
         if (node.label < 0 || e_[node.label] >= 0) continue;
         const std::uint32_t patch = sources_[node.label].patch;
-        if (patch >= mesh_.radiating_patches) continue;
+        if (patch >= mesh_.radiating_patches) continue;  // radiates nothing, or a face (below)
         if (!counted_[patch]) counted_[patch] = 1, touched_.push_back(patch);  // (a sum can be 0 after a leaf: a mark)
         sum_[patch] += contour(cells_.data() + node.first, node.count);
+    }
+    // A face's patches: each one's fragments where the leaves hold its face.
+    for (const int k : sequence_) {
+        if (sources_[k].patch != kFace || !visible_[k] || e_[k] >= 0) continue;
+        const auto [first, count] = members_of_[k];
+        for (int m = first; m < first + count; ++m) {
+            const std::uint32_t patch = members_[m].patch;
+            if (patch >= mesh_.radiating_patches || !project(members_[m], projected)) continue;
+            descend<Descent::member>(k, projected, [&](int leaf, const Poly &g) {
+                if (leaf != kWhole && nodes_[leaf].label != k) return;
+                if (!counted_[patch]) counted_[patch] = 1, touched_.push_back(patch);
+                sum_[patch] += contour(g.v.data(), static_cast<std::size_t>(g.n));
+            });
+        }
     }
     std::sort(touched_.begin(), touched_.end());
     out.clear();
@@ -431,8 +485,7 @@ void HemisphereView::view(const Point3 &x, std::vector<std::pair<std::uint32_t, 
     std::stable_partition(sequence_.begin(), sequence_.end(), [&](int k) { return visible_[k] != 0; });
 }
 
-bool HemisphereView::project(int source, Poly &out) const {
-    const Source &s = sources_[source];
+bool HemisphereView::project(const Source &s, Poly &out) const {
     out.n = 0;
     for (int m = 0; m < s.count; ++m) {  // corners that project onto the one before are dropped: no zero-length edge
         const Point2 p = Point2(s.q[m].x - x_.x, s.q[m].y - x_.y) / s.q[m].z;
@@ -443,7 +496,7 @@ bool HemisphereView::project(int source, Poly &out) const {
     return !sliver(out);
 }
 
-template <bool Hull, class Leaf>
+template <HemisphereView::Descent Mode, class Leaf>
 void HemisphereView::descend(int source, const Poly &polygon, Leaf &&leaf) {
     stack_.resize(1);
     stack_[0].node = 0;
@@ -460,15 +513,26 @@ void HemisphereView::descend(int source, const Poly &polygon, Leaf &&leaf) {
         // Down the tree while the fragment lies on one side of each line.
         for (;;) {
             const Node &node = nodes_[at];
-            // Hidden everywhere below this node: by what its leaves hold, or (what cannot block,
-            // behind everything) by leaves that all hold something.
-            if (Hull ? node.top < std::numeric_limits<double>::infinity() : shape.low >= node.top) {
+            if constexpr (Mode == Descent::member) {
+                if (node.only == source) {  // every leaf below holds its face
+                    at = kWhole;
+                    break;
+                }
+            }
+            // Hidden everywhere below this node: by what its leaves hold (a face's patch: higher
+            // than all of it, or every leaf holds something else), or (what cannot block, behind
+            // everything) by leaves that all hold something.
+            bool hidden;
+            if constexpr (Mode == Descent::hull) hidden = node.top < std::numeric_limits<double>::infinity();
+            else if constexpr (Mode == Descent::member) hidden = shape.low > node.top || (node.only != kMixed && node.only != source);
+            else hidden = shape.low >= node.top;
+            if (hidden) {
                 at = -1;
                 break;
             }
-            if constexpr (Hull) {
+            if constexpr (Mode == Descent::hull) {
                 if (extent_[at].misses(shape.box)) {  // nothing below this node hides any of it
-                    at = kEmpty;
+                    at = kWhole;
                     break;
                 }
             }
@@ -502,15 +566,15 @@ void HemisphereView::descend(int source, const Poly &polygon, Leaf &&leaf) {
 }
 
 void HemisphereView::insert(int source, const Poly &polygon) {
-    descend<false>(source, polygon, [&](int leaf, const Poly &g) { settle(leaf, source, g); });
+    descend<Descent::insert>(source, polygon, [&](int leaf, const Poly &g) { settle(leaf, source, g); });
 }
 
 // A source that cannot block lies behind every blocker whose leaves its projection reaches, and
 // nothing comes after it there: its fragments in empty leaves are what it shows, summed at once.
 void HemisphereView::add_hull(int source, const Poly &polygon) {
     const std::uint32_t patch = sources_[source].patch;
-    descend<true>(source, polygon, [&](int leaf, const Poly &g) {
-        if (leaf != kEmpty && nodes_[leaf].label >= 0) return;
+    descend<Descent::hull>(source, polygon, [&](int leaf, const Poly &g) {
+        if (leaf != kWhole && nodes_[leaf].label >= 0) return;
         if (!counted_[patch]) counted_[patch] = 1, touched_.push_back(patch);
         sum_[patch] += contour(g.v.data(), static_cast<std::size_t>(g.n));
     });
@@ -561,7 +625,7 @@ void HemisphereView::settle(int leaf, int source, const Poly &g) {
         current = inner;
     }
     Node &result = nodes_[current];
-    result.label = source;
+    result.label = result.only = source;
     result.first = static_cast<std::uint32_t>(cells_.size());
     result.count = static_cast<std::uint32_t>(g.n);
     result.top = highest(source, g.v.data(), g.n);
@@ -575,8 +639,10 @@ void HemisphereView::settle(int leaf, int source, const Poly &g) {
         const double top = std::max(front.top, back.top);
         const Extent &a = extent_[nodes_[k].front], &b = extent_[nodes_[k].back];
         const Extent e{glm::min(a.lo, b.lo), glm::max(a.hi, b.hi)};
-        if (!chain && top == nodes_[k].top && e.lo == extent_[k].lo && e.hi == extent_[k].hi) break;
+        const int only = front.only == back.only ? front.only : kMixed;
+        if (!chain && top == nodes_[k].top && e.lo == extent_[k].lo && e.hi == extent_[k].hi && only == nodes_[k].only) break;
         nodes_[k].top = top;
+        nodes_[k].only = only;
         extent_[k] = e;
         if (k == leaf) chain = false;
     }
@@ -588,24 +654,32 @@ HemisphereView::Extent HemisphereView::extent_of(const Point2 *p, int n) {
     return e;
 }
 
+bool HemisphereView::inside(const Poly &q, const Point2 &p) {
+    for (int m = 0; m < q.n; ++m) {
+        const Point2 a = q.v[m], b = q.v[m + 1 == q.n ? 0 : m + 1];
+        if ((b.x - a.x) * (p.y - a.y) - (b.y - a.y) * (p.x - a.x) < 0) return false;
+    }
+    return true;
+}
+
 int HemisphereView::seen(const Vector3 &d) const {
     const double h = glm::dot(d, n_);
     if (h <= 0 || nodes_.empty()) return -1;
     const Point2 p(glm::dot(d, t_) / h, glm::dot(d, b_) / h);
     int k = 0;
     while (nodes_[k].front >= 0) k = nodes_[k].line.side(p) > 0 ? nodes_[k].front : nodes_[k].back;
-    if (nodes_[k].label >= 0) return static_cast<int>(sources_[nodes_[k].label].patch);
+    if (const int label = nodes_[k].label; label >= 0) {
+        if (sources_[label].patch != kFace) return static_cast<int>(sources_[label].patch);
+        const auto [first, count] = members_of_[label];  // the face's patch whose projection holds p
+        for (int m = first; m < first + count; ++m)
+            if (Poly q; project(members_[m], q) && inside(q, p)) return static_cast<int>(members_[m].patch);
+        return -1;
+    }
     // Nothing that can block: the one patch of those that cannot whose projection holds p.
     Poly projected;
     for (const int s : hull_) {
         if (sources_[s].shell >= 0 && cull_[sources_[s].shell] && e_[s] >= 0) continue;
-        if (!project(s, projected)) continue;
-        bool inside = true;
-        for (int m = 0; m < projected.n && inside; ++m) {
-            const Point2 a = projected.v[m], b = projected.v[m + 1 == projected.n ? 0 : m + 1];
-            inside = (b.x - a.x) * (p.y - a.y) - (b.y - a.y) * (p.x - a.x) >= 0;
-        }
-        if (inside) return static_cast<int>(sources_[s].patch);
+        if (project(sources_[s], projected) && inside(projected, p)) return static_cast<int>(sources_[s].patch);
     }
     return -1;
 }

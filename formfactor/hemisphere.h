@@ -16,6 +16,10 @@
 // point of the scene, and only patches that can block hide them: after those are in the tree,
 // each of them goes down it, and its fragments that reach empty leaves are its factor, summed
 // at once. The tree holds the blockers alone and is not cut further by the wall patches.
+// Blockers that PatchGeometry joins into faces (a box's side meshed into a grid: coplanar, one
+// convex polygon together) go in as their face's polygon, so that the tree is cut along the
+// faces' edges, not the grid's. Each of those patches then goes down the tree by itself, and its
+// fragments in leaves that hold its face are what x sees of it.
 #pragma once
 
 #include "formfactor/estimators.h"
@@ -45,7 +49,7 @@ class HemisphereView {
     void view(const Point3 &x, std::vector<std::pair<std::uint32_t, double>> &out);
 
     /// How many patches the view holds.
-    std::size_t size() const { return sources_.size(); }
+    std::size_t size() const { return patches_; }
 
     /// After view(x): the patch that x sees in world direction d (−1: none, or d not in front of
     /// i's plane). For tests against ray casting.
@@ -56,20 +60,23 @@ class HemisphereView {
         double a = 0, b = 0, c = 0;  // a u + b v + c, (a, b) a unit vector; the inside is > 0
         double side(const Point2 &p) const { return a * p.x + b * p.y + c; }
     };
+    static constexpr int kSourceCorners = 9;  // a face of PatchGeometry::kMaxFaceCorners, clipped once
     struct Source {  // a polygon clipped to the half-space above i's plane, in i's frame
-        std::uint32_t patch;
+        std::uint32_t patch;      // kFace: a face's polygon (PatchGeometry::face), its patches in members_
         int count;
-        std::array<Point3, 5> q;  // (t, b, height) relative to i's centroid
+        std::array<Point3, kSourceCorners> q;  // (t, b, height) relative to i's centroid
         Vector3 n;                // plane n · q = d
         double d;
         double order;             // insertion order: distance from i's centroid
         double low, high;         // its corners' least and greatest height
         int shell;                // PatchGeometry::shell of its patch
+        int face = -1;            // a face's polygon: PatchGeometry's index of it
     };
     struct alignas(64) Node {  // one cache line: a descent touches one line per node
         Line line;
         int front = -1, back = -1;  // inner node: children; leaf: front = -1
         int label = -1;             // leaf: source index, −1 nothing
+        int only = -1;              // the label of every leaf below (−1 nothing), kMixed if they differ
         std::uint32_t first = 0, count = 0;  // labelled leaf: its polygon in cells_
         int parent = -1;
         // The greatest height above i's plane of what the subtree's leaves hold (∞ if one holds
@@ -115,14 +122,23 @@ class HemisphereView {
     /// (box its bounding box).
     static bool surely_solid(const Cut &cut, const Point2 &corner, const Box &box);
     static void copy(const Poly &from, Poly &to);
+    /// Whether p lies in the counter-clockwise convex polygon q (its edges included).
+    static bool inside(const Poly &q, const Point2 &p);
     /// The source's central projection, counter-clockwise, its edges tagged 0, 1, …; false if
     /// it is seen edge-on.
-    bool project(int source, Poly &out) const;
-    /// Down the tree with the source's projection: leaf(node, fragment) at every leaf that a
-    /// fragment of it reaches unhidden (Node::top), slivers dropped. With `Hull`, a fragment that
-    /// meets no labelled leaf of the subtree it reaches (Extent) stops there: leaf(kEmpty, it).
-    template <bool Hull, class Leaf> void descend(int source, const Poly &polygon, Leaf &&leaf);
-    static constexpr int kEmpty = -2;
+    bool project(const Source &source, Poly &out) const;
+    /// How a polygon goes down the tree (descend): a source that can block, to be inserted; one
+    /// that cannot (hull_), seen where the leaves hold nothing; a face's patch (members_), seen
+    /// where they hold its face.
+    enum class Descent { insert, hull, member };
+    /// Down the tree with the projection of `source`'s polygon (or of a patch in its plane):
+    /// leaf(node, fragment) at every leaf that a fragment reaches unhidden (Node::top), slivers
+    /// dropped. A fragment that meets no labelled leaf below the node it reaches (hull: Extent)
+    /// or that reaches a node whose leaves all hold its face (member: Node::only) stops there:
+    /// leaf(kWhole, it).
+    template <Descent Mode, class Leaf> void descend(int source, const Poly &polygon, Leaf &&leaf);
+    static constexpr int kWhole = -2, kMixed = -2;
+    static constexpr std::uint32_t kFace = 0xffffffffu;
     void insert(int source, const Poly &polygon);
     /// A source that cannot block: its factor is summed at once, and the tree left as it is
     /// (see view()).
@@ -139,6 +155,9 @@ class HemisphereView {
     Point3 origin_{0.0};
     Vector3 t_{0.0}, b_{0.0}, n_{0.0};
     std::vector<Source> sources_;
+    std::vector<Source> members_;                 // the patches of the faces among sources_, by face
+    std::vector<std::pair<int, int>> members_of_;  // per source: its members_ [first, first + count)
+    std::size_t patches_ = 0;                     // how many patches the view holds
     std::vector<int> sequence_;           // insertion order of the sources that can block
     std::vector<int> hull_;               // the sources that cannot block (PatchGeometry::blocks)
     std::vector<std::uint8_t> visible_;   // per source: seen by the last view
@@ -153,7 +172,7 @@ class HemisphereView {
     std::vector<std::uint8_t> cull_;    // per shell: x is on the side its normals face (its back faces are hidden)
     Point2 x_{0.0};                     // x in i's frame
     std::vector<double> e_;             // per source: d − n · x (< 0: x sees its front)
-    std::vector<std::array<Line, 5>> lines_;  // per source: its projected edges' lines (inside > 0)
+    std::vector<std::array<Line, kSourceCorners>> lines_;  // per source: its projected edges' lines (inside > 0)
     std::vector<Node> nodes_;
     // Per node: the bounding box of the cells of the labelled leaves below it (empty: lo > hi).
     // A fragment of a patch that cannot block whose box misses it lies in empty leaves only.
