@@ -1323,14 +1323,24 @@ class RowIntegrator {
         return false;
     }
 
-    /// The occluders that the shaft from all of patch i to the part of A_j in front of it holds.
-    void entry_candidates(std::uint32_t j, const Receiver &receiver, std::vector<std::uint32_t> &out) const {
+    /// The occluders that the shaft from all of patch i to the part of A_j in front of it holds
+    /// (`receiver`: that part), kept for the row: choose_views asks for every entry, and the
+    /// second level and phase 2 again for some.
+    void entry_candidates(std::uint32_t j, const Receiver &receiver, std::vector<std::uint32_t> &out) {
         out.clear();
+        if (candidates_of_.empty()) candidates_of_.assign(mesh_.radiating_patches, {0, kUnknown});
+        if (auto [first, count] = candidates_of_[j]; count != kUnknown) {
+            out.assign(candidate_store_.begin() + first, candidate_store_.begin() + first + count);
+            return;
+        }
         Polygon3 front;
         clip(g_.polygon(i_), plane_of(mesh_.patches[j]), 0.0, front);
         Shaft shaft;
         if (front.n >= 3 && shaft.build(front.span(), receiver.polygon())) g_.bvh.collect(shaft, i_, j, out);
+        candidates_of_[j] = {static_cast<std::uint32_t>(candidate_store_.size()), static_cast<std::uint32_t>(out.size())};
+        candidate_store_.insert(candidate_store_.end(), out.begin(), out.end());
     }
+    static constexpr std::uint32_t kUnknown = 0xffffffffu;
 
     /// Σ of the values of entry j's cells whose shafts hold occluders while no point of the views
     /// saw a shadow on A_j (see refine_entry): what such shadows can take away at most.
@@ -1551,6 +1561,8 @@ class RowIntegrator {
     std::vector<double> acc_, error_;
     std::vector<std::uint8_t> mark_, in_rule_;  // per patch: an entry of the row; in the rule being summed
     std::vector<std::uint32_t> touched_, candidates_, occluders_;
+    std::vector<std::pair<std::uint32_t, std::uint32_t>> candidates_of_;  // per radiating patch: its entry_candidates in candidate_store_ (kUnknown: not yet asked)
+    std::vector<std::uint32_t> candidate_store_;
     std::vector<quadrature::Node> nodes_;
     SparseRow seen_;
     int regions_ = 0;

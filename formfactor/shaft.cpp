@@ -16,6 +16,20 @@ void clip(std::span<const Point3> polygon, const Plane &h, double offset, Polygo
     auto push = [&](const Point3 &q, double scale) {
         if (out.n == 0 || glm::length(q - out.v[out.n - 1]) > 1e-12 * scale) out.v[out.n++] = q;
     };
+    // Wholly on one side (most calls): nothing, or the polygon itself. With every corner kept, the
+    // test above drops exactly the corners equal to the one before.
+    bool all_in = true, all_out = true;
+    for (const Point3 &q : polygon) {
+        const bool in = h.side(q) - offset > 0;
+        all_in &= in, all_out &= !in;
+    }
+    if (all_out) return;
+    if (all_in) {
+        for (const Point3 &q : polygon)
+            if (out.n == 0 || q != out.v[out.n - 1]) out.v[out.n++] = q;
+        while (out.n > 1 && glm::length(out.v[0] - out.v[out.n - 1]) <= 1e-12 * glm::length(out.v[0] - out.v[1])) --out.n;
+        return;
+    }
     double s_prev = h.side(polygon[n - 1]) - offset;
     for (std::size_t k = 0; k < n; ++k) {
         const Point3 &p = polygon[(k + n - 1) % n], &q = polygon[k];
