@@ -419,7 +419,8 @@ int HemisphereView::new_leaf(int label, const Poly *polygon, int parent) {
     return static_cast<int>(nodes_.size()) - 1;
 }
 
-void HemisphereView::view(const Point3 &x, std::vector<std::pair<std::uint32_t, double>> &out) {
+void HemisphereView::view(const Point3 &x, std::vector<std::pair<std::uint32_t, double>> &out, const std::vector<std::uint8_t> *wanted) {
+    auto want = [&](std::uint32_t patch) { return patch < mesh_.radiating_patches && (!wanted || (*wanted)[patch]); };
     const Vector3 dx = x - origin_;
     x_ = {glm::dot(dx, t_), glm::dot(dx, b_)};
     nodes_.clear();
@@ -449,7 +450,7 @@ void HemisphereView::view(const Point3 &x, std::vector<std::pair<std::uint32_t, 
     // What cannot block: behind everything its projection overlaps. One seen from the back, or
     // one that radiates nothing (obstruction-only), gives nothing and hides nothing.
     for (const int k : hull_)
-        if (e_[k] < 0 && sources_[k].patch < mesh_.radiating_patches && project(sources_[k], projected)) add_hull(k, projected);
+        if (e_[k] < 0 && want(sources_[k].patch) && project(sources_[k], projected)) add_hull(k, projected);
     // Sum the contour integrals of the leaves seen from the front.
     std::fill(visible_.begin(), visible_.end(), 0);
     for (const Node &node : nodes_) {
@@ -457,7 +458,7 @@ void HemisphereView::view(const Point3 &x, std::vector<std::pair<std::uint32_t, 
         if (node.label >= 0) visible_[node.label] = 1;
         if (node.label < 0 || e_[node.label] >= 0) continue;
         const std::uint32_t patch = sources_[node.label].patch;
-        if (patch >= mesh_.radiating_patches) continue;  // radiates nothing, or a face (below)
+        if (!want(patch)) continue;  // radiates nothing, not wanted, or a face (below)
         if (!counted_[patch]) counted_[patch] = 1, touched_.push_back(patch);  // (a sum can be 0 after a leaf: a mark)
         sum_[patch] += contour(cells_.data() + node.first, node.count);
     }
@@ -467,7 +468,7 @@ void HemisphereView::view(const Point3 &x, std::vector<std::pair<std::uint32_t, 
         const auto [first, count] = members_of_[k];
         for (int m = first; m < first + count; ++m) {
             const std::uint32_t patch = members_[m].patch;
-            if (patch >= mesh_.radiating_patches || !project(members_[m], projected)) continue;
+            if (!want(patch) || !project(members_[m], projected)) continue;
             descend<Descent::member>(k, projected, [&](int leaf, const Poly &g) {
                 if (leaf != kWhole && nodes_[leaf].label != k) return;
                 if (!counted_[patch]) counted_[patch] = 1, touched_.push_back(patch);
@@ -740,7 +741,7 @@ class RowIntegrator {
         auto wanted = [&](std::uint32_t j) { return (!second || near_[j]) && (in_views_.empty() || in_views_[j]); };
         for (const quadrature::Node &node : nodes_) {
             if (view) {
-                view->view(node.x, seen_);
+                view->view(node.x, seen_, second ? &second_wanted_ : in_views_.empty() ? nullptr : &in_views_);
                 for (const auto &[j, f] : seen_) {
                     if (!wanted(j)) continue;
                     if (!in_rule_[j]) in_rule_[j] = 1, touched_.push_back(j);
@@ -1024,6 +1025,8 @@ class RowIntegrator {
             } else if (!whole_second_ && held > 0) {
                 near_view_.emplace(mesh_, g_, i_, &hold);
             }
+            second_wanted_.assign(mesh_.radiating_patches, 0);
+            for (std::uint32_t j : entries) second_wanted_[j] = near_[j] && (in_views_.empty() || in_views_[j]);
             for (std::size_t r : first_level) {
                 check_interrupt();
                 const std::array<Region, 4> quarters = split(cells[r].region);
@@ -1560,6 +1563,7 @@ class RowIntegrator {
     std::vector<std::uint8_t> include_, in_views_;  // choose_views: the patches the views hold, the entries they give
     std::vector<double> acc_, error_;
     std::vector<std::uint8_t> mark_, in_rule_;  // per patch: an entry of the row; in the rule being summed
+    std::vector<std::uint8_t> second_wanted_;   // per radiating patch: what the second level's views give (near_, in_views_)
     std::vector<std::uint32_t> touched_, candidates_, occluders_;
     std::vector<std::pair<std::uint32_t, std::uint32_t>> candidates_of_;  // per radiating patch: its entry_candidates in candidate_store_ (kUnknown: not yet asked)
     std::vector<std::uint32_t> candidate_store_;

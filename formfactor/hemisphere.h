@@ -45,8 +45,10 @@ class HemisphereView {
     HemisphereView(const PatchMesh &mesh, const PatchGeometry &g, std::uint32_t i, const std::vector<std::uint8_t> *include = nullptr);
 
     /// f_j(x) = F(x → the part of A_j that x sees) for every radiating patch j that x sees the
-    /// front of, increasing j, into `out` (replaced). x lies on patch i.
-    void view(const Point3 &x, std::vector<std::pair<std::uint32_t, double>> &out);
+    /// front of, increasing j, into `out` (replaced). x lies on patch i. With `wanted`, only for
+    /// the j with (*wanted)[j] (the others still hide what they hide, and cost less: most are
+    /// not sent down the tree).
+    void view(const Point3 &x, std::vector<std::pair<std::uint32_t, double>> &out, const std::vector<std::uint8_t> *wanted = nullptr);
 
     /// How many patches the view holds.
     std::size_t size() const { return patches_; }
