@@ -24,9 +24,14 @@
 //     than half the patch; a floor patch 0.1 from a cabinet, seeing the ceiling past it: 6e-5
 //     off, estimate 6.7e-6). Where the second level's trees would hold most of what the
 //     first's do (a grid of cubes, where most entries have sharp shadows; rows where most of
-//     what patch i faces can block), every entry takes it in the first level's trees. A view
-//     costs ~0.5 µs per patch it holds, and elsewhere most entries of a row need neither:
-//     their 20 points per piece cost a quarter of the 80 that every entry once took.
+//     what patch i faces can block), every entry takes it in the first level's trees. The
+//     entries that take it whatever their estimates (near, sharp, a contact or a kink) take it
+//     also where no point of the first level saw them (light can fall between every point as
+//     shadows can), unless one convex solid hides them from all of patch i. A view costs
+//     ~0.5 µs per patch it sends down its tree (blockers joined into faces go in whole, and a
+//     level's views send down only the entries it wants), and elsewhere most entries of a row
+//     need neither: their 20 points per piece cost a quarter of the 80 that every entry once
+//     took.
 //  2. Entries alone: each j whose E_j still exceeds the tolerance goes on from its cells by
 //     itself (refine_entry), its f_j computed by Receiver (receiver.h: the occluders in the
 //     region's shaft to A_j, clipped and subtracted) instead of by views: a few µs per point,
