@@ -993,6 +993,13 @@ class RowIntegrator {
         if (!whole_second_ && !in_views_.empty())
             for (std::uint32_t j = 0; j < mesh_.radiating_patches; ++j)
                 if (in_views_[j] && !mark_[j] && !afresh_[j] && second_whatever(j) && !hidden_by_one_shell(j)) mark_[j] = 1, entries.push_back(j);
+        // Where every entry takes the second level (most of what patch i faces can block), it
+        // takes it whether or not a point of the first level saw it: on 85 sampled rows of the
+        // 2720-patch cube grid, 2072 of 16 964 such entries (contacts and kinks aside, which
+        // phase 2 takes anyway) got up to 2.7e-5 there, where the first level had 0, estimate 0.
+        if (whole_second_)
+            for (std::uint32_t j = 0; j < mesh_.radiating_patches; ++j)
+                if (j != i_ && !mark_[j] && !afresh_[j] && faces_each_other(mesh_, g_, i_, j)) mark_[j] = 1, entries.push_back(j);
         std::sort(entries.begin(), entries.end());
         // The second level's entries. Shadows between every point count in the first level's
         // estimates (unsampled_shadows), so that an entry whose 20 points per piece all miss a
@@ -1115,7 +1122,7 @@ class RowIntegrator {
         auto far_entry = far_.begin();  // merged in: both increase in j
         for (std::uint32_t j : entries) {
             for (; far_entry != far_.end() && far_entry->j < j; ++far_entry) row.push_back(*far_entry);
-            row.push_back({j, F[j], E[j]});
+            if (F[j] != 0 || E[j] != 0) row.push_back({j, F[j], E[j]});  // (no point saw it at any level: none)
             E[j] = 0, mark_[j] = 0;
         }
         row.insert(row.end(), far_entry, far_.end());
