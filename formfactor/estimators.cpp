@@ -36,6 +36,7 @@ PatchGeometry::PatchGeometry(const PatchMesh &mesh) {
     corners.resize(n);
     count.resize(n);
     diameter.resize(n);
+    radius.resize(n);
     for (std::uint32_t i = 0; i < n; ++i) {
         std::array<Point3, 4> storage;
         const auto c = mesh.corners(i, storage);
@@ -45,6 +46,9 @@ PatchGeometry::PatchGeometry(const PatchMesh &mesh) {
         for (std::size_t a = 0; a < c.size(); ++a)
             for (std::size_t b = a + 1; b < c.size(); ++b) d = std::max(d, glm::length(c[a] - c[b]));
         diameter[i] = d;
+        double r = 0;
+        for (const Point3 &p : c) r = std::max(r, glm::length(p - mesh.patches[i].centroid));
+        radius[i] = r;
     }
     if (n > 0) {
         Point3 lo = corners[0][0], hi = lo;

@@ -20,6 +20,7 @@ struct PatchGeometry {
     std::vector<std::array<Point3, 4>> corners;
     std::vector<int> count;
     std::vector<double> diameter;
+    std::vector<double> radius;  // of the sphere about the patch's centroid that holds it
     double scene_diagonal = 0;               // of every patch's bounding box
     std::vector<std::uint8_t> parallelogram;
     std::vector<double> first_fan_fraction;  // area of triangle (0,1,2) over the quad's area

@@ -741,14 +741,13 @@ class RowIntegrator {
         touched_.clear();
         const Normal3 &ni = mesh_.patches[i_].normal;
         HemisphereView *view = second && !whole_second_ ? (near_view_ ? &*near_view_ : nullptr) : (view_ ? &*view_ : nullptr);
-        // The views' factors of the entries they give (not the clear ones, which the views may
-        // hold as blockers of others).
-        auto wanted = [&](std::uint32_t j) { return (!second || near_[j]) && (in_views_.empty() || in_views_[j]); };
+        // The views give only their entries (not the clear ones, which they may hold as blockers
+        // of others): the second level's, or all those of in_views_.
+        const std::vector<std::uint8_t> *wanted = second ? &second_wanted_ : in_views_.empty() ? nullptr : &in_views_;
         for (const quadrature::Node &node : nodes_) {
             if (view) {
-                view->view(node.x, seen_, second ? &second_wanted_ : in_views_.empty() ? nullptr : &in_views_);
+                view->view(node.x, seen_, wanted);
                 for (const auto &[j, f] : seen_) {
-                    if (!wanted(j)) continue;
                     if (!in_rule_[j]) in_rule_[j] = 1, touched_.push_back(j);
                     acc_[j] += node.w * r.fraction * f;
                 }
@@ -848,16 +847,9 @@ class RowIntegrator {
         return true;
     }
 
-    /// The radius of a sphere about patch k's centroid that holds it.
-    double radius(std::uint32_t k) const {
-        double r = 0;
-        for (const Point3 &p : g_.polygon(k)) r = std::max(r, glm::length(p - mesh_.patches[k].centroid));
-        return r;
-    }
-
     /// A lower bound on the distance between patches a and b, from spheres about their centroids.
     double separation(std::uint32_t a, std::uint32_t b) const {
-        return glm::length(mesh_.patches[a].centroid - mesh_.patches[b].centroid) - radius(a) - radius(b);
+        return glm::length(mesh_.patches[a].centroid - mesh_.patches[b].centroid) - g_.radius[a] - g_.radius[b];
     }
     double separation(std::uint32_t j) const { return separation(i_, j); }
 
@@ -868,11 +860,11 @@ class RowIntegrator {
     /// patch i and from A_j), here bounded from below with a ≥ the spheres' separation and b ≤
     /// the centroids' distance and both radii.
     bool sharp_shadows(std::uint32_t j, std::span<const std::uint32_t> occluders) const {
-        const double dj = g_.diameter[j], limit = kSharp * g_.diameter[i_], ri = radius(i_), rj = radius(j);
+        const double dj = g_.diameter[j], limit = kSharp * g_.diameter[i_], ri = g_.radius[i_], rj = g_.radius[j];
         const Point3 &ci = mesh_.patches[i_].centroid, &cj = mesh_.patches[j].centroid;
         for (std::uint32_t k : occluders) {
             const Point3 &ck = mesh_.patches[k].centroid;
-            const double rk = radius(k);
+            const double rk = g_.radius[k];
             const double a = std::max(0.0, glm::length(ci - ck) - ri - rk), b = glm::length(ck - cj) + rk + rj;
             if (dj * a < limit * b) return true;
         }
