@@ -23,10 +23,11 @@
 #include "formfactor/quadrature.h"
 
 #include <algorithm>
-#include <set>
+#include <bit>
 #include <cmath>
 #include <map>
 #include <numeric>
+#include <set>
 #include <unordered_map>
 
 namespace lambert::formfactor {
@@ -199,6 +200,7 @@ void find_shells(PatchGeometry &g) {
 void find_convex_shells(PatchGeometry &g, const PatchMesh &mesh) {
     const std::size_t shells = g.shell_outward.size();
     g.shell_planes.assign(shells, {});
+    g.solid_corners.assign(shells, {}), g.solid_corner_planes.assign(shells, {});
     std::vector<std::vector<std::uint32_t>> members(shells);
     for (std::uint32_t k = 0; k < g.shell.size(); ++k)
         if (g.shell[k] >= 0) members[g.shell[k]].push_back(k);
@@ -222,7 +224,28 @@ void find_convex_shells(PatchGeometry &g, const PatchMesh &mesh) {
         for (std::size_t m = 0; convex && m < members[s].size(); ++m)
             for (const Point3 &p : g.polygon(members[s][m]))
                 if (std::any_of(planes.begin(), planes.end(), [&](const Plane &h) { return h.side(p) > eps; })) convex = false;
-        if (convex) g.shell_planes[s] = std::move(planes);
+        if (!convex) continue;
+        g.shell_planes[s] = std::move(planes);
+        const std::vector<Plane> &solid = g.shell_planes[s];
+        if (!g.shell_outward[s] || !std::all_of(members[s].begin(), members[s].end(), [&](std::uint32_t k) { return g.blocks[k] != 0; }))
+            continue;
+        std::vector<Point3> corners;
+        std::vector<std::uint64_t> masks;
+        bool small = true;
+        for (std::size_t m = 0; small && m < members[s].size(); ++m)
+            for (const Point3 &p : g.polygon(members[s][m])) {
+                std::uint64_t mask = 0;
+                for (std::size_t h = 0; h < solid.size(); ++h)
+                    if (std::abs(solid[h].side(p)) <= eps) mask |= std::uint64_t{1} << h;
+                if (std::popcount(mask) < 3 || std::any_of(corners.begin(), corners.end(), [&](const Point3 &q) { return glm::length(q - p) <= eps; }))
+                    continue;
+                if (corners.size() == PatchGeometry::kMaxSolidCorners) {
+                    small = false;
+                    break;
+                }
+                corners.push_back(p), masks.push_back(mask);
+            }
+        if (small && corners.size() >= 4) g.solid_corners[s] = std::move(corners), g.solid_corner_planes[s] = std::move(masks);
     }
 }
 

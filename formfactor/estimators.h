@@ -43,6 +43,15 @@ struct PatchGeometry {
     // for a shell that is not convex or has more than kMaxShellPlanes of them.
     static constexpr std::size_t kMaxShellPlanes = 64;
     std::vector<std::vector<Plane>> shell_planes;
+    // Solids: the convex shells (shell_planes) whose normals point out and whose patches all
+    // block (a box standing in a room). solid_corners[s]: its corners, the shell's corners on
+    // three or more of its planes (within 1e-9 of the scene's size), each once, with the mask of
+    // the planes they lie on in solid_corner_planes[s] (two corners with two planes in common
+    // span an edge); empty for any other shell, and for a solid of more than kMaxSolidCorners
+    // corners. The hemisphere views put a solid seen from outside in their trees as its outline.
+    static constexpr std::size_t kMaxSolidCorners = 12;
+    std::vector<std::vector<Point3>> solid_corners;
+    std::vector<std::vector<std::uint64_t>> solid_corner_planes;
     // Faces: sets of at least two patches that can block, of one surface and one plane, that
     // join edge to edge (shared vertex ids) into one convex polygon of at most kMaxFaceCorners
     // corners (a box's side meshed into a grid). face[k]: the face patch k belongs to, −1 none;
@@ -62,7 +71,8 @@ void find_blockers(PatchGeometry &g, const PatchMesh &mesh);
 
 /// Fills g.shell, g.shell_outward and the shells' boxes from g's corners (PatchGeometry's constructor calls it).
 void find_shells(PatchGeometry &g);
-/// Fills g.shell_planes from the shells and the patches' planes (PatchGeometry's constructor calls it).
+/// Fills g.shell_planes, g.solid_corners and g.solid_corner_planes from the shells and the
+/// patches' planes (PatchGeometry's constructor calls it, after find_blockers).
 void find_convex_shells(PatchGeometry &g, const PatchMesh &mesh);
 /// Fills g.face, g.face_patches and g.face_polygon (PatchGeometry's constructor calls it, after find_blockers).
 void find_faces(PatchGeometry &g, const PatchMesh &mesh);

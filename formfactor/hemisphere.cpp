@@ -150,6 +150,14 @@ double segment_polygon_distance(const Point3 &a, const Point3 &b, std::span<cons
 
 }  // namespace
 
+HemisphereView::Line HemisphereView::line_through(const Point2 &p, const Point2 &q) {
+    const Vector2 d = q - p;
+    const double len = glm::length(d);
+    Line l{-d.y / len, d.x / len, 0};
+    l.c = -(l.a * p.x + l.b * p.y);
+    return l;
+}
+
 void HemisphereView::Poly::push(const Point2 &p, int t) {
     if (n == kCorners) throw std::length_error("hemisphere: a visible fragment of more than 64 corners");
     v[n] = p, tag[n++] = t;
@@ -236,15 +244,18 @@ HemisphereView::HemisphereView(const PatchMesh &mesh, const PatchGeometry &g, st
     const auto c = g.polygon(i);
     t_ = glm::normalize(c[1] - c[0]);
     b_ = glm::cross(n_, t_);
-    const double lift = kLift * g.scene_diagonal;
+    const double lift = lift_ = kLift * g.scene_diagonal;
+    auto to_local = [&](const Point3 &p) {
+        const Vector3 d = p - origin_;
+        return Point3(glm::dot(d, t_), glm::dot(d, b_), glm::dot(d, n_));
+    };
     // The part of a polygon (in plane n · p = d) above the lift, in i's frame; false if none.
     auto clipped = [&](std::span<const Point3> poly, const Normal3 &nk, Source &s) {
         s.count = 0;
         std::array<Point3, PatchGeometry::kMaxFaceCorners> local;
         bool any = false;
         for (std::size_t m = 0; m < poly.size(); ++m) {
-            const Vector3 d = poly[m] - origin_;
-            local[m] = {glm::dot(d, t_), glm::dot(d, b_), glm::dot(d, n_)};
+            local[m] = to_local(poly[m]);
             any |= local[m].z > lift;
         }
         if (!any) return false;
@@ -265,8 +276,11 @@ HemisphereView::HemisphereView(const PatchMesh &mesh, const PatchGeometry &g, st
     };
     // Faces (PatchGeometry::face) go in as one polygon each, where any of their patches is in the
     // view; their patches then go down the tree by themselves (members_).
+    // So do solids (PatchGeometry::solid_corners) other than patch i's own, as their outlines
+    // from points outside them (from a point inside or on one, its patches or faces go in).
     std::vector<std::vector<Source>> members(g.face_patches.size());
     std::vector<std::uint8_t> face_in(g.face_patches.size(), 0);
+    std::vector<std::vector<Source>> solid_members(g.shell_outward.size());
     for (std::uint32_t k = 0; k < mesh.patches.size(); ++k) {
         if (k == i || (include && !(*include)[k])) continue;
         Source s{};
@@ -274,6 +288,7 @@ HemisphereView::HemisphereView(const PatchMesh &mesh, const PatchGeometry &g, st
         s.shell = g.shell[k];
         if (!clipped(g.polygon(k), mesh.patches[k].normal, s)) continue;
         ++patches_;
+        if (s.shell >= 0 && s.shell != g.shell[i] && !g.solid_corners[s.shell].empty()) solid_members[s.shell].push_back(s);
         const int f = g.blocks[k] ? g.face[k] : -1;
         if (f >= 0) {
             face_in[f] = 1;
@@ -299,22 +314,71 @@ HemisphereView::HemisphereView(const PatchMesh &mesh, const PatchGeometry &g, st
         s.face = static_cast<int>(f);
         sources_.push_back(s);
     }
+    // A solid's corners above the lift: its own, and where its edges (two corners on two of
+    // its planes) cross the lift.
+    solid_of_shell_.assign(g.shell_outward.size(), -1);
+    std::vector<std::vector<Source>> solid_parts;
+    for (std::size_t shell = 0; shell < solid_members.size(); ++shell) {
+        if (solid_members[shell].empty()) continue;
+        const std::vector<Point3> &corners = g.solid_corners[shell];
+        const std::vector<std::uint64_t> &masks = g.solid_corner_planes[shell];
+        std::array<Point3, PatchGeometry::kMaxSolidCorners> local;
+        for (std::size_t m = 0; m < corners.size(); ++m) local[m] = to_local(corners[m]);
+        Source s{};
+        s.patch = kSolid;
+        s.shell = -1;
+        s.solid = static_cast<int>(solids_.size());
+        s.d = 1;  // e_: set per view
+        bool fits = true;
+        auto add = [&](const Point3 &p) {
+            if (s.count == kSourceCorners) fits = false;
+            else s.q[s.count++] = p;
+        };
+        for (std::size_t a = 0; a < corners.size(); ++a) {
+            if (local[a].z > lift) add(local[a]);
+            for (std::size_t b = a + 1; b < corners.size(); ++b)
+                if (std::popcount(masks[a] & masks[b]) >= 2 && (local[a].z > lift) != (local[b].z > lift))
+                    add(local[a] + ((local[a].z - lift) / (local[a].z - local[b].z)) * (local[b] - local[a]));
+        }
+        if (!fits || s.count < 4) continue;
+        Point3 centre(0.0);
+        s.low = s.high = s.q[0].z;
+        for (int m = 0; m < s.count; ++m) centre += s.q[m] / double(s.count), s.low = std::min(s.low, s.q[m].z), s.high = std::max(s.high, s.q[m].z);
+        double radius = 0;
+        for (int m = 0; m < s.count; ++m) radius = std::max(radius, glm::length(s.q[m] - centre));
+        s.order = glm::length(Vector3(centre)) - radius;
+        const Solid solid{static_cast<int>(shell), static_cast<int>(solid_planes_.size()), static_cast<int>(g.shell_planes[shell].size())};
+        for (const Plane &h : g.shell_planes[shell])
+            solid_planes_.push_back({{glm::dot(h.n, t_), glm::dot(h.n, b_), glm::dot(h.n, n_)}, h.d - glm::dot(h.n, Vector3(origin_))});
+        solid_of_shell_[shell] = s.solid;
+        solids_.push_back(solid);
+        solid_parts.push_back(std::move(solid_members[shell]));
+        sources_.push_back(s);
+    }
     // Nearer first: the near polygons split the plane first and hide most of the rest at once.
     std::sort(sources_.begin(), sources_.end(), [](const Source &a, const Source &b) {
-        return a.order < b.order || (a.order == b.order && (a.patch < b.patch || (a.patch == b.patch && a.face < b.face)));
+        if (a.order != b.order) return a.order < b.order;
+        if (a.patch != b.patch) return a.patch < b.patch;
+        return a.face < b.face || (a.face == b.face && a.solid < b.solid);
     });
     members_of_.assign(sources_.size(), {0, 0});
     for (std::size_t k = 0; k < sources_.size(); ++k) {
-        if (sources_[k].patch != kFace) continue;
-        const std::vector<Source> &m = members[sources_[k].face];
+        if (sources_[k].patch != kFace && sources_[k].patch != kSolid) continue;
+        if (sources_[k].solid >= 0) solids_[sources_[k].solid].source = static_cast<int>(k);
+        const std::vector<Source> &m = sources_[k].solid >= 0 ? solid_parts[sources_[k].solid] : members[sources_[k].face];
         members_of_[k] = {static_cast<int>(members_.size()), static_cast<int>(m.size())};
         members_.insert(members_.end(), m.begin(), m.end());
     }
     e_.resize(sources_.size());
     lines_.resize(sources_.size());
     visible_.assign(sources_.size(), 0);
-    for (int k = 0; k < static_cast<int>(sources_.size()); ++k)
-        (sources_[k].patch == kFace || g.blocks[sources_[k].patch] ? sequence_ : hull_).push_back(k);
+    intact_.assign(sources_.size(), 0);
+    outline_.assign(solids_.size(), 0);
+    front_of_.assign(solids_.size(), {0, 0});
+    for (int k = 0; k < static_cast<int>(sources_.size()); ++k) {
+        const std::uint32_t p = sources_[k].patch;
+        (p == kFace || p == kSolid || g.blocks[p] ? sequence_ : hull_).push_back(k);
+    }
     sum_.assign(mesh.radiating_patches, 0.0);
     counted_.assign(mesh.radiating_patches, 0);
     // The shells whose boxes keep clear of patch i's: patch i, being connected, lies on one side.
@@ -385,6 +449,18 @@ double HemisphereView::depth(int source, const Point2 &p) const {
     // The ray x + s (u, v, 1) meets n · q = d at s = (d − n · x) / (n · (u, v, 1)), at height s
     // above i's plane; clamped to the polygon's heights against rounding where it is seen edge-on.
     const Source &s = sources_[source];
+    if (s.solid >= 0) {
+        // Where the ray enters the solid: the farthest of its front planes along it (a ray that
+        // meets one only behind x, or runs along it, misses the solid: rounding at the outline).
+        double h = s.low;
+        const auto [first, count] = front_of_[s.solid];
+        for (int m = first; m < first + count; ++m) {
+            const auto &[n, e] = front_[m];
+            const double along = n.x * p.x + n.y * p.y + n.z;
+            if (along < 0) h = std::max(h, e / along);
+        }
+        return std::min(h, s.high);
+    }
     const double along = s.n.x * p.x + s.n.y * p.y + s.n.z;
     if (along == 0) return s.high;  // a ray in the plane: no nearer than anything else on it
     const double h = e_[source] / along;
@@ -392,6 +468,8 @@ double HemisphereView::depth(int source, const Point2 &p) const {
 }
 
 // Over a convex fragment of a plane, 1 / height is affine in (u, v): the extremes are at corners.
+// A solid's height is the greatest of its front planes', a convex function: its greatest is at a
+// corner too.
 double HemisphereView::highest(int source, const Point2 *p, std::size_t n) const {
     double h = 0;
     for (std::size_t k = 0; k < n; ++k) h = std::max(h, depth(source, p[k]));
@@ -401,17 +479,35 @@ double HemisphereView::highest(int source, const Point2 *p, std::size_t n) const
 HemisphereView::Shape HemisphereView::measure(int source, const Poly &p) const {
     Point2 lo = p.v[0], hi = lo;
     double scale = 1, low = std::numeric_limits<double>::infinity();
+    const Source &s = sources_[source];
     for (int k = 0; k < p.n; ++k) {
         lo = glm::min(lo, p.v[k]), hi = glm::max(hi, p.v[k]);
         scale = std::max(scale, std::abs(p.v[k].x) + std::abs(p.v[k].y));
-        low = std::min(low, depth(source, p.v[k]));
+        if (s.solid < 0) low = std::min(low, depth(source, p.v[k]));
+    }
+    if (s.solid >= 0) {
+        // A solid's least height over a fragment is not at a corner (a box's corner pointing at
+        // x), but it is at least each front plane's least, which is: the greatest of those.
+        // (A plane's height e / along, with e < 0, is least where along is most negative.)
+        low = s.low;
+        const auto [first, count] = front_of_[s.solid];
+        for (int m = first; m < first + count; ++m) {
+            const auto &[n, e] = front_[m];
+            double most = 0;
+            for (int k = 0; k < p.n && most <= 0; ++k) {
+                const double along = n.x * p.v[k].x + n.y * p.v[k].y + n.z;
+                most = along < 0 ? std::min(most, along) : 1.0;  // along ≥ 0: no bound from this plane
+            }
+            if (most < 0) low = std::max(low, e / most);
+        }
+        low = std::min(low, s.high);
     }
     return {{0.5 * (lo + hi), 0.5 * (hi - lo)}, 1e-12 * scale, low};
 }
 
 int HemisphereView::new_leaf(int label, const Poly *polygon, int parent) {
     Node leaf;
-    leaf.label = leaf.only = label;
+    leaf.label = label;
     leaf.parent = parent;
     if (label >= 0) {
         leaf.first = static_cast<std::uint32_t>(cells_.size());
@@ -435,21 +531,37 @@ void HemisphereView::view(const Point3 &x, std::vector<std::pair<std::uint32_t, 
     extent_.push_back({});
     Poly projected;
     for (std::size_t k = 0; k < sources_.size(); ++k) e_[k] = sources_[k].d - (sources_[k].n.x * x_.x + sources_[k].n.y * x_.y);
+    // A solid goes in as its outline from points more than the lift outside it. Its planes that x
+    // sees the front of by more than a relative 1e-12 (faces seen nearer edge-on cover nothing)
+    // give the depth over the outline.
+    front_.clear();
+    for (std::size_t m = 0; m < solids_.size(); ++m) {
+        const Solid &solid = solids_[m];
+        const int first = static_cast<int>(front_.size());
+        double outside = 0;
+        for (int h = solid.planes; h < solid.planes + solid.plane_count; ++h) {
+            const LocalPlane &p = solid_planes_[h];
+            const double e = p.d - (p.n.x * x_.x + p.n.y * x_.y);
+            outside = std::max(outside, -e);
+            if (e < -1e-3 * lift_) front_.push_back({p.n, e});
+        }
+        front_of_[m] = {first, static_cast<int>(front_.size()) - first};
+        outline_[m] = outside > lift_;
+        e_[solid.source] = outline_[m] ? -1.0 : 1.0;
+    }
     if (cull_shells_) find_hidden_shells();
     touched_.clear();
     for (const int k : sequence_) {
         const Source &s = sources_[k];
-        if (s.shell >= 0 && cull_[s.shell] && e_[k] >= 0) continue;  // the back of a shell seen from outside it
-        if (!project(s, projected)) continue;                        // seen edge-on
-        std::array<Line, kSourceCorners> &lines = lines_[k];
-        for (int m = 0; m < projected.n; ++m) {
-            const Point2 p = projected.v[m], q = projected.v[m + 1 == projected.n ? 0 : m + 1];
-            const Vector2 d = q - p;
-            const double len = glm::length(d);
-            Line l{-d.y / len, d.x / len, 0};
-            l.c = -(l.a * p.x + l.b * p.y);
-            lines[m] = l;
+        if (s.solid >= 0) {
+            if (!outline_[s.solid]) continue;  // x is inside or on it: its patches go in
+        } else {
+            if (s.shell >= 0 && solid_of_shell_[s.shell] >= 0 && outline_[solid_of_shell_[s.shell]]) continue;  // in its solid's outline
+            if (s.shell >= 0 && cull_[s.shell] && e_[k] >= 0) continue;  // the back of a shell seen from outside it
         }
+        if (!project(s, projected)) continue;  // seen edge-on
+        std::array<Line, kSourceCorners> &lines = lines_[k];
+        for (int m = 0; m < projected.n; ++m) lines[m] = line_through(projected.v[m], projected.v[m + 1 == projected.n ? 0 : m + 1]);
         insert(k, projected);
     }
     // What cannot block: behind everything its projection overlaps. One seen from the back, or
@@ -458,27 +570,59 @@ void HemisphereView::view(const Point3 &x, std::vector<std::pair<std::uint32_t, 
         if (e_[k] < 0 && want(sources_[k].patch) && project(sources_[k], projected)) add_hull(k, projected);
     // Sum the contour integrals of the leaves seen from the front.
     std::fill(visible_.begin(), visible_.end(), 0);
-    for (const Node &node : nodes_) {
+    grouped_.clear();
+    for (int leaf = 0; leaf < static_cast<int>(nodes_.size()); ++leaf) {
+        const Node &node = nodes_[leaf];
         if (node.front >= 0) continue;
         if (node.label >= 0) visible_[node.label] = 1;
         if (node.label < 0 || e_[node.label] >= 0) continue;
         const std::uint32_t patch = sources_[node.label].patch;
-        if (!want(patch)) continue;  // radiates nothing, not wanted, or a face (below)
+        if (patch == kFace || patch == kSolid) grouped_.push_back({node.label, leaf});
+        if (!want(patch)) continue;  // radiates nothing, not wanted, or a face or solid (below)
         if (!counted_[patch]) counted_[patch] = 1, touched_.push_back(patch);  // (a sum can be 0 after a leaf: a mark)
         sum_[patch] += contour(cells_.data() + node.first, node.count);
     }
-    // A face's patches: each one's fragments where the leaves hold its face.
+    std::stable_sort(grouped_.begin(), grouped_.end(), [](const auto &a, const auto &b) { return a.first < b.first; });
+    // A face's or solid's patches (those of a solid that x sees the front of): each one's
+    // projection, cut down to each leaf that holds its face or solid, or whole where its face or
+    // solid is seen whole.
     for (const int k : sequence_) {
-        if (sources_[k].patch != kFace || !visible_[k] || e_[k] >= 0) continue;
+        const Source &s = sources_[k];
+        if ((s.patch != kFace && s.patch != kSolid) || !visible_[k] || e_[k] >= 0) continue;
+        const auto leaves = std::equal_range(grouped_.begin(), grouped_.end(), std::pair<int, int>{k, -1},
+                                             [](const auto &a, const auto &b) { return a.first < b.first; });
         const auto [first, count] = members_of_[k];
         for (int m = first; m < first + count; ++m) {
-            const std::uint32_t patch = members_[m].patch;
-            if (!want(patch) || !project(members_[m], projected)) continue;
-            descend<Descent::member>(k, projected, [&](int leaf, const Poly &g) {
-                if (leaf != kWhole && nodes_[leaf].label != k) return;
+            const Source &member = members_[m];
+            const std::uint32_t patch = member.patch;
+            if (!want(patch) || (s.solid >= 0 && member.d - (member.n.x * x_.x + member.n.y * x_.y) >= 0) || !project(member, projected)) continue;
+            auto add = [&](const Poly &g) {
                 if (!counted_[patch]) counted_[patch] = 1, touched_.push_back(patch);
                 sum_[patch] += contour(g.v.data(), static_cast<std::size_t>(g.n));
-            });
+            };
+            if (seen_whole(k)) {
+                add(projected);
+                continue;
+            }
+            const Extent box = extent_of(projected.v.data(), projected.n);
+            std::array<Line, kCorners> edges;
+            for (int e = 0; e < projected.n; ++e) edges[e] = line_through(projected.v[e], projected.v[e + 1 == projected.n ? 0 : e + 1]);
+            for (auto it = leaves.first; it != leaves.second; ++it) {
+                const Node &node = nodes_[it->second];
+                const Extent &cell = extent_[it->second];
+                if (cell.hi.x < box.lo.x || cell.lo.x > box.hi.x || cell.hi.y < box.lo.y || cell.lo.y > box.hi.y) continue;
+                Poly part, in, behind;
+                part.n = static_cast<int>(node.count);
+                std::copy(cells_.begin() + node.first, cells_.begin() + node.first + node.count, part.v.begin());
+                std::fill(part.tag.begin(), part.tag.begin() + part.n, -1);
+                bool empty = false;
+                for (int e = 0; e < projected.n && !empty; ++e) {
+                    const int side = split(part, tolerance(part), edges[e], -1, in, behind);
+                    if (side < 0) empty = true;
+                    else if (side == 0) copy(in, part), empty = sliver(part);
+                }
+                if (!empty) add(part);
+            }
         }
     }
     std::sort(touched_.begin(), touched_.end());
@@ -493,6 +637,24 @@ void HemisphereView::view(const Point3 &x, std::vector<std::pair<std::uint32_t, 
 
 bool HemisphereView::project(const Source &s, Poly &out) const {
     out.n = 0;
+    if (s.solid >= 0) {
+        // The convex hull of the corners' projections (Andrew's monotone chain), counter-clockwise.
+        std::array<Point2, kSourceCorners> p;
+        for (int m = 0; m < s.count; ++m) p[m] = Point2(s.q[m].x - x_.x, s.q[m].y - x_.y) / s.q[m].z;
+        std::sort(p.begin(), p.begin() + s.count, [](const Point2 &a, const Point2 &b) { return a.x < b.x || (a.x == b.x && a.y < b.y); });
+        auto turns_left = [&](const Point2 &a, const Point2 &b, const Point2 &c) { return (b.x - a.x) * (c.y - a.y) - (b.y - a.y) * (c.x - a.x) > 0; };
+        for (int m = 0; m < s.count; ++m) {  // the lower chain
+            while (out.n >= 2 && !turns_left(out.v[out.n - 2], out.v[out.n - 1], p[m])) --out.n;
+            out.v[out.n++] = p[m];
+        }
+        for (int m = s.count - 2, lower = out.n + 1; m >= 0; --m) {  // the upper
+            while (out.n >= lower && !turns_left(out.v[out.n - 2], out.v[out.n - 1], p[m])) --out.n;
+            out.v[out.n++] = p[m];
+        }
+        --out.n;  // the first corner, again
+        for (int m = 0; m < out.n; ++m) out.tag[m] = m;
+        return out.n >= 3 && !sliver(out);
+    }
     for (int m = 0; m < s.count; ++m) {  // corners that project onto the one before are dropped: no zero-length edge
         const Point2 p = Point2(s.q[m].x - x_.x, s.q[m].y - x_.y) / s.q[m].z;
         if (out.n == 0 || p != out.v[out.n - 1]) out.v[out.n] = p, out.tag[out.n] = out.n, ++out.n;
@@ -519,21 +681,13 @@ void HemisphereView::descend(int source, const Poly &polygon, Leaf &&leaf) {
         // Down the tree while the fragment lies on one side of each line.
         for (;;) {
             const Node &node = nodes_[at];
-            if constexpr (Mode == Descent::member) {
-                if (node.only == source) {  // every leaf below holds its face
-                    at = kWhole;
-                    break;
-                }
-            }
-            // Hidden everywhere below this node: by what its leaves hold (a face's patch: higher
-            // than all of it, or every leaf holds something else), or (what cannot block, behind
-            // everything) by leaves that all hold something.
+            // Hidden everywhere below this node: by what its leaves hold (higher than all of it),
+            // or (what cannot block, behind everything) by leaves that all hold something.
             bool hidden;
             if constexpr (Mode == Descent::hull) hidden = node.top < std::numeric_limits<double>::infinity();
-            else if constexpr (Mode == Descent::member) hidden = shape.low > node.top || (node.only != kMixed && node.only != source);
             else hidden = shape.low >= node.top;
             if (hidden) {
-                at = -1;
+                at = -1, ++dropped_;
                 break;
             }
             if constexpr (Mode == Descent::hull) {
@@ -553,13 +707,14 @@ void HemisphereView::descend(int source, const Poly &polygon, Leaf &&leaf) {
             Task &task = stack_.back();
             Cut cut;
             const int side = split(*cur, shape.eps, node.line, -1, *front, task.poly, &cut);
-            if (side != 0 || (!surely_solid(cut, cut.back, shape.box) && sliver(task.poly))) stack_.pop_back();
+            if (side != 0) stack_.pop_back();
+            else if (!surely_solid(cut, cut.back, shape.box) && sliver(task.poly)) stack_.pop_back(), ++dropped_;
             else task.node = node.back;
             if (side > 0) at = node.front;
             else if (side < 0) at = node.back;
             else {
                 if (!surely_solid(cut, cut.front, shape.box) && sliver(*front)) {
-                    at = -1;
+                    at = -1, ++dropped_;
                     break;
                 }
                 at = node.front;
@@ -572,7 +727,10 @@ void HemisphereView::descend(int source, const Poly &polygon, Leaf &&leaf) {
 }
 
 void HemisphereView::insert(int source, const Poly &polygon) {
-    descend<Descent::insert>(source, polygon, [&](int leaf, const Poly &g) { settle(leaf, source, g); });
+    const int dropped = dropped_;
+    bool whole = true;
+    descend<Descent::insert>(source, polygon, [&](int leaf, const Poly &g) { whole &= settle(leaf, source, g); });
+    intact_[source] = whole && dropped_ == dropped;
 }
 
 // A source that cannot block lies behind every blocker whose leaves its projection reaches, and
@@ -586,12 +744,13 @@ void HemisphereView::add_hull(int source, const Poly &polygon) {
     });
 }
 
-void HemisphereView::settle(int leaf, int source, const Poly &g) {
+bool HemisphereView::settle(int leaf, int source, const Poly &g) {
     const int old = nodes_[leaf].label;
     if (old >= 0) {
         Point2 centre(0.0);
         for (int k = 0; k < g.n; ++k) centre += g.v[k] / double(g.n);
-        if (depth(source, centre) >= depth(old, centre)) return;  // hidden here by what the leaf holds
+        if (depth(source, centre) >= depth(old, centre)) return false;  // hidden here by what the leaf holds
+        intact_[old] = 0;
     }
     // Replace the leaf by a chain of the source's edges that bound g: outside each, the old
     // leaf's label (and its cell cut down); inside them all, the source over exactly g.
@@ -631,7 +790,7 @@ void HemisphereView::settle(int leaf, int source, const Poly &g) {
         current = inner;
     }
     Node &result = nodes_[current];
-    result.label = result.only = source;
+    result.label = source;
     result.first = static_cast<std::uint32_t>(cells_.size());
     result.count = static_cast<std::uint32_t>(g.n);
     result.top = highest(source, g.v.data(), g.n);
@@ -645,13 +804,12 @@ void HemisphereView::settle(int leaf, int source, const Poly &g) {
         const double top = std::max(front.top, back.top);
         const Extent &a = extent_[nodes_[k].front], &b = extent_[nodes_[k].back];
         const Extent e{glm::min(a.lo, b.lo), glm::max(a.hi, b.hi)};
-        const int only = front.only == back.only ? front.only : kMixed;
-        if (!chain && top == nodes_[k].top && e.lo == extent_[k].lo && e.hi == extent_[k].hi && only == nodes_[k].only) break;
+        if (!chain && top == nodes_[k].top && e.lo == extent_[k].lo && e.hi == extent_[k].hi) break;
         nodes_[k].top = top;
-        nodes_[k].only = only;
         extent_[k] = e;
         if (k == leaf) chain = false;
     }
+    return true;
 }
 
 HemisphereView::Extent HemisphereView::extent_of(const Point2 *p, int n) {
@@ -675,10 +833,14 @@ int HemisphereView::seen(const Vector3 &d) const {
     int k = 0;
     while (nodes_[k].front >= 0) k = nodes_[k].line.side(p) > 0 ? nodes_[k].front : nodes_[k].back;
     if (const int label = nodes_[k].label; label >= 0) {
-        if (sources_[label].patch != kFace) return static_cast<int>(sources_[label].patch);
-        const auto [first, count] = members_of_[label];  // the face's patch whose projection holds p
-        for (int m = first; m < first + count; ++m)
-            if (Poly q; project(members_[m], q) && inside(q, p)) return static_cast<int>(members_[m].patch);
+        const Source &s = sources_[label];
+        if (s.patch != kFace && s.patch != kSolid) return static_cast<int>(s.patch);
+        const auto [first, count] = members_of_[label];  // the face's or solid's patch whose projection holds p
+        for (int m = first; m < first + count; ++m) {
+            const Source &member = members_[m];
+            if (s.solid >= 0 && member.d - (member.n.x * x_.x + member.n.y * x_.y) >= 0) continue;  // a solid's back
+            if (Poly q; project(member, q) && inside(q, p)) return static_cast<int>(member.patch);
+        }
         return -1;
     }
     // Nothing that can block: the one patch of those that cannot whose projection holds p.

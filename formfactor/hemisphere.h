@@ -18,8 +18,11 @@
 // at once. The tree holds the blockers alone and is not cut further by the wall patches.
 // Blockers that PatchGeometry joins into faces (a box's side meshed into a grid: coplanar, one
 // convex polygon together) go in as their face's polygon, so that the tree is cut along the
-// faces' edges, not the grid's. Each of those patches then goes down the tree by itself, and its
-// fragments in leaves that hold its face are what x sees of it.
+// faces' edges, not the grid's; a convex solid (PatchGeometry::solid_corners: a box) seen from
+// outside goes in as its outline, the convex hull of its corners' projections, whose depth is
+// the farthest of its front planes' (where a ray enters a convex solid). Each patch of a face,
+// and each patch of a solid that x sees the front of, is then cut down to the leaves that hold
+// its face or solid (or taken whole where no fragment of them was hidden): what x sees of it.
 #pragma once
 
 #include "formfactor/estimators.h"
@@ -62,23 +65,39 @@ class HemisphereView {
         double a = 0, b = 0, c = 0;  // a u + b v + c, (a, b) a unit vector; the inside is > 0
         double side(const Point2 &p) const { return a * p.x + b * p.y + c; }
     };
-    static constexpr int kSourceCorners = 9;  // a face of PatchGeometry::kMaxFaceCorners, clipped once
+    /// The line through p and q, its inside on the left of p → q.
+    static Line line_through(const Point2 &p, const Point2 &q);
+    // A face of PatchGeometry::kMaxFaceCorners clipped once; a solid of kMaxSolidCorners, and
+    // its outline from a point.
+    static constexpr int kSourceCorners = 12;
+    static_assert(kSourceCorners >= int(PatchGeometry::kMaxFaceCorners) + 1 && kSourceCorners >= int(PatchGeometry::kMaxSolidCorners));
     struct Source {  // a polygon clipped to the half-space above i's plane, in i's frame
-        std::uint32_t patch;      // kFace: a face's polygon (PatchGeometry::face), its patches in members_
+        // kFace: a face's polygon (PatchGeometry::face), its patches in members_; kSolid: a
+        // solid's corners, its outline projected from each point, its patches in members_.
+        std::uint32_t patch;
         int count;
         std::array<Point3, kSourceCorners> q;  // (t, b, height) relative to i's centroid
         Vector3 n;                // plane n · q = d
         double d;
         double order;             // insertion order: distance from i's centroid
         double low, high;         // its corners' least and greatest height
-        int shell;                // PatchGeometry::shell of its patch
+        int shell;                // PatchGeometry::shell of its patch (a solid: −1)
         int face = -1;            // a face's polygon: PatchGeometry's index of it
+        int solid = -1;           // a solid: its index in solids_
+    };
+    struct LocalPlane {  // a solid's plane in i's frame: n · q = d
+        Vector3 n{0.0};
+        double d = 0;
+    };
+    struct Solid {  // a convex solid (PatchGeometry::solid_corners) that can go in as its outline
+        int shell;
+        int planes, plane_count;  // its planes in solid_planes_
+        int source = -1;          // in sources_
     };
     struct alignas(64) Node {  // one cache line: a descent touches one line per node
         Line line;
         int front = -1, back = -1;  // inner node: children; leaf: front = -1
         int label = -1;             // leaf: source index, −1 nothing
-        int only = -1;              // the label of every leaf below (−1 nothing), kMixed if they differ
         std::uint32_t first = 0, count = 0;  // labelled leaf: its polygon in cells_
         int parent = -1;
         // The greatest height above i's plane of what the subtree's leaves hold (∞ if one holds
@@ -127,25 +146,26 @@ class HemisphereView {
     /// Whether p lies in the counter-clockwise convex polygon q (its edges included).
     static bool inside(const Poly &q, const Point2 &p);
     /// The source's central projection, counter-clockwise, its edges tagged 0, 1, …; false if
-    /// it is seen edge-on.
+    /// it is seen edge-on. A solid's: the convex hull of its corners' projections.
     bool project(const Source &source, Poly &out) const;
     /// How a polygon goes down the tree (descend): a source that can block, to be inserted; one
-    /// that cannot (hull_), seen where the leaves hold nothing; a face's patch (members_), seen
-    /// where they hold its face.
-    enum class Descent { insert, hull, member };
-    /// Down the tree with the projection of `source`'s polygon (or of a patch in its plane):
-    /// leaf(node, fragment) at every leaf that a fragment reaches unhidden (Node::top), slivers
-    /// dropped. A fragment that meets no labelled leaf below the node it reaches (hull: Extent)
-    /// or that reaches a node whose leaves all hold its face (member: Node::only) stops there:
+    /// that cannot (hull_), seen where the leaves hold nothing.
+    enum class Descent { insert, hull };
+    /// Down the tree with the projection of `source`'s polygon: leaf(node, fragment) at every leaf
+    /// that a fragment reaches unhidden (Node::top), slivers dropped (dropped_ counts both). A
+    /// fragment that meets no labelled leaf below the node it reaches (hull: Extent) stops there:
     /// leaf(kWhole, it).
     template <Descent Mode, class Leaf> void descend(int source, const Poly &polygon, Leaf &&leaf);
-    static constexpr int kWhole = -2, kMixed = -2;
-    static constexpr std::uint32_t kFace = 0xffffffffu;
+    static constexpr int kWhole = -2;
+    static constexpr std::uint32_t kFace = 0xffffffffu, kSolid = 0xfffffffeu;
     void insert(int source, const Poly &polygon);
+    /// Whether the patches of a face or solid in the view are seen whole: every fragment of its
+    /// polygon reached a leaf and took it, and none of those leaves was taken since.
+    bool seen_whole(int source) const { return intact_[source] != 0; }
     /// A source that cannot block: its factor is summed at once, and the tree left as it is
     /// (see view()).
     void add_hull(int source, const Poly &polygon);
-    void settle(int leaf, int source, const Poly &g);
+    bool settle(int leaf, int source, const Poly &g);
     void find_hidden_shells();
     double depth(int source, const Point2 &p) const;
     int new_leaf(int label, const Poly *polygon, int parent);
@@ -154,10 +174,11 @@ class HemisphereView {
     Shape measure(int source, const Poly &p) const;
 
     const PatchMesh &mesh_;
+    double lift_ = 0;  // the clip height above i's plane
     Point3 origin_{0.0};
     Vector3 t_{0.0}, b_{0.0}, n_{0.0};
     std::vector<Source> sources_;
-    std::vector<Source> members_;                 // the patches of the faces among sources_, by face
+    std::vector<Source> members_;                 // the patches of the faces and solids among sources_, by source
     std::vector<std::pair<int, int>> members_of_;  // per source: its members_ [first, first + count)
     std::size_t patches_ = 0;                     // how many patches the view holds
     std::vector<int> sequence_;           // insertion order of the sources that can block
@@ -169,11 +190,20 @@ class HemisphereView {
     std::vector<std::uint8_t> settled_, unsure_;  // find_hidden_shells' scratch, per shell
     std::vector<double> nearest_;
     std::vector<int> facing_;
+    std::vector<Solid> solids_;
+    std::vector<LocalPlane> solid_planes_;
+    std::vector<int> solid_of_shell_;  // per shell: its index in solids_, −1 none
     // Per view:
     bool cull_shells_ = true;           // whether back faces of closed shells may be left out
     std::vector<std::uint8_t> cull_;    // per shell: x is on the side its normals face (its back faces are hidden)
     Point2 x_{0.0};                     // x in i's frame
-    std::vector<double> e_;             // per source: d − n · x (< 0: x sees its front)
+    std::vector<double> e_;             // per source: d − n · x (< 0: x sees its front; a solid: −1 where outline_)
+    std::vector<std::uint8_t> outline_;  // per solid: x lies outside it, and it goes in as its outline
+    std::vector<std::pair<Vector3, double>> front_;  // the planes of the solids that x sees the front of: n, e = d − n · x
+    std::vector<std::pair<int, int>> front_of_;      // per solid: its planes in front_ [first, first + count)
+    std::vector<std::uint8_t> intact_;  // per source: seen_whole
+    std::vector<std::pair<int, int>> grouped_;  // the leaves that hold faces or solids: (label, leaf), by label
+    int dropped_ = 0;                   // fragments that descend() dropped (hidden, or slivers)
     std::vector<std::array<Line, kSourceCorners>> lines_;  // per source: its projected edges' lines (inside > 0)
     std::vector<Node> nodes_;
     // Per node: the bounding box of the cells of the labelled leaves below it (empty: lo > hi).

@@ -20,6 +20,7 @@
 
 #include <algorithm>
 #include <array>
+#include <bit>
 #include <sstream>
 
 using namespace lambert;
@@ -584,6 +585,16 @@ TEST_CASE("hemisphere: convex solids by their planes, and faces of patches that 
             for (const Point3 &p : g.polygon(k)) REQUIRE(h.side(p) <= 1e-9 * g.scene_diagonal);
         if (surface_of(k) == "room")
             REQUIRE(std::any_of(planes.begin(), planes.end(), [&](const formfactor::Plane &h) { return glm::dot(h.n, mesh.patches[k].normal) < -0.999; }));
+        // Solids: the box alone (the room's normals point in, the L is not convex), by its 8
+        // corners, each on 3 of its planes; the views put it in whole as its outline.
+        const std::vector<Point3> &corners = g.solid_corners[static_cast<std::size_t>(g.shell[k])];
+        REQUIRE(corners.size() == (surface_of(k) == "box" ? 8u : 0u));
+        for (std::size_t c = 0; c < corners.size(); ++c) {
+            REQUIRE(std::popcount(g.solid_corner_planes[static_cast<std::size_t>(g.shell[k])][c]) == 3);
+            REQUIRE((corners[c].x == 3 || corners[c].x == 4));
+            REQUIRE((corners[c].y == 0 || corners[c].y == 1.5));
+            REQUIRE((corners[c].z == 0 || corners[c].z == 1));
+        }
     }
     // Faces: the box's sides and the L's (grids of patches), not the L's ends (not convex) and
     // not the room's walls (they cannot block). Each face's polygon is the union of its patches.
