@@ -44,8 +44,10 @@
 // error estimate is its whole value (the entry lies between 0 and it); this sends such entries
 // on, and keeps phase 2 splitting until the shadow is found or the shafts are clear. An entry
 // that touches an edge or chord of patch i along part of it is refined alone afresh over pieces
-// of its own, cut also where the contact ends; so is one whose plane cuts patch i (f_j has a
-// kink along the cut) but not along one of the row's cuts. Where most of what patch i faces
+// of its own, cut also where the contact ends. One whose plane cuts patch i (f_j has a kink along
+// the cut) but not along one of the row's cuts has the cells that the plane cuts bounded instead
+// (kink_bound: between 0 and its unoccluded factor there), and is refined alone afresh, over the
+// part of patch i in front of it, where that bound exceeds the tolerance. Where most of what patch i faces
 // cannot block (PatchGeometry::blocks), the entries whose shafts hold no blocker take the
 // contour formula directly and the trees hold only the rest (choose_views): those at least
 // patch i's size away whose 2 × 2 and 3 × 3 Gauss rules agree within 1e-9 (and a hundredth of
@@ -1213,16 +1215,25 @@ class RowIntegrator {
         auto cells_of = [&](std::uint32_t j) -> const std::vector<std::size_t> & { return near_[j] ? second_level : first_level; };
         // An entry that the views' rules cannot resolve (find_afresh) is refined alone whatever its
         // estimate: E ≥ 1 until then (every entry lies in [0, 1]). So is an entry that touches an
-        // edge of patch i (its cells on the contact are split small: see refine_entry), and one
-        // whose plane cuts patch i elsewhere than along the row's cuts (kinked): f_j is 0 behind
-        // the plane and, in front, falls to 0 at it like the distance. Where the cells' points
-        // all lie in front, the rules integrate the front's smooth continuation over the whole
-        // cell, negative behind, and agree on it (a floor patch cut 0.19 into its 0.34 width by
-        // a cabinet face's plane: 1.5e-4 short, estimate 2.4e-5). A thin strip in front can hold
-        // no point at all. Integrated afresh over the front part (refine_entry), f_j is smooth.
+        // edge of patch i (its cells on the contact are split small: see refine_entry). One whose
+        // plane cuts patch i elsewhere than along the row's cuts (kinked): f_j is 0 behind the
+        // plane and, in front, falls to 0 at it like the distance. Where a cell's points all lie
+        // in front, the rules integrate the front's smooth continuation over the whole cell,
+        // negative behind, and agree on it (a floor patch cut 0.19 into its 0.34 width by a
+        // cabinet face's plane: 1.5e-4 short, estimate 2.4e-5), and a thin strip in front can
+        // hold no point at all. The cells the plane cuts count their bound instead of their
+        // estimates (kink_bound); where the sum exceeds the tolerance, the entry is integrated
+        // afresh over the front part (refine_entry), where f_j is smooth. (Each of those entries
+        // was refined alone before, whatever its size: on the 2720-patch grid, 85 % of phase 2's
+        // points, and 9 in 10 of the entries were below 1e-4.)
         for (std::uint32_t j = 0; j < mesh_.radiating_patches; ++j) {
             if (j == i_ || !faces_each_other(mesh_, g_, i_, j) || far(j)) continue;
             if (!afresh_[j] && !contact_of(j) && !kinked(j)) continue;
+            if (!afresh_[j] && !contact_of(j) && mark_[j]) {  // kinked alone, and in the views' cells: bounded there
+                E[j] = kink_bound(j, cells, cells_of(j));
+                kink_bounded_.push_back(j);
+                continue;
+            }
             if (!mark_[j]) mark_[j] = 1, entries.push_back(j);
             E[j] = std::max(E[j], 1.0);
         }
@@ -1282,6 +1293,44 @@ class RowIntegrator {
         row.insert(row.end(), far_entry, far_.end());
         regions_ = static_cast<int>(second_level.empty() ? first_level.size() : second_level.size());
         return row;
+    }
+
+    /// Entry j's error estimate from the views' cells where its plane cuts patch i (kinked), and
+    /// not along the row's cuts: in a cell that the plane cuts, f_j is 0 behind it and between 0
+    /// and the unoccluded factor u_j in front, so the true integral and the rules' value (of f_j
+    /// at points, with positive weights) both lie between 0 and U, ∫ u_j over the cell's front
+    /// part: the cell's error is at most max(value, U − value). U is taken by the 3 × 3 Gauss rule
+    /// over the front part (u_j is smooth there), plus |Q3 − Q2|. In the cells the plane does not
+    /// cut, f_j is smooth and their estimates stand.
+    double kink_bound(std::uint32_t j, const std::vector<Cell> &cells, const std::vector<std::size_t> &active) {
+        const Plane plane_j = plane_of(mesh_.patches[j]);
+        const Receiver receiver(g_.polygon(j), mesh_.patches[j].normal, plane_of(mesh_.patches[i_]));
+        const Normal3 &ni = mesh_.patches[i_].normal;
+        const double eps = 1e-12 * g_.diameter[i_], whole = glm::length(vector_area(g_.polygon(i_)));
+        double bound = 0;
+        std::vector<Polygon3> parts;
+        for (std::size_t k : active) {
+            const Cell &c = cells[k];
+            const double value = value_at(c.fine, j);
+            const auto corners = c.region.corners.span();
+            bool ahead = false, behind = false;
+            for (const Point3 &p : corners) ahead |= plane_j.side(p) > eps, behind |= plane_j.side(p) < -eps;
+            if (!ahead || !behind || receiver.empty()) {
+                bound += value_at(c.error, j);
+                continue;
+            }
+            front_part(corners, plane_j, parts);
+            double q[2] = {0, 0};
+            for (const Polygon3 &part : parts) {
+                const double fraction = glm::length(vector_area(part.span())) / whole;
+                for (int order : {2, 3}) {
+                    quadrature::patch_rule(part.span(), order, nodes_);
+                    for (const quadrature::Node &node : nodes_) q[order - 2] += node.w * fraction * analytic::contour_sum(node.x, ni, receiver.polygon());
+                }
+            }
+            bound += std::max(value, q[1] - value) + std::abs(q[1] - q[0]);
+        }
+        return bound;
     }
 
     /// Whether A_j's plane cuts patch i (corners more than a relative 1e-12 on both sides).
@@ -1677,7 +1726,12 @@ class RowIntegrator {
                                          : ",\n  the second level's (each piece's quarters' 2 × 2 rules and their quarters')");
         if (!row_cuts_.empty()) s << "; patch i cut into " << row_pieces().size() << " pieces along " << row_cuts_.size() << " planes of blockers standing on it";
         const auto alone = std::find_if(alone_.begin(), alone_.end(), [&](const Alone &a) { return a.j == j; });
-        if (alone == alone_.end()) return s.str();
+        if (alone == alone_.end()) {
+            if (std::find(kink_bounded_.begin(), kink_bounded_.end(), j) != kink_bounded_.end())
+                s << ";\n  A_j's plane cuts patch i: each cell it cuts counts max(value, U - value) as its error, U the\n"
+                     "  unoccluded factor from the cell's part in front of A_j (kink_bound)";
+            return s.str();
+        }
         s << ";\n  then refined alone (Receiver: the occluders in each region's shaft, clipped and subtracted),\n  ";
         if (alone->pieces == 0) s << "from the views' regions";
         else {
@@ -1719,6 +1773,7 @@ class RowIntegrator {
         int regions;  // regions at the end
     };
     std::vector<Alone> alone_;
+    std::vector<std::uint32_t> kink_bounded_;  // kinked entries whose views' cells kink_bound bounded
     std::optional<HemisphereView> view_, near_view_;  // the views' first level and second (integrate_views)
     std::vector<std::uint8_t> near_;                 // per radiating patch: an entry of the second level
     bool whole_second_ = false;                      // every entry takes the second level, in view_

@@ -258,17 +258,25 @@ TEST_CASE("hemisphere: a patch whose plane cuts the row's patch away from it", "
     // plane f = 0; in front it falls to 0 at the plane like the distance: a kink 0.1 into the
     // views' right-hand cells, where all their points lie in front. Their rules integrated the
     // front's continuation over the whole cell and agreed: 1.5e-4 short, estimate 2.4e-5 at 1e-4.
-    // Against the independent `adaptive` at 1e-10.
-    const Scene scene = parse_scene_json(R"({"name": "kink", "surfaces": [
-      {"name": "floor", "material": {"rho": 0.5}, "type": "rectangle", "corner": [0, 0, 0], "edge1": [0.3448275862068966, 0, 0], "edge2": [0, 0.3448275862068966, 0]},
-      {"name": "panel", "material": {"rho": 0.5, "E": 1}, "type": "rectangle", "corner": [0.18965517241379, 0.0804597701149425, 0.3], "edge1": [0, 0.3333333333333333, 0], "edge2": [0, 0, 0.3]}]})",
-                                         "kink", ".");
-    const double reference = run_method(scene, Method::adaptive, 1.0, 1e-10).S.F(0, 1);
-    for (double tolerance : {1e-3, 1e-4, 1e-5}) {
-        const Run r = run_method(scene, Method::hemisphere, 1.0, tolerance);
-        INFO("tolerance " << tolerance << ": F " << r.S.F(0, 1) << " (error estimate " << r.S.E(0, 1) << "), adaptive " << reference);
-        REQUIRE(std::abs(r.S.F(0, 1) - reference) < tolerance);
-        REQUIRE(std::abs(r.S.F(0, 1) - reference) <= r.S.E(0, 1));
+    // The cells the plane cuts now count their bound (0 to the unoccluded factor over their part
+    // in front), and the entry is integrated afresh over the front part where that exceeds the
+    // tolerance: at 0.3 (F = 0.0106) always; 1 and 2 above the floor (F = 7.2e-4 and 1.1e-4),
+    // the bound holds at 1e-2 and 1e-3. Against the independent `adaptive` at 1e-10.
+    for (const char *height : {"0.3", "1", "2"}) {
+        const Scene scene = parse_scene_json(std::string(R"({"name": "kink", "surfaces": [
+          {"name": "floor", "material": {"rho": 0.5}, "type": "rectangle", "corner": [0, 0, 0], "edge1": [0.3448275862068966, 0, 0], "edge2": [0, 0.3448275862068966, 0]},
+          {"name": "panel", "material": {"rho": 0.5, "E": 1}, "type": "rectangle", "corner": [0.18965517241379, 0.0804597701149425, )") +
+                                                 height + R"(], "edge1": [0, 0.3333333333333333, 0], "edge2": [0, 0, 0.3]}]})",
+                                             "kink", ".");
+        const double reference = run_method(scene, Method::adaptive, 1.0, 1e-10).S.F(0, 1);
+        for (double tolerance : {1e-2, 1e-3, 1e-4, 1e-5}) {
+            const Run r = run_method(scene, Method::hemisphere, 1.0, tolerance);
+            INFO("panel " << height << " above the floor, tolerance " << tolerance << ": F " << r.S.F(0, 1) << " (error estimate "
+                          << r.S.E(0, 1) << "), adaptive " << reference);
+            REQUIRE(std::abs(r.S.F(0, 1) - reference) < tolerance);
+            REQUIRE(std::abs(r.S.F(0, 1) - reference) <= r.S.E(0, 1));
+            REQUIRE(r.S.E(0, 1) <= tolerance);
+        }
     }
 }
 
