@@ -227,8 +227,7 @@ void find_convex_shells(PatchGeometry &g, const PatchMesh &mesh) {
         if (!convex) continue;
         g.shell_planes[s] = std::move(planes);
         const std::vector<Plane> &solid = g.shell_planes[s];
-        if (!g.shell_outward[s] || !std::all_of(members[s].begin(), members[s].end(), [&](std::uint32_t k) { return g.blocks[k] != 0; }))
-            continue;
+        if (!g.shell_outward[s]) continue;
         std::vector<Point3> corners;
         std::vector<std::uint64_t> masks;
         bool small = true;

@@ -43,8 +43,9 @@ struct PatchGeometry {
     // for a shell that is not convex or has more than kMaxShellPlanes of them.
     static constexpr std::size_t kMaxShellPlanes = 64;
     std::vector<std::vector<Plane>> shell_planes;
-    // Solids: the convex shells (shell_planes) whose normals point out and whose patches all
-    // block (a box standing in a room). solid_corners[s]: its corners, the shell's corners on
+    // Solids: the convex shells (shell_planes) whose normals point out (a box standing in a
+    // room; a patch of one that cannot block, such as its foot on the floor, faces away from
+    // every point of the scene). solid_corners[s]: its corners, the shell's corners on
     // three or more of its planes (within 1e-9 of the scene's size), each once, with the mask of
     // the planes they lie on in solid_corner_planes[s] (two corners with two planes in common
     // span an edge); empty for any other shell, and for a solid of more than kMaxSolidCorners

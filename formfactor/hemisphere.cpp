@@ -568,8 +568,11 @@ void HemisphereView::view(const Point3 &x, std::vector<std::pair<std::uint32_t, 
     }
     // What cannot block: behind everything its projection overlaps. One seen from the back, or
     // one that radiates nothing (obstruction-only), gives nothing and hides nothing.
-    for (const int k : hull_)
-        if (e_[k] < 0 && want(sources_[k].patch) && project(sources_[k], projected)) add_hull(k, projected);
+    for (const int k : hull_) {
+        const Source &s = sources_[k];
+        if (s.shell >= 0 && solid_of_shell_[s.shell] >= 0 && outline_[solid_of_shell_[s.shell]]) continue;  // its solid's member
+        if (e_[k] < 0 && want(s.patch) && project(s, projected)) add_hull(k, projected);
+    }
     // Sum the contour integrals of the leaves seen from the front.
     std::fill(visible_.begin(), visible_.end(), 0);
     grouped_.clear();
@@ -848,7 +851,8 @@ int HemisphereView::seen(const Vector3 &d) const {
     // Nothing that can block: the one patch of those that cannot whose projection holds p.
     Poly projected;
     for (const int s : hull_) {
-        if (sources_[s].shell >= 0 && cull_[sources_[s].shell] && e_[s] >= 0) continue;
+        const int shell = sources_[s].shell;
+        if (shell >= 0 && ((cull_[shell] && e_[s] >= 0) || (solid_of_shell_[shell] >= 0 && outline_[solid_of_shell_[shell]]))) continue;
         if (project(sources_[s], projected) && inside(projected, p)) return static_cast<int>(sources_[s].patch);
     }
     return -1;

@@ -486,7 +486,100 @@ Scene room_with_resting_cube() {
     return parse_scene_json(s.str(), "resting", ".");
 }
 
+/// A closed 6 × 3 × 6 room around convex solids of no particular orientation, each face its own
+/// surface: a box turned about two axes, a triangular prism standing on the floor (its foot
+/// cannot block), a tetrahedron, and a box turned about the vertical resting on the floor. Faces
+/// are wound counter-clockwise seen from outside the solid.
+Scene room_with_turned_solids() {
+    std::ostringstream s;
+    s << R"({"name": "turned", "surfaces": [{"name": "room", "material": {"rho": 0.5, "E": 1}, "type": "box", "min": [0,0,0], "max": [6,3,6], "normals": "inward"})";
+    int surface = 0;
+    auto solid = [&](const std::vector<Point3> &v, const std::vector<std::vector<int>> &faces) {
+        Point3 centre(0.0);
+        for (const Point3 &p : v) centre += p / double(v.size());
+        for (std::vector<int> f : faces) {
+            Vector3 n(0.0);  // Newell's normal
+            for (std::size_t k = 0; k < f.size(); ++k) n += glm::cross(v[f[k]] - centre, v[f[(k + 1) % f.size()]] - centre);
+            if (glm::dot(n, v[f[0]] - centre) < 0) std::reverse(f.begin(), f.end());
+            s << R"(, {"name": "s)" << surface++ << R"(", "material": {"rho": 0.5}, "type": "mesh", "vertices": [)";
+            for (std::size_t k = 0; k < f.size(); ++k) s << (k ? ", " : "") << "[" << v[f[k]].x << ", " << v[f[k]].y << ", " << v[f[k]].z << "]";
+            s << "], \"faces\": [[";
+            for (std::size_t k = 0; k < f.size(); ++k) s << (k ? ", " : "") << k;
+            s << "]]}";
+        }
+    };
+    const std::vector<std::vector<int>> box_faces{{0, 4, 6, 2}, {1, 3, 7, 5}, {0, 1, 5, 4}, {2, 6, 7, 3}, {0, 2, 3, 1}, {4, 5, 7, 6}};
+    auto box = [&](const Point3 &centre, const Vector3 &half, double about_y, double about_x) {
+        std::vector<Point3> v;
+        for (int k = 0; k < 8; ++k) {
+            Vector3 p((k & 1 ? 1 : -1) * half.x, (k & 2 ? 1 : -1) * half.y, (k & 4 ? 1 : -1) * half.z);
+            p = {p.x, std::cos(about_x) * p.y - std::sin(about_x) * p.z, std::sin(about_x) * p.y + std::cos(about_x) * p.z};
+            p = {std::cos(about_y) * p.x + std::sin(about_y) * p.z, p.y, -std::sin(about_y) * p.x + std::cos(about_y) * p.z};
+            v.push_back(centre + p);
+        }
+        solid(v, box_faces);
+    };
+    box({2, 1.2, 2}, {0.5, 0.3, 0.4}, 0.52, 0.35);
+    solid({{3.5, 0, 1}, {5, 0, 1.5}, {4, 0, 2.8}, {3.5, 1.5, 1}, {5, 1.5, 1.5}, {4, 1.5, 2.8}}, {{0, 1, 2}, {3, 4, 5}, {0, 1, 4, 3}, {1, 2, 5, 4}, {2, 0, 3, 5}});
+    solid({{1, 2, 4}, {2.5, 2.2, 4.5}, {1.5, 2.8, 5}, {1.8, 1.6, 5.2}}, {{0, 1, 2}, {0, 1, 3}, {1, 2, 3}, {2, 0, 3}});
+    box({4, 0.4, 4.5}, {0.6, 0.4, 0.3}, 0.785, 0);
+    s << "]}";
+    return parse_scene_json(s.str(), "turned", ".");
+}
+
 }  // namespace
+
+TEST_CASE("hemisphere: convex solids of any orientation go in the trees as their outlines", "[formfactor][hemisphere]") {
+    // Each solid is found with its corners (8, 6, 4, 8), also where a face cannot block (the
+    // prism's and the resting box's feet on the floor); from outside, the trees see in every
+    // direction what a ray hits first, and every row of the closed room sums to 1 but the feet's
+    // (they face the floor they stand on, and see nothing).
+    const Scene scene = room_with_turned_solids();
+    const PatchMesh mesh = mesh_scene(scene, {.max_edge = 0.4});
+    const formfactor::PatchGeometry g(mesh);
+    std::vector<std::size_t> corners;
+    for (std::size_t shell = 0; shell < g.solid_corners.size(); ++shell)
+        if (!g.solid_corners[shell].empty()) corners.push_back(g.solid_corners[shell].size());
+    std::sort(corners.begin(), corners.end());
+    REQUIRE(corners == std::vector<std::size_t>{4, 6, 8, 8});
+    REQUIRE(check_against_rays(scene, 0.4, 3) > 3000);
+    // A floor patch partly under a foot sees nothing from there (its points are on the solid's
+    // surface, under it): its row sums to the share of it that no foot covers.
+    const Run r = run_method(scene, Method::hemisphere, 0.4, 1e-3);
+    std::vector<std::uint32_t> feet;
+    for (std::uint32_t k = 0; k < r.mesh.patches.size(); ++k)
+        if (r.mesh.patches[k].normal.y < -0.999 && r.mesh.patches[k].centroid.y < 1e-9) feet.push_back(k);
+    REQUIRE(feet.size() > 2);
+    const formfactor::PatchGeometry rg(r.mesh);
+    int covered = 0;
+    for (std::uint32_t i = 0; i < r.F.size(); ++i) {
+        double expected = 1;
+        for (std::uint32_t f : feet) {
+            if (i == f || r.mesh.patches[i].normal.y < 0.999 || r.mesh.patches[i].centroid.y > 1e-9) continue;
+            formfactor::Polygon3 part, next;  // floor patch i within foot patch f (convex): clipped by f's edges' vertical planes
+            const auto c = rg.polygon(i), q = rg.polygon(f);
+            part.n = static_cast<int>(c.size());
+            std::copy(c.begin(), c.end(), part.v.begin());
+            for (std::size_t e = 0; e < q.size() && part.n >= 3; ++e) {
+                const Vector3 inward = glm::cross(r.mesh.patches[f].normal, q[(e + 1) % q.size()] - q[e]);
+                formfactor::clip(part.span(), {inward, glm::dot(inward, q[e])}, 0.0, next);
+                part = next;
+            }
+            if (part.n >= 3) expected -= glm::length(vector_area(part.span())) / r.mesh.patches[i].area;
+        }
+        covered += expected < 1 - 1e-12;
+        double sum = 0;
+        r.F.for_each_in_row(i, [&](std::size_t, double f, double) { sum += f; });
+        const bool foot = std::find(feet.begin(), feet.end(), i) != feet.end();
+        if (foot) expected = 0;
+        INFO("row " << i << " of " << r.mesh.surfaces[r.mesh.patches[i].surface].name << ": sum " << sum << ", expected " << expected);
+        // Within 1e-6, as the room with cubes' rows (far entries sum within 1e-9 each; the worst
+        // row here is 1.1e-7 off, as it was before solids went in as outlines).
+        REQUIRE(std::abs(sum - expected) < 1e-6);
+    }
+    INFO(covered << " floor patches partly under a foot");
+    REQUIRE(covered > 0);
+}
 
 TEST_CASE("hemisphere: the tree sees in every direction the patch a ray hits first", "[formfactor][hemisphere]") {
     // Floating cubes (the back faces of each are left out from outside it), and a cube resting on
