@@ -25,6 +25,7 @@
 #include <algorithm>
 #include <bit>
 #include <cmath>
+#include <limits>
 #include <map>
 #include <numeric>
 #include <set>
@@ -71,6 +72,7 @@ PatchGeometry::PatchGeometry(const PatchMesh &mesh) {
     find_shells(*this);
     find_convex_shells(*this, mesh);
     find_faces(*this, mesh);
+    find_tiles(*this, mesh);
 }
 
 void find_blockers(PatchGeometry &g, const PatchMesh &mesh) {
@@ -316,6 +318,53 @@ void find_faces(PatchGeometry &g, const PatchMesh &mesh) {
         for (std::uint32_t k : members) g.face[k] = f;
         g.face_patches.push_back(members);
         g.face_polygon.push_back(std::move(corners));
+    }
+}
+
+void find_tiles(PatchGeometry &g, const PatchMesh &mesh) {
+    g.tile.assign(mesh.patches.size(), -1);
+    g.tile_patches.clear(), g.tile_polygon.clear();
+    const double eps = 1e-9 * g.scene_diagonal;
+    // Radiating patches by surface and plane (normal and offset rounded: coplanar patches that
+    // rounding puts apart only make smaller tiles), each checked against the group's first plane.
+    std::map<std::array<long long, 5>, std::vector<std::uint32_t>> groups;
+    for (std::uint32_t k = 0; k < mesh.radiating_patches; ++k) {
+        const Plane h = plane_of(mesh.patches[k]);
+        groups[{mesh.patches[k].surface, std::llround(h.n.x * 1e6), std::llround(h.n.y * 1e6), std::llround(h.n.z * 1e6),
+                std::llround(h.d / (1e3 * eps))}]
+            .push_back(k);
+    }
+    for (const auto &[key, members] : groups) {
+        if (members.size() < 2) continue;
+        const Plane h = plane_of(mesh.patches[members[0]]);
+        const Frame frame = Frame::from_normal(h.n);
+        double width = 0;
+        for (std::uint32_t k : members) width = std::max(width, 3 * g.diameter[k]);
+        std::map<std::pair<long long, long long>, std::vector<std::uint32_t>> squares;
+        for (std::uint32_t k : members) {
+            const auto c = g.polygon(k);
+            if (glm::length(mesh.patches[k].normal - h.n) > 1e-9 || std::any_of(c.begin(), c.end(), [&](const Point3 &p) { return std::abs(h.side(p)) > eps; }))
+                continue;
+            const Vector3 local = frame.to_local(mesh.patches[k].centroid);
+            squares[{static_cast<long long>(std::floor(local.x / width)), static_cast<long long>(std::floor(local.y / width))}].push_back(k);
+        }
+        for (const auto &[square, patches] : squares) {
+            if (patches.size() < 2) continue;
+            // The patches' bounding rectangle in the plane's frame, 1e-9 of the scene larger:
+            // four corners that hold every patch whatever rounding does to its corners' order.
+            Point2 lo(std::numeric_limits<double>::infinity()), hi(-std::numeric_limits<double>::infinity());
+            for (std::uint32_t k : patches)
+                for (const Point3 &p : g.polygon(k)) {
+                    const Point2 local(frame.to_local(p));
+                    lo = glm::min(lo, local), hi = glm::max(hi, local);
+                }
+            lo -= Vector2(eps), hi += Vector2(eps);
+            auto at = [&](double x, double y) { return Point3(x * frame.s + y * frame.t + h.d * h.n); };
+            const int t = static_cast<int>(g.tile_patches.size());
+            for (std::uint32_t k : patches) g.tile[k] = t;
+            g.tile_patches.push_back(patches);
+            g.tile_polygon.push_back({at(lo.x, lo.y), at(hi.x, lo.y), at(hi.x, hi.y), at(lo.x, hi.y)});  // counter-clockwise about h.n
+        }
     }
 }
 

@@ -62,6 +62,14 @@ struct PatchGeometry {
     std::vector<int> face;
     std::vector<std::vector<std::uint32_t>> face_patches;
     std::vector<std::vector<Point3>> face_polygon;
+    // Tiles: radiating patches of one surface and one plane gathered by their centroids into
+    // squares about three patch diameters wide (a wall's grid in blocks of about 3 × 3), for the
+    // hemisphere rows' shafts: a shaft to a tile's polygon (the patches' bounding rectangle in
+    // their plane, 1e-9 of the scene larger, counter-clockwise about their normal) holds the
+    // shaft to each of its patches. tile[k]: the tile of patch k, −1 none (alone in its square).
+    std::vector<int> tile;
+    std::vector<std::vector<std::uint32_t>> tile_patches;
+    std::vector<std::vector<Point3>> tile_polygon;
 };
 
 /// The plane a patch lies in, its normal pointing to the side it faces.
@@ -77,6 +85,8 @@ void find_shells(PatchGeometry &g);
 void find_convex_shells(PatchGeometry &g, const PatchMesh &mesh);
 /// Fills g.face, g.face_patches and g.face_polygon (PatchGeometry's constructor calls it, after find_blockers).
 void find_faces(PatchGeometry &g, const PatchMesh &mesh);
+/// Fills g.tile, g.tile_patches and g.tile_polygon (PatchGeometry's constructor calls it).
+void find_tiles(PatchGeometry &g, const PatchMesh &mesh);
 
 /// Whether some of A_j lies strictly in front of A_i's plane and some of A_i in front of A_j's:
 /// otherwise F_ij = F_ji = 0 exactly (one-sided planar patches).

@@ -1558,11 +1558,47 @@ class RowIntegrator {
         Polygon3 front;
         clip(g_.polygon(i_), plane_of(mesh_.patches[j]), 0.0, front);
         Shaft shaft;
-        if (front.n >= 3 && shaft.build(front.span(), receiver.polygon())) g_.bvh.collect(shaft, i_, j, out);
+        if (front.n >= 3) {
+            // The same as the BVH would give: what reaches into A_j's shaft reaches into its tile's
+            // (none: no shaft to build).
+            const std::span<const std::uint32_t> near = tile_candidates(j, front);
+            if (near.data() && !near.empty() && shaft.build(front.span(), receiver.polygon())) {
+                for (std::uint32_t k : near)
+                    if (k != j && shaft.reaches(g_.polygon(k))) out.push_back(k);
+            } else if (!near.data() && shaft.build(front.span(), receiver.polygon())) {
+                g_.bvh.collect(shaft, i_, j, out);
+            }
+        }
         candidates_of_[j] = {static_cast<std::uint32_t>(candidate_store_.size()), static_cast<std::uint32_t>(out.size())};
         candidate_store_.insert(candidate_store_.end(), out.begin(), out.end());
     }
-    static constexpr std::uint32_t kUnknown = 0xffffffffu;
+    static constexpr std::uint32_t kUnknown = 0xffffffffu, kNoTile = 0xfffffffeu;
+
+    /// The blockers in the shaft from patch i's part in front of A_j (`front`) to the part of A_j's
+    /// tile (PatchGeometry::tile) in front of patch i, widened by twice its tolerance, found once
+    /// per tile and row: they hold every blocker in the shaft to A_j (in the tile's, which holds
+    /// it), and most tiles' shafts hold none, so their patches' shafts search no BVH. A null span
+    /// where A_j has no tile or its shaft is flat.
+    std::span<const std::uint32_t> tile_candidates(std::uint32_t j, const Polygon3 &front) {
+        const int t = g_.tile[j];
+        if (t < 0) return {};
+        if (tile_candidates_of_.empty()) tile_candidates_of_.assign(g_.tile_patches.size(), {0, kUnknown});
+        auto &[first, count] = tile_candidates_of_[static_cast<std::size_t>(t)];
+        if (count == kUnknown) {
+            count = kNoTile;
+            const Receiver receiver(g_.tile_polygon[static_cast<std::size_t>(t)], mesh_.patches[j].normal, plane_of(mesh_.patches[i_]));
+            Shaft shaft;
+            if (!receiver.empty() && shaft.build(front.span(), receiver.polygon())) {
+                std::vector<std::uint32_t> found;
+                g_.bvh.collect(shaft.widened(2 * shaft.tolerance()), i_, i_, found);
+                first = static_cast<std::uint32_t>(tile_store_.size()), count = static_cast<std::uint32_t>(found.size());
+                tile_store_.insert(tile_store_.end(), found.begin(), found.end());
+            }
+        }
+        if (count == kNoTile) return {};
+        static const std::uint32_t none = 0;  // a non-null empty span
+        return count == 0 ? std::span<const std::uint32_t>(&none, 0) : std::span<const std::uint32_t>(tile_store_.data() + first, count);
+    }
 
     /// Σ of the values of entry j's cells whose shafts hold occluders while no point of the views
     /// saw a shadow on A_j (see refine_entry): what such shadows can take away at most.
@@ -1792,6 +1828,8 @@ class RowIntegrator {
     std::vector<std::uint32_t> touched_, candidates_, occluders_;
     std::vector<std::pair<std::uint32_t, std::uint32_t>> candidates_of_;  // per radiating patch: its entry_candidates in candidate_store_ (kUnknown: not yet asked)
     std::vector<std::uint32_t> candidate_store_;
+    std::vector<std::pair<std::uint32_t, std::uint32_t>> tile_candidates_of_;  // per tile: tile_candidates in tile_store_ (kUnknown, kNoTile)
+    std::vector<std::uint32_t> tile_store_;
     std::vector<quadrature::Node> nodes_;
     SparseRow seen_;
     int regions_ = 0;

@@ -136,6 +136,14 @@ bool Shaft::build(std::span<const Point3> a, std::span<const Point3> b) {
     return count_ >= 4;
 }
 
+Shaft Shaft::widened(double margin) const {
+    Shaft s = *this;
+    for (int k = 0; k < count_; ++k) s.planes_[k].d -= margin;
+    s.lo_ -= Vector3(margin), s.hi_ += Vector3(margin);
+    s.tolerance_ = 0;
+    return s;
+}
+
 bool Shaft::excludes_box(const Point3 &lo, const Point3 &hi) const {
     for (int axis = 0; axis < 3; ++axis)
         if (lo[axis] >= hi_[axis] - tolerance_ || hi[axis] <= lo_[axis] + tolerance_) return true;

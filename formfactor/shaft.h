@@ -65,6 +65,11 @@ class Shaft {
     /// Whether an axis-aligned box is certainly outside the hull.
     bool excludes_box(const Point3 &lo, const Point3 &hi) const;
     double tolerance() const { return tolerance_; }
+    /// The hull grown by `margin` on every side, with no tolerance: every polygon that reaches
+    /// into a hull that this one's, grown by margin, holds (by more than its tolerance), reaches
+    /// into it. (The facets of a hull are found within its tolerance, so a margin of twice that
+    /// covers a hull of points inside this one's.)
+    Shaft widened(double margin) const;
 
   private:
     std::array<Plane, 64> planes_;

@@ -14,6 +14,7 @@
 #include "formfactor/estimators.h"
 #include "formfactor/hemisphere.h"
 #include "formfactor/receiver.h"
+#include "formfactor/shaft.h"
 #include "formfactor_runs.h"
 
 #include <catch2/catch.hpp>
@@ -579,6 +580,52 @@ TEST_CASE("hemisphere: convex solids of any orientation go in the trees as their
     }
     INFO(covered << " floor patches partly under a foot");
     REQUIRE(covered > 0);
+}
+
+TEST_CASE("hemisphere: a tile's shaft, widened, holds what its patches' shafts hold", "[formfactor][hemisphere]") {
+    // Rows search the blockers in each entry's shaft among those in the shaft to its tile (the
+    // bounding rectangle of a block of a wall's patches), widened by twice its tolerance, where
+    // that holds any. Every tile must hold its patches, and on every 7th row of the room with
+    // turned solids, each entry's blockers (by the BVH, as before tiles) must be among its tile's.
+    const PatchMesh mesh = mesh_scene(room_with_turned_solids(), {.max_edge = 0.4});
+    const formfactor::PatchGeometry g(mesh);
+    REQUIRE(g.tile_patches.size() > 20);
+    for (std::size_t t = 0; t < g.tile_patches.size(); ++t) {
+        const std::vector<Point3> &tile = g.tile_polygon[t];
+        const Normal3 &n = mesh.patches[g.tile_patches[t][0]].normal;
+        REQUIRE(glm::dot(vector_area(tile), n) > 0);
+        for (std::uint32_t k : g.tile_patches[t]) {
+            REQUIRE(g.tile[k] == static_cast<int>(t));
+            for (const Point3 &p : g.polygon(k))
+                for (std::size_t e = 0; e < tile.size(); ++e) REQUIRE(glm::dot(glm::cross(n, tile[(e + 1) % tile.size()] - tile[e]), p - tile[e]) >= 0);
+        }
+    }
+    int shafts = 0, held = 0;
+    for (std::uint32_t i = 0; i < mesh.radiating_patches; i += 7) {
+        const formfactor::Plane plane_i{mesh.patches[i].normal, glm::dot(mesh.patches[i].normal, mesh.patches[i].centroid)};
+        for (std::uint32_t j = 0; j < mesh.radiating_patches; ++j) {
+            if (j == i || g.tile[j] < 0) continue;
+            const formfactor::Plane plane_j{mesh.patches[j].normal, glm::dot(mesh.patches[j].normal, mesh.patches[j].centroid)};
+            formfactor::Polygon3 front;
+            formfactor::clip(g.polygon(i), plane_j, 0.0, front);
+            const formfactor::Receiver receiver(g.polygon(j), mesh.patches[j].normal, plane_i);
+            const formfactor::Receiver whole(g.tile_polygon[static_cast<std::size_t>(g.tile[j])], mesh.patches[j].normal, plane_i);
+            formfactor::Shaft shaft, tile;
+            if (front.n < 3 || receiver.empty() || !shaft.build(front.span(), receiver.polygon())) continue;
+            REQUIRE(!whole.empty());
+            REQUIRE(tile.build(front.span(), whole.polygon()));
+            std::vector<std::uint32_t> inside, near;
+            g.bvh.collect(shaft, i, j, inside);
+            g.bvh.collect(tile.widened(2 * tile.tolerance()), i, i, near);
+            ++shafts, held += !inside.empty();
+            for (std::uint32_t k : inside) {
+                INFO("row " << i << ", entry " << j << ": blocker " << k << " in its shaft, not in its tile's");
+                REQUIRE(std::binary_search(near.begin(), near.end(), k));
+            }
+        }
+    }
+    INFO(shafts << " shafts, " << held << " holding blockers");
+    REQUIRE(held > 100);
 }
 
 TEST_CASE("hemisphere: the tree sees in every direction the patch a ray hits first", "[formfactor][hemisphere]") {
