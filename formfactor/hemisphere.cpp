@@ -349,7 +349,7 @@ HemisphereView::HemisphereView(const PatchMesh &mesh, const PatchGeometry &g, st
         double radius = 0;
         for (int m = 0; m < s.count; ++m) radius = std::max(radius, glm::length(s.q[m] - centre));
         s.order = glm::length(Vector3(centre)) - radius;
-        const Solid solid{static_cast<int>(shell), static_cast<int>(solid_planes_.size()), static_cast<int>(g.shell_planes[shell].size())};
+        const Solid solid{static_cast<int>(solid_planes_.size()), static_cast<int>(g.shell_planes[shell].size())};
         for (const Plane &h : g.shell_planes[shell])
             solid_planes_.push_back({{glm::dot(h.n, t_), glm::dot(h.n, b_), glm::dot(h.n, n_)}, h.d - glm::dot(h.n, Vector3(origin_))});
         solid_of_shell_[shell] = s.solid;

@@ -90,7 +90,6 @@ class HemisphereView {
         double d = 0;
     };
     struct Solid {  // a convex solid (PatchGeometry::solid_corners) that can go in as its outline
-        int shell;
         int planes, plane_count;  // its planes in solid_planes_
         int source = -1;          // in sources_
     };
