@@ -250,17 +250,23 @@ void find_convex_shells(PatchGeometry &g, const PatchMesh &mesh) {
     }
 }
 
+namespace {
+
+/// Whether patch k lies in plane h: its normal h's (within 1e-9) and its corners within eps of it.
+bool lies_in(const PatchGeometry &g, const PatchMesh &mesh, const Plane &h, std::uint32_t k, double eps) {
+    if (glm::length(mesh.patches[k].normal - h.n) > 1e-9) return false;
+    const auto c = g.polygon(k);
+    return std::all_of(c.begin(), c.end(), [&](const Point3 &p) { return std::abs(h.side(p)) <= eps; });
+}
+
+}  // namespace
+
 void find_faces(PatchGeometry &g, const PatchMesh &mesh) {
     const std::size_t n = mesh.patches.size();
     g.face.assign(n, -1);
     g.face_patches.clear(), g.face_polygon.clear();
     const double eps = 1e-9 * g.scene_diagonal;
-    auto coplanar = [&](std::uint32_t a, std::uint32_t b) {
-        const Plane h = plane_of(mesh.patches[a]);
-        if (glm::length(mesh.patches[b].normal - h.n) > 1e-9) return false;
-        const auto c = g.polygon(b);
-        return std::all_of(c.begin(), c.end(), [&](const Point3 &p) { return std::abs(h.side(p)) <= eps; });
-    };
+    auto coplanar = [&](std::uint32_t a, std::uint32_t b) { return lies_in(g, mesh, plane_of(mesh.patches[a]), b, eps); };
     // Patches that can block, of one surface, joined across shared edges where coplanar.
     std::map<std::pair<std::uint32_t, std::uint32_t>, std::vector<std::uint32_t>> edges;
     for (std::uint32_t k = 0; k < n; ++k) {
@@ -342,9 +348,7 @@ void find_tiles(PatchGeometry &g, const PatchMesh &mesh) {
         for (std::uint32_t k : members) width = std::max(width, 3 * g.diameter[k]);
         std::map<std::pair<long long, long long>, std::vector<std::uint32_t>> squares;
         for (std::uint32_t k : members) {
-            const auto c = g.polygon(k);
-            if (glm::length(mesh.patches[k].normal - h.n) > 1e-9 || std::any_of(c.begin(), c.end(), [&](const Point3 &p) { return std::abs(h.side(p)) > eps; }))
-                continue;
+            if (!lies_in(g, mesh, h, k, eps)) continue;
             const Vector3 local = frame.to_local(mesh.patches[k].centroid);
             squares[{static_cast<long long>(std::floor(local.x / width)), static_cast<long long>(std::floor(local.y / width))}].push_back(k);
         }

@@ -124,6 +124,13 @@ double contour(const Point2 *p, std::size_t n) {
     return sum / (2 * std::numbers::pi);
 }
 
+/// Whether the plane has corners of the polygon more than eps on both sides.
+bool cuts(const Plane &h, std::span<const Point3> polygon, double eps) {
+    bool ahead = false, behind = false;
+    for (const Point3 &p : polygon) ahead |= h.side(p) > eps, behind |= h.side(p) < -eps;
+    return ahead && behind;
+}
+
 double segment_distance(const Point3 &p, const Point3 &a, const Point3 &b) {
     const Vector3 d = b - a;
     const double dd = glm::dot(d, d);
@@ -277,9 +284,9 @@ HemisphereView::HemisphereView(const PatchMesh &mesh, const PatchGeometry &g, st
         return true;
     };
     // Faces (PatchGeometry::face) go in as one polygon each, where any of their patches is in the
-    // view; their patches then go down the tree by themselves (members_).
-    // So do solids (PatchGeometry::solid_corners) other than patch i's own, as their outlines
-    // from points outside them (from a point inside or on one, its patches or faces go in).
+    // view, and so do solids (PatchGeometry::solid_corners) other than patch i's own, as their
+    // outlines from points outside them (from a point inside or on one, its patches or faces go
+    // in). Their patches (members_) are then clipped to the leaves that hold them (view()).
     std::vector<std::vector<Source>> members(g.face_patches.size());
     std::vector<std::uint8_t> face_in(g.face_patches.size(), 0);
     std::vector<std::vector<Source>> solid_members(g.shell_outward.size());
@@ -408,6 +415,7 @@ void HemisphereView::find_hidden_shells() {
     settled = decided_;  // shells apart from patch i: one side for all of it, found at its first point
     for (std::size_t c = 0; c < cull_.size(); ++c)
         if (!settled[c]) cull_[c] = 0;
+    for (std::size_t c = 0; c < cull_.size(); ++c) settled[c] |= in_outline(static_cast<int>(c));  // its patches are not inserted
     std::vector<double> &nearest = nearest_;
     std::vector<int> &facing = facing_;  // −1 none met, 0 a back face, 1 a front face
     std::vector<std::uint8_t> &unsure = unsure_;
@@ -532,7 +540,7 @@ void HemisphereView::view(const Point3 &x, std::vector<std::pair<std::uint32_t, 
     nodes_.push_back({});  // the root: one leaf, nothing seen
     extent_.push_back({});
     Poly projected;
-    for (std::size_t k = 0; k < sources_.size(); ++k) e_[k] = sources_[k].d - (sources_[k].n.x * x_.x + sources_[k].n.y * x_.y);
+    for (std::size_t k = 0; k < sources_.size(); ++k) e_[k] = e_of(sources_[k]);
     // A solid goes in as its outline from points more than the lift outside it. Its planes that x
     // sees the front of by more than a relative 1e-12 (faces seen nearer edge-on cover nothing)
     // give the depth over the outline.
@@ -558,7 +566,7 @@ void HemisphereView::view(const Point3 &x, std::vector<std::pair<std::uint32_t, 
         if (s.solid >= 0) {
             if (!outline_[s.solid]) continue;  // x is inside or on it: its patches go in
         } else {
-            if (s.shell >= 0 && solid_of_shell_[s.shell] >= 0 && outline_[solid_of_shell_[s.shell]]) continue;  // in its solid's outline
+            if (in_outline(s.shell)) continue;  // in its solid's outline
             if (s.shell >= 0 && cull_[s.shell] && e_[k] >= 0) continue;  // the back of a shell seen from outside it
         }
         if (!project(s, projected)) continue;  // seen edge-on
@@ -570,7 +578,7 @@ void HemisphereView::view(const Point3 &x, std::vector<std::pair<std::uint32_t, 
     // one that radiates nothing (obstruction-only), gives nothing and hides nothing.
     for (const int k : hull_) {
         const Source &s = sources_[k];
-        if (s.shell >= 0 && solid_of_shell_[s.shell] >= 0 && outline_[solid_of_shell_[s.shell]]) continue;  // its solid's member
+        if (in_outline(s.shell)) continue;  // its solid's member
         if (e_[k] < 0 && want(s.patch) && project(s, projected)) add_hull(k, projected);
     }
     // Sum the contour integrals of the leaves seen from the front.
@@ -600,7 +608,7 @@ void HemisphereView::view(const Point3 &x, std::vector<std::pair<std::uint32_t, 
         for (int m = first; m < first + count; ++m) {
             const Source &member = members_[m];
             const std::uint32_t patch = member.patch;
-            if (!want(patch) || (s.solid >= 0 && member.d - (member.n.x * x_.x + member.n.y * x_.y) >= 0) || !project(member, projected)) continue;
+            if (!want(patch) || (s.solid >= 0 && e_of(member) >= 0) || !project(member, projected)) continue;  // (a solid's back)
             auto add = [&](const Poly &g) {
                 if (!counted_[patch]) counted_[patch] = 1, touched_.push_back(patch);
                 sum_[patch] += contour(g.v.data(), static_cast<std::size_t>(g.n));
@@ -614,8 +622,7 @@ void HemisphereView::view(const Point3 &x, std::vector<std::pair<std::uint32_t, 
             for (int e = 0; e < projected.n; ++e) edges[e] = line_through(projected.v[e], projected.v[e + 1 == projected.n ? 0 : e + 1]);
             for (auto it = leaves.first; it != leaves.second; ++it) {
                 const Node &node = nodes_[it->second];
-                const Extent &cell = extent_[it->second];
-                if (cell.hi.x < box.lo.x || cell.lo.x > box.hi.x || cell.hi.y < box.lo.y || cell.lo.y > box.hi.y) continue;
+                if (extent_[it->second].misses(box)) continue;
                 Poly part, in, behind;
                 part.n = static_cast<int>(node.count);
                 std::copy(cells_.begin() + node.first, cells_.begin() + node.first + node.count, part.v.begin());
@@ -843,7 +850,7 @@ int HemisphereView::seen(const Vector3 &d) const {
         const auto [first, count] = members_of_[label];  // the face's or solid's patch whose projection holds p
         for (int m = first; m < first + count; ++m) {
             const Source &member = members_[m];
-            if (s.solid >= 0 && member.d - (member.n.x * x_.x + member.n.y * x_.y) >= 0) continue;  // a solid's back
+            if (s.solid >= 0 && e_of(member) >= 0) continue;  // a solid's back
             if (Poly q; project(member, q) && inside(q, p)) return static_cast<int>(member.patch);
         }
         return -1;
@@ -852,7 +859,7 @@ int HemisphereView::seen(const Vector3 &d) const {
     Poly projected;
     for (const int s : hull_) {
         const int shell = sources_[s].shell;
-        if (shell >= 0 && ((cull_[shell] && e_[s] >= 0) || (solid_of_shell_[shell] >= 0 && outline_[solid_of_shell_[shell]]))) continue;
+        if (in_outline(shell) || (shell >= 0 && cull_[shell] && e_[s] >= 0)) continue;
         if (project(sources_[s], projected) && inside(projected, p)) return static_cast<int>(sources_[s].patch);
     }
     return -1;
@@ -1317,9 +1324,7 @@ class RowIntegrator {
             const Cell &c = cells[k];
             const double value = value_at(c.fine, j);
             const auto corners = c.region.corners.span();
-            bool ahead = false, behind = false;
-            for (const Point3 &p : corners) ahead |= plane_j.side(p) > eps, behind |= plane_j.side(p) < -eps;
-            if (!ahead || !behind || receiver.empty()) {
+            if (!cuts(plane_j, corners, eps) || receiver.empty()) {
                 bound += value_at(c.error, j);
                 continue;
             }
@@ -1338,13 +1343,7 @@ class RowIntegrator {
     }
 
     /// Whether A_j's plane cuts patch i (corners more than a relative 1e-12 on both sides).
-    bool cuts_patch_i(std::uint32_t j) const {
-        const Plane plane_j = plane_of(mesh_.patches[j]);
-        const double eps = 1e-12 * g_.diameter[i_];
-        bool ahead = false, behind = false;
-        for (const Point3 &p : g_.polygon(i_)) ahead |= plane_j.side(p) > eps, behind |= plane_j.side(p) < -eps;
-        return ahead && behind;
-    }
+    bool cuts_patch_i(std::uint32_t j) const { return cuts(plane_of(mesh_.patches[j]), g_.polygon(i_), 1e-12 * g_.diameter[i_]); }
 
     /// Whether A_j stands on patch i: its plane cuts patch i along a line that A_j touches
     /// (within 1e-9 of the scene's size). f_j is 0 behind the plane and jumps, where A_j meets
@@ -1558,16 +1557,14 @@ class RowIntegrator {
         Polygon3 front;
         clip(g_.polygon(i_), plane_of(mesh_.patches[j]), 0.0, front);
         Shaft shaft;
-        if (front.n >= 3) {
-            // The same as the BVH would give: what reaches into A_j's shaft reaches into its tile's
-            // (none: no shaft to build).
-            const std::span<const std::uint32_t> near = tile_candidates(j, front);
-            if (near.data() && !near.empty() && shaft.build(front.span(), receiver.polygon())) {
-                for (std::uint32_t k : near)
+        // The same as the BVH would give: what reaches into A_j's shaft reaches into its tile's
+        // (none there: no shaft to build).
+        const std::optional<std::span<const std::uint32_t>> near = front.n >= 3 ? tile_candidates(j, front) : std::nullopt;
+        if (front.n >= 3 && !(near && near->empty()) && shaft.build(front.span(), receiver.polygon())) {
+            if (!near) g_.bvh.collect(shaft, i_, j, out);
+            else
+                for (std::uint32_t k : *near)
                     if (k != j && shaft.reaches(g_.polygon(k))) out.push_back(k);
-            } else if (!near.data() && shaft.build(front.span(), receiver.polygon())) {
-                g_.bvh.collect(shaft, i_, j, out);
-            }
         }
         candidates_of_[j] = {static_cast<std::uint32_t>(candidate_store_.size()), static_cast<std::uint32_t>(out.size())};
         candidate_store_.insert(candidate_store_.end(), out.begin(), out.end());
@@ -1577,11 +1574,11 @@ class RowIntegrator {
     /// The blockers in the shaft from patch i's part in front of A_j (`front`) to the part of A_j's
     /// tile (PatchGeometry::tile) in front of patch i, widened by twice its tolerance, found once
     /// per tile and row: they hold every blocker in the shaft to A_j (in the tile's, which holds
-    /// it), and most tiles' shafts hold none, so their patches' shafts search no BVH. A null span
-    /// where A_j has no tile or its shaft is flat.
-    std::span<const std::uint32_t> tile_candidates(std::uint32_t j, const Polygon3 &front) {
+    /// it), and most tiles' shafts hold none, so their patches' shafts search no BVH. None where
+    /// A_j has no tile or its shaft is flat.
+    std::optional<std::span<const std::uint32_t>> tile_candidates(std::uint32_t j, const Polygon3 &front) {
         const int t = g_.tile[j];
-        if (t < 0) return {};
+        if (t < 0) return std::nullopt;
         if (tile_candidates_of_.empty()) tile_candidates_of_.assign(g_.tile_patches.size(), {0, kUnknown});
         auto &[first, count] = tile_candidates_of_[static_cast<std::size_t>(t)];
         if (count == kUnknown) {
@@ -1595,9 +1592,8 @@ class RowIntegrator {
                 tile_store_.insert(tile_store_.end(), found.begin(), found.end());
             }
         }
-        if (count == kNoTile) return {};
-        static const std::uint32_t none = 0;  // a non-null empty span
-        return count == 0 ? std::span<const std::uint32_t>(&none, 0) : std::span<const std::uint32_t>(tile_store_.data() + first, count);
+        if (count == kNoTile) return std::nullopt;
+        return std::span<const std::uint32_t>(tile_store_.data() + first, count);
     }
 
     /// Σ of the values of entry j's cells whose shafts hold occluders while no point of the views

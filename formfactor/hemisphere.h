@@ -167,6 +167,10 @@ class HemisphereView {
     bool settle(int leaf, int source, const Poly &g);
     void find_hidden_shells();
     double depth(int source, const Point2 &p) const;
+    /// d − n · x for x (per view): below 0 where x sees the source's front.
+    double e_of(const Source &s) const { return s.d - (s.n.x * x_.x + s.n.y * x_.y); }
+    /// Whether the shell (−1: none) is a solid that goes in as its outline from this view's x.
+    bool in_outline(int shell) const { return shell >= 0 && solid_of_shell_[shell] >= 0 && outline_[solid_of_shell_[shell]]; }
     int new_leaf(int label, const Poly *polygon, int parent);
     double highest(int source, const Point2 *p, std::size_t n) const;
     /// The fragment's bounding box, rounding scale (tolerance) and least height, in one pass.
@@ -212,6 +216,7 @@ class HemisphereView {
         bool misses(const Box &b) const {
             return b.centre.x + b.half.x < lo.x || b.centre.x - b.half.x > hi.x || b.centre.y + b.half.y < lo.y || b.centre.y - b.half.y > hi.y;
         }
+        bool misses(const Extent &e) const { return e.hi.x < lo.x || e.lo.x > hi.x || e.hi.y < lo.y || e.lo.y > hi.y; }
     };
     std::vector<Extent> extent_;
     static Extent extent_of(const Point2 *p, int n);
