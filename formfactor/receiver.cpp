@@ -55,7 +55,22 @@ double Receiver::visible_factor(const Point3 &x, const Normal3 &nx, std::span<co
     pieces_.assign(1, {0, static_cast<std::uint32_t>(J2_.size())});
     bool hidden = false;
     Polygon3 buffers[2];
+    solids_.clear();
     for (std::uint32_t occluder : occluders) {
+        // A convex solid (PatchGeometry::solid_corners) casts its outline's shadow once, for all
+        // its patches, where it lies wholly between x and J's plane (solid_shadow).
+        if (const int shell = g.shell[occluder]; shell >= 0 && !g.solid_corners[static_cast<std::size_t>(shell)].empty()) {
+            const auto seen = std::find_if(solids_.begin(), solids_.end(), [&](const auto &e) { return e.first == shell; });
+            if (seen != solids_.end() && seen->second) continue;  // its outline is cast already
+            if (seen == solids_.end()) {
+                const bool whole = solid_shadow(x, dx, g, shell);
+                solids_.push_back({shell, whole});
+                if (whole) {
+                    if (cast(shadowed, hidden)) continue;
+                    return 0;
+                }
+            }
+        }
         // Clip to the cone, ping-ponging between two buffers (the first clip reads the patch).
         std::span<const Point3> in = g.polygon(occluder);
         Polygon3 *out = &buffers[0];
@@ -82,16 +97,7 @@ double Receiver::visible_factor(const Point3 &x, const Normal3 &nx, std::span<co
         }
         if (edge_on) continue;
         while (shadow_.size() > 1 && glm::length(shadow_.front() - shadow_.back()) <= snap_) shadow_.pop_back();
-        if (shadow_.size() < 3) continue;
-        const double area = signed_area(shadow_.data(), shadow_.size());
-        if (std::abs(area) <= 1e-14 * area_) continue;  // seen edge-on
-        if (area < 0) std::reverse(shadow_.begin(), shadow_.end());
-        shadow_lo_ = shadow_hi_ = shadow_[0];
-        for (const Point2 &q : shadow_) shadow_lo_ = glm::min(shadow_lo_, q), shadow_hi_ = glm::max(shadow_hi_, q);
-        subtract();
-        hidden = true;
-        if (shadowed) *shadowed = true;
-        if (pieces_.empty()) return 0;
+        if (!cast(shadowed, hidden)) return 0;
     }
     if (!hidden) return analytic::contour_sum(x, nx, J_.span());
     double sum = 0;
@@ -101,6 +107,63 @@ double Receiver::visible_factor(const Point3 &x, const Normal3 &nx, std::span<co
         sum += analytic::contour_sum(x, nx, lifted_);
     }
     return std::max(0.0, sum);
+}
+
+bool Receiver::cast(bool *shadowed, bool &hidden) {
+    if (shadow_.size() < 3) return true;
+    const double area = signed_area(shadow_.data(), shadow_.size());
+    if (std::abs(area) <= 1e-14 * area_) return true;  // seen edge-on
+    if (area < 0) std::reverse(shadow_.begin(), shadow_.end());
+    shadow_lo_ = shadow_hi_ = shadow_[0];
+    for (const Point2 &q : shadow_) shadow_lo_ = glm::min(shadow_lo_, q), shadow_hi_ = glm::max(shadow_hi_, q);
+    subtract();
+    hidden = true;
+    if (shadowed) *shadowed = true;
+    return !pieces_.empty();
+}
+
+bool Receiver::solid_shadow(const Point3 &x, double dx, const PatchGeometry &g, int shell) {
+    // From a point outside a convex solid, the segments to J that it blocks are those through its
+    // projection, the convex hull of its corners' projections (the union of its faces' shadows);
+    // where every corner lies strictly between x's level and J's plane, the projection is finite
+    // and whatever it hides of J, it hides in front of J. Otherwise its patches go one by one.
+    const std::vector<Plane> &planes = g.shell_planes[static_cast<std::size_t>(shell)];
+    const double eps = 1e-9 * g.scene_diagonal;
+    if (std::none_of(planes.begin(), planes.end(), [&](const Plane &h) { return h.side(x) > eps; })) return false;
+    const std::vector<Point3> &corners = g.solid_corners[static_cast<std::size_t>(shell)];
+    std::array<Point2, PatchGeometry::kMaxSolidCorners> p;
+    for (std::size_t k = 0; k < corners.size(); ++k) {
+        const double dp = glm::dot(n_, corners[k]) - d_;
+        if (!(dp > eps && dx - dp > eps)) return false;
+        p[k] = to_plane(x + (corners[k] - x) * (dx / (dx - dp)));
+    }
+    // Andrew's monotone chain, counter-clockwise, collinear corners dropped.
+    const std::size_t n = corners.size();
+    std::sort(p.begin(), p.begin() + n, [](const Point2 &a, const Point2 &b) { return a.x < b.x || (a.x == b.x && a.y < b.y); });
+    auto turns_left = [](const Point2 &a, const Point2 &b, const Point2 &c) { return (b.x - a.x) * (c.y - a.y) - (b.y - a.y) * (c.x - a.x) > 0; };
+    shadow_.clear();
+    for (std::size_t k = 0; k < n; ++k) {
+        while (shadow_.size() >= 2 && !turns_left(shadow_[shadow_.size() - 2], shadow_.back(), p[k])) shadow_.pop_back();
+        shadow_.push_back(p[k]);
+    }
+    for (std::size_t k = n - 1, lower = shadow_.size() + 1; k-- > 0;) {
+        while (shadow_.size() >= lower && !turns_left(shadow_[shadow_.size() - 2], shadow_.back(), p[k])) shadow_.pop_back();
+        shadow_.push_back(p[k]);
+    }
+    shadow_.pop_back();  // the first corner, again
+    // Corners closer than the snap distance are merged, as clip2 does.
+    std::size_t w = 0;
+    for (std::size_t k = 0; k < shadow_.size(); ++k)
+        if (w == 0 || glm::length(shadow_[k] - shadow_[w - 1]) > snap_) shadow_[w++] = shadow_[k];
+    shadow_.resize(w);
+    while (shadow_.size() > 1 && glm::length(shadow_.front() - shadow_.back()) <= snap_) shadow_.pop_back();
+    // A shadow that misses J casts nothing (as a face clipped away by the cone).
+    if (shadow_.size() >= 3) {
+        shadow_lo_ = shadow_hi_ = shadow_[0];
+        for (const Point2 &q : shadow_) shadow_lo_ = glm::min(shadow_lo_, q), shadow_hi_ = glm::max(shadow_hi_, q);
+        if (disjoint(J2_.data(), J2_.size())) shadow_.clear();
+    }
+    return true;
 }
 
 /// The part of a convex polygon where side(q) > 0. Corners closer than the snap distance

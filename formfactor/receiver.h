@@ -7,6 +7,7 @@
 #include "formfactor/estimators.h"
 
 #include <span>
+#include <utility>
 #include <vector>
 
 namespace lambert::formfactor {
@@ -33,6 +34,13 @@ class Receiver {
     };
     Point2 to_plane(const Point3 &p) const { return {glm::dot(p - o_, u_), glm::dot(p - o_, v_)}; }
     void subtract();
+    /// Subtracts shadow_ (snapped, either orientation) from the pieces, where it is no sliver:
+    /// sets `hidden` and *shadowed. False when nothing of J is left.
+    bool cast(bool *shadowed, bool &hidden);
+    /// shadow_ := the shadow of convex solid `shell` (PatchGeometry::solid_corners) on J's plane
+    /// from x (dx: x's height above it), empty where it misses J; false where the solid does not
+    /// lie wholly between x's level and J's plane with x outside it.
+    bool solid_shadow(const Point3 &x, double dx, const PatchGeometry &g, int shell);
     bool disjoint(const Point2 *p, std::size_t n) const;
     template <class Side>
     void clip2(const std::vector<Point2> &in, Side side, std::vector<Point2> &out) const;
@@ -47,6 +55,7 @@ class Receiver {
     std::vector<Point2> J2_, verts_, next_verts_, shadow_, current_, outside_, kept_;
     std::vector<Piece> pieces_, next_pieces_;
     std::vector<Point3> lifted_;
+    std::vector<std::pair<int, bool>> solids_;  // per visible_factor call: the solids met, and whether their outline was cast
 };
 
 /// The patches among `candidates` that reach into the shaft (convex hull) of the part of

@@ -688,6 +688,47 @@ TEST_CASE("hemisphere: a view's factors equal Receiver's, the integrand of the e
     }
 }
 
+TEST_CASE("Receiver: a convex solid casts its outline's shadow, which is its faces' together", "[formfactor][hemisphere]") {
+    // Receiver casts a convex solid lying wholly between x and A_j's plane as the hull of its
+    // corners' projections, once, instead of its patches one by one. Against the patches one by
+    // one (the same geometry with its solids forgotten), from points on every 5th patch of the
+    // room with turned solids to every patch, the occluders being those in the shaft from patch i.
+    const PatchMesh mesh = mesh_scene(room_with_turned_solids(), {.max_edge = 0.4});
+    const formfactor::PatchGeometry g(mesh);
+    formfactor::PatchGeometry faces = g;
+    for (auto &corners : faces.solid_corners) corners.clear();
+    Rng rng(5, 0);
+    int compared = 0, shadowed = 0;
+    double worst = 0;
+    for (std::uint32_t i = 0; i < mesh.radiating_patches; i += 5) {
+        const Patch &pi = mesh.patches[i];
+        const formfactor::Plane plane_i{pi.normal, glm::dot(pi.normal, pi.centroid)};
+        for (int p = 0; p < 2; ++p) {
+            const Point3 x = g.sample(i, {rng.uniform(), rng.uniform()});
+            for (std::uint32_t j = 0; j < mesh.radiating_patches; ++j) {
+                formfactor::Receiver receiver(g.polygon(j), mesh.patches[j].normal, plane_i);
+                formfactor::Shaft shaft;
+                std::vector<std::uint32_t> occluders;
+                if (receiver.empty() || !shaft.build(g.polygon(i), receiver.polygon())) continue;
+                g.bvh.collect(shaft, i, j, occluders);
+                if (occluders.empty()) continue;
+                bool by_solid = false;
+                for (std::uint32_t k : occluders) by_solid |= g.shell[k] >= 0 && !g.solid_corners[static_cast<std::size_t>(g.shell[k])].empty();
+                const double outline = receiver.visible_factor(x, pi.normal, occluders, g);
+                const double one_by_one = receiver.visible_factor(x, pi.normal, occluders, faces);
+                const double open = receiver.visible_factor(x, pi.normal, {}, g);
+                INFO("from patch " << i << " at (" << x.x << ", " << x.y << ", " << x.z << ") to " << j << ": outline " << outline
+                                   << ", faces " << one_by_one << ", unoccluded " << open);
+                REQUIRE(std::abs(outline - one_by_one) <= 1e-9 * open + 1e-15);
+                worst = std::max(worst, std::abs(outline - one_by_one) / open);
+                ++compared, shadowed += by_solid && one_by_one < open * (1 - 1e-6);
+            }
+        }
+    }
+    INFO(compared << " entries with occluders, " << shadowed << " shadowed by a solid, worst relative difference " << worst);
+    REQUIRE(shadowed > 500);
+}
+
 TEST_CASE("hemisphere: closed shells are found by their edges, and which way they face", "[formfactor][hemisphere]") {
     // The room (normals in) and each floating cube (normals out), faces meshed separately.
     const PatchMesh rooms = mesh_scene(room_with_cubes(), {.max_edge = 0.5});
