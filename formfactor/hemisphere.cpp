@@ -378,6 +378,41 @@ HemisphereView::HemisphereView(const PatchMesh &mesh, const PatchGeometry &g, st
         members_of_[k] = {static_cast<int>(members_.size()), static_cast<int>(m.size())};
         members_.insert(members_.end(), m.begin(), m.end());
     }
+    // Which edges of the members can cut a leaf of their face or solid (view()): those inside
+    // its projection. An edge on a face's boundary cannot; nor can an edge that a solid's member
+    // shares with another of the solid's planes where x does not see that plane's front (the
+    // edge is on the outline then).
+    const double eps = kLift * g.scene_diagonal;
+    member_edges_.assign(members_.size(), {});
+    for (std::size_t k = 0; k < sources_.size(); ++k) {
+        const Source &s = sources_[k];
+        if (s.patch != kFace && s.patch != kSolid) continue;
+        const auto [first, count] = members_of_[k];
+        for (int m = first; m < first + count; ++m) {
+            const Source &member = members_[static_cast<std::size_t>(m)];
+            std::array<int, kSourceCorners> &across = member_edges_[static_cast<std::size_t>(m)];
+            across.fill(kCuts);
+            for (int e = 0; e < member.count; ++e) {
+                const Point3 &a = member.q[e], &b = member.q[e + 1 == member.count ? 0 : e + 1];
+                if (s.solid < 0) {  // on an edge of the face's polygon (clipped as the member is)?
+                    for (int f = 0; f < s.count && across[e] == kCuts; ++f) {
+                        const Point3 &p = s.q[f], &q = s.q[f + 1 == s.count ? 0 : f + 1];
+                        const Vector3 d = glm::normalize(q - p);
+                        auto off = [&](const Point3 &r) { return glm::length(glm::cross(r - p, d)); };
+                        if (off(a) <= eps && off(b) <= eps) across[e] = kBoundary;
+                    }
+                    continue;
+                }
+                const Solid &solid = solids_[static_cast<std::size_t>(s.solid)];
+                for (int h = solid.planes; h < solid.planes + solid.plane_count && across[e] == kCuts; ++h) {
+                    const LocalPlane &plane = solid_planes_[static_cast<std::size_t>(h)];
+                    if (glm::dot(plane.n, member.n) > 1 - 1e-9) continue;  // the member's own plane
+                    if (std::abs(glm::dot(plane.n, a) - plane.d) <= eps && std::abs(glm::dot(plane.n, b) - plane.d) <= eps) across[e] = h;
+                }
+            }
+        }
+    }
+    plane_front_.assign(solid_planes_.size(), 0);
     e_.resize(sources_.size());
     lines_.resize(sources_.size());
     visible_.assign(sources_.size(), 0);
@@ -486,29 +521,31 @@ double HemisphereView::highest(int source, const Point2 *p, std::size_t n) const
     return h;
 }
 
-HemisphereView::Shape HemisphereView::measure(int source, const Poly &p) const {
-    Point2 lo = p.v[0], hi = lo;
+HemisphereView::Shape HemisphereView::measure(int source, const Poly &p, bool heights) const {
+    double lx = p.v[0].x, ly = p.v[0].y, hx = lx, hy = ly;
     double scale = 1, low = std::numeric_limits<double>::infinity();
     const Source &s = sources_[source];
     for (int k = 0; k < p.n; ++k) {
-        lo = glm::min(lo, p.v[k]), hi = glm::max(hi, p.v[k]);
-        scale = std::max(scale, std::abs(p.v[k].x) + std::abs(p.v[k].y));
-        if (s.solid < 0) low = std::min(low, depth(source, p.v[k]));
+        const double u = p.v[k].x, v = p.v[k].y;
+        lx = std::min(lx, u), hx = std::max(hx, u), ly = std::min(ly, v), hy = std::max(hy, v);
+        scale = std::max(scale, std::abs(u) + std::abs(v));
     }
-    if (s.solid >= 0) {
+    const Point2 lo(lx, ly), hi(hx, hy);
+    if (heights && s.solid < 0)
+        for (int k = 0; k < p.n; ++k) low = std::min(low, depth(source, p.v[k]));
+    if (heights && s.solid >= 0) {
         // A solid's least height over a fragment is not at a corner (a box's corner pointing at
         // x), but it is at least each front plane's least, which is: the greatest of those.
-        // (A plane's height e / along, with e < 0, is least where along is most negative.)
+        // (A plane's height e / along, with e < 0, is least where along is most negative; over
+        // the fragment's bounding box, where along < 0 all over it, along is affine and its
+        // least, at a corner of the box, bounds the fragment's.)
         low = s.low;
         const auto [first, count] = front_of_[s.solid];
         for (int m = first; m < first + count; ++m) {
             const auto &[n, e] = front_[m];
-            double most = 0;
-            for (int k = 0; k < p.n && most <= 0; ++k) {
-                const double along = n.x * p.v[k].x + n.y * p.v[k].y + n.z;
-                most = along < 0 ? std::min(most, along) : 1.0;  // along ≥ 0: no bound from this plane
-            }
-            if (most < 0) low = std::max(low, e / most);
+            const double centre = n.x * 0.5 * (lx + hx) + n.y * 0.5 * (ly + hy) + n.z;
+            const double reach = std::abs(n.x) * 0.5 * (hx - lx) + std::abs(n.y) * 0.5 * (hy - ly);
+            if (centre + reach < 0) low = std::max(low, e / (centre - reach));
         }
         low = std::min(low, s.high);
     }
@@ -553,6 +590,7 @@ void HemisphereView::view(const Point3 &x, std::vector<std::pair<std::uint32_t, 
             const LocalPlane &p = solid_planes_[h];
             const double e = p.d - (p.n.x * x_.x + p.n.y * x_.y);
             outside = std::max(outside, -e);
+            plane_front_[static_cast<std::size_t>(h)] = e < -1e-3 * lift_;
             if (e < -1e-3 * lift_) front_.push_back({p.n, e});
         }
         front_of_[m] = {first, static_cast<int>(front_.size()) - first};
@@ -618,8 +656,22 @@ void HemisphereView::view(const Point3 &x, std::vector<std::pair<std::uint32_t, 
                 continue;
             }
             const Extent box = extent_of(projected.v.data(), projected.n);
-            std::array<Line, kCorners> edges;
-            for (int e = 0; e < projected.n; ++e) edges[e] = line_through(projected.v[e], projected.v[e + 1 == projected.n ? 0 : e + 1]);
+            // The lines of its edges that can cut a leaf (member_edges_), their insides its own.
+            std::array<Point2, kSourceCorners> corners;
+            for (int c = 0; c < member.count; ++c) corners[c] = Point2(member.q[c].x - x_.x, member.q[c].y - x_.y) / member.q[c].z;
+            double turn = 0;
+            for (int c = 1; c + 1 < member.count; ++c) {
+                const Vector2 u = corners[c] - corners[0], w = corners[c + 1] - corners[0];
+                turn += u.x * w.y - u.y * w.x;
+            }
+            std::array<Line, kSourceCorners> edges;
+            int cutting = 0;
+            const std::array<int, kSourceCorners> &across = member_edges_[static_cast<std::size_t>(m)];
+            for (int e = 0; e < member.count; ++e) {
+                if (across[e] == kBoundary || (across[e] >= 0 && !plane_front_[static_cast<std::size_t>(across[e])])) continue;
+                const Point2 &a = corners[e], &b = corners[e + 1 == member.count ? 0 : e + 1];
+                if (a != b) edges[cutting++] = turn > 0 ? line_through(a, b) : line_through(b, a);
+            }
             for (auto it = leaves.first; it != leaves.second; ++it) {
                 const Node &node = nodes_[it->second];
                 if (extent_[it->second].misses(box)) continue;
@@ -628,7 +680,7 @@ void HemisphereView::view(const Point3 &x, std::vector<std::pair<std::uint32_t, 
                 std::copy(cells_.begin() + node.first, cells_.begin() + node.first + node.count, part.v.begin());
                 std::fill(part.tag.begin(), part.tag.begin() + part.n, -1);
                 bool empty = false;
-                for (int e = 0; e < projected.n && !empty; ++e) {
+                for (int e = 0; e < cutting && !empty; ++e) {
                     const int side = split(part, tolerance(part), edges[e], -1, in, behind);
                     if (side < 0) empty = true;
                     else if (side == 0) copy(in, part), empty = sliver(part);
@@ -689,7 +741,7 @@ void HemisphereView::descend(int source, const Poly &polygon, Leaf &&leaf) {
         stack_.pop_back();
         // What changes only when the fragment is cut: its least height, its rounding scale, and
         // its bounding box (centre and half extent), through which most lines are passed at once.
-        Shape shape = measure(source, *cur);
+        Shape shape = measure(source, *cur, Mode == Descent::insert);
         // Down the tree while the fragment lies on one side of each line.
         for (;;) {
             const Node &node = nodes_[at];
@@ -731,7 +783,7 @@ void HemisphereView::descend(int source, const Poly &polygon, Leaf &&leaf) {
                 }
                 at = node.front;
                 std::swap(cur, front);
-                shape = measure(source, *cur);
+                shape = measure(source, *cur, Mode == Descent::insert);
             }
         }
         if (at != -1) leaf(at, *cur);

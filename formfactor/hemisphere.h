@@ -173,8 +173,9 @@ class HemisphereView {
     bool in_outline(int shell) const { return shell >= 0 && solid_of_shell_[shell] >= 0 && outline_[solid_of_shell_[shell]]; }
     int new_leaf(int label, const Poly *polygon, int parent);
     double highest(int source, const Point2 *p, std::size_t n) const;
-    /// The fragment's bounding box, rounding scale (tolerance) and least height, in one pass.
-    Shape measure(int source, const Poly &p) const;
+    /// The fragment's bounding box, rounding scale (tolerance) and, with `heights`, least height
+    /// (else ∞: a source that cannot block is hidden by leaves, not by heights).
+    Shape measure(int source, const Poly &p, bool heights) const;
 
     const PatchMesh &mesh_;
     double lift_ = 0;  // the clip height above i's plane
@@ -183,6 +184,13 @@ class HemisphereView {
     std::vector<Source> sources_;
     std::vector<Source> members_;                 // the patches of the faces and solids among sources_, by source
     std::vector<std::pair<int, int>> members_of_;  // per source: its members_ [first, first + count)
+    // Per member, per edge: whether it can cut a leaf of its face or solid, which holds the
+    // member's projection on the side of each edge that lies on the face's boundary or the
+    // solid's outline: kCuts (inside), kBoundary (on the face's boundary), or the solid's other
+    // plane through it (in solid_planes_: on the outline where x does not see its front).
+    static constexpr int kCuts = -1, kBoundary = -2;
+    std::vector<std::array<int, kSourceCorners>> member_edges_;
+    std::vector<std::uint8_t> plane_front_;       // per solid plane, per view: x sees its front (front_)
     std::size_t patches_ = 0;                     // how many patches the view holds
     std::vector<int> sequence_;           // insertion order of the sources that can block
     std::vector<int> hull_;               // the sources that cannot block (PatchGeometry::blocks)
