@@ -436,6 +436,13 @@ HemisphereView::HemisphereView(const PatchMesh &mesh, const PatchGeometry &g, st
     apart_.resize(shells);
     for (std::size_t s = 0; s < shells; ++s)
         apart_[s] = glm::any(glm::lessThan(g.shell_hi[s] + lift, ilo)) || glm::any(glm::lessThan(ihi + lift, g.shell_lo[s]));
+    // A shell none of whose patches goes in the tree (a room's walls, which cannot block) needs
+    // no side: its back faces are left out by the test for what cannot block, or never seen.
+    std::vector<std::uint8_t> inserted(shells, 0);
+    for (const int k : sequence_)
+        if (sources_[k].shell >= 0) inserted[static_cast<std::size_t>(sources_[k].shell)] = 1;
+    for (std::size_t s = 0; s < shells; ++s)
+        if (!inserted[s]) decided_[s] = 1;
 }
 
 // A shell's back faces are hidden from every point on the side its normals face: a ray from
@@ -679,11 +686,23 @@ void HemisphereView::view(const Point3 &x, std::vector<std::pair<std::uint32_t, 
                 part.n = static_cast<int>(node.count);
                 std::copy(cells_.begin() + node.first, cells_.begin() + node.first + node.count, part.v.begin());
                 std::fill(part.tag.begin(), part.tag.begin() + part.n, -1);
+                // As in descend(): the box passes most lines at once, and most parts are surely no slivers.
                 bool empty = false;
+                Shape shape = measure(k, part, false);
                 for (int e = 0; e < cutting && !empty; ++e) {
-                    const int side = split(part, tolerance(part), edges[e], -1, in, behind);
+                    const int clear = shape.box.side(edges[e], shape.eps);
+                    if (clear != 0) {
+                        empty = clear < 0;
+                        continue;
+                    }
+                    Cut cut;
+                    const int side = split(part, shape.eps, edges[e], -1, in, behind, &cut);
                     if (side < 0) empty = true;
-                    else if (side == 0) copy(in, part), empty = sliver(part);
+                    else if (side == 0) {
+                        empty = !surely_solid(cut, cut.front, shape.box) && sliver(in);
+                        copy(in, part);
+                        shape = measure(k, part, false);
+                    }
                 }
                 if (!empty) add(part);
             }
@@ -907,11 +926,11 @@ int HemisphereView::seen(const Vector3 &d) const {
         }
         return -1;
     }
-    // Nothing that can block: the one patch of those that cannot whose projection holds p.
+    // Nothing that can block: the one patch of those that cannot whose projection holds p (seen
+    // from the front, as view() takes them).
     Poly projected;
     for (const int s : hull_) {
-        const int shell = sources_[s].shell;
-        if (in_outline(shell) || (shell >= 0 && cull_[shell] && e_[s] >= 0)) continue;
+        if (in_outline(sources_[s].shell) || e_[s] >= 0) continue;
         if (project(sources_[s], projected) && inside(projected, p)) return static_cast<int>(sources_[s].patch);
     }
     return -1;
