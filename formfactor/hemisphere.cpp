@@ -528,7 +528,7 @@ double HemisphereView::highest(int source, const Point2 *p, std::size_t n) const
     return h;
 }
 
-HemisphereView::Shape HemisphereView::measure(int source, const Poly &p, bool heights) const {
+inline HemisphereView::Shape HemisphereView::measure(int source, const Poly &p, bool heights) const {
     double lx = p.v[0].x, ly = p.v[0].y, hx = lx, hy = ly;
     double scale = 1, low = std::numeric_limits<double>::infinity();
     const Source &s = sources_[source];

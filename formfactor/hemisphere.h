@@ -175,7 +175,7 @@ class HemisphereView {
     double highest(int source, const Point2 *p, std::size_t n) const;
     /// The fragment's bounding box, rounding scale (tolerance) and, with `heights`, least height
     /// (else ∞: a source that cannot block is hidden by leaves, not by heights).
-    Shape measure(int source, const Poly &p, bool heights) const;
+    [[gnu::always_inline]] inline Shape measure(int source, const Poly &p, bool heights) const;
 
     const PatchMesh &mesh_;
     double lift_ = 0;  // the clip height above i's plane
