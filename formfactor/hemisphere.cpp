@@ -721,20 +721,10 @@ void HemisphereView::view(const Point3 &x, std::vector<std::pair<std::uint32_t, 
 bool HemisphereView::project(const Source &s, Poly &out) const {
     out.n = 0;
     if (s.solid >= 0) {
-        // The convex hull of the corners' projections (Andrew's monotone chain), counter-clockwise.
+        // The convex hull of the corners' projections, counter-clockwise.
         std::array<Point2, kSourceCorners> p;
         for (int m = 0; m < s.count; ++m) p[m] = Point2(s.q[m].x - x_.x, s.q[m].y - x_.y) / s.q[m].z;
-        std::sort(p.begin(), p.begin() + s.count, [](const Point2 &a, const Point2 &b) { return a.x < b.x || (a.x == b.x && a.y < b.y); });
-        auto turns_left = [&](const Point2 &a, const Point2 &b, const Point2 &c) { return (b.x - a.x) * (c.y - a.y) - (b.y - a.y) * (c.x - a.x) > 0; };
-        for (int m = 0; m < s.count; ++m) {  // the lower chain
-            while (out.n >= 2 && !turns_left(out.v[out.n - 2], out.v[out.n - 1], p[m])) --out.n;
-            out.v[out.n++] = p[m];
-        }
-        for (int m = s.count - 2, lower = out.n + 1; m >= 0; --m) {  // the upper
-            while (out.n >= lower && !turns_left(out.v[out.n - 2], out.v[out.n - 1], p[m])) --out.n;
-            out.v[out.n++] = p[m];
-        }
-        --out.n;  // the first corner, again
+        out.n = convex_hull(p.data(), s.count, out.v.data());
         for (int m = 0; m < out.n; ++m) out.tag[m] = m;
         return out.n >= 3 && !sliver(out);
     }

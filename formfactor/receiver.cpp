@@ -137,20 +137,8 @@ bool Receiver::solid_shadow(const Point3 &x, double dx, const PatchGeometry &g, 
         if (!(dp > eps && dx - dp > eps)) return false;
         p[k] = to_plane(x + (corners[k] - x) * (dx / (dx - dp)));
     }
-    // Andrew's monotone chain, counter-clockwise, collinear corners dropped.
-    const std::size_t n = corners.size();
-    std::sort(p.begin(), p.begin() + n, [](const Point2 &a, const Point2 &b) { return a.x < b.x || (a.x == b.x && a.y < b.y); });
-    auto turns_left = [](const Point2 &a, const Point2 &b, const Point2 &c) { return (b.x - a.x) * (c.y - a.y) - (b.y - a.y) * (c.x - a.x) > 0; };
-    shadow_.clear();
-    for (std::size_t k = 0; k < n; ++k) {
-        while (shadow_.size() >= 2 && !turns_left(shadow_[shadow_.size() - 2], shadow_.back(), p[k])) shadow_.pop_back();
-        shadow_.push_back(p[k]);
-    }
-    for (std::size_t k = n - 1, lower = shadow_.size() + 1; k-- > 0;) {
-        while (shadow_.size() >= lower && !turns_left(shadow_[shadow_.size() - 2], shadow_.back(), p[k])) shadow_.pop_back();
-        shadow_.push_back(p[k]);
-    }
-    shadow_.pop_back();  // the first corner, again
+    shadow_.resize(corners.size() + 1);
+    shadow_.resize(static_cast<std::size_t>(convex_hull(p.data(), static_cast<int>(corners.size()), shadow_.data())));
     // Corners closer than the snap distance are merged, as clip2 does.
     std::size_t w = 0;
     for (std::size_t k = 0; k < shadow_.size(); ++k)

@@ -23,7 +23,9 @@ class Receiver {
     /// f(x): the factor from x (on a patch of normal nx) to the part of the receiver that none
     /// of the occluders hides. From x, each occluder is clipped to the cone over the receiver and
     /// projected centrally onto its plane, and the shadows are subtracted from it, leaving convex
-    /// pieces whose point-to-polygon factors (Lambert's contour formula) sum to f(x).
+    /// pieces whose point-to-polygon factors (Lambert's contour formula) sum to f(x). An occluder
+    /// of a convex solid (PatchGeometry::solid_corners) lying wholly between x's level and the
+    /// receiver's plane brings the solid's outline instead, once for all its patches.
     /// `shadowed`, when given, is set if some occluder's shadow falls on the receiver.
     double visible_factor(const Point3 &x, const Normal3 &nx, std::span<const std::uint32_t> occluders, const PatchGeometry &g,
                           bool *shadowed = nullptr);

@@ -60,6 +60,21 @@ bool front_part(std::span<const Point3> polygon, const Plane &h, std::vector<Pol
     return false;
 }
 
+int convex_hull(Point2 *points, int n, Point2 *out) {
+    std::sort(points, points + n, [](const Point2 &a, const Point2 &b) { return a.x < b.x || (a.x == b.x && a.y < b.y); });
+    auto turns_left = [](const Point2 &a, const Point2 &b, const Point2 &c) { return (b.x - a.x) * (c.y - a.y) - (b.y - a.y) * (c.x - a.x) > 0; };
+    int m = 0;
+    for (int k = 0; k < n; ++k) {  // the lower chain
+        while (m >= 2 && !turns_left(out[m - 2], out[m - 1], points[k])) --m;
+        out[m++] = points[k];
+    }
+    for (int k = n - 2, lower = m + 1; k >= 0; --k) {  // the upper
+        while (m >= lower && !turns_left(out[m - 2], out[m - 1], points[k])) --m;
+        out[m++] = points[k];
+    }
+    return std::max(0, m - 1);  // the first corner came round again
+}
+
 void fan(std::span<const Point3> polygon, std::vector<Polygon3> &out) {
     for (std::size_t k = 1; k + 1 < polygon.size(); ++k) {
         Polygon3 t;

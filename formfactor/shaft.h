@@ -37,6 +37,11 @@ void clip(std::span<const Point3> polygon, const Plane &h, double offset, Polygo
 /// polygon came out whole; `front`, if given, receives the front part as one polygon.
 bool front_part(std::span<const Point3> polygon, const Plane &h, std::vector<Polygon3> &out, Polygon3 *front = nullptr);
 
+/// The convex hull of n points in the plane, counter-clockwise, corners where the boundary goes
+/// straight on left out (Andrew's monotone chain, exact orientation tests): written to `out` (room
+/// for n + 1 points), its size returned. Sorts `points`.
+int convex_hull(Point2 *points, int n, Point2 *out);
+
 /// Appends to `out` the fan of triangles from a convex polygon's first corner, leaving out those
 /// of zero area.
 void fan(std::span<const Point3> polygon, std::vector<Polygon3> &out);
