@@ -720,7 +720,7 @@ TEST_CASE("Receiver: a convex solid casts its outline's shadow, which is its fac
                 INFO("from patch " << i << " at (" << x.x << ", " << x.y << ", " << x.z << ") to " << j << ": outline " << outline
                                    << ", faces " << one_by_one << ", unoccluded " << open);
                 REQUIRE(std::abs(outline - one_by_one) <= 1e-9 * open + 1e-15);
-                worst = std::max(worst, std::abs(outline - one_by_one) / open);
+                if (open > 0) worst = std::max(worst, std::abs(outline - one_by_one) / open);
                 ++compared, shadowed += by_solid && one_by_one < open * (1 - 1e-6);
             }
         }
