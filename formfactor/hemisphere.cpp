@@ -397,7 +397,9 @@ HemisphereView::HemisphereView(const PatchMesh &mesh, const PatchGeometry &g, st
                 if (s.solid < 0) {  // on an edge of the face's polygon (clipped as the member is)?
                     for (int f = 0; f < s.count && across[e] == kCuts; ++f) {
                         const Point3 &p = s.q[f], &q = s.q[f + 1 == s.count ? 0 : f + 1];
-                        const Vector3 d = glm::normalize(q - p);
+                        const double length = glm::length(q - p);
+                        if (!(length > 0)) continue;
+                        const Vector3 d = (q - p) / length;
                         auto off = [&](const Point3 &r) { return glm::length(glm::cross(r - p, d)); };
                         if (off(a) <= eps && off(b) <= eps) across[e] = kBoundary;
                     }
