@@ -475,7 +475,7 @@ void HemisphereView::find_hidden_shells() {
             int positive = 0, negative = 0;
             for (int m = 0; m < s.count; ++m) {
                 const Point3 &a3 = s.q[m], &b3 = s.q[m + 1 == s.count ? 0 : m + 1];
-                const Point2 a = (Point2(a3) - x_) / a3.z, b = (Point2(b3) - x_) / b3.z;
+                const Point2 a = projection(a3), b = projection(b3);
                 const Vector2 e = b - a;
                 const double len = glm::length(e), cross = e.x * (p.y - a.y) - e.y * (p.x - a.x);
                 if (std::abs(cross) <= 1e-9 * len * (1 + glm::length(p) + glm::length(a))) ++positive, ++negative;
@@ -597,10 +597,11 @@ void HemisphereView::view(const Point3 &x, std::vector<std::pair<std::uint32_t, 
         double outside = 0;
         for (int h = solid.planes; h < solid.planes + solid.plane_count; ++h) {
             const LocalPlane &p = solid_planes_[h];
-            const double e = p.d - (p.n.x * x_.x + p.n.y * x_.y);
+            const double e = e_of(p.n, p.d);
             outside = std::max(outside, -e);
-            plane_front_[static_cast<std::size_t>(h)] = e < -1e-3 * lift_;
-            if (e < -1e-3 * lift_) front_.push_back({p.n, e});
+            const bool front = e < -1e-3 * lift_;
+            plane_front_[static_cast<std::size_t>(h)] = front;
+            if (front) front_.push_back({p.n, e});
         }
         front_of_[m] = {first, static_cast<int>(front_.size()) - first};
         outline_[m] = outside > lift_;
@@ -666,20 +667,17 @@ void HemisphereView::view(const Point3 &x, std::vector<std::pair<std::uint32_t, 
             }
             const Extent box = extent_of(projected.v.data(), projected.n);
             // The lines of its edges that can cut a leaf (member_edges_), their insides its own.
-            std::array<Point2, kSourceCorners> corners;
-            for (int c = 0; c < member.count; ++c) corners[c] = Point2(member.q[c].x - x_.x, member.q[c].y - x_.y) / member.q[c].z;
-            double turn = 0;
-            for (int c = 1; c + 1 < member.count; ++c) {
-                const Vector2 u = corners[c] - corners[0], w = corners[c + 1] - corners[0];
-                turn += u.x * w.y - u.y * w.x;
-            }
+            Poly corners;  // its corners' projections, one for each of its edges (none dropped, as project() may)
+            corners.n = member.count;
+            for (int c = 0; c < member.count; ++c) corners.v[c] = projection(member.q[c]);
+            const bool counter_clockwise = signed_area(corners) > 0;
             std::array<Line, kSourceCorners> edges;
             int cutting = 0;
             const std::array<int, kSourceCorners> &across = member_edges_[static_cast<std::size_t>(m)];
             for (int e = 0; e < member.count; ++e) {
                 if (across[e] == kBoundary || (across[e] >= 0 && !plane_front_[static_cast<std::size_t>(across[e])])) continue;
-                const Point2 &a = corners[e], &b = corners[e + 1 == member.count ? 0 : e + 1];
-                if (a != b) edges[cutting++] = turn > 0 ? line_through(a, b) : line_through(b, a);
+                const Point2 &a = corners.v[e], &b = corners.v[e + 1 == member.count ? 0 : e + 1];
+                if (a != b) edges[cutting++] = counter_clockwise ? line_through(a, b) : line_through(b, a);
             }
             for (auto it = leaves.first; it != leaves.second; ++it) {
                 const Node &node = nodes_[it->second];
@@ -725,13 +723,13 @@ bool HemisphereView::project(const Source &s, Poly &out) const {
     if (s.solid >= 0) {
         // The convex hull of the corners' projections, counter-clockwise.
         std::array<Point2, kSourceCorners> p;
-        for (int m = 0; m < s.count; ++m) p[m] = Point2(s.q[m].x - x_.x, s.q[m].y - x_.y) / s.q[m].z;
+        for (int m = 0; m < s.count; ++m) p[m] = projection(s.q[m]);
         out.n = convex_hull(p.data(), s.count, out.v.data());
         for (int m = 0; m < out.n; ++m) out.tag[m] = m;
         return out.n >= 3 && !sliver(out);
     }
     for (int m = 0; m < s.count; ++m) {  // corners that project onto the one before are dropped: no zero-length edge
-        const Point2 p = Point2(s.q[m].x - x_.x, s.q[m].y - x_.y) / s.q[m].z;
+        const Point2 p = projection(s.q[m]);
         if (out.n == 0 || p != out.v[out.n - 1]) out.v[out.n] = p, out.tag[out.n] = out.n, ++out.n;
     }
     while (out.n > 1 && out.v[0] == out.v[out.n - 1]) --out.n;

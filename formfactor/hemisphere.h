@@ -167,8 +167,11 @@ class HemisphereView {
     bool settle(int leaf, int source, const Poly &g);
     void find_hidden_shells();
     double depth(int source, const Point2 &p) const;
+    /// A point q (i's frame, above the lift) projected from this view's x onto the plane at unit height.
+    Point2 projection(const Point3 &q) const { return Point2(q.x - x_.x, q.y - x_.y) / q.z; }
     /// d − n · x for x (per view): below 0 where x sees the source's front.
-    double e_of(const Source &s) const { return s.d - (s.n.x * x_.x + s.n.y * x_.y); }
+    double e_of(const Vector3 &n, double d) const { return d - (n.x * x_.x + n.y * x_.y); }
+    double e_of(const Source &s) const { return e_of(s.n, s.d); }
     /// Whether the shell (−1: none) is a solid that goes in as its outline from this view's x.
     bool in_outline(int shell) const { return shell >= 0 && solid_of_shell_[shell] >= 0 && outline_[solid_of_shell_[shell]]; }
     int new_leaf(int label, const Poly *polygon, int parent);
