@@ -15,7 +15,12 @@
 //     cube grids; a measure of accuracy for hybrid and adaptive, not for hemisphere, whose
 //     points each sum to 1; in the office the floor patches under the furniture see only their
 //     uncovered part, so 1 there is no error). At 2401 surfaces adaptive is timed on every 16th
-//     row and scaled (marked); the office has no adaptive run.
+//     row and scaled (marked); the office has no adaptive run. Then the surface matrix, as
+//     `lambert formfactor --surfaces` computes it: where the scene has an enclosure (the cube
+//     grids' room) its rows are not computed (compute_surfaces); timed at 1e-4 and checked like
+//     the patch matrix, on the sampled rows whose patch is a surface of its own (every cube face)
+//     and by reciprocity their columns, the room's entries included; the same figures for the
+//     surface matrix summed from the whole patch matrix beside it.
 // Usage: bench_formfactor [--quick] [--only SECTION] [--scene cube_grid|office] [--json FILE]
 #include "bench/ray_throughput.h"
 #include "core/output_file.h"
@@ -32,6 +37,8 @@
 #include <cstdlib>
 #include <cstring>
 #include <sstream>
+#include <stdexcept>
+#include <tuple>
 
 using namespace lambert;
 using formfactor::Method;
@@ -267,6 +274,46 @@ int main(int argc, char **argv) {
                 }
                 return d;
             };
+            // The same at the surface level, on the sampled rows whose patch is a surface of its
+            // own (the cube faces): reference F_GH = Σ_{j∈H} F_ij, and F_HG = A_G F_GH / A_H.
+            std::vector<int> surface_of(n);
+            for (std::size_t j = 0; j < n; ++j) surface_of[j] = static_cast<int>(mesh.patches[j].surface);
+            struct SurfaceDifference {
+                double worst = 0, largest_estimate = 0;
+                std::size_t checked = 0, over = 0, outside = 0;
+            };
+            auto surface_difference = [&](const formfactor::SurfaceMatrix &S, double limit) {
+                SurfaceDifference d;
+                const auto m = static_cast<std::size_t>(S.F.rows());
+                for (std::size_t r = 0; r < sampled.size(); ++r) {
+                    const std::uint32_t i = sampled[r];
+                    const auto G = static_cast<Eigen::Index>(surface_of[i]);
+                    if (mesh.surfaces[static_cast<std::size_t>(G)].patch_count != 1) continue;
+                    std::vector<double> exact(m, 0.0);
+                    for (std::size_t j = 0; j < n; ++j) exact[static_cast<std::size_t>(surface_of[j])] += reference[r][j];
+                    for (std::size_t h = 0; h < m; ++h) {
+                        const auto H = static_cast<Eigen::Index>(h);
+                        const double exact_HG = exact[h] * S.areas[static_cast<std::size_t>(G)] / S.areas[h];
+                        for (const auto &[value, estimate, truth] : {std::tuple{S.F(G, H), S.E(G, H), exact[h]}, std::tuple{S.F(H, G), S.E(H, G), exact_HG}}) {
+                            const double off = std::abs(value - truth);
+                            d.worst = std::max(d.worst, off);
+                            d.largest_estimate = std::max(d.largest_estimate, estimate);
+                            d.over += off > limit;
+                            d.outside += off > estimate + 1e-5 * truth + 1e-9;
+                            ++d.checked;
+                        }
+                    }
+                }
+                return d;
+            };
+            auto print_surface_difference = [&](const SurfaceDifference &d, double limit) {
+                std::printf("max |F_GH - reference| %.2e (%zu of %zu over %.0e; %zu outside their error estimates, the largest %.2e)", d.worst, d.over,
+                            d.checked, limit, d.outside, d.largest_estimate);
+            };
+            auto surface_json = [](const SurfaceDifference &d) {
+                return nlohmann::json{{"max_error_vs_reference", d.worst}, {"entries_checked", d.checked}, {"entries_over_limit", d.over},
+                                      {"entries_outside_estimate", d.outside}, {"largest_error_estimate", d.largest_estimate}};
+            };
             struct Run {
                 Method method;
                 int samples;
@@ -303,6 +350,13 @@ int main(int argc, char **argv) {
                             setting.c_str(), seconds, worst.rows, worst.columns, worst.over, 2 * sampled.size() * (n - 1), limit);
                 if (deterministic) std::printf("; %zu outside their error estimates", worst.outside);
                 std::printf("), closure error max %.2e, reciprocity max %.2e (absolute %.2e)\n", closure, d.reciprocity_max, d.reciprocity_absolute_max);
+                SurfaceDifference surfaces;
+                if (run.method == Method::hemisphere && run.tolerance == 1e-4 && per_side > 0) {
+                    surfaces = surface_difference(formfactor::aggregate_surfaces(F, mesh), limit);
+                    std::printf("      its surface matrix (every row): ");
+                    print_surface_difference(surfaces, limit);
+                    std::printf("\n");
+                }
                 std::fflush(stdout);
                 out["obstructed"].push_back({{"scene", c.name}, {"surfaces", scene.surfaces.size()}, {"patches", mesh.patches.size()},
                                              {"method", formfactor::method_name(run.method)}, {"samples", run.samples},
@@ -315,7 +369,26 @@ int main(int argc, char **argv) {
                                              {"closure_error_max", closure},
                                              {"reciprocity_max", d.reciprocity_max},
                                              {"reciprocity_absolute_max", d.reciprocity_absolute_max}});
+                if (surfaces.checked) out["obstructed"].back()["surface_matrix"] = surface_json(surfaces);
             }
+            if (per_side == 0) continue;  // the office has no enclosure: its furniture stands on the floor
+            // The surface matrix with the room's rows left out.
+            const formfactor::Options o = options(Method::hemisphere, 0, 1e-4);
+            const auto start = std::chrono::steady_clock::now();
+            const formfactor::SurfaceRun run = formfactor::compute_surfaces(mesh, rays, o);
+            const double seconds = seconds_since(start);
+            if (run.enclosure < 0) throw std::runtime_error("the cube grid's room is no enclosure");
+            const SurfaceDifference difference = surface_difference(run.S, 1e-4);
+            std::printf("    %-10s %-17s: %7.2f s for the %zu-surface matrix, the room's %u rows left out: ", "hemisphere", "tolerance 0.0001",
+                        seconds, run.S.names.size(), mesh.surfaces[static_cast<std::size_t>(run.enclosure)].patch_count);
+            print_surface_difference(difference, 1e-4);
+            std::printf("\n");
+            std::fflush(stdout);
+            nlohmann::json j = {{"scene", c.name}, {"surfaces", scene.surfaces.size()}, {"patches", mesh.patches.size()},
+                                {"method", "hemisphere"}, {"tolerance", 1e-4}, {"seconds", seconds}, {"output", "surface matrix"},
+                                {"rows_left_out", mesh.surfaces[static_cast<std::size_t>(run.enclosure)].patch_count}};
+            j.update(surface_json(difference));
+            out["obstructed"].push_back(j);
         }
     }
     write_text_file(json_path, out.dump(2) + "\n");

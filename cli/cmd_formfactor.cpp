@@ -1,5 +1,5 @@
 // `lambert formfactor SCENE [--max-edge H | --patches N] [--method hybrid|pairs|rays|adaptive|hemisphere] [--samples N | --tolerance T]
-//   [--seed S] [--threads T] [--surfaces] -o F.mtx [--csv patches.csv] [--stderr E.mtx]
+//   [--seed S] [--threads T] [--surfaces [--every-row]] -o F.mtx [--csv patches.csv] [--stderr E.mtx]
 //   [--reciprocity average] [--closure scale] [--storage auto|dense|sparse] [--max-memory GB]
 //   [--debug-pair i,j]`
 #include "cli/commands.h"
@@ -19,7 +19,7 @@ struct FormFactorOptions {
     std::string scene;
     MeshFlags mesh;
     FormFactorFlags ff;
-    bool surfaces = false;
+    bool surfaces = false, every_row = false;
     std::string output, csv, stderr_path;
     std::string debug_pair;
     CommonOptions common;
@@ -88,9 +88,15 @@ void run(const FormFactorOptions &o) {
     }
     if (o.output.empty()) throw CLI::ValidationError("formfactor", "-o is required (unless --debug-pair)");
 
-    formfactor::FormFactors F = formfactor::compute(mesh, rays, options);
+    // The surface matrix leaves out the rows of an enclosure around everything else, unless a
+    // correction of the patch matrix asks for them (or --every-row does).
+    const bool corrections_asked = o.ff.reciprocity != "none" || o.ff.closure != "none";
+    formfactor::SurfaceRun run;
+    if (o.surfaces && !corrections_asked) run = formfactor::compute_surfaces(mesh, rays, options, o.every_row);
+    else run.F = formfactor::compute(mesh, rays, options);
+    formfactor::FormFactors &F = run.F;
     if (F.partial) hold_interrupt_watchdog();  // writing what --keep-partial keeps
-    const formfactor::Diagnostics d = formfactor::diagnose(F, mesh);
+    const formfactor::Diagnostics d = formfactor::diagnose(F, mesh, run.enclosure);
     if (F.partial && o.surfaces) {
         std::fprintf(stderr, "%s: --keep-partial keeps a partial .mtx matrix, not surface sums: nothing written\n", o.output.c_str());
         throw Interrupted();
@@ -109,7 +115,7 @@ void run(const FormFactorOptions &o) {
     if (F.partial) comment << partial_rows_comment(F, "--keep-partial");
 
     if (o.surfaces) {
-        const formfactor::SurfaceMatrix S = formfactor::aggregate_surfaces(F, mesh);
+        const formfactor::SurfaceMatrix S = corrections_asked ? formfactor::aggregate_surfaces(F, mesh) : run.S;
         std::filesystem::path areas = o.output;
         areas.replace_filename(std::filesystem::path(o.output).stem().string() + "_areas.csv");
         formfactor::write_surface_csv(o.output, areas, S, !o.stderr_path.empty());
@@ -128,10 +134,18 @@ void run(const FormFactorOptions &o) {
         std::fprintf(stderr, "%s: %zu patches, method %s, %s, %s storage, %zu entries, %.2f s\n", scene.source.c_str(),
                      F.size(), o.ff.method.c_str(), accuracy.c_str(), F.storage() == formfactor::Storage::dense ? "dense" : "sparse",
                      F.nonzeros(), seconds);
-        std::fprintf(stderr, "  reciprocity |A_i F_ij - A_j F_ji| / max: max %.3g, mean %.3g over %zu pairs; / max(A_i, A_j): max %.3g "
-                     "(before corrections)\n",
-                     d.reciprocity_max, d.reciprocity_mean, d.pairs_checked, d.reciprocity_absolute_max);
-        std::fprintf(stderr, "  row sums: min %.6f, max %.6f, mean %.6f (before corrections)\n", d.row_sum_min, d.row_sum_max, d.row_sum_mean);
+        const std::size_t left_out = run.enclosure < 0 ? 0 : mesh.surfaces[static_cast<std::size_t>(run.enclosure)].patch_count;
+        if (left_out < F.size()) {
+            std::fprintf(stderr, "  reciprocity |A_i F_ij - A_j F_ji| / max: max %.3g, mean %.3g over %zu pairs; / max(A_i, A_j): max %.3g "
+                         "(before corrections)\n",
+                         d.reciprocity_max, d.reciprocity_mean, d.pairs_checked, d.reciprocity_absolute_max);
+            std::fprintf(stderr, "  row sums: min %.6f, max %.6f, mean %.6f (before corrections)\n", d.row_sum_min, d.row_sum_max, d.row_sum_mean);
+        }
+        if (run.enclosure >= 0)
+            std::fprintf(stderr, "  %s encloses the rest: its %zu patches' rows were not computed; its entries come from the other "
+                         "surfaces' by reciprocity, its own from closure (--every-row computes them)%s\n",
+                         mesh.surfaces[static_cast<std::size_t>(run.enclosure)].name.c_str(), left_out,
+                         left_out < F.size() ? "; the figures above leave them out" : "");
         if (!corrections.empty()) std::fprintf(stderr, "  corrections:%s\n", corrections.c_str());
     }
 }
@@ -146,6 +160,9 @@ void register_formfactor(CLI::App &app) {
     cmd->add_flag("--keep-partial", o->ff.keep_partial,
                   "On Ctrl-C or SIGTERM, write the rows computed (marked lambert:partial in the header) instead of nothing; exit status 130");
     cmd->add_flag("--surfaces", o->surfaces, "Write the surface-to-surface matrix as CSV to -o, and the areas beside it");
+    cmd->add_flag("--every-row", o->every_row,
+                  "With --surfaces: compute the rows of a surface that encloses the rest too, instead of taking its entries "
+                  "by reciprocity and closure");
     cmd->add_option("-o,--output", o->output, "F.mtx (Matrix Market), or F.csv with --surfaces");
     cmd->add_option("--csv", o->csv, "Patch table id,surface,area,cx,cy,cz,nx,ny,nz");
     cmd->add_option("--stderr", o->stderr_path, "Standard errors, E.mtx (with --surfaces: F_stderr.csv beside -o)");

@@ -381,6 +381,51 @@ Point3 PatchGeometry::sample(std::uint32_t i, Point2 u) const {
     return warp::square_to_uniform_triangle(c[0], c[2], c[3], {ux, u.y});
 }
 
+int enclosure_surface(const PatchMesh &mesh, const PatchGeometry &g) {
+    if (mesh.patches.empty() || mesh.radiating_patches != mesh.patches.size()) return -1;
+    const double eps = 1e-9 * g.scene_diagonal;
+    std::vector<std::uint32_t> shell_size(g.shell_outward.size(), 0);
+    for (const int s : g.shell)
+        if (s >= 0) ++shell_size[static_cast<std::size_t>(s)];
+    for (std::size_t s = 0; s < mesh.surfaces.size(); ++s) {
+        const PatchSurface &room = mesh.surfaces[s];
+        const std::uint32_t first = room.first_patch, last = room.first_patch + room.patch_count;
+        if (room.patch_count == 0) continue;
+        const int shell = g.shell[first];
+        if (shell < 0 || g.shell_outward[static_cast<std::size_t>(shell)] || shell_size[static_cast<std::size_t>(shell)] != room.patch_count) continue;
+        bool enclosure = true;
+        for (std::uint32_t k = first; enclosure && k < last; ++k) enclosure = g.shell[k] == shell && !g.blocks[k];
+        // The room's patches lie outside each solid: some plane of the solid has all of a patch's corners in front.
+        auto outside = [&](const std::vector<Plane> &solid) {
+            for (std::uint32_t k = first; k < last; ++k) {
+                const auto corners = g.polygon(k);
+                const bool apart = std::any_of(solid.begin(), solid.end(), [&](const Plane &h) {
+                    return std::all_of(corners.begin(), corners.end(), [&](const Point3 &p) { return h.side(p) > eps; });
+                });
+                if (!apart) return false;
+            }
+            return true;
+        };
+        std::vector<std::uint8_t> solid_checked(g.shell_outward.size(), 0);
+        for (std::uint32_t k = 0; enclosure && k < mesh.patches.size(); ++k) {
+            if (k >= first && k < last) continue;
+            const int t = g.shell[k];
+            if (t >= 0 && g.shell_outward[static_cast<std::size_t>(t)] && !g.shell_planes[static_cast<std::size_t>(t)].empty()) {
+                if (!solid_checked[static_cast<std::size_t>(t)]) enclosure = outside(g.shell_planes[static_cast<std::size_t>(t)]), solid_checked[static_cast<std::size_t>(t)] = 1;
+                continue;
+            }
+            // Not a solid's: it must not block, and face into the room (a ray could meet its back otherwise).
+            const Plane h = plane_of(mesh.patches[k]);
+            enclosure = !g.blocks[k];
+            for (std::uint32_t r = first; enclosure && r < last; ++r)
+                for (const Point3 &p : g.polygon(r))
+                    if (h.side(p) < -eps) enclosure = false;
+        }
+        if (enclosure) return static_cast<int>(s);
+    }
+    return -1;
+}
+
 bool faces_each_other(const PatchMesh &mesh, const PatchGeometry &g, std::uint32_t i, std::uint32_t j) {
     if (i == j) return false;
     const Patch &pi = mesh.patches[i], &pj = mesh.patches[j];
@@ -613,9 +658,9 @@ std::vector<RowEntry> shoot_row(const PatchMesh &mesh, const PatchGeometry &g, s
 }
 
 std::vector<RowEntry> compute_row(const PatchMesh &mesh, const PatchGeometry &g, std::uint32_t i, const Visibility &vis,
-                                  const Options &options) {
+                                  const Options &options, std::pair<std::uint32_t, std::uint32_t> lumped) {
     if (options.method == Method::rays) return shoot_row(mesh, g, i, vis, options);
-    if (options.method == Method::hemisphere) return hemisphere_row(mesh, g, i, options);
+    if (options.method == Method::hemisphere) return hemisphere_row(mesh, g, i, options, nullptr, lumped);
     std::vector<RowEntry> row;
     if (options.method == Method::adaptive) {
         for (std::uint32_t j = i + 1; j < mesh.radiating_patches; ++j) {

@@ -88,6 +88,17 @@ void find_faces(PatchGeometry &g, const PatchMesh &mesh);
 /// Fills g.tile, g.tile_patches and g.tile_polygon (PatchGeometry's constructor calls it).
 void find_tiles(PatchGeometry &g, const PatchMesh &mesh);
 
+/// The surface of the scene that encloses everything else, where the surface matrix can do
+/// without its patches' rows (compute_surfaces): every ray from it hits the front of a patch,
+/// so its rows sum to 1, and its entries to the others follow from theirs by reciprocity. It is
+/// one closed shell of radiating patches, none of which can block, with the normals inward (so
+/// it bounds a convex room); every other patch is a patch of a convex solid (PatchGeometry::
+/// shell_planes, normals out) that each of its patches lies strictly outside of (all its corners
+/// more than 1e-9 of the scene's size in front of one of the solid's planes), or a patch that
+/// cannot block and faces into the room (no corner of the scene behind it); and no patch is
+/// obstruction-only. Returns its index in mesh.surfaces, or −1 where no surface is such.
+int enclosure_surface(const PatchMesh &mesh, const PatchGeometry &g);
+
 /// Whether some of A_j lies strictly in front of A_i's plane and some of A_i in front of A_j's:
 /// otherwise F_ij = F_ji = 0 exactly (one-sided planar patches).
 bool faces_each_other(const PatchMesh &mesh, const PatchGeometry &g, std::uint32_t i, std::uint32_t j);
@@ -121,8 +132,13 @@ struct RowDebug {
     std::string how;               // out: how entry j was computed
 };
 /// The `hemisphere` estimator's row i (hemisphere.cpp): entries with F or E non-zero, increasing j.
+/// With `lumped` (the patches [first, second) of an enclosure, enclosure_surface, where every
+/// other patch can block): where its views hold every blocker, the row gives those patches as
+/// one entry, at `first`, the rest of what each point sees (HemisphereView), integrated and
+/// estimated like any other entry; where that entry's estimate then exceeds the tolerance, the
+/// row is computed again with them one by one.
 std::vector<RowEntry> hemisphere_row(const PatchMesh &mesh, const PatchGeometry &g, std::uint32_t i, const Options &options,
-                                     RowDebug *debug = nullptr);
+                                     RowDebug *debug = nullptr, std::pair<std::uint32_t, std::uint32_t> lumped = {0, 0});
 
 Estimate estimate_pair(const PatchMesh &mesh, const PatchGeometry &geometry, std::uint32_t i, std::uint32_t j,
                        const Visibility &visibility, const Options &options, PairDebug *debug);
@@ -134,7 +150,8 @@ std::vector<RowEntry> shoot_row(const PatchMesh &mesh, const PatchGeometry &g, s
                                 const Options &options);
 /// Row i by the chosen method (entries with F or E non-zero, increasing j); for `adaptive` only
 /// the entries j > i, with F_ji and its error in the entry's `F_T`, `E_T`.
+/// `lumped`: for `hemisphere`, as hemisphere_row's.
 std::vector<RowEntry> compute_row(const PatchMesh &mesh, const PatchGeometry &g, std::uint32_t i, const Visibility &vis,
-                                  const Options &options);
+                                  const Options &options, std::pair<std::uint32_t, std::uint32_t> lumped = {0, 0});
 
 }  // namespace lambert::formfactor

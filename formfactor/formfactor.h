@@ -150,7 +150,9 @@ struct Diagnostics {
     double row_sum_min = 0, row_sum_max = 0, row_sum_mean = 0;
     std::size_t pairs_checked = 0;
 };
-Diagnostics diagnose(const FormFactors &F, const PatchMesh &mesh);
+/// Rows of the patches of surface `left_out` (an index into mesh.surfaces), and pairs with one
+/// of them, are not counted (compute_surfaces leaves them out).
+Diagnostics diagnose(const FormFactors &F, const PatchMesh &mesh, int left_out = -1);
 
 /// --reciprocity average: A_i F_ij and A_j F_ji both replaced by their mean.
 void average_reciprocity(FormFactors &F, const PatchMesh &mesh);
@@ -168,7 +170,24 @@ struct SurfaceMatrix {
     std::vector<double> areas;
     Eigen::MatrixXd F, E;  // #S by #S
 };
-SurfaceMatrix aggregate_surfaces(const FormFactors &F, const PatchMesh &mesh);
+/// With `enclosure` (an index into mesh.surfaces, whose patches' rows F does not hold; see
+/// compute_surfaces), that surface G's entries come from the others' rows by reciprocity,
+/// F_GH = A_H F_HG / A_G, and its own from closure, F_GG = 1 − Σ_{H≠G} F_GH; their errors the
+/// same way (E_GG: the E_GH summed as above).
+SurfaceMatrix aggregate_surfaces(const FormFactors &F, const PatchMesh &mesh, int enclosure = -1);
+
+/// The surface matrix (lambert formfactor --surfaces): compute() and aggregate_surfaces(),
+/// except where the scene has an enclosure (one surface, a closed convex room around everything
+/// else, from which every ray meets the front of a patch: enclosure_surface in estimators.h) and
+/// every_row is false. Then its patches' rows are not computed: their sum over the surface is
+/// what reciprocity and closure give (aggregate_surfaces). Not for `adaptive`, whose rows each
+/// give pairs both ways; it computes every row.
+struct SurfaceRun {
+    FormFactors F;       // the patch rows computed (the enclosure's are empty)
+    int enclosure = -1;  // the surface whose rows were left out (index into mesh.surfaces), or −1
+    SurfaceMatrix S;
+};
+SurfaceRun compute_surfaces(const PatchMesh &mesh, const Visibility &visibility, const Options &options, bool every_row = false);
 
 /// Matrix Market "coordinate real general", 1-based, 17 significant digits, written atomically.
 void write_matrix_market(const std::filesystem::path &path, const FormFactors &F, bool std_errors,

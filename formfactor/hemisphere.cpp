@@ -245,8 +245,10 @@ void HemisphereView::copy(const Poly &from, Poly &to) {
     std::copy(from.tag.begin(), from.tag.begin() + from.n, to.tag.begin());
 }
 
-HemisphereView::HemisphereView(const PatchMesh &mesh, const PatchGeometry &g, std::uint32_t i, const std::vector<std::uint8_t> *include)
-    : mesh_(mesh), cull_shells_(include == nullptr) {
+HemisphereView::HemisphereView(const PatchMesh &mesh, const PatchGeometry &g, std::uint32_t i, const std::vector<std::uint8_t> *include,
+                               std::pair<std::uint32_t, std::uint32_t> lumped)
+    : mesh_(mesh), lumped_(lumped), cull_shells_(include == nullptr) {
+    if (lumped.first < lumped.second && include) throw std::logic_error("HemisphereView: lumped patches need every blocker in the view");
     const Patch &pi = mesh.patches[i];
     origin_ = pi.centroid;
     n_ = pi.normal;
@@ -292,6 +294,10 @@ HemisphereView::HemisphereView(const PatchMesh &mesh, const PatchGeometry &g, st
     std::vector<std::vector<Source>> solid_members(g.shell_outward.size());
     for (std::uint32_t k = 0; k < mesh.patches.size(); ++k) {
         if (k == i || (include && !(*include)[k])) continue;
+        if (k >= lumped.first && k < lumped.second) {
+            if (g.blocks[k]) throw std::logic_error("HemisphereView: a lumped patch can block");
+            continue;
+        }
         Source s{};
         s.patch = k;
         s.shell = g.shell[k];
@@ -629,19 +635,30 @@ void HemisphereView::view(const Point3 &x, std::vector<std::pair<std::uint32_t, 
         if (in_outline(s.shell)) continue;  // its solid's member
         if (e_[k] < 0 && want(s.patch) && project(s, projected)) add_hull(k, projected);
     }
-    // Sum the contour integrals of the leaves seen from the front.
+    // Sum the contour integrals of the leaves seen from the front (with lumped patches, of
+    // every leaf that holds anything: what x sees of them is the rest).
     std::fill(visible_.begin(), visible_.end(), 0);
     grouped_.clear();
+    const bool lumping = lumped_.first < lumped_.second;
+    double covered = 0;
     for (int leaf = 0; leaf < static_cast<int>(nodes_.size()); ++leaf) {
         const Node &node = nodes_[leaf];
-        if (node.front >= 0) continue;
-        if (node.label >= 0) visible_[node.label] = 1;
-        if (node.label < 0 || e_[node.label] >= 0) continue;
+        if (node.front >= 0 || node.label < 0) continue;
+        visible_[node.label] = 1;
         const std::uint32_t patch = sources_[node.label].patch;
-        if (patch == kFace || patch == kSolid) grouped_.push_back({node.label, leaf});
-        if (!want(patch)) continue;  // radiates nothing, not wanted, or a face or solid (below)
+        const bool front = e_[node.label] < 0;
+        if (front && (patch == kFace || patch == kSolid)) grouped_.push_back({node.label, leaf});
+        const bool counted = front && want(patch);  // radiates nothing, not wanted, or a face or solid (below)
+        if (!counted && !lumping) continue;
+        const double f = contour(cells_.data() + node.first, node.count);
+        covered += f;
+        if (!counted) continue;
         if (!counted_[patch]) counted_[patch] = 1, touched_.push_back(patch);  // (a sum can be 0 after a leaf: a mark)
-        sum_[patch] += contour(cells_.data() + node.first, node.count);
+        sum_[patch] += f;
+    }
+    if (lumping && want(lumped_.first)) {
+        counted_[lumped_.first] = 1, touched_.push_back(lumped_.first);
+        sum_[lumped_.first] = 1 - covered;
     }
     std::stable_sort(grouped_.begin(), grouped_.end(), [](const auto &a, const auto &b) { return a.first < b.first; });
     // A face's or solid's patches (those of a solid that x sees the front of): each one's
@@ -956,19 +973,27 @@ void for_each_difference(const SparseRow &a, const SparseRow &b, Visit visit) {
 
 class RowIntegrator {
   public:
-    RowIntegrator(const PatchMesh &mesh, const PatchGeometry &g, std::uint32_t i)
+    /// With `lumped` (an enclosure's patches, hemisphere_row), row i gives them as one entry
+    /// where its views hold everything.
+    RowIntegrator(const PatchMesh &mesh, const PatchGeometry &g, std::uint32_t i, std::pair<std::uint32_t, std::uint32_t> lumped = {0, 0})
         : mesh_(mesh), g_(g), i_(i), acc_(mesh.radiating_patches, 0.0), error_(mesh.radiating_patches, 0.0),
-          mark_(mesh.radiating_patches, 0), in_rule_(mesh.radiating_patches, 0) {}
+          mark_(mesh.radiating_patches, 0), in_rule_(mesh.radiating_patches, 0), lumped_(lumped) {}
 
-    /// Row i, increasing j.
-    std::vector<RowEntry> integrate(double tolerance) {
+    /// Row i, increasing j; nothing where the lumped entry's estimate exceeds its target after
+    /// the views (it cannot be refined alone: hemisphere_row then goes without lumping).
+    std::optional<std::vector<RowEntry>> integrate(double tolerance) {
         const bool partial = choose_views(tolerance);
+        // The lumped entry is the rest of what each point sees: only where the views hold every blocker.
+        if (partial || lumped(i_)) lumped_ = {0, 0};
         find_row_cuts();
         find_afresh();
-        if (!partial || viewed_ > 0) view_.emplace(mesh_, g_, i_, partial ? &include_ : nullptr);
+        if (!partial || viewed_ > 0) view_.emplace(mesh_, g_, i_, partial ? &include_ : nullptr, lumped_);
         whole_second_ = !partial;  // most of what patch i faces can block: its shadows are everywhere
         return integrate_views(row_pieces(), tolerance);
     }
+
+    /// Whether patch j is one of the lumped ones (their entry: the first's).
+    bool lumped(std::uint32_t j) const { return j >= lumped_.first && j < lumped_.second; }
 
     /// The region's 2 × 2 Gauss rule, Σ_k w_k f(x_k) · fraction, over the entries of a level of
     /// the views: all of them (false), or only those of the second (true: near_view_).
@@ -1188,7 +1213,7 @@ class RowIntegrator {
     /// shadows, or phase 2 starts from their cells whatever their estimates), with views that
     /// hold only those entries and the blockers in their shafts (near_view_). Phase 2: every
     /// entry still over the tolerance is refined alone (refine_entry).
-    std::vector<RowEntry> integrate_views(const std::vector<Region> &roots, double tolerance) {
+    std::optional<std::vector<RowEntry>> integrate_views(const std::vector<Region> &roots, double tolerance) {
         std::vector<Cell> cells;  // the first level's cells, then the second level's
         std::vector<std::size_t> first_level, second_level;
         for (const Region &root : roots) {
@@ -1225,9 +1250,11 @@ class RowIntegrator {
         // takes it whether or not a point of the first level saw it: on 85 sampled rows of the
         // 2720-patch cube grid, 2072 of 16 964 such entries (contacts and kinks aside, which
         // phase 2 takes anyway) got up to 2.7e-5 there, where the first level had 0, estimate 0.
-        if (whole_second_)
+        if (whole_second_) {
             for (std::uint32_t j = 0; j < mesh_.radiating_patches; ++j)
-                if (j != i_ && !mark_[j] && !afresh_[j] && faces_each_other(mesh_, g_, i_, j)) mark_[j] = 1, entries.push_back(j);
+                if (j != i_ && !mark_[j] && !afresh_[j] && !lumped(j) && faces_each_other(mesh_, g_, i_, j)) mark_[j] = 1, entries.push_back(j);
+            if (lumped_.first < lumped_.second && !mark_[lumped_.first]) mark_[lumped_.first] = 1, entries.push_back(lumped_.first);
+        }
         std::sort(entries.begin(), entries.end());
         // The second level's entries. Shadows between every point count in the first level's
         // estimates (unsampled_shadows), so that an entry whose 20 points per piece all miss a
@@ -1299,7 +1326,7 @@ class RowIntegrator {
         // was refined alone before, whatever its size: on the 2720-patch grid, 85 % of phase 2's
         // points, and 9 in 10 of the entries were below 1e-4.)
         for (std::uint32_t j = 0; j < mesh_.radiating_patches; ++j) {
-            if (j == i_ || !faces_each_other(mesh_, g_, i_, j) || far(j)) continue;
+            if (j == i_ || lumped(j) || !faces_each_other(mesh_, g_, i_, j) || far(j)) continue;  // (an enclosure touches nothing)
             if (!afresh_[j] && !contact_of(j) && !kinked(j)) continue;
             if (!afresh_[j] && !contact_of(j) && mark_[j]) {  // kinked alone, and in the views' cells: bounded there
                 E[j] = kink_bound(j, cells, cells_of(j));
@@ -1313,8 +1340,11 @@ class RowIntegrator {
         // Shadows between every point: an entry whose views saw no shadow in some cell, though
         // occluders stand in the cell's shaft, may be too large by up to that cell's value (the
         // entries at most the tolerance cannot be off by more). The first level's were counted above.
+        // (Not the lumped entry: its shaft is the whole room's, so the guard would take its whole
+        // value. Where the points miss a shadow on it they miss the entry that casts it, which
+        // then counts too little by as much: the open case of shadows between every point.)
         for (std::uint32_t j : entries)
-            if (near_[j] && F[j] > tolerance && E[j] <= tolerance) E[j] = std::max(E[j], unsampled_shadows(j, cells, second_level));
+            if (near_[j] && !lumped(j) && F[j] > tolerance && E[j] <= tolerance) E[j] = std::max(E[j], unsampled_shadows(j, cells, second_level));
         // Phase 2. The views' row sum is exact where their points' factors sum to a constant (1 in
         // a closed enclosure), so the other entries' errors sum to minus the change of those refined
         // alone. That change goes back onto them, which keeps the row's sum, and counts in their
@@ -1325,6 +1355,11 @@ class RowIntegrator {
         // is refined alone too.
         // `correction` goes on as Σ over the entries refined alone of their change.
         refined_ = 0;
+        // The lumped entry stands for the enclosure's patches that face patch i: its target is
+        // their tolerances summed, what those entries one by one would promise of their sum.
+        double lumped_tolerance = 0;
+        for (std::uint32_t j = lumped_.first; j < lumped_.second; ++j)
+            if (faces_each_other(mesh_, g_, i_, j)) lumped_tolerance += tolerance;
         for (;;) {
             auto first_of = [&](std::uint32_t j) { return correction > 0 ? std::min(E[j], F[j]) : E[j]; };
             auto second_of = [&](std::uint32_t j) { return correction > 0 ? F[j] - first_of(j) : F[j]; };
@@ -1339,7 +1374,8 @@ class RowIntegrator {
             auto share = [&](std::uint32_t j) { return s1 * first_of(j) + s2 * second_of(j); };
             bool more = false;
             for (std::uint32_t j : entries)
-                if (mark_[j] != 2 && E[j] + std::abs(share(j)) > tolerance) {
+                if (mark_[j] != 2 && E[j] + std::abs(share(j)) > (lumped(j) ? lumped_tolerance : tolerance)) {
+                    if (lumped(j)) return std::nullopt;
                     check_interrupt();
                     const double before = F[j];
                     refine_entry(j, cells, cells_of(j), tolerance, F[j], E[j]);
@@ -1477,7 +1513,7 @@ class RowIntegrator {
         afresh_.assign(mesh_.radiating_patches, 0);
         contacts_.clear();
         for (std::uint32_t j = 0; j < mesh_.radiating_patches; ++j) {
-            if (j == i_ || !faces_each_other(mesh_, g_, i_, j)) continue;
+            if (j == i_ || lumped(j) || !faces_each_other(mesh_, g_, i_, j)) continue;  // (an enclosure touches nothing)
             std::optional<Contact> touch = contact(j);
             if (!touch) continue;
             afresh_[j] = !touch->cuts.empty();
@@ -1881,6 +1917,7 @@ class RowIntegrator {
     std::vector<std::uint8_t> include_, in_views_;  // choose_views: the patches the views hold, the entries they give
     std::vector<double> acc_, error_;
     std::vector<std::uint8_t> mark_, in_rule_;  // per patch: an entry of the row; in the rule being summed
+    std::pair<std::uint32_t, std::uint32_t> lumped_;  // patches given as one entry, at the first (none where first == second)
     std::vector<std::uint8_t> second_wanted_;   // per radiating patch: what the second level's views give (near_, in_views_)
     std::vector<std::uint32_t> touched_, candidates_, occluders_;
     std::vector<std::pair<std::uint32_t, std::uint32_t>> candidates_of_;  // per radiating patch: its entry_candidates in candidate_store_ (kUnknown: not yet asked)
@@ -1895,15 +1932,20 @@ class RowIntegrator {
 }  // namespace
 
 std::vector<RowEntry> hemisphere_row(const PatchMesh &mesh, const PatchGeometry &g, std::uint32_t i, const Options &options,
-                                     RowDebug *debug) {
-    RowIntegrator integrator(mesh, g, i);
-    std::vector<RowEntry> row = integrator.integrate(tolerance_of(options));
-    if (debug) {
-        debug->regions = integrator.regions(), debug->refined = integrator.refined();
-        debug->far = integrator.far_entries();
-        if (debug->entry != RowDebug::kNone) debug->how = integrator.describe(debug->entry);
+                                     RowDebug *debug, std::pair<std::uint32_t, std::uint32_t> lumped) {
+    std::optional<RowIntegrator> integrator;
+    integrator.emplace(mesh, g, i, lumped);
+    std::optional<std::vector<RowEntry>> row = integrator->integrate(tolerance_of(options));
+    if (!row) {  // the lumped entry needs more than the views: the row again with the enclosure's patches one by one
+        integrator.emplace(mesh, g, i);
+        row = integrator->integrate(tolerance_of(options));
     }
-    return row;
+    if (debug) {
+        debug->regions = integrator->regions(), debug->refined = integrator->refined();
+        debug->far = integrator->far_entries();
+        if (debug->entry != RowDebug::kNone) debug->how = integrator->describe(debug->entry);
+    }
+    return std::move(*row);
 }
 
 }  // namespace lambert::formfactor

@@ -45,7 +45,14 @@ class HemisphereView {
     /// holds are then exact for those whose every blocker it holds too. Closed shells' back faces
     /// are then not left out (which side of a shell x is on is found from the shell's faces, and
     /// some may be missing); what hides them is in the view, so this only costs time.
-    HemisphereView(const PatchMesh &mesh, const PatchGeometry &g, std::uint32_t i, const std::vector<std::uint8_t> *include = nullptr);
+    ///
+    /// With a `lumped` range of patches [first, second), none of which can block: they are left
+    /// out, and view() gives them together, at patch `first`, as what x sees of nothing else
+    /// (1 − Σ over the leaves that hold anything). That is their factor where nothing but them
+    /// lies beyond the view's blockers (an enclosure around them: enclosure_surface), and the
+    /// view holds every blocker (no `include`).
+    HemisphereView(const PatchMesh &mesh, const PatchGeometry &g, std::uint32_t i, const std::vector<std::uint8_t> *include = nullptr,
+                   std::pair<std::uint32_t, std::uint32_t> lumped = {0, 0});
 
     /// f_j(x) = F(x → the part of A_j that x sees) for every radiating patch j that x sees the
     /// front of, increasing j, into `out` (replaced). x lies on patch i. With `wanted`, only for
@@ -195,6 +202,7 @@ class HemisphereView {
     std::vector<std::array<int, kSourceCorners>> member_edges_;
     std::vector<std::uint8_t> plane_front_;       // per solid plane, per view: x sees its front (front_)
     std::size_t patches_ = 0;                     // how many patches the view holds
+    std::pair<std::uint32_t, std::uint32_t> lumped_{0, 0};  // patches left out, given together at the first
     std::vector<int> sequence_;           // insertion order of the sources that can block
     std::vector<int> hull_;               // the sources that cannot block (PatchGeometry::blocks)
     std::vector<std::uint8_t> visible_;   // per source: seen by the last view

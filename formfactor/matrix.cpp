@@ -12,6 +12,7 @@
 #include <tbb/task_arena.h>
 
 #include <mutex>
+#include <stdexcept>
 
 namespace lambert::formfactor {
 
@@ -67,8 +68,25 @@ std::size_t FormFactors::nonzeros() const {
     return count;
 }
 
-FormFactors compute(const PatchMesh &mesh, const Visibility &visibility, const Options &options) {
+namespace {
+
+/// compute(), leaving out the rows of the patches of surface `left_out` (−1: none).
+FormFactors compute_rows(const PatchMesh &mesh, const PatchGeometry &geometry, const Visibility &visibility, const Options &options,
+                         int left_out) {
     const std::size_t n = mesh.radiating_patches;
+    auto computed = [&](std::size_t i) { return left_out < 0 || mesh.patches[i].surface != static_cast<std::uint32_t>(left_out); };
+    std::size_t rows_to_do = 0;
+    for (std::size_t i = 0; i < n; ++i) rows_to_do += computed(i);
+    // hemisphere: where every other patch can block, the other rows give the enclosure's patches
+    // as one entry (hemisphere_row), at its first patch.
+    std::pair<std::uint32_t, std::uint32_t> lumped{0, 0};
+    if (left_out >= 0 && options.method == Method::hemisphere) {
+        const PatchSurface &room = mesh.surfaces[static_cast<std::size_t>(left_out)];
+        bool others_block = true;
+        for (std::uint32_t k = 0; k < mesh.patches.size(); ++k)
+            if (mesh.patches[k].surface != static_cast<std::uint32_t>(left_out) && !geometry.blocks[k]) others_block = false;
+        if (others_block) lumped = {room.first_patch, room.first_patch + room.patch_count};
+    }
     const std::size_t dense_bytes = 2 * n * n * sizeof(double);
     const std::size_t budget = memory_budget(options.max_memory);
     bool dense = false;
@@ -89,18 +107,19 @@ FormFactors compute(const PatchMesh &mesh, const Visibility &visibility, const O
         F.dense_E_.setZero(static_cast<Eigen::Index>(n), static_cast<Eigen::Index>(n));
     }
     std::vector<std::vector<RowEntry>> rows(dense ? 0 : n);
-    const PatchGeometry geometry(mesh);
     const bool symmetric = options.method == Method::adaptive;
+    if (symmetric && rows_to_do < n) throw std::logic_error("compute_rows: adaptive's rows cannot be left out");
     // A symmetric row i holds the pairs (i, j ≥ i): progress counts pairs, so that the early
     // (longer) rows do not make the estimate of the time left run short.
     Progress progress(std::string("form factors (") + method_name(options.method) + (symmetric ? ", pairs i <= j)" : ", rows)"),
-                      symmetric ? n * (n + 1) / 2 : n, options.progress);
+                      symmetric ? n * (n + 1) / 2 : rows_to_do, options.progress);
     std::vector<std::uint8_t> done(n, 0);
     auto work = [&](std::size_t i) {
+        if (!computed(i)) return;
         std::vector<RowEntry> row;
         try {
             check_interrupt();
-            row = compute_row(mesh, geometry, static_cast<std::uint32_t>(i), visibility, options);
+            row = compute_row(mesh, geometry, static_cast<std::uint32_t>(i), visibility, options, lumped);
         } catch (const Interrupted &) {
             if (!options.keep_partial) throw;
             return;  // this row stays empty; the run ends as soon as every task sees the flag
@@ -180,16 +199,36 @@ FormFactors compute(const PatchMesh &mesh, const Visibility &visibility, const O
     return F;
 }
 
-Diagnostics diagnose(const FormFactors &F, const PatchMesh &mesh) {
+}  // namespace
+
+FormFactors compute(const PatchMesh &mesh, const Visibility &visibility, const Options &options) {
+    return compute_rows(mesh, PatchGeometry(mesh), visibility, options, -1);
+}
+
+SurfaceRun compute_surfaces(const PatchMesh &mesh, const Visibility &visibility, const Options &options, bool every_row) {
+    const PatchGeometry geometry(mesh);
+    SurfaceRun run;
+    if (!every_row && options.method != Method::adaptive) run.enclosure = enclosure_surface(mesh, geometry);
+    run.F = compute_rows(mesh, geometry, visibility, options, run.enclosure);
+    if (!run.F.partial) run.S = aggregate_surfaces(run.F, mesh, run.enclosure);
+    return run;
+}
+
+Diagnostics diagnose(const FormFactors &F, const PatchMesh &mesh, int left_out) {
     Diagnostics d;
     const std::size_t n = F.size();
-    d.row_sum_min = n ? 1e300 : 0;
+    auto counted = [&](std::size_t i) { return left_out < 0 || mesh.patches[i].surface != static_cast<std::uint32_t>(left_out); };
+    std::size_t rows = 0;
+    d.row_sum_min = 1e300;
     double sum_of_sums = 0, sum_rel = 0;
     for (std::size_t i = 0; i < n; ++i) {
+        if (!counted(i)) continue;
+        ++rows;
         double row = 0;
         const double Ai = mesh.patches[i].area;
         F.for_each_in_row(i, [&](std::size_t j, double Fij, double) {
             row += Fij;
+            if (!counted(j)) return;
             // Each unordered pair once: from the lower row, or from the upper one when the
             // lower row has no entry for it.
             const double Fji = F.value(j, i);
@@ -207,7 +246,8 @@ Diagnostics diagnose(const FormFactors &F, const PatchMesh &mesh) {
         d.row_sum_max = std::max(d.row_sum_max, row);
         sum_of_sums += row;
     }
-    d.row_sum_mean = n ? sum_of_sums / n : 0;
+    if (rows == 0) d.row_sum_min = 0;
+    d.row_sum_mean = rows ? sum_of_sums / static_cast<double>(rows) : 0;
     d.reciprocity_mean = d.pairs_checked ? sum_rel / d.pairs_checked : 0;
     return d;
 }
@@ -273,7 +313,7 @@ int scale_closure(FormFactors &F, const PatchMesh &mesh, double tolerance) {
     return iteration;
 }
 
-SurfaceMatrix aggregate_surfaces(const FormFactors &F, const PatchMesh &mesh) {
+SurfaceMatrix aggregate_surfaces(const FormFactors &F, const PatchMesh &mesh, int enclosure) {
     SurfaceMatrix S;
     std::vector<int> index(mesh.surfaces.size(), -1);
     for (std::size_t s = 0; s < mesh.surfaces.size(); ++s) {
@@ -299,6 +339,21 @@ SurfaceMatrix aggregate_surfaces(const FormFactors &F, const PatchMesh &mesh) {
     for (Eigen::Index G = 0; G < m; ++G) {
         S.F.row(G) /= S.areas[G];
         S.E.row(G) /= S.areas[G];
+    }
+    if (enclosure >= 0) {
+        // Its rows sum to 1 (every ray from it meets the front of a patch), and A_G F_GH = A_H F_HG.
+        const int G = index[static_cast<std::size_t>(enclosure)];
+        double others = 0, others_error = 0;
+        for (Eigen::Index H = 0; H < m; ++H) {
+            if (H == G) continue;
+            const double ratio = S.areas[H] / S.areas[G];
+            S.F(G, H) = ratio * S.F(H, G);
+            S.E(G, H) = ratio * S.E(H, G);
+            others += S.F(G, H);
+            others_error += linear ? S.E(G, H) : S.E(G, H) * S.E(G, H);
+        }
+        S.F(G, G) = 1 - others;
+        S.E(G, G) = linear ? others_error : std::sqrt(others_error);
     }
     return S;
 }

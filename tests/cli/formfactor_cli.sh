@@ -14,6 +14,14 @@ awk -F, 'NR == 2 { d = $3 - 0.199824896; if (d < -1e-6 || d > 1e-6) exit 1 }' "$
 [ "$(cat "$dir/F_areas.csv")" = $'surface,area\nbottom,1\ntop,1' ] || fail "areas: $(cat "$dir/F_areas.csv")"
 [ -s "$dir/F_stderr.csv" ] || fail "no F_stderr.csv"
 
+# A surface that encloses all the rest (the sphere's inside) takes its entries from the other
+# surfaces' rows and its own from closure: none of its rows is computed, and F = 1 exactly.
+out=$("$lambert" formfactor sphere_interior --surfaces --stderr x -o "$dir/S.csv" 2>&1) || fail "sphere run: $out"
+echo "$out" | grep -q "sphere encloses the rest: its 1152 patches' rows were not computed" || fail "enclosure message: $out"
+[ "$(cat "$dir/S.csv")" = $'surface,sphere\nsphere,1' ] || fail "sphere F: $(cat "$dir/S.csv")"
+"$lambert" formfactor sphere_interior --surfaces --every-row --method rays --samples 64 -o "$dir/S2.csv" -q || fail "sphere --every-row"
+[ "$(cat "$dir/S2.csv")" = $'surface,sphere\nsphere,1' ] || fail "sphere F with every row (rays: every ray hits): $(cat "$dir/S2.csv")"
+
 # Patch matrix in Matrix Market, with standard errors and the patch table; same bits for 1 and 2 threads.
 for t in 1 2; do
   "$lambert" formfactor cornell --max-edge 120 --method pairs --samples 64 --threads $t -o "$dir/F$t.mtx" --stderr "$dir/E$t.mtx" \

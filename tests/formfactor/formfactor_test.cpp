@@ -5,6 +5,7 @@
 #include "core/brute_force_visibility.h"
 #include "core/error.h"
 #include "formfactor/analytic.h"
+#include "formfactor/estimators.h"
 #include "formfactor/formfactor.h"
 #include "formfactor/quadrature.h"
 #include "formfactor_runs.h"
@@ -279,6 +280,133 @@ TEST_CASE("formfactor: reciprocity averaging and closure scaling", "[formfactor]
     Run s = run("cornell", Method::rays, 150, 64, 2, 0, formfactor::Storage::sparse);
     formfactor::average_reciprocity(s.F, s.mesh);
     REQUIRE(formfactor::diagnose(s.F, s.mesh).reciprocity_max < 1e-12);
+}
+
+TEST_CASE("formfactor: the surface matrix takes an enclosure's entries from the others' rows and closure", "[formfactor]") {
+    // Which scenes have an enclosure: a room around floating cubes and a sphere's inside do; a
+    // box resting on the floor (points under it see its inside), a free-standing panel (its back
+    // is seen), a room whose walls are surfaces of their own, and open squares do not.
+    auto enclosure = [](const Scene &scene) {
+        const PatchMesh mesh = mesh_scene(scene, {.max_edge = 1.5});
+        const int e = formfactor::enclosure_surface(mesh, formfactor::PatchGeometry(mesh));
+        return e < 0 ? std::string() : mesh.surfaces[static_cast<std::size_t>(e)].name;
+    };
+    REQUIRE(enclosure(test::room_with_cubes()) == "room");
+    REQUIRE(enclosure(load_scene("sphere_interior")) == "sphere");
+    auto room_with = [](const std::string &inside) {
+        return parse_scene_json(R"({"name": "r", "surfaces": [{"name": "room", "material": {"rho": 0.5, "E": 1}, "type": "box",
+            "min": [0,0,0], "max": [4,3,4], "normals": "inward"}, )" + inside + "]}", "r", ".");
+    };
+    REQUIRE(enclosure(room_with(R"({"name": "cube", "material": {"rho": 0.5}, "type": "box", "min": [1,1,1], "max": [2,2,2]})")) == "room");
+    REQUIRE(enclosure(room_with(R"({"name": "cube", "material": {"rho": 0.5}, "type": "box", "min": [1,0,1], "max": [2,1,2]})")).empty());
+    REQUIRE(enclosure(room_with(R"({"name": "panel", "material": {"rho": 0.5}, "type": "rectangle", "corner": [1,1,1],
+        "edge1": [1,0,0], "edge2": [0,1,0]})")).empty());
+    REQUIRE(enclosure(load_scene("furnace_box")).empty());
+    REQUIRE(enclosure(load_scene("parallel_squares")).empty());
+
+    // The room's entries by reciprocity and its own by closure, against the same method with
+    // the room's rows computed: within the two error estimates (hemisphere) or 5 combined
+    // standard errors (rays, whose rows are independent).
+    const Scene scene = test::room_with_cubes();
+    const PatchMesh mesh = mesh_scene(scene, {.max_edge = 1.5});
+    const auto quads = mesh.index_quads();
+    const RayScene rays(mesh.vertices, quads);
+    for (const auto &[method, parameter] : {std::pair{Method::hemisphere, 1e-4}, std::pair{Method::rays, 4096.0}}) {
+        formfactor::Options o;
+        o.method = method;
+        o.progress = false;
+        if (method == Method::rays) o.samples = static_cast<int>(parameter), o.seed = 3;
+        else o.tolerance = parameter;
+        const formfactor::SurfaceRun fast = formfactor::compute_surfaces(mesh, rays, o);
+        const formfactor::SurfaceRun every = formfactor::compute_surfaces(mesh, rays, o, true);
+        REQUIRE(fast.enclosure == 0);
+        REQUIRE(every.enclosure == -1);
+        const formfactor::FormFactors full = formfactor::compute(mesh, rays, o);
+        const formfactor::SurfaceMatrix S = formfactor::aggregate_surfaces(full, mesh);
+        REQUIRE(every.S.F == S.F);
+        REQUIRE(every.S.E == S.E);
+        const PatchSurface &room = mesh.surfaces[0];
+        for (std::uint32_t k = room.first_patch; k < room.first_patch + room.patch_count; ++k) {
+            std::size_t entries = 0;
+            fast.F.for_each_in_row(k, [&](std::size_t, double, double) { ++entries; });
+            REQUIRE(entries == 0);  // not computed
+        }
+        const bool estimates = method == Method::hemisphere;
+        int compared = 0;
+        for (Eigen::Index h = 0; h < S.F.cols(); ++h) {
+            INFO(formfactor::method_name(method) << ": room -> " << S.names[static_cast<std::size_t>(h)] << ": " << fast.S.F(0, h) << " ± "
+                                                 << fast.S.E(0, h) << " against " << S.F(0, h) << " ± " << S.E(0, h));
+            const double limit = estimates ? fast.S.E(0, h) + S.E(0, h) + 1e-12 : 5 * std::hypot(fast.S.E(0, h), S.E(0, h));
+            REQUIRE(std::abs(fast.S.F(0, h) - S.F(0, h)) <= limit);
+            REQUIRE(fast.S.F(0, h) > 0);
+            compared += S.F(0, h) > 0;
+        }
+        REQUIRE(compared == S.F.cols());  // the room sees itself and every cube face
+        REQUIRE(fast.S.F.row(0).sum() == Approx(1.0).epsilon(1e-12));
+        // The other rows are as computed.
+        REQUIRE(fast.S.F.bottomRows(S.F.rows() - 1) == S.F.bottomRows(S.F.rows() - 1));
+    }
+    // Where most of what a cube face sees can block (16 cubes in a room of 16 patches), its
+    // rows give the room's patches as one entry, the rest of what each point sees: the surface
+    // matrix against the one from every row, and against adaptive's (an independent estimator:
+    // shafts and polygon clipping per pair), within their estimates and the reference's 1e-9.
+    {
+        std::ostringstream text;
+        text << R"({"name": "cubes", "surfaces": [{"name": "room", "material": {"rho": 0.5, "E": 1}, "type": "box", "min": [0,0,0], "max": [6,3,6], "normals": "inward"})";
+        for (int a = 0; a < 4; ++a)
+            for (int b = 0; b < 4; ++b) {
+                const double x = 0.6 + 1.4 * a, z = 0.7 + 1.4 * b, y = 0.8 + 0.3 * ((a * 3 + b) % 4);
+                text << R"(, {"name": "c)" << a << b << R"(", "material": {"rho": 0.5}, "type": "box", "min": [)" << x << "," << y << "," << z
+                     << "], \"max\": [" << x + 0.5 << "," << y + 0.5 << "," << z + 0.5 << "]}";
+            }
+        text << "]}";
+        const PatchMesh cubes = mesh_scene(parse_scene_json(text.str(), "cubes", "."), {.max_edge = 3});
+        const RayScene cube_rays(cubes.vertices, cubes.index_quads());
+        formfactor::Options o;
+        o.method = Method::hemisphere;
+        o.tolerance = 1e-4;
+        o.progress = false;
+        const formfactor::SurfaceRun lumped = formfactor::compute_surfaces(cubes, cube_rays, o);
+        const formfactor::SurfaceRun every = formfactor::compute_surfaces(cubes, cube_rays, o, true);
+        o.threads = 1;  // the same bits on one thread
+        const formfactor::SurfaceRun one = formfactor::compute_surfaces(cubes, cube_rays, o);
+        REQUIRE(one.S.F == lumped.S.F);
+        REQUIRE(one.S.E == lumped.S.E);
+        o.threads = 0;
+        o.method = Method::adaptive;
+        o.tolerance = 1e-5;
+        const formfactor::SurfaceRun reference = formfactor::compute_surfaces(cubes, cube_rays, o);
+        REQUIRE(lumped.enclosure == 0);
+        const PatchSurface &room = cubes.surfaces[0];
+        int lumped_rows = 0;
+        for (std::size_t i = room.patch_count; i < cubes.radiating_patches; ++i) {
+            int room_entries = 0;
+            lumped.F.for_each_in_row(i, [&](std::size_t j, double, double) { room_entries += j < room.patch_count; });
+            lumped_rows += room_entries == 1;
+        }
+        INFO(lumped_rows << " of " << cubes.radiating_patches - room.patch_count << " rows lumped");
+        REQUIRE(2 * lumped_rows > static_cast<int>(cubes.radiating_patches - room.patch_count));
+        for (Eigen::Index g = 0; g < lumped.S.F.rows(); ++g)
+            for (Eigen::Index h = 0; h < lumped.S.F.cols(); ++h) {
+                const double value = lumped.S.F(g, h), estimate = lumped.S.E(g, h);
+                INFO(lumped.S.names[static_cast<std::size_t>(g)] << " -> " << lumped.S.names[static_cast<std::size_t>(h)] << ": " << value << " ± "
+                     << estimate << ", every row " << every.S.F(g, h) << " ± " << every.S.E(g, h) << ", adaptive " << reference.S.F(g, h)
+                     << " ± " << reference.S.E(g, h));
+                REQUIRE(std::abs(value - every.S.F(g, h)) <= estimate + every.S.E(g, h) + 1e-12);
+                // The room's entries (the lumped ones, and those by reciprocity and closure) within
+                // their estimates; every entry to the tolerance (the cubes' own estimates are not
+                // bounds where a shadow falls between the points: see the agreement test below).
+                const double off = std::abs(value - reference.S.F(g, h));
+                if (g == 0 || h == 0) REQUIRE(off <= estimate + reference.S.E(g, h) + 1e-9);
+                REQUIRE(off < 1e-4);
+            }
+    }
+    // adaptive's rows give both directions of each pair: every row is computed.
+    formfactor::Options a;
+    a.method = Method::adaptive;
+    a.tolerance = 1e-2;
+    a.progress = false;
+    REQUIRE(formfactor::compute_surfaces(mesh, rays, a).enclosure == -1);
 }
 
 TEST_CASE("formfactor: Matrix Market output reads back with Eigen's loadMarket and ours", "[formfactor]") {
