@@ -183,7 +183,10 @@ SurfaceMatrix aggregate_surfaces(const FormFactors &F, const PatchMesh &mesh, in
 /// what reciprocity and closure give (aggregate_surfaces). Not for `adaptive`, whose rows each
 /// give pairs both ways; it computes every row.
 struct SurfaceRun {
-    FormFactors F;       // the patch rows computed (the enclosure's are empty)
+    // The patch rows computed (the enclosure's are empty). With `hemisphere`, where every other
+    // patch can block, a row may give the enclosure's patches as one entry, at its first patch
+    // (hemisphere_row's `lumped`): F is then good for sums over the enclosure, not patch by patch.
+    FormFactors F;
     int enclosure = -1;  // the surface whose rows were left out (index into mesh.surfaces), or −1
     SurfaceMatrix S;
 };

@@ -70,7 +70,9 @@ std::size_t FormFactors::nonzeros() const {
 
 namespace {
 
-/// compute(), leaving out the rows of the patches of surface `left_out` (−1: none).
+/// compute(), leaving out the rows of the patches of surface `left_out` (−1: none), an
+/// enclosure (compute_surfaces); with `hemisphere` the other rows then lump its patches where
+/// every other patch can block.
 FormFactors compute_rows(const PatchMesh &mesh, const PatchGeometry &geometry, const Visibility &visibility, const Options &options,
                          int left_out) {
     const std::size_t n = mesh.radiating_patches;
