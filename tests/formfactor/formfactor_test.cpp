@@ -348,8 +348,9 @@ TEST_CASE("formfactor: the surface matrix takes an enclosure's entries from the 
     }
     // Where most of what a cube face sees can block (16 cubes in a room of 16 patches), its
     // rows give the room's patches as one entry, the rest of what each point sees: the surface
-    // matrix against the one from every row, and against adaptive's (an independent estimator:
-    // shafts and polygon clipping per pair), within their estimates and the reference's 1e-9.
+    // matrix against the one from every row (within both estimates), and against adaptive's (an
+    // independent estimator: shafts and polygon clipping per pair; the room's entries within the
+    // estimates, every entry within the tolerance).
     {
         std::ostringstream text;
         text << R"({"name": "cubes", "surfaces": [{"name": "room", "material": {"rho": 0.5, "E": 1}, "type": "box", "min": [0,0,0], "max": [6,3,6], "normals": "inward"})";
@@ -395,7 +396,7 @@ TEST_CASE("formfactor: the surface matrix takes an enclosure's entries from the 
                 REQUIRE(std::abs(value - every.S.F(g, h)) <= estimate + every.S.E(g, h) + 1e-12);
                 // The room's entries (the lumped ones, and those by reciprocity and closure) within
                 // their estimates; every entry to the tolerance (the cubes' own estimates are not
-                // bounds where a shadow falls between the points: see the agreement test below).
+                // bounds where a shadow falls between the points: see hemisphere's agreement test).
                 const double off = std::abs(value - reference.S.F(g, h));
                 if (g == 0 || h == 0) REQUIRE(off <= estimate + reference.S.E(g, h) + 1e-9);
                 REQUIRE(off < 1e-4);
