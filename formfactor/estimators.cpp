@@ -384,24 +384,29 @@ Point3 PatchGeometry::sample(std::uint32_t i, Point2 u) const {
 int enclosure_surface(const PatchMesh &mesh, const PatchGeometry &g) {
     if (mesh.patches.empty() || mesh.radiating_patches != mesh.patches.size()) return -1;
     const double eps = 1e-9 * g.scene_diagonal;
-    std::vector<std::uint32_t> shell_size(g.shell_outward.size(), 0);
-    for (const int s : g.shell)
-        if (s >= 0) ++shell_size[static_cast<std::size_t>(s)];
+    std::vector<std::vector<std::uint32_t>> members(g.shell_outward.size());
+    for (std::uint32_t k = 0; k < g.shell.size(); ++k)
+        if (g.shell[k] >= 0) members[static_cast<std::size_t>(g.shell[k])].push_back(k);
     for (std::size_t s = 0; s < mesh.surfaces.size(); ++s) {
         const PatchSurface &room = mesh.surfaces[s];
         const std::uint32_t first = room.first_patch, last = room.first_patch + room.patch_count;
         if (room.patch_count == 0) continue;
         const int shell = g.shell[first];
-        if (shell < 0 || g.shell_outward[static_cast<std::size_t>(shell)] || shell_size[static_cast<std::size_t>(shell)] != room.patch_count) continue;
+        if (shell < 0 || g.shell_outward[static_cast<std::size_t>(shell)] || members[static_cast<std::size_t>(shell)].size() != room.patch_count) continue;
         bool enclosure = true;
         for (std::uint32_t k = first; enclosure && k < last; ++k) enclosure = g.shell[k] == shell && !g.blocks[k];
-        // The room's patches lie outside each solid: some plane of the solid has all of a patch's corners in front.
-        auto outside = [&](const std::vector<Plane> &solid) {
+        // The room's patches lie outside each solid, apart from it by a plane: one of the solid's
+        // with all of the patch's corners in front, or the patch's own with all of the solid's.
+        auto outside = [&](std::size_t t) {
+            const std::vector<Plane> &solid = g.shell_planes[t];
             for (std::uint32_t k = first; k < last; ++k) {
                 const auto corners = g.polygon(k);
-                const bool apart = std::any_of(solid.begin(), solid.end(), [&](const Plane &h) {
-                    return std::all_of(corners.begin(), corners.end(), [&](const Point3 &p) { return h.side(p) > eps; });
-                });
+                auto in_front = [&](const Plane &h, std::span<const Point3> points) {
+                    return std::all_of(points.begin(), points.end(), [&](const Point3 &p) { return h.side(p) > eps; });
+                };
+                const Plane own = plane_of(mesh.patches[k]);
+                const bool apart = std::any_of(solid.begin(), solid.end(), [&](const Plane &h) { return in_front(h, corners); }) ||
+                                   std::all_of(members[t].begin(), members[t].end(), [&](std::uint32_t m) { return in_front(own, g.polygon(m)); });
                 if (!apart) return false;
             }
             return true;
@@ -411,7 +416,7 @@ int enclosure_surface(const PatchMesh &mesh, const PatchGeometry &g) {
             if (k >= first && k < last) continue;
             const int t = g.shell[k];
             if (t >= 0 && g.shell_outward[static_cast<std::size_t>(t)] && !g.shell_planes[static_cast<std::size_t>(t)].empty()) {
-                if (!solid_checked[static_cast<std::size_t>(t)]) enclosure = outside(g.shell_planes[static_cast<std::size_t>(t)]), solid_checked[static_cast<std::size_t>(t)] = 1;
+                if (!solid_checked[static_cast<std::size_t>(t)]) enclosure = outside(static_cast<std::size_t>(t)), solid_checked[static_cast<std::size_t>(t)] = 1;
                 continue;
             }
             // Not a solid's: it must not block, and face into the room (a ray could meet its back otherwise).

@@ -94,7 +94,8 @@ void find_tiles(PatchGeometry &g, const PatchMesh &mesh);
 /// one closed shell of radiating patches, none of which can block, with the normals inward (so
 /// it bounds a convex room); every other patch is a patch of a convex solid (PatchGeometry::
 /// shell_planes, normals out) that each of its patches lies strictly outside of (all its corners
-/// more than 1e-9 of the scene's size in front of one of the solid's planes), or a patch that
+/// more than 1e-9 of the scene's size in front of one of the solid's planes, or all the solid's
+/// in front of the patch's own), or a patch that
 /// cannot block and faces into the room (no corner of the scene behind it); and no patch is
 /// obstruction-only. Returns its index in mesh.surfaces, or −1 where no surface is such.
 int enclosure_surface(const PatchMesh &mesh, const PatchGeometry &g);

@@ -301,6 +301,10 @@ TEST_CASE("formfactor: the surface matrix takes an enclosure's entries from the 
     REQUIRE(enclosure(room_with(R"({"name": "cube", "material": {"rho": 0.5}, "type": "box", "min": [1,0,1], "max": [2,1,2]})")).empty());
     REQUIRE(enclosure(room_with(R"({"name": "panel", "material": {"rho": 0.5}, "type": "rectangle", "corner": [1,1,1],
         "edge1": [1,0,0], "edge2": [0,1,0]})")).empty());
+    // Solids of any orientation: apart from the walls by one of their planes or a wall's own
+    // (a tilted box's faces do not hold the whole floor on one side).
+    REQUIRE(enclosure(test::room_with_turned_solids(0.05)) == "room");
+    REQUIRE(enclosure(test::room_with_turned_solids()).empty());  // two of them stand on the floor
     REQUIRE(enclosure(load_scene("furnace_box")).empty());
     REQUIRE(enclosure(load_scene("parallel_squares")).empty());
 
@@ -346,22 +350,23 @@ TEST_CASE("formfactor: the surface matrix takes an enclosure's entries from the 
         // The other rows are as computed.
         REQUIRE(fast.S.F.bottomRows(S.F.rows() - 1) == S.F.bottomRows(S.F.rows() - 1));
     }
-    // Where most of what a cube face sees can block (16 cubes in a room of 16 patches), its
-    // rows give the room's patches as one entry, the rest of what each point sees: the surface
-    // matrix against the one from every row (within both estimates), and against adaptive's (an
-    // independent estimator: shafts and polygon clipping per pair; the room's entries within the
-    // estimates, every entry within the tolerance).
-    {
-        std::ostringstream text;
-        text << R"({"name": "cubes", "surfaces": [{"name": "room", "material": {"rho": 0.5, "E": 1}, "type": "box", "min": [0,0,0], "max": [6,3,6], "normals": "inward"})";
-        for (int a = 0; a < 4; ++a)
-            for (int b = 0; b < 4; ++b) {
-                const double x = 0.6 + 1.4 * a, z = 0.7 + 1.4 * b, y = 0.8 + 0.3 * ((a * 3 + b) % 4);
-                text << R"(, {"name": "c)" << a << b << R"(", "material": {"rho": 0.5}, "type": "box", "min": [)" << x << "," << y << "," << z
-                     << "], \"max\": [" << x + 0.5 << "," << y + 0.5 << "," << z + 0.5 << "]}";
-            }
-        text << "]}";
-        const PatchMesh cubes = mesh_scene(parse_scene_json(text.str(), "cubes", "."), {.max_edge = 3});
+    // Where most of what a solid's face sees can block (16 cubes in a room of 16 patches; the
+    // turned solids floating in a room of 6), its rows give the room's patches as one entry, the
+    // rest of what each point sees: the surface matrix against the one from every row (within
+    // both estimates), and against adaptive's (an independent estimator: shafts and polygon
+    // clipping per pair; the room's entries within the estimates, every entry within the
+    // tolerance). The same bits on one thread.
+    std::ostringstream text;
+    text << R"({"name": "cubes", "surfaces": [{"name": "room", "material": {"rho": 0.5, "E": 1}, "type": "box", "min": [0,0,0], "max": [6,3,6], "normals": "inward"})";
+    for (int a = 0; a < 4; ++a)
+        for (int b = 0; b < 4; ++b) {
+            const double x = 0.6 + 1.4 * a, z = 0.7 + 1.4 * b, y = 0.8 + 0.3 * ((a * 3 + b) % 4);
+            text << R"(, {"name": "c)" << a << b << R"(", "material": {"rho": 0.5}, "type": "box", "min": [)" << x << "," << y << "," << z
+                 << "], \"max\": [" << x + 0.5 << "," << y + 0.5 << "," << z + 0.5 << "]}";
+        }
+    text << "]}";
+    for (const auto &[scene_lumped, max_edge] : {std::pair{parse_scene_json(text.str(), "cubes", "."), 3.0}, std::pair{test::room_with_turned_solids(0.05), 6.0}}) {
+        const PatchMesh cubes = mesh_scene(scene_lumped, {.max_edge = max_edge});
         const RayScene cube_rays(cubes.vertices, cubes.index_quads());
         formfactor::Options o;
         o.method = Method::hemisphere;
@@ -369,7 +374,7 @@ TEST_CASE("formfactor: the surface matrix takes an enclosure's entries from the 
         o.progress = false;
         const formfactor::SurfaceRun lumped = formfactor::compute_surfaces(cubes, cube_rays, o);
         const formfactor::SurfaceRun every = formfactor::compute_surfaces(cubes, cube_rays, o, true);
-        o.threads = 1;  // the same bits on one thread
+        o.threads = 1;
         const formfactor::SurfaceRun one = formfactor::compute_surfaces(cubes, cube_rays, o);
         REQUIRE(one.S.F == lumped.S.F);
         REQUIRE(one.S.E == lumped.S.E);
@@ -385,7 +390,7 @@ TEST_CASE("formfactor: the surface matrix takes an enclosure's entries from the 
             lumped.F.for_each_in_row(i, [&](std::size_t j, double, double) { room_entries += j < room.patch_count; });
             lumped_rows += room_entries == 1;
         }
-        INFO(lumped_rows << " of " << cubes.radiating_patches - room.patch_count << " rows lumped");
+        INFO(scene_lumped.name << ": " << lumped_rows << " of " << cubes.radiating_patches - room.patch_count << " rows lumped");
         REQUIRE(2 * lumped_rows > static_cast<int>(cubes.radiating_patches - room.patch_count));
         for (Eigen::Index g = 0; g < lumped.S.F.rows(); ++g)
             for (Eigen::Index h = 0; h < lumped.S.F.cols(); ++h) {
@@ -394,9 +399,8 @@ TEST_CASE("formfactor: the surface matrix takes an enclosure's entries from the 
                      << estimate << ", every row " << every.S.F(g, h) << " ± " << every.S.E(g, h) << ", adaptive " << reference.S.F(g, h)
                      << " ± " << reference.S.E(g, h));
                 REQUIRE(std::abs(value - every.S.F(g, h)) <= estimate + every.S.E(g, h) + 1e-12);
-                // The room's entries (the lumped ones, and those by reciprocity and closure) within
-                // their estimates; every entry to the tolerance (the cubes' own estimates are not
-                // bounds where a shadow falls between the points: see hemisphere's agreement test).
+                // (The cubes' own estimates are not bounds where a shadow falls between the
+                // points: see hemisphere's agreement test.)
                 const double off = std::abs(value - reference.S.F(g, h));
                 if (g == 0 || h == 0) REQUIRE(off <= estimate + reference.S.E(g, h) + 1e-9);
                 REQUIRE(off < 1e-4);

@@ -31,6 +31,7 @@ namespace {
 
 using Run = test::FormFactorRun;
 using test::room_with_cubes;
+using test::room_with_turned_solids;
 using test::run_method;
 using test::squares_with;
 using test::surface_index;
@@ -487,46 +488,6 @@ Scene room_with_resting_cube() {
     return parse_scene_json(s.str(), "resting", ".");
 }
 
-/// A closed 6 × 3 × 6 room around convex solids of no particular orientation, each face its own
-/// surface: a box turned about two axes, a triangular prism standing on the floor (its foot
-/// cannot block), a tetrahedron, and a box turned about the vertical resting on the floor. Faces
-/// are wound counter-clockwise seen from outside the solid.
-Scene room_with_turned_solids() {
-    std::ostringstream s;
-    s << R"({"name": "turned", "surfaces": [{"name": "room", "material": {"rho": 0.5, "E": 1}, "type": "box", "min": [0,0,0], "max": [6,3,6], "normals": "inward"})";
-    int surface = 0;
-    auto solid = [&](const std::vector<Point3> &v, const std::vector<std::vector<int>> &faces) {
-        Point3 centre(0.0);
-        for (const Point3 &p : v) centre += p / double(v.size());
-        for (std::vector<int> f : faces) {
-            Vector3 n(0.0);  // Newell's normal
-            for (std::size_t k = 0; k < f.size(); ++k) n += glm::cross(v[f[k]] - centre, v[f[(k + 1) % f.size()]] - centre);
-            if (glm::dot(n, v[f[0]] - centre) < 0) std::reverse(f.begin(), f.end());
-            s << R"(, {"name": "s)" << surface++ << R"(", "material": {"rho": 0.5}, "type": "mesh", "vertices": [)";
-            for (std::size_t k = 0; k < f.size(); ++k) s << (k ? ", " : "") << "[" << v[f[k]].x << ", " << v[f[k]].y << ", " << v[f[k]].z << "]";
-            s << "], \"faces\": [[";
-            for (std::size_t k = 0; k < f.size(); ++k) s << (k ? ", " : "") << k;
-            s << "]]}";
-        }
-    };
-    const std::vector<std::vector<int>> box_faces{{0, 4, 6, 2}, {1, 3, 7, 5}, {0, 1, 5, 4}, {2, 6, 7, 3}, {0, 2, 3, 1}, {4, 5, 7, 6}};
-    auto box = [&](const Point3 &centre, const Vector3 &half, double about_y, double about_x) {
-        std::vector<Point3> v;
-        for (int k = 0; k < 8; ++k) {
-            Vector3 p((k & 1 ? 1 : -1) * half.x, (k & 2 ? 1 : -1) * half.y, (k & 4 ? 1 : -1) * half.z);
-            p = {p.x, std::cos(about_x) * p.y - std::sin(about_x) * p.z, std::sin(about_x) * p.y + std::cos(about_x) * p.z};
-            p = {std::cos(about_y) * p.x + std::sin(about_y) * p.z, p.y, -std::sin(about_y) * p.x + std::cos(about_y) * p.z};
-            v.push_back(centre + p);
-        }
-        solid(v, box_faces);
-    };
-    box({2, 1.2, 2}, {0.5, 0.3, 0.4}, 0.52, 0.35);
-    solid({{3.5, 0, 1}, {5, 0, 1.5}, {4, 0, 2.8}, {3.5, 1.5, 1}, {5, 1.5, 1.5}, {4, 1.5, 2.8}}, {{0, 1, 2}, {3, 4, 5}, {0, 1, 4, 3}, {1, 2, 5, 4}, {2, 0, 3, 5}});
-    solid({{1, 2, 4}, {2.5, 2.2, 4.5}, {1.5, 2.8, 5}, {1.8, 1.6, 5.2}}, {{0, 1, 2}, {0, 1, 3}, {1, 2, 3}, {2, 0, 3}});
-    box({4, 0.4, 4.5}, {0.6, 0.4, 0.3}, 0.785, 0);
-    s << "]}";
-    return parse_scene_json(s.str(), "turned", ".");
-}
 
 }  // namespace
 
