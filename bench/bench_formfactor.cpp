@@ -16,11 +16,12 @@
 //     points each sum to 1; in the office the floor patches under the furniture see only their
 //     uncovered part, so 1 there is no error). At 2401 surfaces adaptive is timed on every 16th
 //     row and scaled (marked); the office has no adaptive run. Then the surface matrix, as
-//     `lambert formfactor --surfaces` computes it: where the scene has an enclosure (the cube
-//     grids' room) its rows are not computed (compute_surfaces); timed at 1e-4 and checked like
+//     `lambert formfactor --surfaces` computes it: where the scene has an enclosure (the room,
+//     in all three) its rows are not computed (compute_surfaces); timed at 1e-4 and checked like
 //     the patch matrix, on the sampled rows whose patch is a surface of its own (every cube face)
-//     and by reciprocity their columns, the room's entries included; the same figures for the
-//     surface matrix summed from the whole patch matrix beside it.
+//     and by reciprocity their columns, the room's entries included (the same figures for the
+//     surface matrix summed from the whole patch matrix beside it), and against that matrix:
+//     the entries that differ by more than both estimates.
 // Usage: bench_formfactor [--quick] [--only SECTION] [--scene cube_grid|office] [--json FILE]
 #include "bench/ray_throughput.h"
 #include "core/output_file.h"
@@ -314,6 +315,7 @@ int main(int argc, char **argv) {
                 return nlohmann::json{{"max_error_vs_reference", d.worst}, {"entries_checked", d.checked}, {"entries_over_limit", d.over},
                                       {"entries_outside_estimate", d.outside}, {"largest_error_estimate", d.largest_estimate}};
             };
+            formfactor::SurfaceMatrix every_row;  // summed from hemisphere's patch matrix at 1e-4
             struct Run {
                 Method method;
                 int samples;
@@ -351,11 +353,14 @@ int main(int argc, char **argv) {
                 if (deterministic) std::printf("; %zu outside their error estimates", worst.outside);
                 std::printf("), closure error max %.2e, reciprocity max %.2e (absolute %.2e)\n", closure, d.reciprocity_max, d.reciprocity_absolute_max);
                 SurfaceDifference surfaces;
-                if (run.method == Method::hemisphere && run.tolerance == 1e-4 && per_side > 0) {
-                    surfaces = surface_difference(formfactor::aggregate_surfaces(F, mesh), limit);
-                    std::printf("      its surface matrix (every row): ");
-                    print_surface_difference(surfaces, limit);
-                    std::printf("\n");
+                if (run.method == Method::hemisphere && run.tolerance == 1e-4) {
+                    every_row = formfactor::aggregate_surfaces(F, mesh);
+                    if (per_side > 0) {
+                        surfaces = surface_difference(every_row, limit);
+                        std::printf("      its surface matrix (every row): ");
+                        print_surface_difference(surfaces, limit);
+                        std::printf("\n");
+                    }
                 }
                 std::fflush(stdout);
                 out["obstructed"].push_back({{"scene", c.name}, {"surfaces", scene.surfaces.size()}, {"patches", mesh.patches.size()},
@@ -371,23 +376,40 @@ int main(int argc, char **argv) {
                                              {"reciprocity_absolute_max", d.reciprocity_absolute_max}});
                 if (surfaces.checked) out["obstructed"].back()["surface_matrix"] = surface_json(surfaces);
             }
-            if (per_side == 0) continue;  // the office has no enclosure: its furniture stands on the floor
-            // The surface matrix with the room's rows left out.
+            // The surface matrix with the room's rows left out, checked against the reference (on
+            // the cube grids, whose cube faces are surfaces of their own) and against the surface
+            // matrix summed from every row: how many entries differ by more than both estimates.
             const formfactor::Options o = options(Method::hemisphere, 0, 1e-4);
             const auto start = std::chrono::steady_clock::now();
             const formfactor::SurfaceRun run = formfactor::compute_surfaces(mesh, rays, o);
             const double seconds = seconds_since(start);
-            if (run.enclosure < 0) throw std::runtime_error("the cube grid's room is no enclosure");
-            const SurfaceDifference difference = surface_difference(run.S, 1e-4);
-            std::printf("    %-10s %-17s: %7.2f s for the %zu-surface matrix, the room's %u rows left out: ", "hemisphere", "tolerance 0.0001",
-                        seconds, run.S.names.size(), mesh.surfaces[static_cast<std::size_t>(run.enclosure)].patch_count);
-            print_surface_difference(difference, 1e-4);
-            std::printf("\n");
-            std::fflush(stdout);
+            if (run.enclosure < 0) throw std::runtime_error(c.name + ": the room is no enclosure");
+            std::printf("    %-10s %-17s: %7.2f s for the %zu-surface matrix, the room's %u rows left out (its rows sum to %.6f): ", "hemisphere",
+                        "tolerance 0.0001", seconds, run.S.names.size(), mesh.surfaces[static_cast<std::size_t>(run.enclosure)].patch_count,
+                        run.enclosure_row_sum);
             nlohmann::json j = {{"scene", c.name}, {"surfaces", scene.surfaces.size()}, {"patches", mesh.patches.size()},
                                 {"method", "hemisphere"}, {"tolerance", 1e-4}, {"seconds", seconds}, {"output", "surface matrix"},
-                                {"rows_left_out", mesh.surfaces[static_cast<std::size_t>(run.enclosure)].patch_count}};
-            j.update(surface_json(difference));
+                                {"rows_left_out", mesh.surfaces[static_cast<std::size_t>(run.enclosure)].patch_count},
+                                {"enclosure_row_sum", run.enclosure_row_sum}};
+            if (per_side > 0) {
+                const SurfaceDifference difference = surface_difference(run.S, 1e-4);
+                print_surface_difference(difference, 1e-4);
+                j.update(surface_json(difference));
+            }
+            double apart = 0;
+            std::size_t beyond = 0;
+            for (Eigen::Index g = 0; g < run.S.F.rows(); ++g)
+                for (Eigen::Index h = 0; h < run.S.F.cols(); ++h) {
+                    const double d = std::abs(run.S.F(g, h) - every_row.F(g, h));
+                    apart = std::max(apart, d);
+                    beyond += d > run.S.E(g, h) + every_row.E(g, h);
+                }
+            std::printf("%sagainst every row: max difference %.2e, %zu of %zu beyond both estimates, the largest estimate %.2e (every row %.2e)\n",
+                        per_side > 0 ? "; " : "", apart, beyond, static_cast<std::size_t>(run.S.F.size()), run.S.E.maxCoeff(), every_row.E.maxCoeff());
+            std::fflush(stdout);
+            j.update({{"max_difference_from_every_row", apart}, {"entries_beyond_both_estimates", beyond},
+                      {"largest_error_estimate_every_row", every_row.E.maxCoeff()}});
+            if (per_side == 0) j["largest_error_estimate"] = run.S.E.maxCoeff();
             out["obstructed"].push_back(j);
         }
     }

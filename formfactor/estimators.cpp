@@ -381,12 +381,27 @@ Point3 PatchGeometry::sample(std::uint32_t i, Point2 u) const {
     return warp::square_to_uniform_triangle(c[0], c[2], c[3], {ux, u.y});
 }
 
-int enclosure_surface(const PatchMesh &mesh, const PatchGeometry &g) {
-    if (mesh.patches.empty() || mesh.radiating_patches != mesh.patches.size()) return -1;
+Enclosure enclosure_surface(const PatchMesh &mesh, const PatchGeometry &g) {
+    if (mesh.patches.empty() || mesh.radiating_patches != mesh.patches.size()) return {};
     const double eps = 1e-9 * g.scene_diagonal;
     std::vector<std::vector<std::uint32_t>> members(g.shell_outward.size());
     for (std::uint32_t k = 0; k < g.shell.size(); ++k)
         if (g.shell[k] >= 0) members[static_cast<std::size_t>(g.shell[k])].push_back(k);
+    auto in_front = [&](const Plane &h, std::span<const Point3> points, double offset) {
+        return std::all_of(points.begin(), points.end(), [&](const Point3 &p) { return h.side(p) > offset; });
+    };
+    // The part of a polygon inside a convex solid (its planes' normals out), within `offset`.
+    auto inside = [&](std::span<const Point3> polygon, const std::vector<Plane> &solid, double offset) {
+        Polygon3 part, next;
+        part.n = static_cast<int>(polygon.size());
+        std::copy(polygon.begin(), polygon.end(), part.v.begin());
+        for (const Plane &h : solid) {
+            if (part.n < 3) break;
+            clip(part.span(), {-h.n, -h.d}, -offset, next);
+            part = next;
+        }
+        return part;
+    };
     for (std::size_t s = 0; s < mesh.surfaces.size(); ++s) {
         const PatchSurface &room = mesh.surfaces[s];
         const std::uint32_t first = room.first_patch, last = room.first_patch + room.patch_count;
@@ -395,28 +410,30 @@ int enclosure_surface(const PatchMesh &mesh, const PatchGeometry &g) {
         if (shell < 0 || g.shell_outward[static_cast<std::size_t>(shell)] || members[static_cast<std::size_t>(shell)].size() != room.patch_count) continue;
         bool enclosure = true;
         for (std::uint32_t k = first; enclosure && k < last; ++k) enclosure = g.shell[k] == shell && !g.blocks[k];
-        // The room's patches lie outside each solid, apart from it by a plane: one of the solid's
-        // with all of the patch's corners in front, or the patch's own with all of the solid's.
-        auto outside = [&](std::size_t t) {
+        // Each room patch lies outside each solid, apart from it by a plane (one of the solid's
+        // with all of the patch's corners in front, or the patch's own with all of the solid's),
+        // or the solid rests on it: its points there see only the solid's inside (the solid lies
+        // in front of the patch's plane, so what it covers of the patch is one of its faces).
+        std::vector<double> covered(room.patch_count, 0.0);
+        std::vector<std::vector<std::size_t>> resting(room.patch_count);  // the solids that cover some of each
+        auto against = [&](std::size_t t) {
             const std::vector<Plane> &solid = g.shell_planes[t];
             for (std::uint32_t k = first; k < last; ++k) {
                 const auto corners = g.polygon(k);
-                auto in_front = [&](const Plane &h, std::span<const Point3> points) {
-                    return std::all_of(points.begin(), points.end(), [&](const Point3 &p) { return h.side(p) > eps; });
-                };
                 const Plane own = plane_of(mesh.patches[k]);
-                const bool apart = std::any_of(solid.begin(), solid.end(), [&](const Plane &h) { return in_front(h, corners); }) ||
-                                   std::all_of(members[t].begin(), members[t].end(), [&](std::uint32_t m) { return in_front(own, g.polygon(m)); });
-                if (!apart) return false;
+                if (std::any_of(solid.begin(), solid.end(), [&](const Plane &h) { return in_front(h, corners, eps); }) ||
+                    std::all_of(members[t].begin(), members[t].end(), [&](std::uint32_t m) { return in_front(own, g.polygon(m), eps); }))
+                    continue;
+                const Polygon3 part = inside(corners, solid, eps);
+                if (part.n >= 3) covered[k - first] += warp::polygon_area(part.span()), resting[k - first].push_back(t);
             }
-            return true;
         };
         std::vector<std::uint8_t> solid_checked(g.shell_outward.size(), 0);
         for (std::uint32_t k = 0; enclosure && k < mesh.patches.size(); ++k) {
             if (k >= first && k < last) continue;
             const int t = g.shell[k];
             if (t >= 0 && g.shell_outward[static_cast<std::size_t>(t)] && !g.shell_planes[static_cast<std::size_t>(t)].empty()) {
-                if (!solid_checked[static_cast<std::size_t>(t)]) enclosure = outside(static_cast<std::size_t>(t)), solid_checked[static_cast<std::size_t>(t)] = 1;
+                if (!solid_checked[static_cast<std::size_t>(t)]) against(static_cast<std::size_t>(t)), solid_checked[static_cast<std::size_t>(t)] = 1;
                 continue;
             }
             // Not a solid's: it must not block, and face into the room (a ray could meet its back otherwise).
@@ -426,9 +443,25 @@ int enclosure_surface(const PatchMesh &mesh, const PatchGeometry &g) {
                 for (const Point3 &p : g.polygon(r))
                     if (h.side(p) < -eps) enclosure = false;
         }
-        if (enclosure) return static_cast<int>(s);
+        // Two solids that cover the same part of a patch (they overlap) would count it twice.
+        // (Footprints that only touch share a strip of the eps bands, at most 2 eps wide.)
+        for (std::uint32_t k = first; enclosure && k < last; ++k) {
+            const auto corners = g.polygon(k);
+            double perimeter = 0;
+            for (std::size_t c = 0; c < corners.size(); ++c) perimeter += glm::length(corners[(c + 1) % corners.size()] - corners[c]);
+            for (std::size_t a = 0; enclosure && a < resting[k - first].size(); ++a)
+                for (std::size_t b = a + 1; enclosure && b < resting[k - first].size(); ++b) {
+                    const Polygon3 part = inside(inside(corners, g.shell_planes[resting[k - first][a]], eps).span(),
+                                                 g.shell_planes[resting[k - first][b]], eps);
+                    if (part.n >= 3 && warp::polygon_area(part.span()) > 4 * eps * perimeter) enclosure = false;
+                }
+        }
+        if (!enclosure) continue;
+        double uncovered = 0;
+        for (std::uint32_t k = first; k < last; ++k) uncovered += std::max(0.0, mesh.patches[k].area - covered[k - first]);
+        return {static_cast<int>(s), uncovered / room.area};
     }
-    return -1;
+    return {};
 }
 
 bool faces_each_other(const PatchMesh &mesh, const PatchGeometry &g, std::uint32_t i, std::uint32_t j) {

@@ -90,15 +90,22 @@ void find_tiles(PatchGeometry &g, const PatchMesh &mesh);
 
 /// The surface of the scene that encloses everything else, where the surface matrix can do
 /// without its patches' rows (compute_surfaces): every ray from it hits the front of a patch,
-/// so its rows sum to 1, and its entries to the others follow from theirs by reciprocity. It is
-/// one closed shell of radiating patches, none of which can block, with the normals inward (so
-/// it bounds a convex room); every other patch is a patch of a convex solid (PatchGeometry::
-/// shell_planes, normals out) that each of its patches lies strictly outside of (all its corners
+/// except from where solids rest on it, so its rows sum to its uncovered share, and its entries
+/// to the others follow from theirs by reciprocity. It is one closed shell of radiating
+/// patches, none of which can block, with the normals inward (so it bounds a convex room);
+/// every other patch is a patch of a convex solid (PatchGeometry::shell_planes, normals out) or
+/// a patch that cannot block and faces into the room (no corner of the room behind it); and no
+/// patch is obstruction-only. Each room patch lies strictly outside each solid (all its corners
 /// more than 1e-9 of the scene's size in front of one of the solid's planes, or all the solid's
-/// in front of the patch's own), or a patch that
-/// cannot block and faces into the room (no corner of the scene behind it); and no patch is
-/// obstruction-only. Returns its index in mesh.surfaces, or −1 where no surface is such.
-int enclosure_surface(const PatchMesh &mesh, const PatchGeometry &g);
+/// in front of the patch's own), or the solid rests on it (a box on the floor, against a wall):
+/// from the part the solid covers (the patch clipped to the solid, one of the solid's faces)
+/// every ray meets the solid's inside. Two solids covering the same part of a patch (overlapping)
+/// disqualify the room.
+struct Enclosure {
+    int surface = -1;     // its index in mesh.surfaces, −1 where no surface is such
+    double row_sum = 1;   // Σ_{i∈G} A_i Σ_j F_ij / A_G: the share of its area that no solid covers
+};
+Enclosure enclosure_surface(const PatchMesh &mesh, const PatchGeometry &g);
 
 /// Whether some of A_j lies strictly in front of A_i's plane and some of A_i in front of A_j's:
 /// otherwise F_ij = F_ji = 0 exactly (one-sided planar patches).

@@ -172,14 +172,15 @@ struct SurfaceMatrix {
 };
 /// With `enclosure` (an index into mesh.surfaces, whose patches' rows F does not hold; see
 /// compute_surfaces), that surface G's entries come from the others' rows by reciprocity,
-/// F_GH = A_H F_HG / A_G, and its own from closure, F_GG = 1 − Σ_{H≠G} F_GH; their errors the
-/// same way (E_GG: the E_GH summed as above).
-SurfaceMatrix aggregate_surfaces(const FormFactors &F, const PatchMesh &mesh, int enclosure = -1);
+/// F_GH = A_H F_HG / A_G, and its own from closure, F_GG = enclosure_row_sum − Σ_{H≠G} F_GH
+/// (its rows' area-weighted sum: 1 less what solids resting on it cover); their errors the same
+/// way (E_GG: the E_GH summed as above).
+SurfaceMatrix aggregate_surfaces(const FormFactors &F, const PatchMesh &mesh, int enclosure = -1, double enclosure_row_sum = 1);
 
 /// The surface matrix (lambert formfactor --surfaces): compute() and aggregate_surfaces(),
 /// except where the scene has an enclosure (one surface, a closed convex room around everything
-/// else, from which every ray meets the front of a patch: enclosure_surface in estimators.h) and
-/// every_row is false. Then its patches' rows are not computed: their sum over the surface is
+/// else, from which every ray meets the front of a patch but where solids rest on it:
+/// enclosure_surface in estimators.h) and every_row is false. Then its patches' rows are not computed: their sum over the surface is
 /// what reciprocity and closure give (aggregate_surfaces). Not for `adaptive`, whose rows each
 /// give pairs both ways; it computes every row.
 struct SurfaceRun {
@@ -188,6 +189,7 @@ struct SurfaceRun {
     // (hemisphere_row's `lumped`): F is then good for sums over the enclosure, not patch by patch.
     FormFactors F;
     int enclosure = -1;  // the surface whose rows were left out (index into mesh.surfaces), or −1
+    double enclosure_row_sum = 1;  // Enclosure::row_sum
     SurfaceMatrix S;
 };
 SurfaceRun compute_surfaces(const PatchMesh &mesh, const Visibility &visibility, const Options &options, bool every_row = false);

@@ -210,9 +210,12 @@ FormFactors compute(const PatchMesh &mesh, const Visibility &visibility, const O
 SurfaceRun compute_surfaces(const PatchMesh &mesh, const Visibility &visibility, const Options &options, bool every_row) {
     const PatchGeometry geometry(mesh);
     SurfaceRun run;
-    if (!every_row && options.method != Method::adaptive) run.enclosure = enclosure_surface(mesh, geometry);
+    if (!every_row && options.method != Method::adaptive) {
+        const Enclosure e = enclosure_surface(mesh, geometry);
+        run.enclosure = e.surface, run.enclosure_row_sum = e.row_sum;
+    }
     run.F = compute_rows(mesh, geometry, visibility, options, run.enclosure);
-    if (!run.F.partial) run.S = aggregate_surfaces(run.F, mesh, run.enclosure);
+    if (!run.F.partial) run.S = aggregate_surfaces(run.F, mesh, run.enclosure, run.enclosure_row_sum);
     return run;
 }
 
@@ -315,7 +318,7 @@ int scale_closure(FormFactors &F, const PatchMesh &mesh, double tolerance) {
     return iteration;
 }
 
-SurfaceMatrix aggregate_surfaces(const FormFactors &F, const PatchMesh &mesh, int enclosure) {
+SurfaceMatrix aggregate_surfaces(const FormFactors &F, const PatchMesh &mesh, int enclosure, double enclosure_row_sum) {
     SurfaceMatrix S;
     std::vector<int> index(mesh.surfaces.size(), -1);
     for (std::size_t s = 0; s < mesh.surfaces.size(); ++s) {
@@ -343,7 +346,8 @@ SurfaceMatrix aggregate_surfaces(const FormFactors &F, const PatchMesh &mesh, in
         S.E.row(G) /= S.areas[G];
     }
     if (enclosure >= 0) {
-        // Its rows sum to 1 (every ray from it meets the front of a patch), and A_G F_GH = A_H F_HG.
+        // Its rows sum to enclosure_row_sum (every ray from it meets the front of a patch, but
+        // from where solids rest on it), and A_G F_GH = A_H F_HG.
         const int G = index[static_cast<std::size_t>(enclosure)];
         double others = 0, others_error = 0;
         for (Eigen::Index H = 0; H < m; ++H) {
@@ -354,7 +358,7 @@ SurfaceMatrix aggregate_surfaces(const FormFactors &F, const PatchMesh &mesh, in
             others += S.F(G, H);
             others_error += linear ? S.E(G, H) : S.E(G, H) * S.E(G, H);
         }
-        S.F(G, G) = 1 - others;
+        S.F(G, G) = std::max(0.0, enclosure_row_sum - others);
         S.E(G, G) = linear ? others_error : std::sqrt(others_error);
     }
     return S;

@@ -283,13 +283,17 @@ TEST_CASE("formfactor: reciprocity averaging and closure scaling", "[formfactor]
 }
 
 TEST_CASE("formfactor: the surface matrix takes an enclosure's entries from the others' rows and closure", "[formfactor]") {
-    // Which scenes have an enclosure: a room around floating cubes and a sphere's inside do; a
-    // box resting on the floor (points under it see its inside), a free-standing panel (its back
-    // is seen), a room whose walls are surfaces of their own, and open squares do not.
-    auto enclosure = [](const Scene &scene) {
+    // Which scenes have an enclosure: a room around floating cubes, or cubes resting on its
+    // floor (the points under them see their inside: the room's rows sum to its uncovered
+    // share), and a sphere's inside do; overlapping boxes on the floor (what they cover would
+    // count twice), a free-standing panel (its back is seen), a room whose walls are surfaces of
+    // their own, and open squares do not.
+    double row_sum = 0;
+    auto enclosure = [&](const Scene &scene) {
         const PatchMesh mesh = mesh_scene(scene, {.max_edge = 1.5});
-        const int e = formfactor::enclosure_surface(mesh, formfactor::PatchGeometry(mesh));
-        return e < 0 ? std::string() : mesh.surfaces[static_cast<std::size_t>(e)].name;
+        const formfactor::Enclosure e = formfactor::enclosure_surface(mesh, formfactor::PatchGeometry(mesh));
+        row_sum = e.row_sum;
+        return e.surface < 0 ? std::string() : mesh.surfaces[static_cast<std::size_t>(e.surface)].name;
     };
     REQUIRE(enclosure(test::room_with_cubes()) == "room");
     REQUIRE(enclosure(load_scene("sphere_interior")) == "sphere");
@@ -298,13 +302,30 @@ TEST_CASE("formfactor: the surface matrix takes an enclosure's entries from the 
             "min": [0,0,0], "max": [4,3,4], "normals": "inward"}, )" + inside + "]}", "r", ".");
     };
     REQUIRE(enclosure(room_with(R"({"name": "cube", "material": {"rho": 0.5}, "type": "box", "min": [1,1,1], "max": [2,2,2]})")) == "room");
-    REQUIRE(enclosure(room_with(R"({"name": "cube", "material": {"rho": 0.5}, "type": "box", "min": [1,0,1], "max": [2,1,2]})")).empty());
+    REQUIRE(row_sum == 1.0);
+    // Resting on the floor and against a wall: 1 + 0.5 of the room's 80 covered.
+    REQUIRE(enclosure(room_with(R"({"name": "cube", "material": {"rho": 0.5}, "type": "box", "min": [1,0,1], "max": [2,1,2]},
+        {"name": "shelf", "material": {"rho": 0.5}, "type": "box", "min": [3,1,0], "max": [3.5,2,1]})")) == "room");
+    REQUIRE(std::abs(row_sum - (1 - 1.5 / 80)) < 1e-8);
+    REQUIRE(enclosure(room_with(R"({"name": "a", "material": {"rho": 0.5}, "type": "box", "min": [1,0,1], "max": [2,1,2]},
+        {"name": "b", "material": {"rho": 0.5}, "type": "box", "min": [1.5,0,1.5], "max": [2.5,1,2.5]})")).empty());
     REQUIRE(enclosure(room_with(R"({"name": "panel", "material": {"rho": 0.5}, "type": "rectangle", "corner": [1,1,1],
         "edge1": [1,0,0], "edge2": [0,1,0]})")).empty());
     // Solids of any orientation: apart from the walls by one of their planes or a wall's own
     // (a tilted box's faces do not hold the whole floor on one side).
     REQUIRE(enclosure(test::room_with_turned_solids(0.05)) == "room");
-    REQUIRE(enclosure(test::room_with_turned_solids()).empty());  // two of them stand on the floor
+    REQUIRE(row_sum == 1.0);
+    // Two of them stand on the floor: what they cover is their feet (the patches facing down at
+    // the floor's height), whose areas the mesh gives apart from the floor's.
+    REQUIRE(enclosure(test::room_with_turned_solids()) == "room");
+    {
+        const PatchMesh turned = mesh_scene(test::room_with_turned_solids(), {.max_edge = 1.5});
+        double feet = 0;
+        for (std::size_t k = turned.surfaces[0].patch_count; k < turned.patches.size(); ++k)
+            if (turned.patches[k].normal.y < -0.999999 && std::abs(turned.patches[k].centroid.y) < 1e-9) feet += turned.patches[k].area;
+        REQUIRE(feet > 1.9);  // the prism's triangle (1.225) and the box's 1.2 × 0.6
+        REQUIRE(std::abs(row_sum - (1 - feet / turned.surfaces[0].area)) < 1e-9);
+    }
     REQUIRE(enclosure(load_scene("furnace_box")).empty());
     REQUIRE(enclosure(load_scene("parallel_squares")).empty());
 
@@ -352,10 +373,12 @@ TEST_CASE("formfactor: the surface matrix takes an enclosure's entries from the 
     }
     // Where most of what a solid's face sees can block (16 cubes in a room of 16 patches; the
     // turned solids floating in a room of 6), its rows give the room's patches as one entry, the
-    // rest of what each point sees: the surface matrix against the one from every row (within
-    // both estimates), and against adaptive's (an independent estimator: shafts and polygon
-    // clipping per pair; the room's entries within the estimates, every entry within the
-    // tolerance). The same bits on one thread.
+    // rest of what each point sees; where two of them rest on the floor (their feet cannot
+    // block) they do not, and the room's own entry is its uncovered share less the others. The
+    // surface matrix against the one from every row (within both estimates), and against
+    // adaptive's (an independent estimator: shafts and polygon clipping per pair; the room's
+    // entries within the estimates, every entry within the tolerance). The same bits on one
+    // thread.
     std::ostringstream text;
     text << R"({"name": "cubes", "surfaces": [{"name": "room", "material": {"rho": 0.5, "E": 1}, "type": "box", "min": [0,0,0], "max": [6,3,6], "normals": "inward"})";
     for (int a = 0; a < 4; ++a)
@@ -365,7 +388,9 @@ TEST_CASE("formfactor: the surface matrix takes an enclosure's entries from the 
                  << "], \"max\": [" << x + 0.5 << "," << y + 0.5 << "," << z + 0.5 << "]}";
         }
     text << "]}";
-    for (const auto &[scene_lumped, max_edge] : {std::pair{parse_scene_json(text.str(), "cubes", "."), 3.0}, std::pair{test::room_with_turned_solids(0.05), 6.0}}) {
+    for (const auto &[scene_lumped, max_edge, lumps] : {std::tuple{parse_scene_json(text.str(), "cubes", "."), 3.0, true},
+                                                        std::tuple{test::room_with_turned_solids(0.05), 6.0, true},
+                                                        std::tuple{test::room_with_turned_solids(), 6.0, false}}) {
         const PatchMesh cubes = mesh_scene(scene_lumped, {.max_edge = max_edge});
         const RayScene cube_rays(cubes.vertices, cubes.index_quads());
         formfactor::Options o;
@@ -391,7 +416,8 @@ TEST_CASE("formfactor: the surface matrix takes an enclosure's entries from the 
             lumped_rows += room_entries == 1;
         }
         INFO(scene_lumped.name << ": " << lumped_rows << " of " << cubes.radiating_patches - room.patch_count << " rows lumped");
-        REQUIRE(2 * lumped_rows > static_cast<int>(cubes.radiating_patches - room.patch_count));
+        if (lumps) REQUIRE(2 * lumped_rows > static_cast<int>(cubes.radiating_patches - room.patch_count));
+        else REQUIRE(lumped_rows == 0);
         for (Eigen::Index g = 0; g < lumped.S.F.rows(); ++g)
             for (Eigen::Index h = 0; h < lumped.S.F.cols(); ++h) {
                 const double value = lumped.S.F(g, h), estimate = lumped.S.E(g, h);
@@ -400,9 +426,11 @@ TEST_CASE("formfactor: the surface matrix takes an enclosure's entries from the 
                      << " ± " << reference.S.E(g, h));
                 REQUIRE(std::abs(value - every.S.F(g, h)) <= estimate + every.S.E(g, h) + 1e-12);
                 // (The cubes' own estimates are not bounds where a shadow falls between the
-                // points: see hemisphere's agreement test.)
+                // points: see hemisphere's agreement test. Where solids rest on the floor,
+                // adaptive's room rows sum to 0.986399 at 1e-5 and at 1e-7 where the uncovered
+                // share is 0.986493: its room-to-room entry is no reference there.)
                 const double off = std::abs(value - reference.S.F(g, h));
-                if (g == 0 || h == 0) REQUIRE(off <= estimate + reference.S.E(g, h) + 1e-9);
+                if ((g == 0 || h == 0) && (lumps || g != h)) REQUIRE(off <= estimate + reference.S.E(g, h) + 1e-9);
                 REQUIRE(off < 1e-4);
             }
     }
