@@ -420,6 +420,9 @@ Enclosure enclosure_surface(const PatchMesh &mesh, const PatchGeometry &g) {
             const std::vector<Plane> &solid = g.shell_planes[t];
             for (std::uint32_t k = first; k < last; ++k) {
                 const auto corners = g.polygon(k);
+                Point3 lo = corners[0], hi = corners[0];
+                for (const Point3 &p : corners) lo = glm::min(lo, p), hi = glm::max(hi, p);
+                if (glm::any(glm::lessThan(g.shell_hi[t] + eps, lo)) || glm::any(glm::lessThan(hi + eps, g.shell_lo[t]))) continue;  // boxes apart
                 const Plane own = plane_of(mesh.patches[k]);
                 if (std::any_of(solid.begin(), solid.end(), [&](const Plane &h) { return in_front(h, corners, eps); }) ||
                     std::all_of(members[t].begin(), members[t].end(), [&](std::uint32_t m) { return in_front(own, g.polygon(m), eps); }))
