@@ -159,10 +159,11 @@ void register_formfactor(CLI::App &app) {
     add_formfactor_flags(*cmd, o->ff);
     cmd->add_flag("--keep-partial", o->ff.keep_partial,
                   "On Ctrl-C or SIGTERM, write the rows computed (marked lambert:partial in the header) instead of nothing; exit status 130");
-    cmd->add_flag("--surfaces", o->surfaces, "Write the surface-to-surface matrix as CSV to -o, and the areas beside it");
+    auto *surfaces = cmd->add_flag("--surfaces", o->surfaces, "Write the surface-to-surface matrix as CSV to -o, and the areas beside it");
     cmd->add_flag("--every-row", o->every_row,
                   "With --surfaces: compute the rows of a surface that encloses the rest too, instead of taking its entries "
-                  "by reciprocity and closure");
+                  "by reciprocity and closure")
+        ->needs(surfaces);
     cmd->add_option("-o,--output", o->output, "F.mtx (Matrix Market), or F.csv with --surfaces");
     cmd->add_option("--csv", o->csv, "Patch table id,surface,area,cx,cy,cz,nx,ny,nz");
     cmd->add_option("--stderr", o->stderr_path, "Standard errors, E.mtx (with --surfaces: F_stderr.csv beside -o)");

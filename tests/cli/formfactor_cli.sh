@@ -21,6 +21,9 @@ echo "$out" | grep -q "sphere encloses the rest: its 1152 patches' rows were not
 [ "$(cat "$dir/S.csv")" = $'surface,sphere\nsphere,1' ] || fail "sphere F: $(cat "$dir/S.csv")"
 "$lambert" formfactor sphere_interior --surfaces --every-row --method rays --samples 64 -o "$dir/S2.csv" -q || fail "sphere --every-row"
 [ "$(cat "$dir/S2.csv")" = $'surface,sphere\nsphere,1' ] || fail "sphere F with every row (rays: every ray hits): $(cat "$dir/S2.csv")"
+err=$("$lambert" formfactor sphere_interior --every-row -o "$dir/S3.mtx" 2>&1 >/dev/null) && fail "--every-row without --surfaces accepted"
+[[ $err == *"--every-row requires --surfaces"* ]] || fail "message: $err"
+[ ! -e "$dir/S3.mtx" ] || fail "wrote S3.mtx"
 
 # Patch matrix in Matrix Market, with standard errors and the patch table; same bits for 1 and 2 threads.
 for t in 1 2; do
