@@ -277,8 +277,6 @@ int main(int argc, char **argv) {
             };
             // The same at the surface level, on the sampled rows whose patch is a surface of its
             // own (the cube faces): reference F_GH = Σ_{j∈H} F_ij, and F_HG = A_G F_GH / A_H.
-            std::vector<int> surface_of(n);
-            for (std::size_t j = 0; j < n; ++j) surface_of[j] = static_cast<int>(mesh.patches[j].surface);
             struct SurfaceDifference {
                 double worst = 0, largest_estimate = 0;
                 std::size_t checked = 0, over = 0, outside = 0;
@@ -288,10 +286,10 @@ int main(int argc, char **argv) {
                 const auto m = static_cast<std::size_t>(S.F.rows());
                 for (std::size_t r = 0; r < sampled.size(); ++r) {
                     const std::uint32_t i = sampled[r];
-                    const auto G = static_cast<Eigen::Index>(surface_of[i]);
+                    const auto G = static_cast<Eigen::Index>(mesh.patches[i].surface);
                     if (mesh.surfaces[static_cast<std::size_t>(G)].patch_count != 1) continue;
                     std::vector<double> exact(m, 0.0);
-                    for (std::size_t j = 0; j < n; ++j) exact[static_cast<std::size_t>(surface_of[j])] += reference[r][j];
+                    for (std::size_t j = 0; j < n; ++j) exact[mesh.patches[j].surface] += reference[r][j];
                     for (std::size_t h = 0; h < m; ++h) {
                         const auto H = static_cast<Eigen::Index>(h);
                         const double exact_HG = exact[h] * S.areas[static_cast<std::size_t>(G)] / S.areas[h];

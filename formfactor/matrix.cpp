@@ -70,15 +70,16 @@ std::size_t FormFactors::nonzeros() const {
 
 namespace {
 
+/// Whether patch i belongs to surface s (an index into mesh.surfaces; −1: none).
+bool of_surface(const PatchMesh &mesh, std::size_t i, int s) { return s >= 0 && mesh.patches[i].surface == static_cast<std::uint32_t>(s); }
+
 /// compute(), leaving out the rows of the patches of surface `left_out` (−1: none), an
 /// enclosure (compute_surfaces); with `hemisphere` the other rows then lump its patches where
 /// every other patch can block.
 FormFactors compute_rows(const PatchMesh &mesh, const PatchGeometry &geometry, const Visibility &visibility, const Options &options,
                          int left_out) {
     const std::size_t n = mesh.radiating_patches;
-    auto computed = [&](std::size_t i) { return left_out < 0 || mesh.patches[i].surface != static_cast<std::uint32_t>(left_out); };
-    std::size_t rows_to_do = 0;
-    for (std::size_t i = 0; i < n; ++i) rows_to_do += computed(i);
+    const std::size_t rows_to_do = n - (left_out < 0 ? 0 : mesh.surfaces[static_cast<std::size_t>(left_out)].patch_count);
     // hemisphere: where every other patch can block, the other rows give the enclosure's patches
     // as one entry (hemisphere_row), at its first patch.
     std::pair<std::uint32_t, std::uint32_t> lumped{0, 0};
@@ -86,7 +87,7 @@ FormFactors compute_rows(const PatchMesh &mesh, const PatchGeometry &geometry, c
         const PatchSurface &room = mesh.surfaces[static_cast<std::size_t>(left_out)];
         bool others_block = true;
         for (std::uint32_t k = 0; k < mesh.patches.size(); ++k)
-            if (mesh.patches[k].surface != static_cast<std::uint32_t>(left_out) && !geometry.blocks[k]) others_block = false;
+            if (!of_surface(mesh, k, left_out) && !geometry.blocks[k]) others_block = false;
         if (others_block) lumped = {room.first_patch, room.first_patch + room.patch_count};
     }
     const std::size_t dense_bytes = 2 * n * n * sizeof(double);
@@ -117,7 +118,7 @@ FormFactors compute_rows(const PatchMesh &mesh, const PatchGeometry &geometry, c
                       symmetric ? n * (n + 1) / 2 : rows_to_do, options.progress);
     std::vector<std::uint8_t> done(n, 0);
     auto work = [&](std::size_t i) {
-        if (!computed(i)) return;
+        if (of_surface(mesh, i, left_out)) return;
         std::vector<RowEntry> row;
         try {
             check_interrupt();
@@ -222,18 +223,17 @@ SurfaceRun compute_surfaces(const PatchMesh &mesh, const Visibility &visibility,
 Diagnostics diagnose(const FormFactors &F, const PatchMesh &mesh, int left_out) {
     Diagnostics d;
     const std::size_t n = F.size();
-    auto counted = [&](std::size_t i) { return left_out < 0 || mesh.patches[i].surface != static_cast<std::uint32_t>(left_out); };
     std::size_t rows = 0;
     d.row_sum_min = 1e300;
     double sum_of_sums = 0, sum_rel = 0;
     for (std::size_t i = 0; i < n; ++i) {
-        if (!counted(i)) continue;
+        if (of_surface(mesh, i, left_out)) continue;
         ++rows;
         double row = 0;
         const double Ai = mesh.patches[i].area;
         F.for_each_in_row(i, [&](std::size_t j, double Fij, double) {
             row += Fij;
-            if (!counted(j)) return;
+            if (of_surface(mesh, j, left_out)) return;
             // Each unordered pair once: from the lower row, or from the upper one when the
             // lower row has no entry for it.
             const double Fji = F.value(j, i);
