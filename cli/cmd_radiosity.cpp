@@ -2,12 +2,15 @@
 //   [form-factor flags] -o OUTDIR`: solves (I − ρF) B = E and writes OUTDIR/patches.csv,
 //   OUTDIR/solution.json, OUTDIR/baked.ply and, with a camera, OUTDIR/image.exr and image.png.
 #include "cli/commands.h"
+#include "core/csv.h"
 #include "core/error.h"
+#include "core/memory.h"
 #include "core/image.h"
 #include "core/interrupt.h"
 #include "core/output_file.h"
 #include "core/ray_scene.h"
 #include "formfactor/formfactor.h"
+#include "radiosity/hierarchical.h"
 #include "radiosity/radiosity.h"
 #include "radiosity/render.h"
 
@@ -27,7 +30,7 @@ struct RadiosityOptions {
     std::string scene;
     MeshFlags mesh;
     FormFactorFlags ff;
-    std::string solver = "direct";
+    std::string solver = "auto";
     double tol = 1e-6;
     int max_iterations = 10000, max_shots = 0;
     double unshot_fraction = 0;
@@ -38,6 +41,9 @@ struct RadiosityOptions {
     double filter_radius = 0, filter_sigma = 0;
     std::string output;
     CommonOptions common;
+    // --solver hierarchical
+    double epsilon = 1e-3, min_area = 0;
+    int max_passes = 8;
 };
 
 /// F from a Matrix Market file, checked against the scene: size, no negative entry, rows ≤ 1.
@@ -113,6 +119,134 @@ void write_baked_ply(const std::filesystem::path &path, const PatchMesh &mesh, c
     out.commit();
 }
 
+/// image.exr and image.png of B on `mesh` through the scene's camera; the solution.json entry.
+nlohmann::json write_images(const RadiosityOptions &o, const Scene &scene, const PatchMesh &mesh, const radiosity::Radiosity &B,
+                            const std::filesystem::path &dir) {
+    const auto quads = mesh.index_quads();
+    const RayScene rays(mesh.vertices, quads);
+    radiosity::RenderOptions render;
+    render.spp = o.spp;
+    render.filter = make_filter(o.filter, o.filter_radius, o.filter_sigma);
+    render.smooth = o.shading == "smooth";
+    render.seed = o.ff.seed;
+    render.threads = o.ff.threads;
+    render.progress = !o.common.quiet;
+    render.max_memory = static_cast<std::size_t>(o.ff.max_memory_gb * 1e9);
+    const Image image = radiosity::render_solution(mesh, rays, *scene.camera, B, render).image;
+    write_image(dir / "image.exr", image);
+    write_image(dir / "image.png", image);
+    return {{"spp", o.spp}, {"filter", o.filter}, {"shading", o.shading}, {"width", image.width}, {"height", image.height}};
+}
+
+nlohmann::json rgb_json(const RGB &v) { return nlohmann::json::array({v.x, v.y, v.z}); }
+
+/// elements.csv: the leaves of the hierarchical solution, with their input patch.
+std::string elements_csv(const radiosity::HierarchicalSolution &s) {
+    std::ostringstream csv;
+    csv.precision(12);
+    csv << "id,patch,surface,area,cx,cy,cz,B_r,B_g,B_b\n";
+    for (std::uint32_t k = 0; k < s.elements.radiating_patches; ++k) {
+        const Patch &p = s.elements.patches[k];
+        csv << k << "," << s.element_patch[k] << "," << csv_field(s.elements.surfaces[p.surface].name) << "," << p.area << ","
+            << p.centroid.x << "," << p.centroid.y << "," << p.centroid.z;
+        for (int c = 0; c < 3; ++c) csv << "," << s.B(k, c);
+        csv << "\n";
+    }
+    return csv.str();
+}
+
+/// --solver hierarchical: no matrix; the leaves' solution, and its area averages per input patch.
+void run_hierarchical(const RadiosityOptions &o, const Scene &scene, const PatchMesh &mesh, const std::filesystem::path &dir,
+                      std::chrono::steady_clock::time_point start) {
+    const auto quads = mesh.index_quads();
+    const RayScene rays(mesh.vertices, quads);
+    radiosity::HierarchicalOptions ho;
+    ho.epsilon = o.epsilon;
+    ho.min_area = o.min_area;
+    ho.tol = o.tol;
+    ho.max_iterations = o.max_iterations;
+    ho.max_passes = o.max_passes;
+    ho.seed = o.ff.seed;
+    ho.threads = o.ff.threads;
+    ho.progress = !o.common.quiet;
+    ho.max_memory = static_cast<std::size_t>(o.ff.max_memory_gb * 1e9);
+    const radiosity::HierarchicalSolution s = radiosity::solve_hierarchical(mesh, rays, ho);
+    const double m2 = scene.meters_per_unit * scene.meters_per_unit;
+    const radiosity::EnergyBalance balance = radiosity::energy_balance(s, m2);
+
+    write_text_file(dir / "patches.csv", patch_table_csv(mesh, [&](std::size_t i) {
+                        const auto row = static_cast<Eigen::Index>(i);
+                        return RGB(s.patch_B(row, 0), s.patch_B(row, 1), s.patch_B(row, 2));
+                    }));
+    write_text_file(dir / "elements.csv", elements_csv(s));
+    const radiosity::HierarchicalStats &st = s.stats;
+    nlohmann::json j;
+    j["scene"] = scene.source;
+    j["patches"] = mesh.radiating_patches;
+    j["elements"] = s.elements.radiating_patches;
+    j["solver"] = "hierarchical";
+    j["tol"] = o.tol;
+    j["converged"] = s.record.converged;
+    j["iterations"] = s.record.iterations;
+    j["residual_history"] = s.record.residuals;
+    j["hierarchical"] = {
+        {"epsilon", s.epsilon},
+        {"min_area", s.min_area},
+        {"passes", st.passes},
+        {"links_per_pass", st.links_per_pass},
+        {"refined_per_pass", st.refined_per_pass},
+        {"links", {{"total", st.links}, {"element_element", st.element_links}, {"element_cluster", st.element_cluster_links},
+                   {"cluster_element", st.cluster_element_links}, {"cluster_cluster", st.cluster_cluster_links}}},
+        {"visibility", {{"full", st.full}, {"partial", st.partial}, {"hidden", st.hidden},
+                        {"note", "by shadow rays between stratified points of the two nodes: none blocked is full, some partial, all hidden (factor 0, kept)"}}},
+        {"nodes", {{"total", st.nodes}, {"clusters", st.clusters}, {"elements", st.elements}, {"leaves", st.leaves}}},
+        {"error_estimate", st.error_estimate},
+        {"error_bound_mean", st.error_bound_mean},
+        {"error_bound_max", st.error_bound_max},
+        {"error_estimate_note", "per leaf element, the oracle's bounds (W/m² of reflected exitance) summed over the links it gathers "
+                                "through; error_estimate is their area-weighted mean over the area-weighted mean of B"},
+        {"B_ref", s.B_ref},
+        {"closure_scaled", st.closure_scaled},
+        {"row_sums", {{"min", st.row_sum_min}, {"max", st.row_sum_max}}},
+    };
+    j["energy_balance_watts"] = {{"emitted", rgb_json(balance.emitted)}, {"absorbed", rgb_json(balance.absorbed)},
+                                 {"escaped", rgb_json(balance.escaped)},
+                                 {"note", "areas in m² (scene length unit " + scene.length_unit + "); in a closed scene emitted = absorbed"}};
+    write_baked_ply(dir / "baked.ply", s.elements, s.B);
+    std::string images;
+    if (scene.camera) {
+        j["image"] = write_images(o, scene, s.elements, s.B, dir);
+        images = ", image.exr, image.png";
+    } else if (!o.common.quiet) {
+        std::fprintf(stderr, "%s: note: the scene has no camera, so no image is rendered\n", scene.source.c_str());
+    }
+    write_text_file(dir / "solution.json", j.dump(2) + "\n");
+    const double total = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    // Timings and memory go to their own file: everything else is the same bytes for any thread count.
+    write_text_file(dir / "timings.json",
+                    nlohmann::json{{"seconds", {{"solve", s.record.seconds}, {"total", total}}},
+                                   {"memory_bytes", {{"peak_resident", st.peak_bytes}, {"hierarchy", st.hierarchy_bytes}}}}
+                            .dump(2) +
+                        "\n");
+    if (!o.common.quiet) {
+        std::fprintf(stderr, "%s: %u patches, %zu leaf elements, solver hierarchical (epsilon %g): %s after %d sweeps, change %.3g, %.2f s, peak %s\n",
+                     scene.source.c_str(), mesh.radiating_patches, st.leaves, s.epsilon, s.record.converged ? "converged" : "NOT converged",
+                     s.record.iterations, s.record.residuals.empty() ? 0.0 : s.record.residuals.back(), s.record.seconds,
+                     format_bytes(double(st.peak_bytes)).c_str());
+        std::fprintf(stderr, "  %zu links (%zu element-element, %zu with a cluster end), %zu partly visible; error estimate %.3g of the mean B\n",
+                     st.links, st.element_links, st.links - st.element_links, st.partial, st.error_estimate);
+        std::fprintf(stderr, "  power (W, r g b): emitted %.6g %.6g %.6g, absorbed %.6g %.6g %.6g, escaped %.6g %.6g %.6g\n",
+                     balance.emitted.x, balance.emitted.y, balance.emitted.z, balance.absorbed.x, balance.absorbed.y, balance.absorbed.z,
+                     balance.escaped.x, balance.escaped.y, balance.escaped.z);
+        std::fprintf(stderr, "  wrote %s/{patches.csv, elements.csv, solution.json, timings.json, baked.ply%s}\n", o.output.c_str(), images.c_str());
+    }
+    if (!s.record.converged)
+        throw ResourceError("solver hierarchical did not reach --tol " + std::to_string(o.tol) + " in its iteration limit (raise --max-iterations)");
+}
+
+/// --solver auto takes the dense path up to this many radiating patches.
+constexpr std::size_t kAutoDenseLimit = 3000;
+
 void run(const RadiosityOptions &o) {
     const auto start = std::chrono::steady_clock::now();
     const Scene scene = load_scene(o.scene);
@@ -122,6 +256,29 @@ void run(const RadiosityOptions &o) {
     const std::filesystem::path dir(o.output);
     if (!std::filesystem::is_directory(dir) && !std::filesystem::create_directory(dir))
         throw InputError(o.output, "cannot create the output directory");
+    // --solver auto: the dense path (an n² matrix of form factors, an n³ LU) while it takes
+    // seconds, the hierarchy beyond; a matrix given with --ff is solved as it is.
+    RadiosityOptions chosen = o;
+    const std::size_t n = mesh.radiating_patches;
+    if (o.solver == "auto") {
+        chosen.solver = !o.ff_file.empty() || n <= kAutoDenseLimit ? "direct" : "hierarchical";
+        if (!o.common.quiet)
+            std::fprintf(stderr, "%s: %zu patches: --solver auto chose %s (%s)\n", scene.source.c_str(), n, chosen.solver.c_str(),
+                         !o.ff_file.empty() ? "the matrix given with --ff"
+                         : n <= kAutoDenseLimit
+                             ? "up to 3000 patches the dense matrix and its LU take seconds; --solver hierarchical for the hierarchy"
+                             : "beyond 3000 patches the dense path grows as n^2 in form factors and n^3 in the LU; --solver direct to force it");
+    }
+    if (chosen.solver == "hierarchical") return run_hierarchical(chosen, scene, mesh, dir, start);
+    if (o.ff_file.empty()) {
+        // F and its errors, and for direct the LU besides: stop before computing n² entries that cannot be held.
+        const double bytes = (chosen.solver == "direct" ? 3.0 : 2.0) * double(n) * double(n) * sizeof(double);
+        const std::size_t budget = memory_budget(static_cast<std::size_t>(o.ff.max_memory_gb * 1e9));
+        if (bytes > double(budget))
+            throw ResourceError("the dense path for " + std::to_string(n) + " patches (F, its errors" +
+                                (chosen.solver == "direct" ? ", the LU" : "") + ") needs " + format_bytes(bytes) + ", more than the " +
+                                format_bytes(double(budget)) + " budget; use --solver hierarchical (no matrix), fewer patches, or --max-memory");
+    }
 
     formfactor::FormFactors F;
     double ff_seconds = 0;
@@ -150,7 +307,7 @@ void run(const RadiosityOptions &o) {
 
     const radiosity::System system = radiosity::make_system(mesh, F);
     radiosity::Options ro;
-    ro.solver = o.solver;
+    ro.solver = chosen.solver;
     ro.tol = o.tol;
     ro.max_iterations = o.max_iterations;
     ro.max_shots = o.max_shots;
@@ -184,21 +341,8 @@ void run(const RadiosityOptions &o) {
     write_baked_ply(dir / "baked.ply", mesh, solution.B);
     std::string images;
     if (scene.camera) {
-        const auto quads = mesh.index_quads();
-        const RayScene rays(mesh.vertices, quads);
-        radiosity::RenderOptions render;
-        render.spp = o.spp;
-        render.filter = make_filter(o.filter, o.filter_radius, o.filter_sigma);
-        render.smooth = o.shading == "smooth";
-        render.seed = o.ff.seed;
-        render.threads = o.ff.threads;
-        render.progress = !o.common.quiet;
-        render.max_memory = static_cast<std::size_t>(o.ff.max_memory_gb * 1e9);
-        const Image image = radiosity::render_solution(mesh, rays, *scene.camera, solution.B, render).image;
-        write_image(dir / "image.exr", image);
-        write_image(dir / "image.png", image);
+        j["image"] = write_images(o, scene, mesh, solution.B, dir);
         images = ", image.exr, image.png";
-        j["image"] = {{"spp", o.spp}, {"filter", o.filter}, {"shading", o.shading}, {"width", image.width}, {"height", image.height}};
     } else if (!o.common.quiet) {
         std::fprintf(stderr, "%s: note: the scene has no camera, so no image is rendered\n", scene.source.c_str());
     }
@@ -227,6 +371,11 @@ void register_radiosity(CLI::App &app) {
         solver_help += std::string("\n  ") + s.name + ": " + s.description;
         names.push_back(s.name);
     }
+    solver_help = "Solver (default auto: direct up to 3000 patches, hierarchical beyond; said on stderr):" + solver_help.substr(7);
+    solver_help += "\n  hierarchical: hierarchical radiosity with clustering, no matrix (--epsilon, --min-area): links between clusters "
+                   "of patches and elements split on demand, for meshes of 1e5-1e6 patches";
+    names.push_back("hierarchical");
+    names.push_back("auto");
     auto *cmd = app.add_subcommand("radiosity", "Solve radiosity (I - rho F) B = E per channel and write the solution");
     cmd->add_option("scene", o->scene, "Built-in scene name or scene file")->required();
     add_mesh_flags(*cmd, o->mesh, " (default: faces as they are)");
@@ -241,6 +390,12 @@ void register_radiosity(CLI::App &app) {
     cmd->add_option("--ff", o->ff_file, "Use this form-factor matrix (Matrix Market, as `lambert formfactor` writes it)");
     cmd->add_option("--ff-row-tolerance", o->ff_row_tolerance,
                     "--ff rows may sum to at most 1 + this (Monte Carlo noise; default 1e-3)")->check(CLI::NonNegativeNumber);
+    cmd->add_option("--epsilon", o->epsilon,
+                    "hierarchical: a link may err by at most this fraction of the emitted power per radiating area (default 1e-3; smaller is finer)")
+        ->check(CLI::PositiveNumber);
+    cmd->add_option("--min-area", o->min_area,
+                    "hierarchical: smallest element, in scene units^2 (default 1e-4 of the radiating area)")->check(CLI::PositiveNumber);
+    cmd->add_option("--max-passes", o->max_passes, "hierarchical: refinement passes at most (default 8)")->check(CLI::PositiveNumber);
     add_formfactor_flags(*cmd, o->ff);
     cmd->add_option("--spp", o->spp, "Image: samples per pixel, stratified (default 16)")->check(CLI::PositiveNumber);
     cmd->add_option("--filter", o->filter, "Image: reconstruction filter box (1 px, default) or gaussian")

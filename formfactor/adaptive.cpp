@@ -66,12 +66,12 @@ class Integrator {
     /// integrand; without, the smooth integrand's order for the separation (`hybrid`'s), at most 4.
     int order(const Region &r, std::span<const std::uint32_t> occluders) const {
         if (!occluders.empty()) return kRuleOrder;
-        return std::min(4, separation_order(r.corners.span(), centroid(r), receiver_.polygon(), receiver_centroid_));
+        return std::min(4, quadrature::separation_order(r.corners.span(), centroid(r), receiver_.polygon(), receiver_centroid_));
     }
 
     /// The unoccluded factor of a region, by the order `hybrid` uses for its separation.
     double unoccluded(const Region &r) {
-        const int n = separation_order(r.corners.span(), centroid(r), receiver_.polygon(), receiver_centroid_);
+        const int n = quadrature::separation_order(r.corners.span(), centroid(r), receiver_.polygon(), receiver_centroid_);
         quadrature::patch_rule(r.corners.span(), n, nodes_);
         double sum = 0;
         for (const quadrature::Node &node : nodes_)

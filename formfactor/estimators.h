@@ -111,9 +111,6 @@ Enclosure enclosure_surface(const PatchMesh &mesh, const PatchGeometry &g);
 /// otherwise F_ij = F_ji = 0 exactly (one-sided planar patches).
 bool faces_each_other(const PatchMesh &mesh, const PatchGeometry &g, std::uint32_t i, std::uint32_t j);
 
-/// Gauss points per axis on polygon a for the unoccluded factor from a to b (exact inner
-/// integral), from their separation: centroid distance over the larger diameter.
-int separation_order(std::span<const Point3> a, const Point3 &centroid_a, std::span<const Point3> b, const Point3 &centroid_b);
 /// separation_order for patches i and j.
 int hybrid_order(const PatchGeometry &g, const PatchMesh &mesh, std::uint32_t i, std::uint32_t j);
 

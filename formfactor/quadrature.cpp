@@ -1,5 +1,6 @@
 #include "formfactor/quadrature.h"
 
+#include <algorithm>
 #include <array>
 #include <cmath>
 
@@ -68,6 +69,26 @@ void patch_rule(std::span<const Point3> c, int n, std::vector<Node> &out) {
             }
     }
     for (Node &node : out) node.w /= total;  // exact normalisation: Σ w = 1 (the rule integrates the Jacobian exactly)
+}
+
+int separation_order(std::span<const Point3> a, const Point3 &centroid_a, std::span<const Point3> b, const Point3 &centroid_b) {
+    // Gauss–Legendre on a converges like (s / 2d)^{2n} for a point-to-polygon integrand whose
+    // nearest singularity (the edge of b) is d away, s the patch size. Calibrated on parallel
+    // and perpendicular squares (tests/formfactor): these orders reach ~1e-7 relative.
+    double gap = 1e300, size = 0;
+    for (const Point3 &p : a)
+        for (const Point3 &q : b) gap = std::min(gap, glm::length(p - q));
+    for (const auto &polygon : {a, b})
+        for (std::size_t k = 0; k < polygon.size(); ++k)
+            for (std::size_t l = k + 1; l < polygon.size(); ++l) size = std::max(size, glm::length(polygon[k] - polygon[l]));
+    if (gap <= 1e-9 * size) return 8;  // sharing a vertex or an edge
+    const double rho = glm::length(centroid_a - centroid_b) / size;
+    if (rho > 12) return 1;
+    if (rho > 6) return 2;
+    if (rho > 3) return 3;
+    if (rho > 1.5) return 4;
+    if (rho > 0.75) return 6;
+    return 8;
 }
 
 }  // namespace lambert::quadrature

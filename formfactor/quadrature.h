@@ -22,4 +22,8 @@ void gauss_legendre(int n, std::vector<double> &nodes, std::vector<double> &weig
 /// n × n product rule on a patch of 3 or 4 corners, 1 ≤ n ≤ 16.
 void patch_rule(std::span<const Point3> corners, int n, std::vector<Node> &out);
 
+/// Gauss points per axis on polygon a for the unoccluded factor from a to b (exact inner
+/// integral), from their separation: centroid distance over the larger diameter.
+int separation_order(std::span<const Point3> a, const Point3 &centroid_a, std::span<const Point3> b, const Point3 &centroid_b);
+
 }  // namespace lambert::quadrature

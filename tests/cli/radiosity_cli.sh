@@ -16,6 +16,21 @@ grep -q '"converged": true' "$dir/out/solution.json" || fail "solution.json: not
 grep -q '"residual_history"' "$dir/out/solution.json" || fail "solution.json: no residual history"
 head -c 3 "$dir/out/baked.ply" | grep -q ply || fail "baked.ply"
 
+# --solver hierarchical: the furnace on every input patch and leaf, the solution record, the leaves.
+"$lambert" radiosity furnace_box --solver hierarchical --epsilon 1e-2 --tol 1e-8 -o "$dir/hier" -q || fail "hierarchical furnace run"
+[ "$(head -1 "$dir/hier/patches.csv")" = "id,surface,area,B_r,B_g,B_b,E_r,E_g,E_b,rho_r,rho_g,rho_b" ] || fail "hierarchical patches.csv header"
+[ "$(wc -l < "$dir/hier/patches.csv")" -eq 7 ] || fail "hierarchical patches.csv: expected the 6 input patches"
+awk -F, 'NR > 1 { for (c = 4; c <= 6; ++c) { d = $c - 2; if (d < -1e-6 || d > 1e-6) exit 1 } }' "$dir/hier/patches.csv" \
+  || fail "hierarchical furnace B is not 2: $(sed -n 2p "$dir/hier/patches.csv")"
+[ "$(head -1 "$dir/hier/elements.csv")" = "id,patch,surface,area,cx,cy,cz,B_r,B_g,B_b" ] || fail "elements.csv header"
+awk -F, 'NR > 1 { d = $8 - 2; if (d < -1e-6 || d > 1e-6) exit 1 } END { if (NR < 8) exit 1 }' "$dir/hier/elements.csv" \
+  || fail "hierarchical furnace leaves: B is not 2, or no patch was split"
+for key in '"solver": "hierarchical"' '"converged": true' '"closure_scaled": true' '"cluster_cluster"' '"error_estimate"' '"epsilon"'; do
+  grep -q "$key" "$dir/hier/solution.json" || fail "solution.json lacks $key"
+done
+grep -q '"peak_resident"' "$dir/hier/timings.json" || fail "timings.json lacks the peak memory"
+head -c 3 "$dir/hier/baked.ply" | grep -q ply || fail "hierarchical baked.ply"
+
 # --ff: the matrix formfactor writes, for the same mesh, gives the same B as computing it in the run.
 "$lambert" formfactor cornell --max-edge 150 --method rays --samples 1024 -o "$dir/F.mtx" -q || fail "formfactor"
 "$lambert" radiosity cornell --max-edge 150 --method rays --samples 1024 -o "$dir/a" -q || fail "radiosity"

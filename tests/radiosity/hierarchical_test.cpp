@@ -1,0 +1,133 @@
+// Hierarchical radiosity (radiosity/hierarchical.h): the furnace, the links' row sums against
+// the oracle's own bounds, agreement with the dense solve on the same patches as ε falls, and
+// the same bits for any thread count.
+#include "core/ray_scene.h"
+#include "formfactor/formfactor.h"
+#include "radiosity/hierarchical.h"
+
+#include <catch2/catch.hpp>
+
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+
+using namespace lambert;
+
+namespace {
+struct Meshed {
+    Scene scene;
+    PatchMesh mesh;
+    std::vector<std::array<std::uint32_t, 4>> quads;
+    RayScene rays;
+    Meshed(const std::string &name, double h)
+        : scene(load_scene(name)), mesh(mesh_scene(scene, {.max_edge = h})), quads(mesh.index_quads()), rays(mesh.vertices, quads) {}
+};
+
+radiosity::HierarchicalOptions options(double epsilon, double min_area = 0) {
+    radiosity::HierarchicalOptions o;
+    o.epsilon = epsilon;
+    o.min_area = min_area;
+    o.tol = 1e-8;
+    o.progress = false;
+    return o;
+}
+
+/// Relative RMS difference of two per-patch solutions, area-weighted over patches and channels.
+double relative_rms(const PatchMesh &mesh, const radiosity::Radiosity &a, const radiosity::Radiosity &b) {
+    double num = 0, den = 0;
+    for (Eigen::Index i = 0; i < a.rows(); ++i)
+        for (int c = 0; c < 3; ++c) {
+            const double A = mesh.patches[i].area;
+            num += A * (a(i, c) - b(i, c)) * (a(i, c) - b(i, c));
+            den += A * b(i, c) * b(i, c);
+        }
+    return std::sqrt(num / den);
+}
+}  // namespace
+
+TEST_CASE("hierarchical: furnace box, B = E/(1-rho) on every leaf, energy balances, the links' row sums within the oracle's bounds",
+          "[hierarchical]") {
+    for (const double h : {HUGE_VAL, 0.25}) {
+        INFO("max_edge " << h);
+        const Meshed m("furnace_box", h);
+        const radiosity::HierarchicalSolution s = radiosity::solve_hierarchical(m.mesh, m.rays, options(1e-2));
+        REQUIRE(s.record.converged);
+        REQUIRE(s.stats.closure_scaled);  // closed: every probe ray hits the front of a patch
+        REQUIRE(s.stats.leaves > m.mesh.radiating_patches);  // the edges' singular kernel splits the patches there
+        // |B − B*| ≤ tol ‖E‖ / (1 − ρ) per sweep's change: tol 1e-8, ‖E‖ = √6 (area-weighted), ρ = ½.
+        for (Eigen::Index k = 0; k < s.B.rows(); ++k)
+            for (int c = 0; c < 3; ++c) REQUIRE(std::abs(s.B(k, c) - 2.0) < 1e-7);
+        for (Eigen::Index p = 0; p < s.patch_B.rows(); ++p) REQUIRE(std::abs(s.patch_B(p, 0) - 2.0) < 1e-7);
+        const radiosity::EnergyBalance e = radiosity::energy_balance(s, 1.0);
+        for (int c = 0; c < 3; ++c) {
+            REQUIRE(e.emitted[c] == Approx(6.0));
+            REQUIRE(std::abs(e.escaped[c]) < 1e-9);
+            REQUIRE(std::abs(e.absorbed[c] - e.emitted[c]) < 1e-6 * e.emitted[c]);
+        }
+    }
+}
+
+TEST_CASE("hierarchical: without the closure, each leaf's row sum misses 1 by no more than its error bound says", "[hierarchical]") {
+    // In the furnace every source has B = 2 and every receiver ρ = ½, so a leaf's reflected
+    // exitance is off by ρ · 2 · |1 − Σ factors|, which the oracle's bounds summed over the
+    // leaf's links must cover (they are what the error estimate promises).
+    for (const double epsilon : {1e-1, 1e-2}) {
+        INFO("epsilon " << epsilon);
+        const Meshed m("furnace_box", 0.25);
+        radiosity::HierarchicalOptions o = options(epsilon);
+        o.closure = false;
+        const radiosity::HierarchicalSolution s = radiosity::solve_hierarchical(m.mesh, m.rays, o);
+        int worst = 0;
+        double worst_ratio = 0;
+        for (Eigen::Index k = 0; k < s.row_sums.rows(); ++k) {
+            const double miss = 0.5 * 2.0 * std::abs(1 - s.row_sums(k, 0));
+            const double ratio = miss / (s.error_bound[k] + 1e-12);
+            if (ratio > worst_ratio) worst_ratio = ratio, worst = static_cast<int>(k);
+        }
+        INFO("worst leaf " << worst << ": row sum " << s.row_sums(worst, 0) << ", bound " << s.error_bound[worst]);
+        REQUIRE(worst_ratio <= 1.0);
+    }
+}
+
+TEST_CASE("hierarchical: converges to the dense solve on the same patches as epsilon falls (Cornell box, obstructed squares)",
+          "[hierarchical]") {
+    struct Case {
+        const char *scene;
+        double h, bound;
+    };
+    for (const Case c : {Case{"cornell", 100, 1.5e-3}, Case{"obstructed_squares", 0.125, 1.5e-3}}) {
+        INFO(c.scene);
+        const Meshed m(c.scene, c.h);
+        formfactor::Options fo;
+        fo.samples = 64;  // hybrid: exact unoccluded factors, 64 shadow rays per Gauss point
+        fo.progress = false;
+        const formfactor::FormFactors F = formfactor::compute(m.mesh, m.rays, fo);
+        radiosity::Options ro;
+        ro.tol = 1e-10;
+        const radiosity::Solution dense = radiosity::solve(radiosity::make_system(m.mesh, F), ro);
+        // No element below the input patches: the hierarchy solves the dense solve's problem.
+        std::vector<double> errors;
+        for (const double epsilon : {1e-1, 1e-2, 1e-3}) {
+            const radiosity::HierarchicalSolution s = radiosity::solve_hierarchical(m.mesh, m.rays, options(epsilon, 1e30));
+            REQUIRE(s.stats.leaves == m.mesh.radiating_patches);
+            errors.push_back(relative_rms(m.mesh, s.patch_B, dense.B));
+            std::printf("hierarchical vs dense, %s: epsilon %g, %zu links, relative RMS %.3g\n", c.scene, epsilon, s.stats.links, errors.back());
+        }
+        REQUIRE(errors[1] < errors[0]);
+        REQUIRE(errors[2] < errors[1]);
+        REQUIRE(errors[2] < c.bound);
+    }
+}
+
+TEST_CASE("hierarchical: same bits for 1 and 2 threads", "[hierarchical]") {
+    const Meshed m("cornell", 150);
+    radiosity::HierarchicalOptions o = options(1e-2);
+    o.threads = 1;
+    const radiosity::HierarchicalSolution a = radiosity::solve_hierarchical(m.mesh, m.rays, o);
+    o.threads = 2;
+    const radiosity::HierarchicalSolution b = radiosity::solve_hierarchical(m.mesh, m.rays, o);
+    REQUIRE(a.B.rows() == b.B.rows());
+    REQUIRE(a.stats.links == b.stats.links);
+    REQUIRE(std::memcmp(a.B.data(), b.B.data(), sizeof(double) * a.B.size()) == 0);
+    REQUIRE(std::memcmp(a.patch_B.data(), b.patch_B.data(), sizeof(double) * a.patch_B.size()) == 0);
+}
