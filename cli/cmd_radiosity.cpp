@@ -42,7 +42,7 @@ struct RadiosityOptions {
     std::string output;
     CommonOptions common;
     // --solver hierarchical
-    double epsilon = 1e-3, min_area = 0;
+    double epsilon = 1e-2, min_area = 0;
     int max_passes = 8;
 };
 
@@ -391,7 +391,7 @@ void register_radiosity(CLI::App &app) {
     cmd->add_option("--ff-row-tolerance", o->ff_row_tolerance,
                     "--ff rows may sum to at most 1 + this (Monte Carlo noise; default 1e-3)")->check(CLI::NonNegativeNumber);
     cmd->add_option("--epsilon", o->epsilon,
-                    "hierarchical: a link may err by at most this fraction of the emitted power per radiating area (default 1e-3; smaller is finer)")
+                    "hierarchical: a link may err by at most this fraction of the emitted power per radiating area (default 1e-2; smaller is finer)")
         ->check(CLI::PositiveNumber);
     cmd->add_option("--min-area", o->min_area,
                     "hierarchical: smallest element, in scene units^2 (default 1e-4 of the radiating area)")->check(CLI::PositiveNumber);

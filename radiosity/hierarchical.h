@@ -29,7 +29,7 @@
 namespace lambert::radiosity {
 
 struct HierarchicalOptions {
-    double epsilon = 1e-3;    // a link may err by at most ε × the emitted power per radiating area, in ρH (links.h)
+    double epsilon = 1e-2;    // a link may err by at most ε × the emitted power per radiating area, in ρH (links.h)
     double min_area = 0;      // smallest element (scene units²); 0: 1e-4 × the radiating area
     double tol = 1e-6;        // Jacobi sweeps stop at a relative change ‖ΔB‖ / ‖E‖ below this (area-weighted)
     int max_iterations = 1000;  // sweeps per solve

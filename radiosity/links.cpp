@@ -92,9 +92,17 @@ double LinkBuilder::cluster_bound(NodeRef R, NodeRef S) const {
     return rho_R * cos_R * power_S / (kPi * gap * gap);
 }
 
+double LinkBuilder::centre_error(NodeRef R, NodeRef S) const {
+    // Light carried point to point between the centres is off by the kernel's variation over
+    // the two nodes: its cosines turn by up to δ and 1/r² changes by up to about 2 reach/dist.
+    const double dist = glm::length(h_.centre(S) - h_.centre(R)), reach = h_.radius(R) + h_.radius(S);
+    return std::min(1.0, 2 * reach / dist);
+}
+
 double LinkBuilder::error(NodeRef R, const Link &link) const {
     if (link.kind == LinkKind::element_element) return link.error_factor * max_component(h_.elements[link.source.index()].B);
-    return cluster_bound(R, link.source);
+    const double bound = cluster_bound(R, link.source);
+    return link.sight == Sight::full ? bound * centre_error(R, link.source) : bound;
 }
 
 LinkBuilder::Decision LinkBuilder::split_choice(NodeRef R, NodeRef S) const {
@@ -156,16 +164,17 @@ LinkBuilder::Outcome LinkBuilder::evaluate(NodeRef R, NodeRef S, double threshol
     Outcome out;
     if (!faces(R, S)) return out;
     if (R.is_cluster() || S.is_cluster()) {
-        const double bound = cluster_bound(R, S);
-        if (bound > threshold) {
-            const Decision d = split_choice(R, S);
-            if (d != Decision::accept) return Outcome{d, {}, 0, false};
-        }
+        // The error of the centres' approximation first; where visibility is partial (or the
+        // rays say hidden), the whole light the link may carry is in doubt.
+        const double bound = cluster_bound(R, S), geometric = bound * centre_error(R, S);
+        const Decision choice = split_choice(R, S);
+        if (geometric > threshold && choice != Decision::accept) return Outcome{choice, {}, 0, false};
         Link &link = out.link;
         link.source = S;
         // Kept where every ray was blocked too (factor 0): the rays may have missed the gaps, and
         // the link must stay to be refined when its bound grows with the sources' exitance.
         const float V = visible_fraction(R, S, options_.cluster_rays, link.sight);
+        if (link.sight != Sight::full && bound > threshold && choice != Decision::accept) return Outcome{choice, {}, 0, false};
         out.blocked = link.sight == Sight::none;
         const Vector3 between = h_.centre(S) - h_.centre(R);
         const double r2 = glm::dot(between, between);
@@ -184,7 +193,7 @@ LinkBuilder::Outcome LinkBuilder::evaluate(NodeRef R, NodeRef S, double threshol
         }
         link.direction = {static_cast<float>(d.x), static_cast<float>(d.y), static_cast<float>(d.z)};
         out.decision = Decision::accept;
-        out.error = std::isfinite(bound) ? bound : 0.0;
+        out.error = link.sight == Sight::full ? geometric : bound;
         return out;
     }
 

@@ -4,13 +4,15 @@
 // The oracle bounds the error a link can make in the receiver's reflected exitance ρ H, in
 // W/m², at any point of the receiver, and a link is refined while that exceeds ε · B_ref, B_ref
 // the emitted power over the radiating area (Σ A max_c E_c / Σ A):
-// - a link with a cluster end: the light it carries, bounded from above (BF refinement,
+// - a link with a cluster end: the light it carries, bounded from above (as in BF refinement,
 //   Hanrahan, Salzman & Aupperle 1991; Smits, Arvo & Greenberg 1994),
-//     ρ_max(R) · cos⁺_max(R) · P̂_S / (π r_min²),
+//     T̂ = ρ_max(R) · cos⁺_max(R) · P̂_S / (π r_min²),
 //   P̂_S the largest projected power Σ A max_c B_c cos⁺ of S over the cone of directions from S
 //   toward R, cos⁺_max(R) the largest cosine at an element R over that cone (1 for a cluster),
 //   r_min the gap between the bounding spheres (none: unbounded, refine). Projected powers of a
-//   cluster are bounded by its axis sums (hierarchy.h), exact for normals along an axis.
+//   cluster are bounded by its axis sums (hierarchy.h), exact for normals along an axis. Where
+//   every shadow ray passed, the error is T̂ times the relative error of carrying it between the
+//   centres, min(1, 2 (r_R + r_S) / d); where some were blocked, T̂ itself.
 // - a link between two elements: ρ_max(R) · B_S times the spread of the unoccluded
 //   point-to-polygon factor over R (the largest difference between the factor at R's 2 × 2
 //   Gauss points and corners, and the link's own quadrature, and their mean): a receiver that
@@ -60,6 +62,8 @@ class LinkBuilder {
 
   private:
     double cluster_bound(NodeRef R, NodeRef S) const;
+    /// The relative error of carrying light between the nodes' centres, min(1, 2 (r_R + r_S) / d).
+    double centre_error(NodeRef R, NodeRef S) const;
     /// The kernel-weighted visible fraction by `rays` shadow rays, seeded by the two keys and `salt`.
     float visible_fraction(NodeRef R, NodeRef S, int rays, Sight &sight, std::uint64_t salt = 0) const;
     bool faces(NodeRef R, NodeRef S) const;
