@@ -140,6 +140,11 @@ nlohmann::json write_images(const RadiosityOptions &o, const Scene &scene, const
 
 nlohmann::json rgb_json(const RGB &v) { return nlohmann::json::array({v.x, v.y, v.z}); }
 
+void print_balance(const radiosity::EnergyBalance &b) {
+    std::fprintf(stderr, "  power (W, r g b): emitted %.6g %.6g %.6g, absorbed %.6g %.6g %.6g, escaped %.6g %.6g %.6g\n", b.emitted.x,
+                 b.emitted.y, b.emitted.z, b.absorbed.x, b.absorbed.y, b.absorbed.z, b.escaped.x, b.escaped.y, b.escaped.z);
+}
+
 /// elements.csv: the leaves of the hierarchical solution, with their input patch.
 std::string elements_csv(const radiosity::HierarchicalSolution &s) {
     std::ostringstream csv;
@@ -235,9 +240,7 @@ void run_hierarchical(const RadiosityOptions &o, const Scene &scene, const Patch
                      format_bytes(double(st.peak_bytes)).c_str());
         std::fprintf(stderr, "  %zu links (%zu element-element, %zu with a cluster end), %zu partly visible; error estimate %.3g of the mean B\n",
                      st.links, st.element_links, st.links - st.element_links, st.partial, st.error_estimate);
-        std::fprintf(stderr, "  power (W, r g b): emitted %.6g %.6g %.6g, absorbed %.6g %.6g %.6g, escaped %.6g %.6g %.6g\n",
-                     balance.emitted.x, balance.emitted.y, balance.emitted.z, balance.absorbed.x, balance.absorbed.y, balance.absorbed.z,
-                     balance.escaped.x, balance.escaped.y, balance.escaped.z);
+        print_balance(balance);
         std::fprintf(stderr, "  wrote %s/{patches.csv, elements.csv, solution.json, timings.json, baked.ply%s}\n", o.output.c_str(), images.c_str());
     }
     if (!s.record.converged)
@@ -253,9 +256,6 @@ void run(const RadiosityOptions &o) {
     if (!scene.has_emitter())
         throw InputError(scene.source, "no surface emits light (expected a material with E > 0): radiosity would be zero everywhere");
     const PatchMesh mesh = mesh_scene(scene, o.mesh.meshing());
-    const std::filesystem::path dir(o.output);
-    if (!std::filesystem::is_directory(dir) && !std::filesystem::create_directory(dir))
-        throw InputError(o.output, "cannot create the output directory");
     // --solver auto: the dense path (an n² matrix of form factors, an n³ LU) while it takes
     // seconds, the hierarchy beyond; a matrix given with --ff is solved as it is.
     RadiosityOptions chosen = o;
@@ -269,7 +269,15 @@ void run(const RadiosityOptions &o) {
                              ? "up to 3000 patches the dense matrix and its LU take seconds; --solver hierarchical for the hierarchy"
                              : "beyond 3000 patches the dense path grows as n^2 in form factors and n^3 in the LU; --solver direct to force it");
     }
-    if (chosen.solver == "hierarchical") return run_hierarchical(chosen, scene, mesh, dir, start);
+    const std::filesystem::path dir(o.output);
+    auto make_dir = [&] {
+        if (!std::filesystem::is_directory(dir) && !std::filesystem::create_directory(dir))
+            throw InputError(o.output, "cannot create the output directory");
+    };
+    if (chosen.solver == "hierarchical") {
+        make_dir();
+        return run_hierarchical(chosen, scene, mesh, dir, start);
+    }
     if (o.ff_file.empty()) {
         // F and its errors, and for direct the LU besides: stop before computing n² entries that cannot be held.
         const double bytes = (chosen.solver == "direct" ? 3.0 : 2.0) * double(n) * double(n) * sizeof(double);
@@ -279,6 +287,7 @@ void run(const RadiosityOptions &o) {
                                 (chosen.solver == "direct" ? ", the LU" : "") + ") needs " + format_bytes(bytes) + ", more than the " +
                                 format_bytes(double(budget)) + " budget; use --solver hierarchical (no matrix), fewer patches, or --max-memory");
     }
+    make_dir();
 
     formfactor::FormFactors F;
     double ff_seconds = 0;
@@ -321,7 +330,6 @@ void run(const RadiosityOptions &o) {
                         return RGB(solution.B(row, 0), solution.B(row, 1), solution.B(row, 2));
                     }));
 
-    auto rgb = [](const RGB &v) { return nlohmann::json::array({v.x, v.y, v.z}); };
     nlohmann::json j;
     j["scene"] = scene.source;
     j["patches"] = solution.B.rows();
@@ -336,7 +344,7 @@ void run(const RadiosityOptions &o) {
     // Timings go to their own file: everything else is the same bytes for any thread count.
     const nlohmann::json timings = {{"form_factors", ff_seconds}, {"solve", solution.seconds},
                                     {"total", std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count()}};
-    j["energy_balance_watts"] = {{"emitted", rgb(balance.emitted)}, {"absorbed", rgb(balance.absorbed)}, {"escaped", rgb(balance.escaped)},
+    j["energy_balance_watts"] = {{"emitted", rgb_json(balance.emitted)}, {"absorbed", rgb_json(balance.absorbed)}, {"escaped", rgb_json(balance.escaped)},
                                  {"note", "areas in m² (scene length unit " + scene.length_unit + "); in a closed scene emitted = absorbed"}};
     write_baked_ply(dir / "baked.ply", mesh, solution.B);
     std::string images;
@@ -353,9 +361,7 @@ void run(const RadiosityOptions &o) {
                      scene.source.c_str(), static_cast<long long>(solution.B.rows()), solution.solver.c_str(),
                      solution.converged ? "converged" : "NOT converged", solution.iterations,
                      solution.residuals.empty() ? 0.0 : solution.residuals.back(), solution.seconds, ff_seconds);
-        std::fprintf(stderr, "  power (W, r g b): emitted %.6g %.6g %.6g, absorbed %.6g %.6g %.6g, escaped %.6g %.6g %.6g\n",
-                     balance.emitted.x, balance.emitted.y, balance.emitted.z, balance.absorbed.x, balance.absorbed.y, balance.absorbed.z,
-                     balance.escaped.x, balance.escaped.y, balance.escaped.z);
+        print_balance(balance);
         std::fprintf(stderr, "  wrote %s/{patches.csv, solution.json, timings.json, baked.ply%s}\n", o.output.c_str(), images.c_str());
     }
     if (!solution.converged) throw ResourceError("solver " + solution.solver + " did not reach --tol " + std::to_string(o.tol) +

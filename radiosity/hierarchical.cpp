@@ -443,6 +443,11 @@ HierarchicalSolution solve_hierarchical(const PatchMesh &mesh, const lambert::Vi
         out.stats.links_per_pass.push_back(links);
         out.stats.refined_per_pass.push_back(refiner.refined.load());
         out.stats.blocked += refiner.blocked.load();
+        const std::size_t bytes = h.bytes(), budget = memory_budget(o.max_memory);
+        if (bytes > budget)
+            throw ResourceError("hierarchical radiosity: the hierarchy and its " + std::to_string(links) + " links need " +
+                                format_bytes(double(bytes)) + " after refinement pass " + std::to_string(pass) + ", more than the " +
+                                format_bytes(double(budget)) + " budget; raise --epsilon or --min-area, or --max-memory");
         const bool last = (pass > 1 && refiner.refined.load() == 0) || pass == o.max_passes;
         const int before = record.iterations;
         if (!last) solve(loose, nullptr);

@@ -51,4 +51,10 @@ expect_error "*neg.mtx:4: error: negative form factor*" radiosity parallel_squar
 printf '%%%%MatrixMarket matrix coordinate real general\n2 2 2\n1 2 1.5\n2 1 0.2\n' > "$dir/big.mtx"
 expect_error "*big.mtx: error: row 1 sums to 1.5*" radiosity parallel_squares --ff "$dir/big.mtx" -o "$dir/c"
 expect_error "*no_emitter.json: error: no surface emits light*" radiosity "$(dirname "$0")/../bad_input/no_emitter.json" -o "$dir/c"
+# A dense path that cannot fit stops before its form factors, pointing to the hierarchy, and leaves no directory.
+expect_error "*the dense path for 10680 patches*--solver hierarchical*" radiosity cornell --max-edge 20 --solver direct --max-memory 1 -o "$dir/d"
+[ ! -e "$dir/d" ] || fail "the dense path's memory error left $dir/d"
+# --solver auto says what it chose.
+err=$("$lambert" radiosity furnace_box --max-edge 0.5 --method rays --samples 64 -o "$dir/e" 2>&1 >/dev/null) || fail "auto run"
+[[ $err == *"--solver auto chose direct"* ]] || fail "auto did not say its choice: $err"
 echo "ok radiosity cli"
