@@ -96,7 +96,7 @@ double LinkBuilder::centre_error(NodeRef R, NodeRef S) const {
     // Light carried point to point between the centres is off by the kernel's variation over
     // the two nodes: its cosines turn by up to δ and 1/r² changes by up to about 2 reach/dist.
     const double dist = glm::length(h_.centre(S) - h_.centre(R)), reach = h_.radius(R) + h_.radius(S);
-    return std::min(1.0, 2 * reach / dist);
+    return 2 * reach < dist ? 2 * reach / dist : 1.0;
 }
 
 double LinkBuilder::error(NodeRef R, const Link &link) const {
