@@ -150,7 +150,7 @@ std::uint32_t Hierarchy::build(std::uint32_t begin, std::uint32_t end, std::uint
         for (const Point3 &p : e.polygon()) lo = glm::min(lo, p), hi = glm::max(hi, p);
         const AxisSums s = axis_sums(e.normal, e.area);
         for (int a = 0; a < 6; ++a) c.area_sums[a] += s[a];
-        c.rho_max = std::max(c.rho_max, max_component(rho.empty() ? RGB(0.0) : rho[e.patch]));
+        c.rho_max = std::max(c.rho_max, max_component(rho[e.patch]));
         if (glm::dot(e.normal, c.normal) < 1 - 1e-12) c.planar = false;
     }
     c.area = area;
