@@ -1,7 +1,8 @@
 // Progress: one line on stderr for long work ("meshing: 45% (450/1000), 1.2 s, eta 1.5 s"; with
 // no known total, "rendering: 450 done, 1.2 s"),
-// shown only once the work has run for a second, redrawn at most ten times a second, silent
-// when set_quiet(true). Safe to advance from many threads.
+// shown only once the work has run for a second, redrawn in place at most ten times a second on
+// a terminal, and where stderr is not one (a log), a whole line every ten seconds; silent when
+// set_quiet(true). Safe to advance from many threads.
 #pragma once
 
 #include <atomic>
