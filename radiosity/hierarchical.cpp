@@ -38,15 +38,6 @@ namespace {
 using namespace hr;
 using Clock = std::chrono::steady_clock;
 
-/// The process's peak resident memory (VmHWM), 0 where /proc does not say.
-std::size_t peak_resident_bytes() {
-    std::ifstream status("/proc/self/status");
-    std::string line;
-    while (std::getline(status, line))
-        if (line.rfind("VmHWM:", 0) == 0) return static_cast<std::size_t>(std::strtoull(line.c_str() + 6, nullptr, 10)) * 1024;
-    return 0;
-}
-
 Vector3 to_vector(const std::array<float, 3> &d) { return {d[0], d[1], d[2]}; }
 
 /// One refinement pass: every node's links, checked against the oracle with B as it is, split
@@ -164,17 +155,13 @@ class Sweeper {
         tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n_elements, 256), [&](const auto &range) {
             for (std::size_t k = range.begin(); k < range.end(); ++k) gather_element(h_.elements[k]);
         });
-        // 2. Push–pull per input patch, from what its clusters hand down.
+        // 2. What the clusters gathered, handed down to their patches, and push–pull per input patch.
         const std::uint32_t n = h_.patch_count();
         change_.assign(n, 0.0);
         std::vector<RGB> newB(unit ? 0 : n_elements);
         newB_ = &newB;
-        tbb::parallel_for(tbb::blocked_range<std::uint32_t>(0, n, 64), [&](const auto &range) {
-            for (std::uint32_t p = range.begin(); p < range.end(); ++p) {
-                const RGB down = from_clusters(p);
-                change_[p] = push(p, down);
-            }
-        });
+        if (h_.root.is_cluster()) hand_down(h_.root.index(), Received{});
+        else if (n == 1) change_[0] = push(0, RGB(0.0));
         double change = 0;
         for (double c : change_) change += c;  // in patch order: the same sum for any thread count
         if (!unit) {
@@ -191,59 +178,78 @@ class Sweeper {
 
   private:
     RGB source_B(NodeRef s) const { return unit_ ? RGB(1.0) : h_.elements[s.index()].B; }
-    RGB source_intensity(NodeRef s, const Vector3 &d) const {
-        if (!unit_) return h_.intensity(s, d);
-        // Σ A cos⁺ over the source's patches.
-        if (!s.is_cluster()) {
-            const Element &e = h_.elements[s.index()];
-            return RGB(std::max(0.0, glm::dot(e.normal, d)) * e.area);
-        }
-        const Cluster &c = h_.clusters[s.index()];
-        if (c.planar) return RGB(std::max(0.0, glm::dot(c.normal, d)) * c.area);
-        double sum = 0;
-        for (std::uint32_t k = c.begin; k < c.end; ++k) {
-            const Element &e = h_.elements[h_.order[k]];
-            sum += std::max(0.0, glm::dot(e.normal, d)) * e.area;
-        }
-        return RGB(sum);
-    }
+    RGB source_intensity(NodeRef s, const Vector3 &d) const { return h_.intensity(s, d, unit_); }
 
     void gather_cluster(Cluster &c) {
         c.flux.resize(c.links.size());
-        c.uniform = RGB(0.0);
         for (std::size_t k = 0; k < c.links.size(); ++k) {
             const Link &l = c.links[k];
+            if (l.factor == 0) {  // hidden: kept for the refinement, carries nothing
+                c.flux[k] = RGB(0.0);
+                continue;
+            }
             const Vector3 d = to_vector(l.direction);
             c.flux[k] = double(l.factor) * (l.kind == LinkKind::cluster_element ? source_B(l.source) : source_intensity(l.source, -d));
-            if (c.planar) c.uniform += std::max(0.0, glm::dot(c.normal, d)) * c.flux[k];
         }
     }
 
     void gather_element(Element &e) {
         RGB H(0.0);
         for (const Link &l : e.links) {
+            if (l.factor == 0) continue;  // hidden
             if (l.kind == LinkKind::element_element) H += double(l.factor) * source_B(l.source);
             else H += double(l.factor) * source_intensity(l.source, -to_vector(l.direction));
         }
         e.H = H;
     }
 
-    /// Σ over input patch p's clusters of what their links hand to p by its cosine.
-    RGB from_clusters(std::uint32_t p) const {
-        const Normal3 &n = h_.elements[p].normal;
-        RGB sum(0.0);
-        for (std::uint32_t c = h_.leaf_cluster[p]; c != kNone; c = h_.clusters[c].parent) {
-            const Cluster &cluster = h_.clusters[c];
-            if (cluster.planar) {
-                sum += cluster.uniform;
-                continue;
+    /// Light arriving at a cluster along a direction d (toward its source), Φ per unit cosine.
+    struct Incoming {
+        Vector3 d;
+        RGB flux;
+    };
+    /// What a cluster's patches get from it and its ancestors: per channel U = Σ Φ d over the
+    /// links whose d all of the cluster's normals face (a patch of normal n gets n · U), and the
+    /// links whose plane cuts its normal cone, for its children to sort out.
+    struct Received {
+        std::array<Vector3, 3> U{};
+        std::vector<Incoming> pending;
+    };
+
+    /// Hands cluster `index`'s gathered light and `in` down to its patches, then pushes each
+    /// patch's irradiance into its elements (push). Exact: a patch gets Σ Φ cos⁺(n, d) over the
+    /// links of all its clusters, each link opened only as far down as its plane cuts the cones.
+    void hand_down(std::uint32_t index, Received in) {
+        const Cluster &c = h_.clusters[index];
+        std::vector<Incoming> pending;
+        auto take = [&](const Vector3 &d, const RGB &flux) {
+            switch (facing(c, d)) {
+            case Facing::front:
+                for (int ch = 0; ch < 3; ++ch) in.U[ch] += flux[ch] * d;
+                break;
+            case Facing::back: break;
+            case Facing::both: pending.push_back({d, flux});
             }
-            for (std::size_t k = 0; k < cluster.links.size(); ++k) {
-                const double cosine = glm::dot(n, to_vector(cluster.links[k].direction));
-                if (cosine > 0) sum += cosine * cluster.flux[k];
-            }
+        };
+        for (const Incoming &i : in.pending) take(i.d, i.flux);
+        for (std::size_t k = 0; k < c.links.size(); ++k)
+            if (c.links[k].factor != 0) take(to_vector(c.links[k].direction), c.flux[k]);
+        in.pending = std::move(pending);
+        auto child = [&](NodeRef node, Received r) {
+            if (node.is_cluster()) return hand_down(node.index(), std::move(r));
+            const std::uint32_t p = node.index();
+            const Normal3 &normal = h_.elements[p].normal;
+            RGB down(glm::dot(normal, r.U[0]), glm::dot(normal, r.U[1]), glm::dot(normal, r.U[2]));
+            for (const Incoming &i : r.pending) down += std::max(0.0, glm::dot(normal, i.d)) * i.flux;
+            change_[p] = push(p, h_.exposure[p] * down);  // none of it inside a solid
+        };
+        if (c.end - c.begin > 256) {
+            Received copy = in;
+            tbb::parallel_invoke([&] { child(c.children[0], std::move(copy)); }, [&] { child(c.children[1], std::move(in)); });
+        } else {
+            child(c.children[0], in);
+            child(c.children[1], std::move(in));
         }
-        return sum;
     }
 
     /// Push `down` into element k's subtree, set its leaves' new B, return Σ A |ΔB|² of its leaves.
@@ -288,6 +294,45 @@ void collect_leaves(const Hierarchy &h, std::uint32_t k, std::vector<std::uint32
     }
     const std::uint32_t first = e.first_child.load(std::memory_order_acquire);
     for (std::uint32_t c = 0; c < 4; ++c) collect_leaves(h, first + c, out);
+}
+
+/// Per input patch, the share of it not inside a solid: of 4 stratified points on it, those from
+/// which 4 cosine-distributed rays do not all hit the back of a patch. A cluster's patches get
+/// what it gathered by their own cosines but not by their own visibility; a floor patch under a
+/// block (inside it, as the path tracer sees it: every ray meets the block's inner faces) would
+/// get the light of the cluster around it, which its exposure 0 keeps out.
+std::vector<double> exposure(const Hierarchy &h, const lambert::Visibility &visibility, std::uint64_t seed) {
+    const std::uint32_t n = h.patch_count();
+    const std::size_t all = h.mesh.patches.size();
+    std::vector<double> out(n, 1.0);
+    tbb::parallel_for(tbb::blocked_range<std::uint32_t>(0, n, 64), [&](const auto &range) {
+        std::vector<Ray> rays(16);
+        std::vector<Hit> hits(16);
+        for (std::uint32_t p = range.begin(); p < range.end(); ++p) {
+            const Element &e = h.elements[p];
+            Rng rng(seed, hash(0xE4905u, p));
+            const Frame frame = Frame::from_normal(e.normal);
+            for (int point = 0; point < 4; ++point) {
+                const Hierarchy::SurfacePoint x = h.sample(NodeRef::element(p), (point % 2 + rng.uniform()) / 2, (point / 2 + rng.uniform()) / 2, 0);
+                for (int k = 0; k < 4; ++k) {
+                    const Vector3 d = frame.to_world(warp::square_to_cosine_hemisphere({(k % 2 + rng.uniform()) / 2, (k / 2 + rng.uniform()) / 2}));
+                    rays[point * 4 + k] = {x.p + visibility.epsilon() * e.normal, d, p};
+                }
+            }
+            visibility.closest_hits(rays, hits);
+            int inside = 0;
+            for (int point = 0; point < 4; ++point) {
+                bool all_back = true;
+                for (int k = 0; k < 4 && all_back; ++k) {
+                    const std::uint32_t q = hits[point * 4 + k].patch;
+                    all_back = q < all && glm::dot(rays[point * 4 + k].direction, h.mesh.patches[q].normal) > 0;
+                }
+                inside += all_back;
+            }
+            out[p] = 1 - 0.25 * inside;
+        }
+    });
+    return out;
 }
 
 /// Whether the scene is closed as the radiating patches see it: 16 cosine-distributed probe rays
@@ -404,7 +449,6 @@ HierarchicalSolution solve_hierarchical(const PatchMesh &mesh, const lambert::Vi
     Hierarchy h(mesh, out.min_area);
     hr::LinkOptions lo;
     lo.element_rays = o.element_rays, lo.cluster_rays = o.cluster_rays, lo.seed = o.seed;
-    LinkBuilder builder(h, visibility, lo);
 
     // The emitted power over the radiating area sets the oracle's threshold; ‖E‖ the sweeps'.
     double power = 0, total_area = 0, norm_E2 = 0;
@@ -416,6 +460,9 @@ HierarchicalSolution solve_hierarchical(const PatchMesh &mesh, const lambert::Vi
     if (!(power > 0)) throw InputError("hierarchical radiosity", "no patch emits (expected a material with E > 0)");
     const double B_ref = power / total_area, threshold = o.epsilon * B_ref, norm_E = std::sqrt(norm_E2);
     out.B_ref = B_ref;
+    lo.B_ref = B_ref;
+    LinkBuilder builder(h, visibility, lo);
+    h.set_exposure(exposure(h, visibility, o.seed));
     if (h.root.is_cluster()) h.clusters[0].links.push_back(Link{h.root});
 
     Sweeper sweeper(h);

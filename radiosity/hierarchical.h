@@ -22,6 +22,8 @@
 #include "meshing/patch_mesh.h"
 #include "radiosity/radiosity.h"
 
+#include <nlohmann/json_fwd.hpp>
+
 #include <cstdint>
 #include <string>
 #include <vector>
@@ -29,7 +31,7 @@
 namespace lambert::radiosity {
 
 struct HierarchicalOptions {
-    double epsilon = 1e-2;    // a link may err by at most ε × the emitted power per radiating area, in ρH (links.h)
+    double epsilon = 3e-2;    // a link may err by at most ε × the emitted power per radiating area, in ρH (links.h)
     double min_area = 0;      // smallest element (scene units²); 0: 1e-4 × the radiating area
     double tol = 1e-6;        // Jacobi sweeps stop at a relative change ‖ΔB‖ / ‖E‖ below this (area-weighted)
     int max_iterations = 1000;  // sweeps per solve
@@ -80,6 +82,16 @@ struct HierarchicalSolution {
 /// Solves the scene's radiosity hierarchically on the input patches of `mesh`; `visibility` is
 /// the ray scene of the whole mesh (obstruction-only patches block).
 HierarchicalSolution solve_hierarchical(const PatchMesh &mesh, const Visibility &visibility, const HierarchicalOptions &options);
+
+/// `--solver auto`: the dense path (an n² matrix, an n³ LU) up to this many radiating patches,
+/// where it takes seconds; the hierarchy beyond.
+constexpr std::size_t kAutoDenseLimit = 3000;
+/// The solver `auto` picks for n radiating patches: `dense` (the caller's dense solver) or "hierarchical".
+inline std::string auto_solver(std::size_t n, const std::string &dense) { return n <= kAutoDenseLimit ? dense : "hierarchical"; }
+
+/// The solution's record for solution.json and metrics.json: ε, passes, links by kind and by
+/// visibility, nodes, the oracle's error estimate, B_ref, closure, row sums (hierarchical_json.cpp).
+nlohmann::json describe(const HierarchicalSolution &solution);
 
 /// Power balance in W, as energy_balance computes it for a matrix: emitted Σ A E, absorbed
 /// Σ A (1 − ρ) H, escaped Σ A B (1 − Σ factors), over the leaves.

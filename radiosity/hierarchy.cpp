@@ -57,6 +57,19 @@ AxisSums axis_sums(const Normal3 &n, double weight) {
             weight * std::max(0.0, -n.y), weight * std::max(0.0, n.z), weight * std::max(0.0, -n.z)};
 }
 
+/// The smallest cone (axis, half-angle) that holds two cones, up to a half-angle of π.
+std::pair<Normal3, double> merge_cones(const Normal3 &a, double alpha, const Normal3 &b, double beta) {
+    const double theta = std::acos(std::clamp(glm::dot(a, b), -1.0, 1.0));
+    if (theta + beta <= alpha) return {a, alpha};
+    if (theta + alpha <= beta) return {b, beta};
+    const double gamma = 0.5 * (theta + alpha + beta);
+    if (gamma >= kPi || theta >= kPi - 1e-9) return {a, kPi};
+    // Turn a toward b by gamma − alpha, in their plane (slerp); pad the angle by the rounding.
+    const double t = (gamma - alpha) / theta, s = std::sin(theta);
+    const Normal3 axis = glm::normalize((std::sin((1 - t) * theta) / s) * a + (std::sin(t * theta) / s) * b);
+    return {axis, std::min(kPi, gamma + 1e-9)};
+}
+
 void fill_element(Element &e) {
     e.area = glm::length(vector_area(e.polygon()));
     e.centroid = polygon_centroid(e.polygon());
@@ -97,8 +110,10 @@ Hierarchy::Hierarchy(const PatchMesh &m, double min_area_) : mesh(m), min_area(m
         build(0, n, kNone);
         root = NodeRef::cluster(0);
     }
-    area_prefix.resize(n + 1, 0.0);
-    for (std::uint32_t k = 0; k < n; ++k) area_prefix[k + 1] = area_prefix[k] + elements[order[k]].area;
+    set_exposure(std::vector<double>(n, 1.0));
+    ordered_area_normal.resize(n);
+    ordered_B.resize(n);
+    for (std::uint32_t k = 0; k < n; ++k) ordered_area_normal[k] = elements[order[k]].area * elements[order[k]].normal;
     update_cluster_power();
 }
 
@@ -139,6 +154,17 @@ std::uint32_t Hierarchy::build(std::uint32_t begin, std::uint32_t end, std::uint
     // Geometry from the children (their patches' corners bound it).
     Cluster &c = clusters[index];
     c.children = children;
+    // The normal cone: the children's merged (an element's is its normal), and Σ A n.
+    auto cone_of = [&](NodeRef child) -> std::pair<Normal3, double> {
+        if (!child.is_cluster()) return {elements[child.index()].normal, 0.0};
+        const Cluster &cc = clusters[child.index()];
+        return {cc.axis, cc.cone_sin > 1 ? kPi : std::asin(cc.cone_sin)};
+    };
+    const auto [axis0, angle0] = cone_of(children[0]);
+    const auto [axis1, angle1] = cone_of(children[1]);
+    const auto [cone_axis, cone_angle] = merge_cones(axis0, angle0, axis1, angle1);
+    c.axis = cone_axis;
+    c.cone_sin = cone_angle > 0.5 * kPi ? 2.0 : std::sin(cone_angle);
     double area = 0;
     Point3 weighted(0.0), lo(1e300), hi(-1e300);
     c.planar = true;
@@ -148,6 +174,7 @@ std::uint32_t Hierarchy::build(std::uint32_t begin, std::uint32_t end, std::uint
         area += e.area;
         weighted += e.area * e.centroid;
         for (const Point3 &p : e.polygon()) lo = glm::min(lo, p), hi = glm::max(hi, p);
+        c.area_moment += e.area * e.normal;
         const AxisSums s = axis_sums(e.normal, e.area);
         for (int a = 0; a < 6; ++a) c.area_sums[a] += s[a];
         c.rho_max = std::max(c.rho_max, max_component(rho[e.patch]));
@@ -205,10 +232,16 @@ Hierarchy::SurfacePoint Hierarchy::sample(NodeRef n, double u, double v, double 
     const Element *e;
     if (n.is_cluster()) {
         // A patch by area: the prefix sums over the cluster's range.
+        // A patch by exposed area (a cluster wholly inside solids: by index).
         const Cluster &c = clusters[n.index()];
-        const double target = area_prefix[c.begin] + w * (area_prefix[c.end] - area_prefix[c.begin]);
-        auto it = std::upper_bound(area_prefix.begin() + c.begin + 1, area_prefix.begin() + c.end + 1, target);
-        const auto k = std::min<std::uint32_t>(static_cast<std::uint32_t>(it - area_prefix.begin()) - 1, c.end - 1);
+        std::uint32_t k;
+        if (area_prefix[c.end] > area_prefix[c.begin]) {
+            const double target = area_prefix[c.begin] + w * (area_prefix[c.end] - area_prefix[c.begin]);
+            auto it = std::upper_bound(area_prefix.begin() + c.begin + 1, area_prefix.begin() + c.end + 1, target);
+            k = std::min<std::uint32_t>(static_cast<std::uint32_t>(it - area_prefix.begin()) - 1, c.end - 1);
+        } else {
+            k = std::min<std::uint32_t>(c.begin + static_cast<std::uint32_t>(w * (c.end - c.begin)), c.end - 1);
+        }
         e = &elements[order[k]];
     } else {
         e = &elements[n.index()];
@@ -230,36 +263,62 @@ Hierarchy::SurfacePoint Hierarchy::sample(NodeRef n, double u, double v, double 
     return {(1 - su) * a + su * (1 - v) * b + su * v * d, e->normal, e->patch};
 }
 
-RGB Hierarchy::intensity(NodeRef n, const Vector3 &d) const {
+RGB Hierarchy::intensity(NodeRef n, const Vector3 &d, bool unit) const {
     if (!n.is_cluster()) {
         const Element &e = elements[n.index()];
-        return std::max(0.0, glm::dot(e.normal, d)) * e.area * e.B;
+        const double projected = std::max(0.0, glm::dot(e.normal, d)) * e.area;
+        return unit ? RGB(projected) : projected * e.B;
     }
     const Cluster &c = clusters[n.index()];
-    if (c.planar) return std::max(0.0, glm::dot(c.normal, d)) * c.power;
-    RGB sum(0.0);
-    for (std::uint32_t k = c.begin; k < c.end; ++k) {
-        const Element &e = elements[order[k]];
-        const double cosine = glm::dot(e.normal, d);
-        if (cosine > 0) sum += (cosine * e.area) * e.B;
+    if (c.planar) {
+        const double cosine = std::max(0.0, glm::dot(c.normal, d));
+        return unit ? RGB(cosine * c.area) : cosine * c.power;
     }
-    return sum;
+    switch (facing(c, d)) {
+    case Facing::back: return RGB(0.0);
+    case Facing::front:
+        if (unit) return RGB(std::max(0.0, glm::dot(c.area_moment, d)));
+        return glm::max(RGB(glm::dot(c.moment[0], d), glm::dot(c.moment[1], d), glm::dot(c.moment[2], d)), RGB(0.0));
+    case Facing::both: break;
+    }
+    // d's plane cuts the cone: a small cluster in one pass over its patches, a large one by its
+    // two halves (the cones below are narrower).
+    constexpr std::uint32_t kLoop = 128;
+    if (c.end - c.begin <= kLoop) {
+        RGB sum(0.0);
+        for (std::uint32_t k = c.begin; k < c.end; ++k) {
+            const double projected = glm::dot(ordered_area_normal[k], d);
+            if (projected > 0) sum += unit ? RGB(projected) : projected * ordered_B[k];
+        }
+        return sum;
+    }
+    return intensity(c.children[0], d, unit) + intensity(c.children[1], d, unit);
+}
+
+void Hierarchy::set_exposure(std::vector<double> e) {
+    exposure = std::move(e);
+    area_prefix.assign(order.size() + 1, 0.0);
+    for (std::size_t k = 0; k < order.size(); ++k) area_prefix[k + 1] = area_prefix[k] + elements[order[k]].area * exposure[order[k]];
 }
 
 void Hierarchy::update_cluster_power() {
+    for (std::size_t k = 0; k < order.size(); ++k) ordered_B[k] = elements[order[k]].B;
     // Children come after their parent in `clusters`, so a reverse sweep sees them first.
     for (std::size_t k = clusters.size(); k-- > 0;) {
         Cluster &c = clusters[k];
         c.power = RGB(0.0);
         c.power_sums = {};
+        c.moment = {};
         for (const NodeRef child : c.children) {
             if (child.is_cluster()) {
                 const Cluster &cc = clusters[child.index()];
                 c.power += cc.power;
                 for (int a = 0; a < 6; ++a) c.power_sums[a] += cc.power_sums[a];
+                for (int ch = 0; ch < 3; ++ch) c.moment[ch] += cc.moment[ch];
             } else {
                 const Element &e = elements[child.index()];
                 c.power += e.area * e.B;
+                for (int ch = 0; ch < 3; ++ch) c.moment[ch] += (e.area * e.B[ch]) * e.normal;
                 const AxisSums s = axis_sums(e.normal, e.area * max_component(e.B));
                 for (int a = 0; a < 6; ++a) c.power_sums[a] += s[a];
             }
@@ -269,7 +328,8 @@ void Hierarchy::update_cluster_power() {
 
 std::size_t Hierarchy::bytes() const {
     std::size_t total = elements.size() * sizeof(Element) + clusters.size() * sizeof(Cluster);
-    total += order.size() * 8 + area_prefix.size() * 8 + rho.size() * 2 * sizeof(RGB);
+    total += order.size() * 8 + area_prefix.size() * 8 + exposure.size() * 8 + rho.size() * 2 * sizeof(RGB);
+    total += ordered_area_normal.size() * sizeof(Vector3) + ordered_B.size() * sizeof(RGB);
     for (const Element &e : elements) total += e.links.capacity() * sizeof(Link);
     for (const Cluster &c : clusters) total += c.links.capacity() * sizeof(Link) + c.flux.capacity() * sizeof(RGB);
     return total;

@@ -63,8 +63,9 @@ struct Link {
     Sight sight = Sight::full;
     bool pending = false;  // a candidate, made by refining a parent's link, not yet evaluated
     float factor = 0;
-    // The oracle's error of the link is error_factor × the source's largest exitance B (or, for
-    // a cluster source, its projected power bound): the power it may misplace (see links.cpp).
+    // Element–element: the oracle's error of the link is error_factor × the source's largest
+    // exitance B. With a cluster end, partly visible, to a receiver that cannot split: the
+    // visible fraction's standard error, which scales the bound (0 otherwise; links.h).
     float error_factor = 0;
     std::array<float, 3> direction{};  // receiver → source, unit (links with a cluster end)
 };
@@ -111,11 +112,27 @@ struct Cluster {
     // intensity is cos⁺(n, d) Σ A B and a cosine handed down is the same for all (planar = true).
     bool planar = false;
     Normal3 normal{0.0};
+    // A cone about `axis` that holds every patch normal, by the sine of its half-angle (> 1 for
+    // a half-angle beyond 90°): where all normals face a direction d (or all face away),
+    // Σ A B cos⁺(n, d) is the moment Σ A B n times d (or 0), whatever the cluster's size.
+    Normal3 axis{0.0};
+    double cone_sin = 0;
+    Vector3 area_moment{0.0};               // Σ A n
+    std::array<Vector3, 3> moment{};        // per channel Σ A B n, after the last sweep
     RGB power{0.0};  // Σ A B over its patches, after the last sweep
     std::vector<Link> links;
     std::vector<RGB> flux;  // per link, Φ of the last sweep (cluster receivers hand it down)
-    RGB uniform{0.0};       // planar clusters: Σ_links Φ cos⁺(normal, d), what each of its patches gets
 };
+
+/// Where a cluster's normals lie against a direction d: all with n · d ≥ 0, all ≤ 0, or both.
+enum class Facing { front, back, both };
+inline Facing facing(const Cluster &c, const Vector3 &d) {
+    constexpr double kMargin = 1e-12;  // floating-point slack: a cosine of −1e-12 counted as 0 errs by that
+    const double cosine = glm::dot(c.axis, d);
+    if (cosine >= c.cone_sin + kMargin) return Facing::front;
+    if (cosine <= -c.cone_sin - kMargin) return Facing::back;
+    return Facing::both;
+}
 
 /// Both hierarchies over one patch mesh's radiating patches.
 class Hierarchy {
@@ -125,11 +142,18 @@ class Hierarchy {
     const PatchMesh &mesh;
     double min_area;
     std::vector<std::uint32_t> order;        // input patches in cluster order
-    std::vector<double> area_prefix;         // Σ of areas of order[0, k), for sampling a cluster's patches by area
+    std::vector<double> area_prefix;         // Σ of exposed areas A · exposure of order[0, k), for sampling a cluster's patches
+    // Per input patch, the share of it not inside a solid (set_exposure; 1 until then): what a
+    // cluster hands down reaches only that share, and clusters are sampled by it.
+    std::vector<double> exposure;
     std::vector<std::uint32_t> leaf_cluster;  // per input patch: the cluster whose child it is
     std::vector<Cluster> clusters;            // clusters[0] is the root (if there are two patches or more)
     tbb::concurrent_vector<Element> elements;  // elements[p] is input patch p's root, for p < #R
     std::vector<RGB> rho, E;                   // per input patch (its surface's material)
+    // Per input patch in cluster order (order[k]): A n, and B after the last sweep, so that a
+    // small cluster's intensity is one pass over contiguous memory.
+    std::vector<Vector3> ordered_area_normal;
+    std::vector<RGB> ordered_B;
     NodeRef root;                              // a cluster, or the only element
 
     std::uint32_t patch_count() const { return static_cast<std::uint32_t>(rho.size()); }
@@ -154,9 +178,13 @@ class Hierarchy {
 
     /// Input patch p's radiosity: its root element's B.
     const RGB &patch_B(std::uint32_t p) const { return elements[p].B; }
-    /// Σ A B cos⁺(n, d) over a node's patches (for an element, its own area, B and normal).
-    RGB intensity(NodeRef n, const Vector3 &d) const;
-    /// Recomputes every cluster's power, power_sums (bottom-up) from the patches' B.
+    /// Σ A B cos⁺(n, d) over a node's patches (for an element, its own area, B and normal); with
+    /// `unit`, B = 1. Exact: the normal cones (Cluster::axis) reduce it to the moments of the
+    /// subclusters that lie wholly on one side, so only those that d's plane cuts are opened.
+    RGB intensity(NodeRef n, const Vector3 &d, bool unit = false) const;
+    /// Sets each input patch's exposure and samples clusters by exposed area from then on.
+    void set_exposure(std::vector<double> exposure);
+    /// Recomputes every cluster's power, power_sums, moment (bottom-up) from the patches' B.
     void update_cluster_power();
 
     /// Bytes held by the hierarchies and their links (an estimate from the containers' sizes).

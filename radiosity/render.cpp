@@ -3,29 +3,51 @@
 #include "core/frame.h"
 #include "meshing/camera.h"
 
-#include <map>
+#include <algorithm>
+#include <tuple>
 
 namespace lambert::radiosity {
 
 std::vector<std::array<Eigen::RowVector3d, 4>> corner_radiosity(const PatchMesh &mesh, const Radiosity &B) {
+    // The corners of the patches, grouped by (surface, vertex) by one sort; each corner gets the
+    // area average of B over the patches of its group that lie within kCrease of its own plane,
+    // so a surface folded over an edge (a box's faces) keeps the edge sharp and a tessellated
+    // curved one (a sphere, a scan) is shaded smooth.
+    constexpr double kCrease = 0.866;  // cos 30°
+    struct Corner {
+        std::uint32_t surface, vertex, patch;
+        int k;
+    };
     const auto n = static_cast<std::uint32_t>(B.rows());
-    std::map<std::pair<std::uint32_t, std::uint32_t>, std::pair<Eigen::RowVector3d, double>> sums;  // (surface, vertex)
+    std::vector<Corner> corners;
+    corners.reserve(std::size_t(n) * 4);
     for (std::uint32_t i = 0; i < n; ++i) {
         const Patch &p = mesh.patches[i];
-        for (int k = 0; k < p.vertex_count(); ++k) {
-            auto &[sum, weight] = sums.try_emplace({p.surface, p.v[k]}, Eigen::RowVector3d::Zero(), 0.0).first->second;
-            sum += p.area * B.row(i);
-            weight += p.area;
-        }
+        for (int k = 0; k < p.vertex_count(); ++k) corners.push_back({p.surface, p.v[k], i, k});
     }
+    std::sort(corners.begin(), corners.end(), [](const Corner &a, const Corner &b) {
+        return std::tie(a.surface, a.vertex, a.patch, a.k) < std::tie(b.surface, b.vertex, b.patch, b.k);
+    });
     std::vector<std::array<Eigen::RowVector3d, 4>> out(n);
-    for (std::uint32_t i = 0; i < n; ++i) {
-        const Patch &p = mesh.patches[i];
-        for (int k = 0; k < 4; ++k) {
-            const auto &[sum, weight] = sums.at({p.surface, p.v[std::min(k, p.vertex_count() - 1)]});
-            out[i][k] = sum / weight;
+    for (std::size_t lo = 0; lo < corners.size();) {
+        std::size_t hi = lo + 1;
+        while (hi < corners.size() && corners[hi].surface == corners[lo].surface && corners[hi].vertex == corners[lo].vertex) ++hi;
+        for (std::size_t a = lo; a < hi; ++a) {
+            const Patch &P = mesh.patches[corners[a].patch];
+            Eigen::RowVector3d sum = Eigen::RowVector3d::Zero();
+            double weight = 0;
+            for (std::size_t b = lo; b < hi; ++b) {
+                const Patch &Q = mesh.patches[corners[b].patch];
+                if (glm::dot(P.normal, Q.normal) < kCrease) continue;
+                sum += Q.area * B.row(corners[b].patch);
+                weight += Q.area;
+            }
+            out[corners[a].patch][corners[a].k] = sum / weight;  // weight ≥ P's own area > 0
         }
+        lo = hi;
     }
+    for (std::uint32_t i = 0; i < n; ++i)
+        for (int k = mesh.patches[i].vertex_count(); k < 4; ++k) out[i][k] = out[i][k - 1];
     return out;
 }
 

@@ -15,7 +15,8 @@
 
 namespace lambert::radiosity {
 
-/// Per patch, B at its corners (the vertex radiosity of its surface), in corner order.
+/// Per patch, B at its corners, in corner order: the area average over the patches of its surface
+/// that share the vertex and lie within 30° of its plane (creases stay sharp).
 std::vector<std::array<Eigen::RowVector3d, 4>> corner_radiosity(const PatchMesh &mesh, const Radiosity &B);
 
 /// B at point p of patch i, interpolated from its corners.

@@ -56,3 +56,37 @@ TEST_CASE("render: smooth shading interpolates vertex radiosity within a surface
                                            Eigen::RowVector3d(1, 1, 1)};
     REQUIRE(radiosity::interpolate(mesh, 0, mesh.patches[0].centroid, ramp)(0) == Approx(1.0));
 }
+
+TEST_CASE("render: smooth shading keeps a surface's creases sharp and smooths its gentle folds", "[render]") {
+    // One surface of two unit squares sharing the edge x = 1, B = 1 on the first and 3 on the
+    // second, folded by `angle`: at 90° (a box's edge) the shared corners keep each square's own
+    // value; at 10° (a tessellated curve) they take the area average, 2.
+    for (const double angle_deg : {90.0, 10.0}) {
+        const double a = angle_deg * kPi / 180;
+        const Point3 p0(1, 0, 0), p1(1, 1, 0), p2(1 + std::cos(a), 1, std::sin(a)), p3(1 + std::cos(a), 0, std::sin(a));
+        Surface s;
+        s.name = "folded";
+        s.material.rho = RGB(0.5);
+        s.faces.push_back({{Point3(0, 0, 0), p0, p1, Point3(0, 1, 0)}, {}});
+        s.faces.push_back({{p0, p3, p2, p1}, {}});
+        Scene scene;
+        scene.source = "folded";
+        scene.surfaces.push_back(s);
+        const PatchMesh mesh = mesh_scene(scene, {.max_edge = 2});
+        REQUIRE(mesh.patches.size() == 2);
+        REQUIRE(mesh.patches[0].normal.z > 0.99);
+        REQUIRE(std::abs(glm::dot(mesh.patches[0].normal, mesh.patches[1].normal) - std::cos(a)) < 1e-9);
+        radiosity::Radiosity B(2, 3);
+        B.row(0).setConstant(1.0);
+        B.row(1).setConstant(3.0);
+        const auto corners = radiosity::corner_radiosity(mesh, B);
+        for (std::uint32_t i = 0; i < 2; ++i)
+            for (int k = 0; k < 4; ++k) {
+                const bool shared = glm::length(mesh.vertices[mesh.patches[i].v[k]] - p0) < 1e-12 ||
+                                    glm::length(mesh.vertices[mesh.patches[i].v[k]] - p1) < 1e-12;
+                const double own = B(i, 0), expected = shared && angle_deg < 30 ? 2.0 : own;
+                CAPTURE(angle_deg, i, k);
+                REQUIRE(corners[i][k](0) == Approx(expected).epsilon(1e-12));
+            }
+    }
+}
