@@ -15,8 +15,7 @@ struct CompareFlags {
     std::string scene;
     MeshFlags mesh;
     FormFactorFlags ff;
-    std::string solver = "gauss-seidel";
-    double tol = 1e-6;
+    SolverFlags solver;
     std::string integrator = "path-mis";
     int spp = 128, batches = 32, levels = 3, steps = 6, reference_spp = 0, patch_samples = 256;
     std::vector<int> resolution;
@@ -41,8 +40,10 @@ void run(const CompareFlags &f) {
     }
     o.levels = f.levels;
     o.ff = f.ff.options(!f.common.quiet);
-    o.solver.solver = f.solver;
-    o.solver.tol = f.tol;
+    o.solver.solver = f.solver.solver;
+    o.solver.tol = f.solver.tol;
+    o.solver.max_iterations = f.solver.max_iterations;
+    o.hierarchical = f.solver.hierarchical(f.ff, !f.common.quiet);
     o.smooth = f.shading == "smooth";
     o.integrator.integrator = *pathtrace::parse_integrator(f.integrator);
     o.spp = f.spp;
@@ -65,10 +66,7 @@ void run(const CompareFlags &f) {
 void add_compare_flags(CLI::App &cmd, CompareFlags &f) {
     add_mesh_flags(cmd, f.mesh, " (default: 1/16 of the scene's bounding-box diagonal); halved at each level");
     add_formfactor_flags(cmd, f.ff);
-    std::vector<std::string> solvers;
-    for (const radiosity::SolverInfo &s : radiosity::solvers()) solvers.push_back(s.name);
-    cmd.add_option("--solver", f.solver, "Radiosity solver (default gauss-seidel)")->check(CLI::IsMember(solvers));
-    cmd.add_option("--tol", f.tol, "Radiosity: relative residual to stop at (default 1e-6)")->check(CLI::PositiveNumber);
+    add_solver_flags(cmd, f.solver);
     cmd.add_option("--integrator", f.integrator, "Path tracer integrator (default path-mis)")->check(CLI::IsMember(pathtrace::integrator_names()));
     cmd.add_option("--spp", f.spp, "Samples per pixel of both images (default 128)")->check(CLI::PositiveNumber);
     cmd.add_option("--batches", f.batches, "Batches, for the per-pixel variance (default 32)")->check(CLI::Range(2, 1 << 20));
@@ -76,7 +74,7 @@ void add_compare_flags(CLI::App &cmd, CompareFlags &f) {
     cmd.add_option("--filter", f.filter, "Reconstruction filter box (default) or gaussian")->check(CLI::IsMember({"box", "gaussian"}));
     cmd.add_option("--filter-radius", f.filter_radius, "Filter radius in pixels")->check(CLI::PositiveNumber);
     cmd.add_option("--filter-sigma", f.filter_sigma, "Gaussian filter σ in pixels")->check(CLI::PositiveNumber);
-    cmd.add_option("--shading", f.shading, "Radiosity image: flat (default) or smooth")->check(CLI::IsMember({"flat", "smooth"}));
+    cmd.add_option("--shading", f.shading, "Radiosity image: flat or smooth (default " + f.shading + ")")->check(CLI::IsMember({"flat", "smooth"}));
     cmd.add_option("--patch-samples", f.patch_samples, "Path-traced samples per patch (default 256)")->check(CLI::PositiveNumber);
     cmd.add_option("--levels", f.levels, "Mesh refinement levels h, h/2, ... (default 3)")->check(CLI::Range(1, 6));
     cmd.add_option("--steps", f.steps, "Path tracer convergence: 1, 2, 4, ... spp, this many (default 6)")->check(CLI::Range(2, 16));
@@ -98,14 +96,16 @@ void register_compare(CLI::App &app) {
 
 void register_demo(CLI::App &app) {
     auto f = std::make_shared<CompareFlags>();
-    // The Cornell box at h = 100, 50, 25 mm (448, 1793 and 7025 patches), form factors by ray
-    // shooting, its camera's 256 × 256 images at 256 spp, 1024 path-traced samples per patch:
-    // about 30 s on two cores.
+    // The Cornell box at h = 100, 50, 25 mm (448, 1793 and 7025 patches): --solver auto solves the
+    // first two densely (form factors by ray shooting) and the last hierarchically, whose leaf
+    // elements the radiosity image shows, smooth-shaded, beside the path tracer's at 256 spp;
+    // 1024 path-traced samples per patch. About a minute on two cores.
     f->scene = "cornell";
     f->mesh.max_edge = 100;
     f->ff.method = "rays";
     f->spp = 256;
     f->patch_samples = 1024;
+    f->shading = "smooth";
     f->output = "demo";
     auto *cmd = app.add_subcommand("demo", "`compare` on the built-in Cornell box with defaults that take about a minute");
     cmd->add_option("-o,--output", f->output, "Output directory (default demo/)");

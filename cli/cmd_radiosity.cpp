@@ -22,6 +22,7 @@
 #include <fstream>
 #include <map>
 #include <sstream>
+#include <tuple>
 
 namespace lambert::cli {
 
@@ -30,9 +31,8 @@ struct RadiosityOptions {
     std::string scene;
     MeshFlags mesh;
     FormFactorFlags ff;
-    std::string solver = "auto";
-    double tol = 1e-6;
-    int max_iterations = 10000, max_shots = 0;
+    SolverFlags solver;
+    int max_shots = 0;
     double unshot_fraction = 0;
     std::string ff_file;
     double ff_row_tolerance = 1e-3;
@@ -41,9 +41,6 @@ struct RadiosityOptions {
     double filter_radius = 0, filter_sigma = 0;
     std::string output;
     CommonOptions common;
-    // --solver hierarchical
-    double epsilon = 1e-2, min_area = 0;
-    int max_passes = 8;
 };
 
 /// F from a Matrix Market file, checked against the scene: size, no negative entry, rows ≤ 1.
@@ -68,7 +65,7 @@ formfactor::FormFactors load_ff(const std::string &path, std::size_t n, double r
 
 void write_baked_ply(const std::filesystem::path &path, const PatchMesh &mesh, const radiosity::Radiosity &B) {
     // Vertex colours: radiance L = B/π averaged (area-weighted) over the adjacent patches of the
-    // same surface only, so colours never bleed across creases or between surfaces; tone-mapped
+    // same surface and plane (corner_radiosity), so colours never bleed across creases or between surfaces; tone-mapped
     // with an exposure that puts the 95th percentile of non-emitting patches at 0.8, sRGB-encoded.
     const auto n = static_cast<std::uint32_t>(B.rows());
     std::vector<double> luminance;
@@ -80,16 +77,18 @@ void write_baked_ply(const std::filesystem::path &path, const PatchMesh &mesh, c
         const double l95 = luminance[luminance.size() * 95 / 100];
         if (l95 > 0) exposure = 0.8 / l95;
     }
-    // One baked vertex per (surface, vertex), coloured by that surface's vertex radiosity.
+    // One baked vertex per (surface, vertex, corner radiosity): a crease of the surface, where
+    // the corners differ, gets a vertex per side.
     const auto corners = radiosity::corner_radiosity(mesh, B);
-    std::map<std::pair<std::uint32_t, std::uint32_t>, std::uint32_t> vertex_of;
+    std::map<std::tuple<std::uint32_t, std::uint32_t, double, double, double>, std::uint32_t> vertex_of;
     std::vector<Point3> points;
     std::vector<Eigen::RowVector3d> colour;
     std::vector<std::array<std::uint32_t, 4>> faces(n);
     for (std::uint32_t i = 0; i < n; ++i) {
         const Patch &p = mesh.patches[i];
         for (int k = 0; k < p.vertex_count(); ++k) {
-            const auto [it, inserted] = vertex_of.emplace(std::make_pair(p.surface, p.v[k]), static_cast<std::uint32_t>(points.size()));
+            const Eigen::RowVector3d &c = corners[i][k];
+            const auto [it, inserted] = vertex_of.emplace(std::make_tuple(p.surface, p.v[k], c(0), c(1), c(2)), static_cast<std::uint32_t>(points.size()));
             if (inserted) points.push_back(mesh.vertices[p.v[k]]), colour.push_back(corners[i][k] * kInvPi);
             faces[i][k] = it->second;
         }
@@ -165,17 +164,7 @@ void run_hierarchical(const RadiosityOptions &o, const Scene &scene, const Patch
                       std::chrono::steady_clock::time_point start) {
     const auto quads = mesh.index_quads();
     const RayScene rays(mesh.vertices, quads);
-    radiosity::HierarchicalOptions ho;
-    ho.epsilon = o.epsilon;
-    ho.min_area = o.min_area;
-    ho.tol = o.tol;
-    ho.max_iterations = o.max_iterations;
-    ho.max_passes = o.max_passes;
-    ho.seed = o.ff.seed;
-    ho.threads = o.ff.threads;
-    ho.progress = !o.common.quiet;
-    ho.max_memory = static_cast<std::size_t>(o.ff.max_memory_gb * 1e9);
-    const radiosity::HierarchicalSolution s = radiosity::solve_hierarchical(mesh, rays, ho);
+    const radiosity::HierarchicalSolution s = radiosity::solve_hierarchical(mesh, rays, o.solver.hierarchical(o.ff, !o.common.quiet));
     const double m2 = scene.meters_per_unit * scene.meters_per_unit;
     const radiosity::EnergyBalance balance = radiosity::energy_balance(s, m2);
 
@@ -190,30 +179,11 @@ void run_hierarchical(const RadiosityOptions &o, const Scene &scene, const Patch
     j["patches"] = mesh.radiating_patches;
     j["elements"] = s.elements.radiating_patches;
     j["solver"] = "hierarchical";
-    j["tol"] = o.tol;
+    j["tol"] = o.solver.tol;
     j["converged"] = s.record.converged;
     j["iterations"] = s.record.iterations;
     j["residual_history"] = s.record.residuals;
-    j["hierarchical"] = {
-        {"epsilon", s.epsilon},
-        {"min_area", s.min_area},
-        {"passes", st.passes},
-        {"links_per_pass", st.links_per_pass},
-        {"refined_per_pass", st.refined_per_pass},
-        {"links", {{"total", st.links}, {"element_element", st.element_links}, {"element_cluster", st.element_cluster_links},
-                   {"cluster_element", st.cluster_element_links}, {"cluster_cluster", st.cluster_cluster_links}}},
-        {"visibility", {{"full", st.full}, {"partial", st.partial}, {"hidden", st.hidden},
-                        {"note", "by shadow rays between stratified points of the two nodes: none blocked is full, some partial, all hidden (factor 0, kept)"}}},
-        {"nodes", {{"total", st.nodes}, {"clusters", st.clusters}, {"elements", st.elements}, {"leaves", st.leaves}}},
-        {"error_estimate", st.error_estimate},
-        {"error_bound_mean", st.error_bound_mean},
-        {"error_bound_max", st.error_bound_max},
-        {"error_estimate_note", "per leaf element, the oracle's bounds (W/m² of reflected exitance) summed over the links it gathers "
-                                "through; error_estimate is their area-weighted mean over the area-weighted mean of B"},
-        {"B_ref", s.B_ref},
-        {"closure_scaled", st.closure_scaled},
-        {"row_sums", {{"min", st.row_sum_min}, {"max", st.row_sum_max}}},
-    };
+    j["hierarchical"] = radiosity::describe(s);
     j["energy_balance_watts"] = {{"emitted", rgb_json(balance.emitted)}, {"absorbed", rgb_json(balance.absorbed)},
                                  {"escaped", rgb_json(balance.escaped)},
                                  {"note", "areas in m² (scene length unit " + scene.length_unit + "); in a closed scene emitted = absorbed"}};
@@ -238,17 +208,14 @@ void run_hierarchical(const RadiosityOptions &o, const Scene &scene, const Patch
                      scene.source.c_str(), mesh.radiating_patches, st.leaves, s.epsilon, s.record.converged ? "converged" : "NOT converged",
                      s.record.iterations, s.record.residuals.empty() ? 0.0 : s.record.residuals.back(), s.record.seconds,
                      format_bytes(double(st.peak_bytes)).c_str());
-        std::fprintf(stderr, "  %zu links (%zu element-element, %zu with a cluster end), %zu partly visible; error estimate %.3g of the mean B\n",
+        std::fprintf(stderr, "  %zu links (%zu element-element, %zu with a cluster end), %zu partly visible; the oracle's bounds summed per leaf %.3g of the mean B (a worst case: every link off by its bound, one sign)\n",
                      st.links, st.element_links, st.links - st.element_links, st.partial, st.error_estimate);
         print_balance(balance);
         std::fprintf(stderr, "  wrote %s/{patches.csv, elements.csv, solution.json, timings.json, baked.ply%s}\n", o.output.c_str(), images.c_str());
     }
     if (!s.record.converged)
-        throw ResourceError("solver hierarchical did not reach --tol " + std::to_string(o.tol) + " in its iteration limit (raise --max-iterations)");
+        throw ResourceError("solver hierarchical did not reach --tol " + std::to_string(o.solver.tol) + " in its iteration limit (raise --max-iterations)");
 }
-
-/// --solver auto takes the dense path up to this many radiating patches.
-constexpr std::size_t kAutoDenseLimit = 3000;
 
 void run(const RadiosityOptions &o) {
     const auto start = std::chrono::steady_clock::now();
@@ -260,12 +227,12 @@ void run(const RadiosityOptions &o) {
     // seconds, the hierarchy beyond; a matrix given with --ff is solved as it is.
     RadiosityOptions chosen = o;
     const std::size_t n = mesh.radiating_patches;
-    if (o.solver == "auto") {
-        chosen.solver = !o.ff_file.empty() || n <= kAutoDenseLimit ? "direct" : "hierarchical";
+    if (o.solver.solver == "auto") {
+        chosen.solver.solver = !o.ff_file.empty() ? "direct" : o.solver.choose(n);
         if (!o.common.quiet)
-            std::fprintf(stderr, "%s: %zu patches: --solver auto chose %s (%s)\n", scene.source.c_str(), n, chosen.solver.c_str(),
+            std::fprintf(stderr, "%s: %zu patches: --solver auto chose %s (%s)\n", scene.source.c_str(), n, chosen.solver.solver.c_str(),
                          !o.ff_file.empty() ? "the matrix given with --ff"
-                         : n <= kAutoDenseLimit
+                         : n <= radiosity::kAutoDenseLimit
                              ? "up to 3000 patches the dense matrix and its LU take seconds; --solver hierarchical for the hierarchy"
                              : "beyond 3000 patches the dense path grows as n^2 in form factors and n^3 in the LU; --solver direct to force it");
     }
@@ -274,17 +241,17 @@ void run(const RadiosityOptions &o) {
         if (!std::filesystem::is_directory(dir) && !std::filesystem::create_directory(dir))
             throw InputError(o.output, "cannot create the output directory");
     };
-    if (chosen.solver == "hierarchical") {
+    if (chosen.solver.solver == "hierarchical") {
         make_dir();
         return run_hierarchical(chosen, scene, mesh, dir, start);
     }
     if (o.ff_file.empty()) {
         // F and its errors, and for direct the LU besides: stop before computing n² entries that cannot be held.
-        const double bytes = (chosen.solver == "direct" ? 3.0 : 2.0) * double(n) * double(n) * sizeof(double);
+        const double bytes = (chosen.solver.solver == "direct" ? 3.0 : 2.0) * double(n) * double(n) * sizeof(double);
         const std::size_t budget = memory_budget(static_cast<std::size_t>(o.ff.max_memory_gb * 1e9));
         if (bytes > double(budget))
             throw ResourceError("the dense path for " + std::to_string(n) + " patches (F, its errors" +
-                                (chosen.solver == "direct" ? ", the LU" : "") + ") needs " + format_bytes(bytes) + ", more than the " +
+                                (chosen.solver.solver == "direct" ? ", the LU" : "") + ") needs " + format_bytes(bytes) + ", more than the " +
                                 format_bytes(double(budget)) + " budget; use --solver hierarchical (no matrix), fewer patches, or --max-memory");
     }
     make_dir();
@@ -316,9 +283,9 @@ void run(const RadiosityOptions &o) {
 
     const radiosity::System system = radiosity::make_system(mesh, F);
     radiosity::Options ro;
-    ro.solver = chosen.solver;
-    ro.tol = o.tol;
-    ro.max_iterations = o.max_iterations;
+    ro.solver = chosen.solver.solver;
+    ro.tol = o.solver.tol;
+    ro.max_iterations = o.solver.max_iterations;
     ro.max_shots = o.max_shots;
     ro.unshot_fraction = o.unshot_fraction;
     const radiosity::Solution solution = radiosity::solve(system, ro);
@@ -334,7 +301,7 @@ void run(const RadiosityOptions &o) {
     j["scene"] = scene.source;
     j["patches"] = solution.B.rows();
     j["solver"] = solution.solver;
-    j["tol"] = o.tol;
+    j["tol"] = o.solver.tol;
     j["converged"] = solution.converged;
     j["iterations"] = solution.iterations;
     j["residual_history"] = solution.residuals;
@@ -364,30 +331,17 @@ void run(const RadiosityOptions &o) {
         print_balance(balance);
         std::fprintf(stderr, "  wrote %s/{patches.csv, solution.json, timings.json, baked.ply%s}\n", o.output.c_str(), images.c_str());
     }
-    if (!solution.converged) throw ResourceError("solver " + solution.solver + " did not reach --tol " + std::to_string(o.tol) +
+    if (!solution.converged) throw ResourceError("solver " + solution.solver + " did not reach --tol " + std::to_string(o.solver.tol) +
                                                  " in its iteration limit (raise --max-iterations)");
 }
 }  // namespace
 
 void register_radiosity(CLI::App &app) {
     auto o = std::make_shared<RadiosityOptions>();
-    std::string solver_help = "Solver:";
-    std::vector<std::string> names;
-    for (const radiosity::SolverInfo &s : radiosity::solvers()) {
-        solver_help += std::string("\n  ") + s.name + ": " + s.description;
-        names.push_back(s.name);
-    }
-    solver_help = "Solver (default auto: direct up to 3000 patches, hierarchical beyond; said on stderr):" + solver_help.substr(7);
-    solver_help += "\n  hierarchical: hierarchical radiosity with clustering, no matrix (--epsilon, --min-area): links between clusters "
-                   "of patches and elements split on demand, for meshes of 1e5-1e6 patches";
-    names.push_back("hierarchical");
-    names.push_back("auto");
     auto *cmd = app.add_subcommand("radiosity", "Solve radiosity (I - rho F) B = E per channel and write the solution");
     cmd->add_option("scene", o->scene, "Built-in scene name or scene file")->required();
     add_mesh_flags(*cmd, o->mesh, " (default: faces as they are)");
-    cmd->add_option("--solver", o->solver, solver_help)->check(CLI::IsMember(names));
-    cmd->add_option("--tol", o->tol, "Relative residual to stop at (default 1e-6)")->check(CLI::PositiveNumber);
-    cmd->add_option("--max-iterations", o->max_iterations, "Iteration limit (default 10000)")->check(CLI::PositiveNumber);
+    add_solver_flags(*cmd, o->solver);
     cmd->add_option("--max-shots", o->max_shots, "southwell: stop after this many shots")->check(CLI::PositiveNumber);
     cmd->add_option("--unshot", o->unshot_fraction, "southwell: stop when this fraction of the emitted power is unshot")
         ->check(CLI::Range(0.0, 1.0));
@@ -396,12 +350,6 @@ void register_radiosity(CLI::App &app) {
     cmd->add_option("--ff", o->ff_file, "Use this form-factor matrix (Matrix Market, as `lambert formfactor` writes it)");
     cmd->add_option("--ff-row-tolerance", o->ff_row_tolerance,
                     "--ff rows may sum to at most 1 + this (Monte Carlo noise; default 1e-3)")->check(CLI::NonNegativeNumber);
-    cmd->add_option("--epsilon", o->epsilon,
-                    "hierarchical: a link may err by at most this fraction of the emitted power per radiating area (default 1e-2; smaller is finer)")
-        ->check(CLI::PositiveNumber);
-    cmd->add_option("--min-area", o->min_area,
-                    "hierarchical: smallest element, in scene units^2 (default 1e-4 of the radiating area)")->check(CLI::PositiveNumber);
-    cmd->add_option("--max-passes", o->max_passes, "hierarchical: refinement passes at most (default 8)")->check(CLI::PositiveNumber);
     add_formfactor_flags(*cmd, o->ff);
     cmd->add_option("--spp", o->spp, "Image: samples per pixel, stratified (default 16)")->check(CLI::PositiveNumber);
     cmd->add_option("--filter", o->filter, "Image: reconstruction filter box (1 px, default) or gaussian")

@@ -4,6 +4,7 @@
 
 #include "formfactor/formfactor.h"
 #include "meshing/patch_mesh.h"
+#include "radiosity/hierarchical.h"
 
 #include <CLI/CLI.hpp>
 
@@ -49,6 +50,23 @@ struct FormFactorFlags {
     std::string correct(formfactor::FormFactors &F, const PatchMesh &mesh) const;
 };
 void add_formfactor_flags(CLI::App &command, FormFactorFlags &flags);
+/// --solver and the hierarchy's flags, of `radiosity` and `compare`: the dense solvers,
+/// `hierarchical` and `auto` (the dense solver `dense_default` up to kAutoDenseLimit patches,
+/// the hierarchy beyond).
+struct SolverFlags {
+    std::string solver = "auto";
+    double tol = 1e-6;
+    int max_iterations = 10000;
+    double epsilon = radiosity::HierarchicalOptions{}.epsilon, min_area = 0;  // hierarchical
+    int max_passes = 8;
+    /// The solver for n radiating patches: `solver`, or what auto chooses.
+    std::string choose(std::size_t n, const std::string &dense_default = "direct") const {
+        return solver == "auto" ? radiosity::auto_solver(n, dense_default) : solver;
+    }
+    radiosity::HierarchicalOptions hierarchical(const FormFactorFlags &ff, bool progress) const;
+};
+void add_solver_flags(CLI::App &command, SolverFlags &flags);
+
 /// patches.csv as `radiosity` writes it, one row per radiating patch
 /// (id,surface,area,B_r,B_g,B_b,E_r,E_g,E_b,rho_r,rho_g,rho_b), plus stderr_r,g,b when
 /// `stderr_of` is given (`pathtrace --patch-estimates`): the two compare column by column.

@@ -34,6 +34,43 @@ formfactor::Options FormFactorFlags::options(bool progress) const {
     return o;
 }
 
+radiosity::HierarchicalOptions SolverFlags::hierarchical(const FormFactorFlags &ff, bool progress) const {
+    radiosity::HierarchicalOptions h;
+    h.epsilon = epsilon;
+    h.min_area = min_area;
+    h.tol = tol;
+    h.max_iterations = max_iterations;
+    h.max_passes = max_passes;
+    h.seed = ff.seed;
+    h.threads = ff.threads;
+    h.progress = progress;
+    h.max_memory = static_cast<std::size_t>(ff.max_memory_gb * 1e9);
+    return h;
+}
+
+void add_solver_flags(CLI::App &cmd, SolverFlags &f) {
+    std::string help = "Solver (default auto: direct up to " + std::to_string(radiosity::kAutoDenseLimit) +
+                       " patches, hierarchical beyond; said on stderr):";
+    std::vector<std::string> names;
+    for (const radiosity::SolverInfo &s : radiosity::solvers()) {
+        help += std::string("\n  ") + s.name + ": " + s.description;
+        names.push_back(s.name);
+    }
+    help += "\n  hierarchical: hierarchical radiosity with clustering, no matrix (--epsilon, --min-area): links between clusters "
+            "of patches and elements split on demand, for meshes of 1e5-1e6 patches";
+    names.push_back("hierarchical");
+    names.push_back("auto");
+    cmd.add_option("--solver", f.solver, help)->check(CLI::IsMember(names));
+    cmd.add_option("--tol", f.tol, "Relative residual to stop at (default 1e-6)")->check(CLI::PositiveNumber);
+    cmd.add_option("--max-iterations", f.max_iterations, "Iteration limit (default 10000)")->check(CLI::PositiveNumber);
+    cmd.add_option("--epsilon", f.epsilon,
+                   "hierarchical: a link may err by at most this fraction of the emitted power per radiating area (default 3e-2; smaller is finer)")
+        ->check(CLI::PositiveNumber);
+    cmd.add_option("--min-area", f.min_area, "hierarchical: smallest element, in scene units^2 (default 1e-4 of the radiating area)")
+        ->check(CLI::PositiveNumber);
+    cmd.add_option("--max-passes", f.max_passes, "hierarchical: refinement passes at most (default 8)")->check(CLI::PositiveNumber);
+}
+
 std::string FormFactorFlags::correct(formfactor::FormFactors &F, const PatchMesh &mesh) const {
     std::string done;
     if (reciprocity == "average") {

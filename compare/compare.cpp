@@ -46,7 +46,11 @@ struct Level {
     double h = 0;
     int target_patches = 0;
     PatchMesh mesh;
-    radiosity::Solution solution;
+    radiosity::Solution solution;  // B per radiating patch of `mesh`
+    // The hierarchical solver's leaf elements and their B, for the image; its record.
+    PatchMesh leaves;
+    radiosity::Radiosity leaf_B;
+    nlohmann::json hierarchical;
     std::vector<pathtrace::PatchEstimate> estimates;
     double ff_seconds = 0, pt_seconds = 0;
 };
@@ -218,13 +222,24 @@ std::string run(const Scene &scene, const Options &o, const std::filesystem::pat
         L.h = m.max_edge;
         L.target_patches = m.target_patches;
         L.mesh = mesh_scene(scene, m);
-        say("level %zu: %zu patches (h = %g)\n", l, L.mesh.patches.size(), L.h);
+        const std::string solver = o.solver.solver == "auto" ? radiosity::auto_solver(L.mesh.radiating_patches, "direct") : o.solver.solver;
+        say("level %zu: %zu patches (h = %g), solver %s\n", l, L.mesh.patches.size(), L.h, solver.c_str());
         const auto quads = L.mesh.index_quads();
         const RayScene rays(L.mesh.vertices, quads);
-        auto t = Clock::now();
-        formfactor::FormFactors F = formfactor::compute(L.mesh, rays, o.ff);
-        L.ff_seconds = since(t);
-        L.solution = radiosity::solve(radiosity::make_system(L.mesh, F), o.solver);
+        if (solver == "hierarchical") {
+            radiosity::HierarchicalSolution s = radiosity::solve_hierarchical(L.mesh, rays, o.hierarchical);
+            L.hierarchical = radiosity::describe(s);
+            L.solution = std::move(s.record);
+            L.solution.B = std::move(s.patch_B);
+            if (l + 1 == levels.size()) L.leaves = std::move(s.elements), L.leaf_B = std::move(s.B);
+        } else {
+            auto t = Clock::now();
+            const formfactor::FormFactors F = formfactor::compute(L.mesh, rays, o.ff);
+            L.ff_seconds = since(t);
+            radiosity::Options so = o.solver;
+            so.solver = solver;
+            L.solution = radiosity::solve(radiosity::make_system(L.mesh, F), so);
+        }
         if (!L.solution.converged)
             throw ResourceError("solver " + L.solution.solver + " did not converge at level " + std::to_string(l) + " (raise --max-iterations)");
         const pathtrace::TraceScene trace(L.mesh, camera.shutter_open, camera.shutter_close);
@@ -233,20 +248,23 @@ std::string run(const Scene &scene, const Options &o, const std::filesystem::pat
         po.samples = o.patch_samples;
         po.shutter_open = camera.shutter_open, po.shutter_close = camera.shutter_close;
         po.seed = o.seed, po.threads = o.threads, po.progress = o.progress;
-        t = Clock::now();
+        const auto t = Clock::now();
         L.estimates = pathtrace::patch_estimates(trace, po);
         L.pt_seconds = since(t);
     }
 
-    // Both images at level 0, same camera, film, filter, resolution and seed.
-    const Level &L0 = levels[0];
-    const auto quads = L0.mesh.index_quads();
-    const RayScene rays(L0.mesh.vertices, quads);
+    // Both images of the finest level, same camera, film, filter, resolution and seed: radiosity
+    // at its best (for the hierarchy, its leaf elements), the path tracer on the same geometry.
+    const Level &shown = levels.back();
+    const PatchMesh &shaded = shown.leaves.patches.empty() ? shown.mesh : shown.leaves;
+    const radiosity::Radiosity &shaded_B = shown.leaves.patches.empty() ? shown.solution.B : shown.leaf_B;
+    const auto quads = shaded.index_quads();
+    const RayScene rays(shaded.vertices, quads);
     radiosity::RenderOptions rr;
     rr.spp = o.spp, rr.batches = o.batches, rr.width = W, rr.height = H, rr.filter = o.filter, rr.smooth = o.smooth;
     rr.seed = o.seed, rr.threads = o.threads, rr.progress = o.progress, rr.max_memory = o.ff.max_memory;
-    const FilmResult rad = radiosity::render_solution(L0.mesh, rays, camera, L0.solution.B, rr);
-    const pathtrace::TraceScene trace(L0.mesh, camera.shutter_open, camera.shutter_close);
+    const FilmResult rad = radiosity::render_solution(shaded, rays, camera, shaded_B, rr);
+    const pathtrace::TraceScene trace(shown.mesh, camera.shutter_open, camera.shutter_close);
     pathtrace::RenderOptions pr;
     pr.integrator = o.integrator;
     pr.film.width = W, pr.film.height = H, pr.film.spp = o.spp, pr.film.batches = o.batches, pr.film.filter = o.filter;
@@ -256,7 +274,7 @@ std::string run(const Scene &scene, const Options &o, const std::filesystem::pat
     write_image(dir / "radiosity.png", rad.image);
     write_image(dir / "pathtrace.exr", with_variance_channels(pt.film));
     write_image(dir / "pathtrace.png", pt.film.image);
-    write_patches_csv(dir / "patches.csv", L0);
+    write_patches_csv(dir / "patches.csv", shown);
 
     nlohmann::json j;
     j["scene"] = scene.source;
@@ -265,7 +283,7 @@ std::string run(const Scene &scene, const Options &o, const std::filesystem::pat
                      {"filter", o.filter.type == Filter::Type::box ? "box" : "gaussian"}, {"filter_radius", o.filter.radius},
                      {"integrator", pathtrace::integrator_name(o.integrator.integrator)},
                      {"form_factor_method", formfactor::method_name(o.ff.method)}, {"form_factor_samples", o.ff.samples},
-                     {"solver", L0.solution.solver}, {"tol", o.solver.tol}, {"shading", o.smooth ? "smooth" : "flat"},
+                     {"solver", shown.solution.solver}, {"tol", o.solver.tol}, {"shading", o.smooth ? "smooth" : "flat"},
                      {"patch_samples", o.patch_samples}, {"seed", o.seed}};
     j["files"] = {{"radiosity", "radiosity.png"}, {"pathtrace", "pathtrace.png"}, {"difference", "difference.npy"},
                   {"relative_error", "relative_error.npy"}, {"zscore", "zscore.npy"}, {"patches", "patches.csv"}};
@@ -275,11 +293,14 @@ std::string run(const Scene &scene, const Options &o, const std::filesystem::pat
     timings["render"] = {{"radiosity", rad.seconds}, {"pathtrace", pt.film.seconds}};
     for (const Level &L : levels)
         timings["levels"].push_back({{"form_factors", L.ff_seconds}, {"solve", L.solution.seconds}, {"patch_estimates", L.pt_seconds}});
-    j["patches"] = patch_metrics(L0, 10);
+    j["patches"] = patch_metrics(shown, 10);
+    j["patches"]["level"] = levels.size() - 1;
     std::vector<double> hs, errs;
     for (const Level &L : levels) {
         nlohmann::json m = patch_metrics(L, 0);
         m.erase("worst");
+        m["solver"] = L.solution.solver;
+        if (!L.hierarchical.is_null()) m["hierarchical"] = L.hierarchical;
         hs.push_back(L.h > 0 && std::isfinite(L.h) ? L.h : 1.0 / std::sqrt(double(L.mesh.patches.size())));
         errs.push_back(m["relative_discretisation_error"].get<double>());
         j["refinement"]["levels"].push_back(m);

@@ -1,7 +1,8 @@
 // Radiosity against the path tracer, on the same scene, camera, film and units.
 //
-// `run` solves the scene's radiosity at the mesh size h (form factors → solve → image through
-// the camera) and path-traces it with the same camera, filter, resolution and seed, then
+// `run` solves the scene's radiosity at the mesh sizes h, h/2, … (form factors → a dense solve,
+// or the hierarchical solver, which needs no matrix), renders the finest level's solution
+// through the camera (for the hierarchy its leaf elements), and path-traces it with the same camera, filter, resolution and seed, then
 // measures: image metrics with confidence intervals from the per-pixel variances; the
 // per-patch comparison of B_i against the path tracer's per-patch estimates with their
 // standard errors; a convergence study of the path tracer (spp doubling against a long
@@ -16,6 +17,7 @@
 #include "formfactor/formfactor.h"
 #include "meshing/scene.h"
 #include "pathtrace/integrator.h"
+#include "radiosity/hierarchical.h"
 #include "radiosity/radiosity.h"
 
 #include <cstdio>
@@ -27,7 +29,8 @@ struct Options {
     MeshingOptions mesh;     // level 0; each refinement halves max_edge (or quadruples target_patches)
     int levels = 3;          // h, h/2, h/4
     formfactor::Options ff;
-    radiosity::Options solver;
+    radiosity::Options solver;  // solver.solver: a dense solver, "hierarchical", or "auto" (direct up to kAutoDenseLimit patches)
+    radiosity::HierarchicalOptions hierarchical;
     bool smooth = false;     // radiosity image shading
     pathtrace::IntegratorOptions integrator{pathtrace::Integrator::path_mis};
     int spp = 128, batches = 32;  // both images

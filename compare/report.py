@@ -169,9 +169,16 @@ def main():
     ]
     worst_rows = [[w["id"], w["surface"], fmt(w["centroid"], 4), fmt(w["B_radiosity"]), fmt(w["B_pathtrace"]), fmt(w["stderr"], 2), fmt(w["z"], 3)]
                   for w in p.get("worst", [])]
-    ref_rows = [[fmt(l["h"]), l["patches"], fmt(l["relative_rms_difference"]), fmt(l["relative_rms_noise"]),
-                 fmt(l["relative_discretisation_error"]), f"{100 * l['within_3sigma']:.1f} %"]
+    ref_rows = [[fmt(l["h"]), l["patches"], l.get("solver", s["solver"]), fmt(l["relative_rms_difference"]),
+                 fmt(l["relative_rms_noise"]), fmt(l["relative_discretisation_error"]), f"{100 * l['within_3sigma']:.1f} %"]
                 for l in m["refinement"]["levels"]]
+    # The renders and the per-patch table are of the finest level (its leaf elements where the
+    # hierarchy solved it).
+    shown = m["refinement"]["levels"][p.get("level", 0)]
+    shown_caption = f"h = {fmt(shown['h'])}, {p['patches']} patches"
+    if "hierarchical" in shown:
+        shown_caption += f", hierarchical: {shown['hierarchical']['nodes']['leaves']} leaf elements"
+    shown_caption += f", {s['shading']} shading"
     conv = m["pathtracer_convergence"]
     conv_rows = [[c["spp"], fmt(c["rmse"]), fmt(i["rmse"])]
                  for c, i in zip(conv["steps"], conv.get("independent_steps", conv["steps"]))]
@@ -197,7 +204,7 @@ integrator {html.escape(s['integrator'])}; form factors {html.escape(s['form_fac
 
 <h2>The two renders</h2>
 <div class="row">
-<figure><img class="render" alt="radiosity render" src="{file_uri(os.path.join(d, files['radiosity']))}"><figcaption>Radiosity (h = {fmt(m['refinement']['levels'][0]['h'])}, {p['patches']} patches)</figcaption></figure>
+<figure><img class="render" alt="radiosity render" src="{file_uri(os.path.join(d, files['radiosity']))}"><figcaption>Radiosity ({html.escape(shown_caption)})</figcaption></figure>
 <figure><img class="render" alt="path-traced render" src="{file_uri(os.path.join(d, files['pathtrace']))}"><figcaption>Path tracer ({html.escape(s['integrator'])})</figcaption></figure>
 </div>
 
@@ -222,7 +229,7 @@ z = (B_radiosity − B_pathtrace)/σ, the largest of the three channels. Worst p
 <figure><img alt="mesh refinement plot" src="{ref_uri}"><figcaption>Radiosity under refinement against the per-patch estimates</figcaption></figure>
 </div>
 <div class="row"><div>{table(conv_rows, ["spp", "RMSE stratified", "RMSE independent"])}</div>
-<div>{table(ref_rows, ["h", "patches", "rel. RMS difference", "rel. noise", "rel. discretisation", "within 3σ"])}</div></div>
+<div>{table(ref_rows, ["h", "patches", "solver", "rel. RMS difference", "rel. noise", "rel. discretisation", "within 3σ"])}</div></div>
 <p class="note">{html.escape(m['refinement']['note'])}. {html.escape(m['pathtracer_convergence']['note'])}.</p>
 </body></html>
 """

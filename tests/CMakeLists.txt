@@ -33,5 +33,6 @@ add_test(NAME "cli: radiosity" COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/radi
 add_test(NAME "cli: pathtrace" COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/pathtrace_cli.sh $<TARGET_FILE:lambert>)
 add_test(NAME "cli: compare" COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/compare/compare_cli.sh $<TARGET_FILE:lambert>)
 add_test(NAME "cli: demo and its report in Chromium" COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/compare/compare_cli.sh $<TARGET_FILE:lambert> demo)
+add_test(NAME "cli: compare at 1e5 patches, hierarchical" COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/compare/compare_cli.sh $<TARGET_FILE:lambert> large)
 add_test(NAME "cli: interruption (SIGINT, SIGTERM)" COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/interrupt.sh $<TARGET_FILE:lambert>)
 add_test(NAME "cli: same bytes for 1 and 2 threads" COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/determinism.sh $<TARGET_FILE:lambert>)

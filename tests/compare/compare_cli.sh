@@ -4,8 +4,11 @@
 #    values, and every patch within 3σ of its estimate (B = E/(1 − ρ) is exact there);
 #  - the Cornell box: the per-patch radiosity − path tracer difference falls at every level
 #    of refinement (h = 100, 50, 25 mm), beyond the estimates' own noise;
-#  - the demo writes its report, and the report opens in headless Chromium with every image.
-# Usage: compare_cli.sh LAMBERT [demo]
+#  - the demo writes its report, and the report opens in headless Chromium with every image;
+#  - large: the Cornell box at more than 10^5 patches, solved hierarchically, against the path
+#    tracer's per-patch estimates: the share of patch values within 3σ, the RMS z-score and the
+#    relative RMS difference beyond the estimates' own noise, within stated bounds.
+# Usage: compare_cli.sh LAMBERT [demo | large]
 set -u
 lambert=$1
 here=$(dirname "$0")
@@ -26,6 +29,28 @@ if [ "${2:-}" = demo ]; then
   exit 0
 fi
 
+if [ "${2:-}" = large ]; then
+  "$lambert" compare cornell --max-edge 6.3 --levels 1 --solver hierarchical --resolution 64 64 --spp 16 --batches 4 \
+    --patch-samples 256 --steps 2 --reference-spp 16 --no-report -o "$dir/large" -q || fail "compare cornell at 1e5 patches"
+  "$py" - "$dir/large/metrics.json" <<'PY' || fail "cornell at 1e5 patches: the hierarchy and the path tracer disagree"
+import json, sys
+m = json.load(open(sys.argv[1]))
+p, level = m["patches"], m["refinement"]["levels"][0]
+print("patches:", p["patches"], "within 3 sigma:", p["within_3sigma"], "relative RMS difference:", p["relative_rms_difference"],
+      "noise:", p["relative_rms_noise"], "rms z:", p["rms_z"], "links:", level["hierarchical"]["links"]["total"])
+ok = p["patches"] >= 100000 and level["solver"] == "hierarchical"
+# The hierarchy at its default epsilon errs by a few tenths of a percent (links near the edges
+# and in the shadows), more than the estimates' noise here (0.43 %), so the z-scores spread
+# wider than N(0, 1). What is asserted: the share within 3 sigma and the RMS z that such an
+# error gives (0.93 and 1.7 measured; 0.95 and 4.1 when light leaked into the floor under the
+# blocks), and the difference beyond the noise under 1 % of B (0.52 % measured).
+ok = ok and p["within_3sigma"] >= 0.9 and p["rms_z"] <= 2.5 and p["relative_discretisation_error"] <= 0.01
+sys.exit(0 if ok else 1)
+PY
+  echo "ok compare at 1e5 patches"
+  exit 0
+fi
+
 # Furnace: 64 batches of 8 samples, so that the batch σ is itself accurate (t with 63 degrees of
 # freedom leaves 0.4% outside 3σ).
 "$lambert" compare furnace_box --max-edge 0.5 --method rays --resolution 64 64 --spp 512 --batches 64 --levels 1 --steps 3 \
@@ -38,7 +63,7 @@ bash "$here/check_report.sh" "$dir/furnace/report.html" 7 || fail "furnace repor
 
 # Cornell under refinement: the difference falls from level to level, and so does its part
 # beyond the noise (discretisation).
-"$lambert" compare cornell --max-edge 100 --levels 3 --method rays --resolution 48 48 --spp 16 --batches 4 --patch-samples 1024 \
+"$lambert" compare cornell --max-edge 100 --levels 3 --method rays --solver gauss-seidel --resolution 48 48 --spp 16 --batches 4 --patch-samples 1024 \
   --steps 2 --no-report -o "$dir/cornell" -q || fail "compare cornell"
 "$py" - "$dir/cornell/metrics.json" <<'PY' || fail "cornell: the difference does not fall under refinement"
 import json, sys
