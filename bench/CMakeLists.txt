@@ -14,3 +14,7 @@ target_include_directories(bench_radiosity PRIVATE ${PROJECT_SOURCE_DIR})
 
 add_executable(bench_pathtrace bench_pathtrace.cpp)
 target_link_libraries(bench_pathtrace PRIVATE lambert_bench_common lambert::pathtrace nlohmann_json::nlohmann_json lambert_warnings)
+
+add_executable(bench_hierarchical bench_hierarchical.cpp)
+target_link_libraries(bench_hierarchical PRIVATE lambert::radiosity lambert::formfactor lambert::meshing lambert::core nlohmann_json::nlohmann_json lambert_warnings)
+target_include_directories(bench_hierarchical PRIVATE ${PROJECT_SOURCE_DIR})
