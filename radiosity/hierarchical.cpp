@@ -495,7 +495,9 @@ HierarchicalSolution solve_hierarchical(const PatchMesh &mesh, const lambert::Vi
             throw ResourceError("hierarchical radiosity: the hierarchy and its " + std::to_string(links) + " links need " +
                                 format_bytes(double(bytes)) + " after refinement pass " + std::to_string(pass) + ", more than the " +
                                 format_bytes(double(budget)) + " budget; raise --epsilon or --min-area, or --max-memory");
-        const bool last = (pass > 1 && refiner.refined.load() == 0) || pass == o.max_passes;
+        // Done when a pass (after the first, which starts from E alone) refines fewer than
+        // `settled` of the links: what the rest would change is below what the links err by.
+        const bool last = (pass > 1 && double(refiner.refined.load()) <= o.settled * double(links)) || pass == o.max_passes;
         const int before = record.iterations;
         if (!last) solve(loose, nullptr);
         if (say)

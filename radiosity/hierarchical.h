@@ -13,7 +13,7 @@
 // The solve: Jacobi sweeps over the links (every node gathers from the exitance of the last
 // sweep, then push–pull: irradiance pushed down to the leaves, B = E + ρ H there, area averages
 // pulled up), interleaved with refinement: refine with B as it is, solve, refine again with the
-// new B, until no link is refined (or the pass limit). Deterministic: the links of a node are
+// new B, until a pass refines at most 0.1 % of the links (or the pass limit). Deterministic: the links of a node are
 // refined in one order by one task, every shadow ray is seeded by the two nodes' keys, and every
 // sum runs in tree order, so the result is the same bits for any thread count.
 #pragma once
@@ -36,6 +36,7 @@ struct HierarchicalOptions {
     double tol = 1e-6;        // Jacobi sweeps stop at a relative change ‖ΔB‖ / ‖E‖ below this (area-weighted)
     int max_iterations = 1000;  // sweeps per solve
     int max_passes = 8;       // refinement passes
+    double settled = 1e-3;    // refinement ends at a pass that refines at most this share of the links (0: none)
     int element_rays = 16;    // shadow rays per link between two elements
     int cluster_rays = 8;     // per link with a cluster end
     bool closure = true;      // in a closed scene, scale each leaf's gathered light so its links' factors sum to 1
