@@ -24,6 +24,7 @@
 #include "radiosity/hierarchical.h"
 #include "radiosity/radiosity.h"
 
+#include <malloc.h>
 #include <nlohmann/json.hpp>
 
 #include <algorithm>
@@ -251,11 +252,18 @@ double relative_rms(const PatchMesh &mesh, const radiosity::Radiosity &a, const 
 double g_epsilon = radiosity::HierarchicalOptions{}.epsilon;
 int g_dense_samples = 0;  // hybrid's shadow rays per Gauss point; 0: its default
 
+/// Hands the heap that earlier cases freed back to the system, then starts the resident peak
+/// over: without the first, a small case after a large one reads the large one's heap.
+void reset_peak() {
+    malloc_trim(0);
+    reset_peak_resident();
+}
+
 Case run_case(const std::string &family, const Scene &scene, std::size_t dense_max) {
     Case c;
     c.family = family;
     for (const Surface &s : scene.surfaces) c.triangles += s.faces.size();
-    reset_peak_resident();
+    reset_peak();
     const auto start = Clock::now();
     const PatchMesh mesh = mesh_scene(scene, {.max_edge = HUGE_VAL});
     c.mesh_seconds = seconds_since(start);
@@ -278,7 +286,7 @@ Case run_case(const std::string &family, const Scene &scene, std::size_t dense_m
     c.passes = s.stats.passes;
     c.error_estimate = s.stats.error_estimate;
     if (c.patches <= dense_max) {
-        reset_peak_resident();
+        reset_peak();
         const auto t = Clock::now();
         formfactor::Options fo;
         fo.progress = false;
