@@ -14,7 +14,7 @@
 // area-weighted), as solved and with its elements held to the input patches ("unsplit": the
 // links' error alone, where the first also holds the dense solve's coarser discretisation). Peak memory is the process's resident peak, reset before each case.
 // Prints the tables and the fitted slope of log time against log N, and writes JSON.
-// Usage: bench_hierarchical [--quick] [--max N] [--dense-max N] [--bunny FILE] [--epsilon E] [--dense-samples N]
+// Usage: bench_hierarchical [--quick] [--min N] [--max N] [--dense-max N] [--bunny FILE] [--epsilon E] [--dense-samples N]
 //                           [--json FILE]
 #include "core/memory.h"
 #include "core/ray_scene.h"
@@ -374,18 +374,19 @@ nlohmann::json summarise(const std::string &family, const std::vector<Case> &cas
 
 int main(int argc, char **argv) {
     bool quick = false;
-    std::size_t max_triangles = 1'000'000, dense_max = 16'000;
+    std::size_t min_triangles = 0, max_triangles = 1'000'000, dense_max = 16'000;
     std::string json_path = "bench_hierarchical.json", bunny_path;
     for (int k = 1; k < argc; ++k) {
         if (!std::strcmp(argv[k], "--quick")) quick = true;
         else if (!std::strcmp(argv[k], "--max") && k + 1 < argc) max_triangles = std::strtoull(argv[++k], nullptr, 10);
+        else if (!std::strcmp(argv[k], "--min") && k + 1 < argc) min_triangles = std::strtoull(argv[++k], nullptr, 10);
         else if (!std::strcmp(argv[k], "--dense-max") && k + 1 < argc) dense_max = std::strtoull(argv[++k], nullptr, 10);
         else if (!std::strcmp(argv[k], "--bunny") && k + 1 < argc) bunny_path = argv[++k];
         else if (!std::strcmp(argv[k], "--json") && k + 1 < argc) json_path = argv[++k];
         else if (!std::strcmp(argv[k], "--epsilon") && k + 1 < argc) g_epsilon = std::atof(argv[++k]);
         else if (!std::strcmp(argv[k], "--dense-samples") && k + 1 < argc) g_dense_samples = std::atoi(argv[++k]);
         else {
-            std::fprintf(stderr, "usage: bench_hierarchical [--quick] [--max TRIANGLES] [--dense-max PATCHES] [--bunny FILE] [--epsilon E] [--dense-samples N] [--json FILE]\n");
+            std::fprintf(stderr, "usage: bench_hierarchical [--quick] [--min TRIANGLES] [--max TRIANGLES] [--dense-max PATCHES] [--bunny FILE] [--epsilon E] [--dense-samples N] [--json FILE]\n");
             return 2;
         }
     }
@@ -414,6 +415,7 @@ int main(int argc, char **argv) {
     };
     nlohmann::json failed;
     for (const std::size_t n : {1'000, 3'000, 10'000, 16'000, 30'000, 100'000, 300'000, 1'000'000}) {
+        if (n < min_triangles) continue;
         if (n > max_triangles || !attempt("room", room_scene(n), room, failed)) break;
     }
     out["room"] = summarise("room", room);
@@ -429,6 +431,7 @@ int main(int argc, char **argv) {
             const Scene scene = bunny_scene(bunny, splits);
             std::size_t n = 0;
             for (const Surface &s : scene.surfaces) n += s.faces.size();
+            if (n < min_triangles) continue;
             if (n > max_triangles + max_triangles / 3 || !attempt("bunny", scene, cases, failed)) break;
         }
         out["bunny"] = summarise("bunny", cases);
