@@ -99,7 +99,7 @@ void register_demo(CLI::App &app) {
     // The Cornell box at h = 100, 50, 25 mm (448, 1793 and 7025 patches): --solver auto solves the
     // first two densely (form factors by ray shooting) and the last hierarchically, whose leaf
     // elements the radiosity image shows, smooth-shaded, beside the path tracer's at 256 spp;
-    // 1024 path-traced samples per patch. About a minute on two cores.
+    // 1024 path-traced samples per patch. About 35 s on two cores.
     f->scene = "cornell";
     f->mesh.max_edge = 100;
     f->ff.method = "rays";
