@@ -296,15 +296,26 @@ void collect_leaves(const Hierarchy &h, std::uint32_t k, std::vector<std::uint32
     for (std::uint32_t c = 0; c < 4; ++c) collect_leaves(h, first + c, out);
 }
 
-/// Per input patch, the share of it not inside a solid: of 4 stratified points on it, those from
-/// which 4 cosine-distributed rays do not all hit the back of a patch. A cluster's patches get
-/// what it gathered by their own cosines but not by their own visibility; a floor patch under a
-/// block (inside it, as the path tracer sees it: every ray meets the block's inner faces) would
-/// get the light of the cluster around it, which its exposure 0 keeps out.
-std::vector<double> exposure(const Hierarchy &h, const lambert::Visibility &visibility, std::uint64_t seed) {
+/// What 16 probe rays from every input patch (4 stratified points, 4 stratified cosine-distributed
+/// directions from each) say about the scene.
+struct Probe {
+    // Per input patch, the share of it not inside a solid: of its 4 points, those whose 4 rays do
+    // not all hit the back of a patch. A cluster's patches get what it gathered by their own
+    // cosines but not by their own visibility; a floor patch under a block (inside it, as the
+    // path tracer sees it: every ray meets the block's inner faces) would get the light of the
+    // cluster around it, which its exposure 0 keeps out.
+    std::vector<double> exposure;
+    // Closed as the radiating patches see it: every ray hit the front of a radiating patch. Then
+    // every leaf's true row sum is 1.
+    bool closed = true;
+};
+
+Probe probe(const Hierarchy &h, const lambert::Visibility &visibility, std::uint64_t seed) {
     const std::uint32_t n = h.patch_count();
     const std::size_t all = h.mesh.patches.size();
-    std::vector<double> out(n, 1.0);
+    Probe out;
+    out.exposure.assign(n, 1.0);
+    std::atomic<bool> open{false};
     tbb::parallel_for(tbb::blocked_range<std::uint32_t>(0, n, 64), [&](const auto &range) {
         std::vector<Ray> rays(16);
         std::vector<Hit> hits(16);
@@ -323,44 +334,19 @@ std::vector<double> exposure(const Hierarchy &h, const lambert::Visibility &visi
             int inside = 0;
             for (int point = 0; point < 4; ++point) {
                 bool all_back = true;
-                for (int k = 0; k < 4 && all_back; ++k) {
+                for (int k = 0; k < 4; ++k) {
                     const std::uint32_t q = hits[point * 4 + k].patch;
-                    all_back = q < all && glm::dot(rays[point * 4 + k].direction, h.mesh.patches[q].normal) > 0;
+                    const double cosine = q < all ? glm::dot(rays[point * 4 + k].direction, h.mesh.patches[q].normal) : 0.0;
+                    all_back = all_back && cosine > 0;                                      // the back of any patch
+                    if (!(q < n && cosine < 0)) open.store(true, std::memory_order_relaxed);  // not a radiating patch's front
                 }
                 inside += all_back;
             }
-            out[p] = 1 - 0.25 * inside;
+            out.exposure[p] = 1 - 0.25 * inside;
         }
     });
+    out.closed = !open.load();
     return out;
-}
-
-/// Whether the scene is closed as the radiating patches see it: 16 cosine-distributed probe rays
-/// from stratified points of every patch all hit the front of a radiating patch. Then every
-/// leaf's true row sum is 1.
-bool closed_scene(const Hierarchy &h, const lambert::Visibility &visibility, std::uint64_t seed) {
-    const std::uint32_t n = h.patch_count();
-    std::atomic<bool> open{false};
-    tbb::parallel_for(tbb::blocked_range<std::uint32_t>(0, n, 64), [&](const auto &range) {
-        std::vector<Ray> rays(16);
-        std::vector<Hit> hits(16);
-        for (std::uint32_t p = range.begin(); p < range.end() && !open.load(std::memory_order_relaxed); ++p) {
-            const Element &e = h.elements[p];
-            Rng rng(seed, hash(0xC105u, p));
-            const Frame frame = Frame::from_normal(e.normal);
-            for (int k = 0; k < 16; ++k) {
-                const Hierarchy::SurfacePoint x = h.sample(NodeRef::element(p), (k % 4 + rng.uniform()) / 4, (k / 4 + rng.uniform()) / 4, 0);
-                const Vector3 d = frame.to_world(warp::square_to_cosine_hemisphere({rng.uniform(), rng.uniform()}));
-                rays[k] = {x.p + visibility.epsilon() * e.normal, d, p};
-            }
-            visibility.closest_hits(rays, hits);
-            for (int k = 0; k < 16; ++k) {
-                const std::uint32_t q = hits[k].patch;
-                if (q >= n || glm::dot(rays[k].direction, h.elements[q].normal) >= 0) open.store(true, std::memory_order_relaxed);
-            }
-        }
-    });
-    return !open.load();
 }
 
 /// The leaves as a patch mesh: corners welded where their coordinates are the same bits (an
@@ -462,7 +448,8 @@ HierarchicalSolution solve_hierarchical(const PatchMesh &mesh, const lambert::Vi
     out.B_ref = B_ref;
     lo.B_ref = B_ref;
     LinkBuilder builder(h, visibility, lo);
-    h.set_exposure(exposure(h, visibility, o.seed));
+    Probe probed = probe(h, visibility, o.seed);
+    h.set_exposure(std::move(probed.exposure));
     if (h.root.is_cluster()) h.clusters[0].links.push_back(Link{h.root});
 
     Sweeper sweeper(h);
@@ -521,7 +508,7 @@ HierarchicalSolution solve_hierarchical(const PatchMesh &mesh, const lambert::Vi
         lo_sum = std::min(lo_sum, row_sum[k]), hi_sum = std::max(hi_sum, row_sum[k]);
     }
     out.stats.row_sum_min = lo_sum, out.stats.row_sum_max = hi_sum;
-    out.stats.closure_scaled = o.closure && closed_scene(h, visibility, o.seed);
+    out.stats.closure_scaled = o.closure && probed.closed;
     if (out.stats.closure_scaled) {
         for (const std::uint32_t k : leaves)
             if (row_sum[k] > 0) scale[k] = 1.0 / row_sum[k], row_sum[k] = 1;
