@@ -1,4 +1,4 @@
-add_library(lambert_bench_common STATIC ray_throughput.cpp)
+add_library(lambert_bench_common STATIC ray_throughput.cpp bench_scenes.cpp)
 target_link_libraries(lambert_bench_common PUBLIC lambert::meshing lambert::core TBB::tbb PRIVATE lambert_warnings)
 target_include_directories(lambert_bench_common PUBLIC ${PROJECT_SOURCE_DIR})
 
@@ -16,5 +16,7 @@ add_executable(bench_pathtrace bench_pathtrace.cpp)
 target_link_libraries(bench_pathtrace PRIVATE lambert_bench_common lambert::pathtrace nlohmann_json::nlohmann_json lambert_warnings)
 
 add_executable(bench_hierarchical bench_hierarchical.cpp)
-target_link_libraries(bench_hierarchical PRIVATE lambert::radiosity lambert::formfactor lambert::meshing lambert::core nlohmann_json::nlohmann_json lambert_warnings)
-target_include_directories(bench_hierarchical PRIVATE ${PROJECT_SOURCE_DIR})
+target_link_libraries(bench_hierarchical PRIVATE lambert_bench_common lambert::radiosity lambert::formfactor nlohmann_json::nlohmann_json lambert_warnings)
+
+add_executable(bench_stochastic bench_stochastic.cpp)
+target_link_libraries(bench_stochastic PRIVATE lambert_bench_common lambert::radiosity nlohmann_json::nlohmann_json lambert_warnings)

@@ -44,6 +44,7 @@ void run(const CompareFlags &f) {
     o.solver.tol = f.solver.tol;
     o.solver.max_iterations = f.solver.max_iterations;
     o.hierarchical = f.solver.hierarchical(f.ff, !f.common.quiet);
+    o.stochastic = f.solver.stochastic(f.ff, !f.common.quiet);
     o.smooth = f.shading == "smooth";
     o.integrator.integrator = *pathtrace::parse_integrator(f.integrator);
     o.spp = f.spp;

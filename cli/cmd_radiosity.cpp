@@ -13,6 +13,7 @@
 #include "radiosity/hierarchical.h"
 #include "radiosity/radiosity.h"
 #include "radiosity/render.h"
+#include "radiosity/stochastic.h"
 
 #include <nlohmann/json.hpp>
 
@@ -217,6 +218,65 @@ void run_hierarchical(const RadiosityOptions &o, const Scene &scene, const Patch
         throw ResourceError("solver hierarchical did not reach --tol " + std::to_string(o.solver.tol) + " in its iteration limit (raise --max-iterations)");
 }
 
+/// --solver stochastic-jacobi | random-walk: no matrix; B per patch with its standard error.
+void run_stochastic(const RadiosityOptions &o, const Scene &scene, const PatchMesh &mesh, const std::filesystem::path &dir,
+                    std::chrono::steady_clock::time_point start) {
+    const auto quads = mesh.index_quads();
+    const RayScene rays(mesh.vertices, quads);
+    const radiosity::StochasticSolution s = radiosity::solve_stochastic(mesh, rays, o.solver.stochastic(o.ff, !o.common.quiet));
+    const double m2 = scene.meters_per_unit * scene.meters_per_unit;
+    const radiosity::EnergyBalance balance = radiosity::energy_balance(s, mesh, m2);
+    auto rgb = [](const radiosity::Radiosity &M) {
+        return [&M](std::size_t i) {
+            const auto row = static_cast<Eigen::Index>(i);
+            return RGB(M(row, 0), M(row, 1), M(row, 2));
+        };
+    };
+    write_text_file(dir / "patches.csv", patch_table_csv(mesh, rgb(s.B), rgb(s.stderr_B)));
+    nlohmann::json j;
+    j["scene"] = scene.source;
+    j["patches"] = mesh.radiating_patches;
+    j["solver"] = s.method;
+    j["seed"] = o.ff.seed;
+    j["converged"] = s.record.converged;
+    j["iterations"] = s.record.iterations;
+    j["stochastic"] = radiosity::describe(s);
+    j["energy_balance_watts"] = {{"emitted", rgb_json(balance.emitted)}, {"absorbed", rgb_json(balance.absorbed)},
+                                 {"escaped", rgb_json(balance.escaped)},
+                                 {"note", "areas in m² (scene length unit " + scene.length_unit +
+                                              "); absorbed from the estimated irradiance, escaped = emitted − absorbed"}};
+    write_baked_ply(dir / "baked.ply", mesh, s.B);
+    std::string images;
+    if (scene.camera) {
+        j["image"] = write_images(o, scene, mesh, s.B, dir);
+        images = ", image.exr, image.png";
+    } else if (!o.common.quiet) {
+        std::fprintf(stderr, "%s: note: the scene has no camera, so no image is rendered\n", scene.source.c_str());
+    }
+    write_text_file(dir / "solution.json", j.dump(2) + "\n");
+    const double total = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    // Timings and memory go to their own file: everything else is the same bytes for any thread count.
+    write_text_file(dir / "timings.json", nlohmann::json{{"seconds", {{"solve", s.record.seconds}, {"total", total}}},
+                                                         {"rays_per_second", s.record.seconds > 0 ? double(s.rays) / s.record.seconds : 0.0},
+                                                         {"memory_bytes", {{"peak_resident", s.peak_bytes}}}}
+                                                  .dump(2) +
+                                              "\n");
+    if (!o.common.quiet) {
+        std::fprintf(stderr, "%s: %u patches, solver %s: %d batches, %.4g rays, relative RMS error %.3g (estimated), %.2f s (%.3g M rays/s), peak %s\n",
+                     scene.source.c_str(), mesh.radiating_patches, s.method.c_str(), s.batches, double(s.rays), s.error_estimate,
+                     s.record.seconds, s.record.seconds > 0 ? 1e-6 * double(s.rays) / s.record.seconds : 0.0, format_bytes(double(s.peak_bytes)).c_str());
+        std::fprintf(stderr, "  %.3g%% of the rays met no radiating front face%s\n", 100 * s.lost_share,
+                     s.closed && s.method == "stochastic-jacobi" ? " (closed: constant control variate)" : "");
+        print_balance(balance);
+        std::fprintf(stderr, "  wrote %s/{patches.csv (with stderr_r,g,b), solution.json, timings.json, baked.ply%s}\n", o.output.c_str(), images.c_str());
+    }
+    if (!s.record.converged)
+        throw ResourceError(o.solver.target_error > 0 && s.error_estimate > o.solver.target_error
+                                ? "solver " + s.method + " did not reach --target-error " + std::to_string(o.solver.target_error) + " in " +
+                                      std::to_string(s.batches) + " batches (estimated " + std::to_string(s.error_estimate) + ")"
+                                : "solver " + s.method + " stopped its iterations short (ρ too close to 1): the result is biased low");
+}
+
 void run(const RadiosityOptions &o) {
     const auto start = std::chrono::steady_clock::now();
     const Scene scene = load_scene(o.scene);
@@ -244,6 +304,11 @@ void run(const RadiosityOptions &o) {
     if (chosen.solver.solver == "hierarchical") {
         make_dir();
         return run_hierarchical(chosen, scene, mesh, dir, start);
+    }
+    if (radiosity::is_stochastic(chosen.solver.solver)) {
+        if (!o.ff_file.empty()) throw InputError("--ff", "solver " + chosen.solver.solver + " shoots rays and uses no form-factor matrix");
+        make_dir();
+        return run_stochastic(chosen, scene, mesh, dir, start);
     }
     if (o.ff_file.empty()) {
         // F and its errors, and for direct the LU besides: stop before computing n² entries that cannot be held.

@@ -5,6 +5,7 @@
 #include "formfactor/formfactor.h"
 #include "meshing/patch_mesh.h"
 #include "radiosity/hierarchical.h"
+#include "radiosity/stochastic.h"
 
 #include <CLI/CLI.hpp>
 
@@ -50,8 +51,8 @@ struct FormFactorFlags {
     std::string correct(formfactor::FormFactors &F, const PatchMesh &mesh) const;
 };
 void add_formfactor_flags(CLI::App &command, FormFactorFlags &flags);
-/// --solver and the hierarchy's flags, of `radiosity` and `compare`: the dense solvers,
-/// `hierarchical` and `auto` (the dense solver `dense_default` up to kAutoDenseLimit patches,
+/// --solver and the hierarchy's and the stochastic solvers' flags, of `radiosity` and `compare`:
+/// the dense solvers, `hierarchical`, `stochastic-jacobi`, `random-walk` and `auto` (the dense solver `dense_default` up to kAutoDenseLimit patches,
 /// the hierarchy beyond).
 struct SolverFlags {
     std::string solver = "auto";
@@ -59,11 +60,15 @@ struct SolverFlags {
     int max_iterations = 10000;
     double epsilon = radiosity::HierarchicalOptions{}.epsilon, min_area = 0;  // hierarchical
     int max_passes = 8;
+    std::uint64_t rays = 0;  // stochastic: total budget (0: the default)
+    double target_error = 0;
+    int ray_batches = radiosity::StochasticOptions{}.batches;
     /// The solver for n radiating patches: `solver`, or what auto chooses.
     std::string choose(std::size_t n, const std::string &dense_default = "direct") const {
         return solver == "auto" ? radiosity::auto_solver(n, dense_default) : solver;
     }
     radiosity::HierarchicalOptions hierarchical(const FormFactorFlags &ff, bool progress) const;
+    radiosity::StochasticOptions stochastic(const FormFactorFlags &ff, bool progress) const;
 };
 void add_solver_flags(CLI::App &command, SolverFlags &flags);
 

@@ -59,6 +59,11 @@ void add_solver_flags(CLI::App &cmd, SolverFlags &f) {
     help += "\n  hierarchical: hierarchical radiosity with clustering, no matrix (--epsilon, --min-area): links between clusters "
             "of patches and elements split on demand, for meshes of 1e5-1e6 patches";
     names.push_back("hierarchical");
+    help += "\n  stochastic-jacobi: Monte Carlo shooting, no matrix (--rays, --target-error): incremental then regular iterations, "
+            "per-patch standard errors from independent batches";
+    help += "\n  random-walk: Monte Carlo random walks from the emitters (collision estimator), the independent cross-check";
+    names.push_back("stochastic-jacobi");
+    names.push_back("random-walk");
     names.push_back("auto");
     cmd.add_option("--solver", f.solver, help)->check(CLI::IsMember(names));
     cmd.add_option("--tol", f.tol, "Relative residual to stop at (default 1e-6)")->check(CLI::PositiveNumber);
@@ -69,6 +74,28 @@ void add_solver_flags(CLI::App &cmd, SolverFlags &f) {
     cmd.add_option("--min-area", f.min_area, "hierarchical: smallest element, in scene units^2 (default 1e-4 of the radiating area)")
         ->check(CLI::PositiveNumber);
     cmd.add_option("--max-passes", f.max_passes, "hierarchical: refinement passes at most (default 8)")->check(CLI::PositiveNumber);
+    cmd.add_option("--rays", f.rays,
+                   "stochastic: rays in all (default " + std::to_string(radiosity::kDefaultRaysPerPatch) +
+                       " per patch, at least 4194304); with --target-error, the batches' size comes from it")
+        ->check(CLI::PositiveNumber);
+    cmd.add_option("--target-error", f.target_error,
+                   "stochastic: run batches until the estimated relative RMS error (area-weighted) is at most this, e.g. 0.01")
+        ->check(CLI::Range(0.0, 1.0).description("in (0, 1)"));
+    cmd.add_option("--ray-batches", f.ray_batches,
+                   "stochastic: independent batches (at least, with --target-error; default 8): each patch's standard error is their spread")
+        ->check(CLI::Range(2, 100000));
+}
+
+radiosity::StochasticOptions SolverFlags::stochastic(const FormFactorFlags &ff, bool progress) const {
+    radiosity::StochasticOptions s;
+    s.method = solver;
+    s.rays = rays;
+    s.target_error = target_error;
+    s.batches = ray_batches;
+    s.seed = ff.seed;
+    s.threads = ff.threads;
+    s.progress = progress;
+    return s;
 }
 
 std::string FormFactorFlags::correct(formfactor::FormFactors &F, const PatchMesh &mesh) const {

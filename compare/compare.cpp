@@ -51,11 +51,22 @@ struct Level {
     PatchMesh leaves;
     radiosity::Radiosity leaf_B;
     nlohmann::json hierarchical;
+    // The stochastic solvers' standard errors of B (empty for the others) and their record.
+    radiosity::Radiosity stderr_B;
+    nlohmann::json stochastic;
     std::vector<pathtrace::PatchEstimate> estimates;
     double ff_seconds = 0, pt_seconds = 0;
 };
 
-/// Per-patch comparison of one level: B_rad against the estimates ± their standard errors.
+/// The standard error of B_rad − B_pt for patch i, channel c: the estimate's, and a stochastic
+/// solver's own where it has one (the two are independent).
+double difference_stderr(const Level &L, std::size_t i, int c) {
+    const double pt = L.estimates[i].stderr_[c];
+    if (L.stderr_B.rows() == 0) return pt;
+    return std::hypot(pt, L.stderr_B(static_cast<Eigen::Index>(i), c));
+}
+
+/// Per-patch comparison of one level: B_rad against the estimates ± the standard errors.
 nlohmann::json patch_metrics(const Level &L, int worst_count) {
     double num = 0, noise = 0, den = 0, within = 0, z2 = 0;
     std::size_t count = 0;
@@ -69,7 +80,7 @@ nlohmann::json patch_metrics(const Level &L, int worst_count) {
         const double A = L.mesh.patches[i].area;
         double zmax = 0;
         for (int c = 0; c < 3; ++c) {
-            const double d = L.solution.B(i, c) - L.estimates[i].B[c], se = L.estimates[i].stderr_[c];
+            const double d = L.solution.B(i, c) - L.estimates[i].B[c], se = difference_stderr(L, i, c);
             num += A * d * d;
             noise += A * se * se;
             den += A * L.estimates[i].B[c] * L.estimates[i].B[c];
@@ -96,7 +107,9 @@ nlohmann::json patch_metrics(const Level &L, int worst_count) {
         j["worst"].push_back({{"id", i}, {"surface", L.mesh.surfaces[p.surface].name},
                               {"centroid", {p.centroid.x, p.centroid.y, p.centroid.z}},
                               {"B_radiosity", {L.solution.B(i, 0), L.solution.B(i, 1), L.solution.B(i, 2)}},
-                              {"B_pathtrace", rgb(L.estimates[i].B)}, {"stderr", rgb(L.estimates[i].stderr_)}, {"z", worst[k].z}});
+                              {"B_pathtrace", rgb(L.estimates[i].B)},
+                              {"stderr", {difference_stderr(L, i, 0), difference_stderr(L, i, 1), difference_stderr(L, i, 2)}},
+                              {"z", worst[k].z}});
     }
     return j;
 }
@@ -105,7 +118,7 @@ void write_patches_csv(const std::filesystem::path &path, const Level &L) {
     std::ostringstream csv;
     csv.precision(10);
     csv << "id,surface,area,cx,cy,cz,B_radiosity_r,B_radiosity_g,B_radiosity_b,B_pathtrace_r,B_pathtrace_g,B_pathtrace_b,"
-           "stderr_r,stderr_g,stderr_b,z_r,z_g,z_b\n";
+           "stderr_r,stderr_g,stderr_b,z_r,z_g,z_b,stderr_radiosity_r,stderr_radiosity_g,stderr_radiosity_b\n";
     for (std::size_t i = 0; i < L.estimates.size(); ++i) {
         const Patch &p = L.mesh.patches[i];
         csv << i << "," << csv_field(L.mesh.surfaces[p.surface].name) << "," << p.area << "," << p.centroid.x << "," << p.centroid.y << ","
@@ -114,9 +127,10 @@ void write_patches_csv(const std::filesystem::path &path, const Level &L) {
         for (int c = 0; c < 3; ++c) csv << "," << L.estimates[i].B[c];
         for (int c = 0; c < 3; ++c) csv << "," << L.estimates[i].stderr_[c];
         for (int c = 0; c < 3; ++c) {
-            const double se = L.estimates[i].stderr_[c];
+            const double se = difference_stderr(L, i, c);
             csv << "," << (se > 0 ? (L.solution.B(static_cast<Eigen::Index>(i), c) - L.estimates[i].B[c]) / se : 0.0);
         }
+        for (int c = 0; c < 3; ++c) csv << "," << (L.stderr_B.rows() ? L.stderr_B(static_cast<Eigen::Index>(i), c) : 0.0);
         csv << "\n";
     }
     write_text_file(path, csv.str());
@@ -232,6 +246,14 @@ std::string run(const Scene &scene, const Options &o, const std::filesystem::pat
             L.solution = std::move(s.record);
             L.solution.B = std::move(s.patch_B);
             if (l + 1 == levels.size()) L.leaves = std::move(s.elements), L.leaf_B = std::move(s.B);
+        } else if (radiosity::is_stochastic(solver)) {
+            radiosity::StochasticOptions so = o.stochastic;
+            so.method = solver;
+            radiosity::StochasticSolution s = radiosity::solve_stochastic(L.mesh, rays, so);
+            L.stochastic = radiosity::describe(s);
+            L.stderr_B = std::move(s.stderr_B);
+            L.solution = std::move(s.record);
+            L.solution.B = std::move(s.B);
         } else {
             auto t = Clock::now();
             const formfactor::FormFactors F = formfactor::compute(L.mesh, rays, o.ff);
@@ -301,6 +323,7 @@ std::string run(const Scene &scene, const Options &o, const std::filesystem::pat
         m.erase("worst");
         m["solver"] = L.solution.solver;
         if (!L.hierarchical.is_null()) m["hierarchical"] = L.hierarchical;
+        if (!L.stochastic.is_null()) m["stochastic"] = L.stochastic;
         hs.push_back(L.h > 0 && std::isfinite(L.h) ? L.h : 1.0 / std::sqrt(double(L.mesh.patches.size())));
         errs.push_back(m["relative_discretisation_error"].get<double>());
         j["refinement"]["levels"].push_back(m);

@@ -18,6 +18,7 @@
 #include "meshing/scene.h"
 #include "pathtrace/integrator.h"
 #include "radiosity/hierarchical.h"
+#include "radiosity/stochastic.h"
 #include "radiosity/radiosity.h"
 
 #include <cstdio>
@@ -31,6 +32,7 @@ struct Options {
     formfactor::Options ff;
     radiosity::Options solver;  // solver.solver: a dense solver, "hierarchical", or "auto" (direct up to kAutoDenseLimit patches)
     radiosity::HierarchicalOptions hierarchical;
+    radiosity::StochasticOptions stochastic;  // for solver.solver stochastic-jacobi or random-walk (its method is set from it)
     bool smooth = false;     // radiosity image shading
     pathtrace::IntegratorOptions integrator{pathtrace::Integrator::path_mis};
     int spp = 128, batches = 32;  // both images

@@ -91,7 +91,7 @@ constexpr std::size_t kAutoDenseLimit = 3000;
 inline std::string auto_solver(std::size_t n, const std::string &dense) { return n <= kAutoDenseLimit ? dense : "hierarchical"; }
 
 /// The solution's record for solution.json and metrics.json: ε, passes, links by kind and by
-/// visibility, nodes, the oracle's error estimate, B_ref, closure, row sums (hierarchical_json.cpp).
+/// visibility, nodes, the oracle's error estimate, B_ref, closure, row sums (describe.cpp).
 nlohmann::json describe(const HierarchicalSolution &solution);
 
 /// Power balance in W, as energy_balance computes it for a matrix: emitted Σ A E, absorbed

@@ -10,7 +10,7 @@ lambert_add_test(formfactor
   DEPS lambert::formfactor lambert::meshing lambert::core)
 
 lambert_add_test(radiosity
-  SOURCES radiosity/radiosity_test.cpp radiosity/render_test.cpp radiosity/convergence_test.cpp radiosity/hierarchical_test.cpp
+  SOURCES radiosity/radiosity_test.cpp radiosity/render_test.cpp radiosity/convergence_test.cpp radiosity/hierarchical_test.cpp radiosity/stochastic_test.cpp
   DEPS lambert::radiosity lambert::formfactor lambert::meshing lambert::core)
 
 lambert_add_test(pathtrace

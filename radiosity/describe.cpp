@@ -1,5 +1,7 @@
-// The hierarchical solution's record as JSON (hierarchical.h), shared by `radiosity` and `compare`.
+// The hierarchical and stochastic solutions' records as JSON (hierarchical.h, stochastic.h), shared by
+// `radiosity` and `compare`; the one file of the module that includes nlohmann/json.hpp.
 #include "radiosity/hierarchical.h"
+#include "radiosity/stochastic.h"
 
 #include <nlohmann/json.hpp>
 
@@ -26,6 +28,24 @@ nlohmann::json describe(const HierarchicalSolution &s) {
         {"B_ref", s.B_ref},
         {"closure_scaled", st.closure_scaled},
         {"row_sums", {{"min", st.row_sum_min}, {"max", st.row_sum_max}}},
+    };
+}
+
+nlohmann::json describe(const StochasticSolution &s) {
+    return {
+        {"method", s.method},
+        {"batches", s.batches},
+        {"rays", s.rays},
+        {"rays_per_batch", s.rays_per_batch},
+        {"incremental_iterations", s.incremental_iterations},
+        {"error_estimate", s.error_estimate},
+        {"target_error", s.target_error},
+        {"error_estimate_history", s.record.residuals},
+        {"error_estimate_note", "sqrt(sum A stderr^2 / sum A B^2) over patches and channels; each patch's stderr is the spread of the "
+                                "independent batches / sqrt(batches): (B - truth) / stderr follows Student's t with batches - 1 degrees of freedom"},
+        {"lost_share", s.lost_share},
+        {"closed", s.closed},
+        {"control_variate", {s.control_variate.x, s.control_variate.y, s.control_variate.z}},
     };
 }
 
