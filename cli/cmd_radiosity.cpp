@@ -268,6 +268,9 @@ void run_stochastic(const RadiosityOptions &o, const Scene &scene, const PatchMe
         std::fprintf(stderr, "  %.3g%% of the rays met no radiating front face%s\n", 100 * s.lost_share,
                      s.closed && s.method == "stochastic-jacobi" ? " (closed: constant control variate)" : "");
         print_balance(balance);
+        if (s.unreached > 0)
+            std::fprintf(stderr, "  warning: no ray reached %zu of the patches in any batch: their stderr of 0 is not a certainty (raise --rays)\n",
+                         s.unreached);
         std::fprintf(stderr, "  wrote %s/{patches.csv (with stderr_r,g,b), solution.json, timings.json, baked.ply%s}\n", o.output.c_str(), images.c_str());
     }
     if (!s.record.converged)

@@ -63,6 +63,7 @@ struct SolverFlags {
     std::uint64_t rays = 0;  // stochastic: total budget (0: the default)
     double target_error = 0;
     int ray_batches = radiosity::StochasticOptions{}.batches;
+    int max_batches = radiosity::StochasticOptions{}.max_batches;
     /// The solver for n radiating patches: `solver`, or what auto chooses.
     std::string choose(std::size_t n, const std::string &dense_default = "direct") const {
         return solver == "auto" ? radiosity::auto_solver(n, dense_default) : solver;

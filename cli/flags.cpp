@@ -84,6 +84,8 @@ void add_solver_flags(CLI::App &cmd, SolverFlags &f) {
     cmd.add_option("--ray-batches", f.ray_batches,
                    "stochastic: independent batches (at least, with --target-error; default 8): each patch's standard error is their spread")
         ->check(CLI::Range(2, 100000));
+    cmd.add_option("--max-batches", f.max_batches, "stochastic, with --target-error: give up after this many batches (default 10000)")
+        ->check(CLI::Range(2, 100000000));
 }
 
 radiosity::StochasticOptions SolverFlags::stochastic(const FormFactorFlags &ff, bool progress) const {
@@ -92,6 +94,7 @@ radiosity::StochasticOptions SolverFlags::stochastic(const FormFactorFlags &ff, 
     s.rays = rays;
     s.target_error = target_error;
     s.batches = ray_batches;
+    s.max_batches = max_batches;
     s.seed = ff.seed;
     s.threads = ff.threads;
     s.progress = progress;

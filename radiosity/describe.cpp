@@ -46,6 +46,8 @@ nlohmann::json describe(const StochasticSolution &s) {
         {"lost_share", s.lost_share},
         {"closed", s.closed},
         {"control_variate", {s.control_variate.x, s.control_variate.y, s.control_variate.z}},
+        {"unreached_patches", s.unreached},
+        {"unreached_note", "patches with rho > 0 that no ray reached in any batch: their stderr of 0 is not a certainty (more rays)"},
     };
 }
 

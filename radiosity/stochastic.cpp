@@ -17,7 +17,7 @@
 #include <atomic>
 #include <chrono>
 #include <cmath>
-#include <numeric>
+#include <numeric>  // std::gcd, std::iota
 #include <cstdio>
 #include <cstring>
 #include <optional>
@@ -64,16 +64,27 @@ struct Allocation {
     }
 };
 
-/// The rays leaving one patch: the r-th of `count` has its position stratified over the patch
-/// and its direction cosine-distributed and stratified, the two pairings decorrelated by
-/// permutations (Kensler 2013); each draws four numbers from rng and is lifted ε off the patch.
-/// The patch's geometry is set up once for all its rays.
+/// The rays leaving one patch: the r-th of `count` takes a distinct cell of an nx × ny grid
+/// (nx·ny ≥ count) in position and another in the square the cosine warp maps to directions:
+/// cell (r + o₁) mod M and (g·r + o₂) mod M, M = nx·ny, g coprime with M near M/φ (a rank-1
+/// lattice pairing, so that position and direction strata are not matched alike), o₁, o₂ from
+/// the patch's key: every ray's cell is uniform over the grid, so each ray is uniform over the
+/// patch and the hemisphere, and the rays of a patch never share a cell. Each ray draws four
+/// numbers (the jitters) from rng and is lifted ε off the patch. The patch's geometry is set up
+/// once for all its rays.
 class PatchRays {
   public:
     PatchRays(const PatchMesh &mesh, std::uint32_t i, std::uint64_t count, std::uint64_t key, double epsilon)
-        : i_(i), count_(count), key_(key), frame_(Frame::from_normal(mesh.patches[i].normal)) {
-        nx_ = std::max(1, static_cast<int>(std::sqrt(double(count))));
-        ny_ = static_cast<int>((count + std::uint64_t(nx_) - 1) / std::uint64_t(nx_));
+        : i_(i), count_(count), frame_(Frame::from_normal(mesh.patches[i].normal)) {
+        nx_ = std::max<std::uint64_t>(1, static_cast<std::uint64_t>(std::sqrt(double(count))));
+        ny_ = (count + nx_ - 1) / nx_;
+        cells_ = nx_ * ny_;
+        offset_position_ = (key & 0xFFFFFFFFu) % cells_;
+        offset_direction_ = (key >> 32) % cells_;
+        stride_ = 1;
+        if (cells_ > 2)
+            for (stride_ = static_cast<std::uint64_t>(double(cells_) * 0.6180339887498949); std::gcd(stride_, cells_) != 1; ++stride_) {
+            }
         corners_ = mesh.corners(i, storage_);
         lift_ = epsilon * mesh.patches[i].normal;
         // A parallelogram maps the square affinely (strata stay square), a triangle by the
@@ -83,8 +94,7 @@ class PatchRays {
         else if (corners_.size() == 3) kind_ = Kind::triangle;
     }
     Ray operator()(std::uint64_t r, Rng &rng) const {
-        const Point2 up = warp::permuted_stratum(static_cast<int>(r), nx_, ny_, static_cast<std::uint32_t>(key_), rng);
-        const Point2 ud = warp::permuted_stratum(static_cast<int>(r), nx_, ny_, static_cast<std::uint32_t>(key_ >> 32), rng);
+        const Point2 up = cell((r + offset_position_) % cells_, rng), ud = cell((stride_ * r + offset_direction_) % cells_, rng);
         const Point3 *v = corners_.data();
         const Point3 x = kind_ == Kind::parallelogram ? v[0] + up.x * (v[1] - v[0]) + up.y * (v[3] - v[0])
                          : kind_ == Kind::triangle    ? warp::square_to_uniform_triangle(v[0], v[1], v[2], up)
@@ -94,11 +104,16 @@ class PatchRays {
     std::uint64_t count() const { return count_; }
 
   private:
+    /// A jittered point of cell c of the grid.
+    Point2 cell(std::uint64_t c, Rng &rng) const {
+        const double jx = rng.uniform(), jy = rng.uniform();
+        return {(double(c % nx_) + jx) / double(nx_), (double(c / nx_) + jy) / double(ny_)};
+    }
     enum class Kind { parallelogram, triangle, other };
     std::uint32_t i_;
-    std::uint64_t count_, key_;
+    std::uint64_t count_;
     Frame frame_;
-    int nx_ = 1, ny_ = 1;
+    std::uint64_t nx_ = 1, ny_ = 1, cells_ = 1, offset_position_ = 0, offset_direction_ = 0, stride_ = 1;
     std::array<Point3, 4> storage_;
     std::span<const Point3> corners_;
     Vector3 lift_;
@@ -344,6 +359,8 @@ class Solver {
         s.B = mean;
         s.H = H;
         s.stderr_B = (m2 / (double(s.batches) * double(s.batches - 1))).cwiseSqrt();
+        for (std::uint32_t i = 0; i < n_; ++i)
+            if (rho_.row(i).maxCoeff() > 0 && s.stderr_B.row(i).maxCoeff() == 0) ++s.unreached;
         s.rays = tally_.cast();
         s.lost_share = s.rays > 0 ? double(tally_.lost()) / double(s.rays) : 0;
         s.closed = closed_;

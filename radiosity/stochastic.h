@@ -70,6 +70,7 @@ struct StochasticSolution {
     double lost_share = 0;            // share of rays that hit no radiating front face (escaped, back faces, obstructions)
     bool closed = false;              // at most 1e-6 of the first batch's rays lost: the control variate is exact
     RGB control_variate{0.0};         // c (W/m²) of the first batch's regular iterations; 0 where not used
+    std::size_t unreached = 0;        // patches with ρ > 0 that every batch gave the same B: no ray reached them, their σ = 0 says nothing
     std::size_t peak_bytes = 0;
 };
 

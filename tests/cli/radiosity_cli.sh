@@ -57,4 +57,27 @@ expect_error "*the dense path for 10680 patches*--solver hierarchical*" radiosit
 # --solver auto says what it chose.
 err=$("$lambert" radiosity furnace_box --max-edge 0.5 --method rays --samples 64 -o "$dir/e" 2>&1 >/dev/null) || fail "auto run"
 [[ $err == *"--solver auto chose direct"* ]] || fail "auto did not say its choice: $err"
+# Stochastic: patches.csv with standard errors, the furnace's B = 2 within 5σ on every patch, and
+# --target-error reached as solution.json records it.
+"$lambert" radiosity furnace_box --max-edge 0.5 --solver stochastic-jacobi --target-error 0.002 --ray-batches 16 --rays 400000 \
+  -o "$dir/sj" -q || fail "stochastic-jacobi --target-error"
+head -1 "$dir/sj/patches.csv" | grep -q ',stderr_r,stderr_g,stderr_b$' || fail "stochastic patches.csv lacks stderr_r,g,b"
+awk -F, 'NR > 1 { if (!($13 > 0) || ($4 - 2) > 5 * $13 || (2 - $4) > 5 * $13) exit 1 }' "$dir/sj/patches.csv" \
+  || fail "a furnace patch lies beyond 5 sigma of B = 2 (or has no sigma)"
+python3 - "$dir/sj/solution.json" <<'PY' || fail "stochastic solution.json"
+import json, sys
+j = json.load(open(sys.argv[1]))
+s = j["stochastic"]
+assert j["solver"] == "stochastic-jacobi" and j["converged"], j
+assert s["error_estimate"] <= 0.002 and s["batches"] >= 16 and s["closed"], s
+assert len(s["error_estimate_history"]) == s["batches"] - 1, s
+PY
+"$lambert" radiosity cornell --max-edge 150 --solver random-walk --rays 200000 -o "$dir/rw" -q || fail "random-walk"
+grep -q '"method": "random-walk"' "$dir/rw/solution.json" || fail "random-walk solution.json"
+expect_error "*--ff: error: solver stochastic-jacobi shoots rays and uses no form-factor matrix*" \
+  radiosity cornell --max-edge 150 --solver stochastic-jacobi --ff "$dir/F.mtx" -o "$dir/f"
+[ ! -e "$dir/f" ] || fail "the --ff error left $dir/f"
+# A target the batches cannot reach: an error exit that says so.
+expect_error "*did not reach --target-error*" radiosity furnace_box --max-edge 0.5 --solver random-walk --target-error 1e-9 \
+  --rays 20000 --ray-batches 2 --max-batches 4 -o "$dir/g"
 echo "ok radiosity cli"

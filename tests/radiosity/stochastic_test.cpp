@@ -14,6 +14,7 @@
 #include <boost/math/distributions/students_t.hpp>
 #include <catch2/catch.hpp>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 
@@ -179,7 +180,11 @@ TEST_CASE("stochastic: against the dense direct solve, z-scores as t predicts, e
                     reference_share = std::max(reference_share, dense_sigma(row, ch) / s.stderr_B(row, ch));
                     return (s.B(row, ch) - dense.B(row, ch)) / s.stderr_B(row, ch);
                 });
-                std::printf("  the reference's own error: at most %.3g of the stochastic sigma\n", reference_share);
+                std::printf("  the reference's own error: at most %.3g of the stochastic sigma; %zu patches unreached\n", reference_share,
+                            s.unreached);
+                // A value left out above (σ = 0 with ρ > 0) is a patch the solution says no ray reached.
+                REQUIRE(z.n + 3 * s.unreached >= 3 * n - 3 * std::size_t(std::count_if(m.mesh.patches.begin(), m.mesh.patches.begin() + n,
+                                                                                   [&](const Patch &p) { return max_component(m.mesh.surfaces[p.surface].material.rho) == 0; })));
                 REQUIRE(reference_share < 0.2);
                 require_calibrated(z, batches - 1);
             }
