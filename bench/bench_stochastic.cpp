@@ -13,7 +13,8 @@
 // of the same mesh (ray_throughput.h), on all cores, timed just before and after each run (the
 // run's ratio is against the mean of the two: this machine's speed drifts over seconds).
 // Usage: bench_stochastic [--quick] [--min N] [--max N] [--bunny FILE] [--method M] [--runs K]
-//                         [--reference-factor F] [--json FILE]
+//                         [--reference-factor F] [--incremental-share S] [--regular-iterations K] [--json FILE]
+// (the last two set stochastic Jacobi's split of each batch, for tuning them).
 #include "bench/bench_scenes.h"
 #include "bench/ray_throughput.h"
 #include "core/memory.h"
@@ -68,9 +69,14 @@ double relative_rms(const PatchMesh &mesh, const radiosity::Radiosity &a, const 
     return std::sqrt(num / den);
 }
 
+double g_incremental_share = radiosity::StochasticOptions{}.incremental_share;
+int g_regular_iterations = radiosity::StochasticOptions{}.regular_iterations;
+
 radiosity::StochasticSolution solve(const PatchMesh &mesh, const RayScene &rays, const std::string &method, std::uint64_t count,
                                     std::uint64_t seed) {
     radiosity::StochasticOptions o;
+    o.incremental_share = g_incremental_share;
+    o.regular_iterations = g_regular_iterations;
     o.method = method;
     o.rays = count;
     o.seed = seed;
@@ -191,9 +197,11 @@ int main(int argc, char **argv) {
         else if (!std::strcmp(argv[k], "--runs") && k + 1 < argc) runs = std::max(1, std::atoi(argv[++k]));
         else if (!std::strcmp(argv[k], "--reference-factor") && k + 1 < argc) reference_factor = std::atof(argv[++k]);
         else if (!std::strcmp(argv[k], "--json") && k + 1 < argc) json_path = argv[++k];
+        else if (!std::strcmp(argv[k], "--incremental-share") && k + 1 < argc) g_incremental_share = std::atof(argv[++k]);
+        else if (!std::strcmp(argv[k], "--regular-iterations") && k + 1 < argc) g_regular_iterations = std::atoi(argv[++k]);
         else {
             std::fprintf(stderr, "usage: bench_stochastic [--quick] [--min N] [--max N] [--bunny FILE] [--method M] [--runs K] "
-                                 "[--reference-factor F] [--json FILE]\n");
+                                 "[--reference-factor F] [--incremental-share S] [--regular-iterations K] [--json FILE]\n");
             return 2;
         }
     }

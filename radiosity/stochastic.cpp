@@ -168,7 +168,7 @@ class Solver {
 
     /// Rays leave the patches in proportion to |power| (summed over channels), each carrying its
     /// patch's power / its expected number of rays; returns the power each patch receives
-    /// (before its ρ). `tag` names the pass's streams.
+    /// (before its ρ). Batch and iteration name the pass's streams.
     Radiosity shoot(const Radiosity &power, std::uint64_t rays, std::uint64_t batch, std::uint64_t iteration, Progress &progress) {
         rays = std::clamp<std::uint64_t>(rays, 1, kMaxRaysPerShot);
         std::vector<double> weight(n_);
@@ -219,7 +219,7 @@ class Solver {
         // Incremental: shoot the unshot power, rays in proportion to it, until 10⁻⁶ is left.
         Radiosity P = emitted_, unshot = emitted_;
         const double S0 = power_scalar(emitted_);
-        const double base = std::max(1.0, 0.5 * double(budget) * (1 - mean_rho_));  // rays for the emitted power
+        const double base = std::max(1.0, o_.incremental_share * double(budget) * (1 - mean_rho_));  // rays for the emitted power
         const std::uint64_t cast_before = tally_.cast();
         int k = 0;
         double S = S0;

@@ -47,7 +47,8 @@ struct StochasticOptions {
     double target_error = 0;     // > 0: run batches until the estimated relative RMS error is at most this
     int batches = 8;             // independent batches (at least, with a target); the standard errors come from their spread
     int max_batches = 10000;     // with a target: give up (not converged) after this many
-    int regular_iterations = 4;  // stochastic Jacobi: regular iterations per batch
+    int regular_iterations = 16;  // stochastic Jacobi: regular iterations per batch
+    double incremental_share = 0.1;  // stochastic Jacobi: about this share of a batch's rays goes to the incremental iterations
     bool control_variate = true;  // stochastic Jacobi: the constant control variate where the scene is closed
     std::uint64_t seed = 0;
     int threads = 0;             // 0: all cores

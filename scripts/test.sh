@@ -16,14 +16,16 @@ echo "== sanitizers: ASan + UBSan =="
 cmake -S . -B build-sanitize -DCMAKE_BUILD_TYPE=Debug -DLAMBERT_SANITIZE=ON -DLAMBERT_BUILD_BENCH=OFF \
   -DCMAKE_CXX_FLAGS_DEBUG="-O1 -g" > build-sanitize.log 2>&1 || { cat build-sanitize.log; exit 1; }
 cmake --build build-sanitize -j"$(nproc)" >> build-sanitize.log 2>&1 || { grep -E "error" build-sanitize.log | head -40; exit 1; }
-# Two tests are left out here: the pairs/rays convergence study (16× the samples on six scenes)
+# Four tests are left out here: the pairs/rays convergence study (16× the samples on six scenes)
 # takes 6.5 minutes under ASan, and the comparison at 10^5 patches would take longer; their code
-# runs in the other form-factor and compare tests.
+# runs in the other form-factor and compare tests. The stochastic solvers' two statistical
+# studies (the furnace over 40 seeds, the dense solves at two ray counts) would take minutes
+# each; both solvers run here in the thread-count test and the CLI tests.
 # The interruption test's one-second limit is for the release build; here the code runs 5-20× slower.
 # So does the setup before the first row (meshing, the patch BVH and shells): the signal waits
 # longer too (DELAY), or --keep-partial can be stopped before it has a row to keep.
 (cd build-sanitize && ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 LAMBERT_STOP_MS=4000 DELAY=4 \
-  ctest --output-on-failure -j"$(nproc)" -E "pairs and rays are within 5|compare at 1e5 patches")
+  ctest --output-on-failure -j"$(nproc)" -E "pairs and rays are within 5|compare at 1e5 patches|stochastic: furnace box|stochastic: against the dense")
 
 echo "== fuzz smoke =="
 scripts/fuzz.sh "${LAMBERT_FUZZ_SECONDS:-15}"
