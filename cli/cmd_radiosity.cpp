@@ -269,7 +269,7 @@ void run_stochastic(const RadiosityOptions &o, const Scene &scene, const PatchMe
                      s.closed && s.method == "stochastic-jacobi" ? " (closed: constant control variate)" : "");
         print_balance(balance);
         if (s.unreached > 0)
-            std::fprintf(stderr, "  warning: no ray reached %zu of the patches in any batch: their stderr of 0 is not a certainty (raise --rays)\n",
+            std::fprintf(stderr, "  warning: no ray reached %zu of the patches in any batch: their stderr of 0 is not a certainty (raise --rays; a patch inside a solid is never reached)\n",
                          s.unreached);
         std::fprintf(stderr, "  wrote %s/{patches.csv (with stderr_r,g,b), solution.json, timings.json, baked.ply%s}\n", o.output.c_str(), images.c_str());
     }

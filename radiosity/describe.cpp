@@ -47,7 +47,7 @@ nlohmann::json describe(const StochasticSolution &s) {
         {"closed", s.closed},
         {"control_variate", {s.control_variate.x, s.control_variate.y, s.control_variate.z}},
         {"unreached_patches", s.unreached},
-        {"unreached_note", "patches with rho > 0 that no ray reached in any batch: their stderr of 0 is not a certainty (more rays)"},
+        {"unreached_note", "patches with rho > 0 that no ray reached in any batch: their stderr of 0 is not a certainty (more rays; a patch inside a solid is never reached)"},
     };
 }
 

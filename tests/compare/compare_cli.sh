@@ -2,6 +2,7 @@
 # End-to-end checks of `lambert compare` and `lambert demo`:
 #  - the furnace box: the radiosity and path-traced images agree within 3σ on ≥ 99% of pixel
 #    values, and every patch within 3σ of its estimate (B = E/(1 − ρ) is exact there);
+#  - a stochastic solver on the furnace: its standard errors in the z-scores;
 #  - the Cornell box: the per-patch radiosity − path tracer difference falls at every level
 #    of refinement (h = 100, 50, 25 mm), beyond the estimates' own noise;
 #  - the demo writes its report, and the report opens in headless Chromium with every image;
@@ -60,6 +61,21 @@ share=$(json "$dir/furnace/metrics.json" "m['image']['within_3sigma']")
 share=$(json "$dir/furnace/metrics.json" "m['patches']['within_3sigma']")
 "$py" -c "import sys; sys.exit(0 if $share >= 0.99 else 1)" || fail "furnace: only $share of patch values within 3 sigma"
 bash "$here/check_report.sh" "$dir/furnace/report.html" 7 || fail "furnace report in Chromium"
+
+# A stochastic solver: its own standard errors join the path tracer's in every patch z-score
+# (72 values; P(|z| > 3) is at most 1 % for either's t, so 4 or more outside would be a 0.5 % event).
+"$lambert" compare furnace_box --max-edge 0.5 --solver stochastic-jacobi --rays 200000 --resolution 16 16 --spp 16 --batches 4 \
+  --levels 1 --steps 2 --reference-spp 16 --no-report -o "$dir/stochastic" -q || fail "compare furnace_box --solver stochastic-jacobi"
+"$py" - "$dir/stochastic/metrics.json" "$dir/stochastic/patches.csv" <<'PY' || fail "furnace, stochastic-jacobi: patches outside 3 sigma, or no record"
+import csv, json, sys
+m = json.load(open(sys.argv[1]))
+level = m["refinement"]["levels"][0]
+rows = list(csv.DictReader(open(sys.argv[2])))
+print("stochastic furnace: within 3 sigma", m["patches"]["within_3sigma"], "error estimate", level["stochastic"]["error_estimate"])
+ok = level["solver"] == "stochastic-jacobi" and level["stochastic"]["batches"] == 8
+ok = ok and all(float(r["stderr_radiosity_g"]) > 0 for r in rows) and m["patches"]["within_3sigma"] >= 1 - 3.5 / 72
+sys.exit(0 if ok else 1)
+PY
 
 # Cornell under refinement: the difference falls from level to level, and so does its part
 # beyond the noise (discretisation).
