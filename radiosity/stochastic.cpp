@@ -4,6 +4,7 @@
 #include "core/error.h"
 #include "core/frame.h"
 #include "core/hash.h"
+#include "core/interrupt.h"
 #include "core/memory.h"
 #include "core/progress.h"
 #include "core/rng.h"
@@ -182,6 +183,7 @@ class Solver {
         if (!(alloc.total > 0)) return Radiosity::Zero(n_, 3);
         const double epsilon = vis_.epsilon();
         tbb::parallel_for(tbb::blocked_range<std::uint64_t>(0, rays, kBlock), [&](const auto &range) {
+            check_interrupt();  // Ctrl-C: Interrupted leaves the parallel loop, nothing is written
             thread_local std::vector<Ray> batch_rays;
             thread_local std::vector<Hit> hits;
             batch_rays.clear();
@@ -268,6 +270,7 @@ class Solver {
         const Allocation alloc(weight, particles, offset.uniform());
         const double epsilon = vis_.epsilon();
         tbb::parallel_for(tbb::blocked_range<std::uint64_t>(0, particles, kBlock), [&](const auto &range) {
+            check_interrupt();
             struct Particle {
                 Rng rng;
                 Eigen::RowVector3d w;
