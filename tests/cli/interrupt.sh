@@ -41,6 +41,9 @@ interrupt TERM "$dir/ff" formfactor furnace_box --max-edge 0.05 --samples 1024 -
 interrupt INT "$dir/rad" radiosity furnace_box --max-edge 0.05 --samples 1024 -o "$dir/rad/out"
 [ -z "$(ls -A "$dir/rad/out" 2>/dev/null)" ] || fail "radiosity left files: $(ls -A "$dir/rad/out")"
 
+interrupt TERM "$dir/sj" radiosity furnace_box --max-edge 0.05 --solver stochastic-jacobi --rays 4000000000 -o "$dir/sj/out"
+[ -z "$(ls -A "$dir/sj/out" 2>/dev/null)" ] || fail "radiosity --solver stochastic-jacobi left files: $(ls -A "$dir/sj/out")"
+
 interrupt INT "$dir/cmp" compare furnace_box --max-edge 0.05 --samples 1024 -o "$dir/cmp/out"
 [ -z "$(ls -A "$dir/cmp/out" 2>/dev/null)" ] || fail "compare left files: $(ls -A "$dir/cmp/out")"
 
