@@ -3,7 +3,7 @@
 // bench_hierarchical (bench_scenes.h: the furnished room of 10³ … 10⁶ triangles, and with
 // --bunny the Stanford bunny in it), the faces as patches, all cores.
 //
-// Per scene and method: runs of R, 2R, 4R, … rays (8 batches each, the CLI's defaults) and a
+// Per scene and method: runs of R, 2R, 4R, … rays (R = --base, 64, per patch; 8 batches each, the CLI's defaults) and a
 // reference run of --reference-factor × the largest, on another seed. The error of a run is
 // its relative RMS difference from the reference (area-weighted over patches and channels) with
 // the reference's own noise taken out, sqrt(d² − σ_ref²) (the runs are independent); it is
@@ -12,7 +12,7 @@
 // "fit" where extrapolated). Raw Embree: rtcIntersect1 on random rays between surface points
 // of the same mesh (ray_throughput.h), on all cores, timed just before and after each run (the
 // run's ratio is against the mean of the two: this machine's speed drifts over seconds).
-// Usage: bench_stochastic [--quick] [--min N] [--max N] [--bunny FILE] [--method M] [--runs K]
+// Usage: bench_stochastic [--quick] [--min N] [--max N] [--bunny FILE] [--method M] [--runs K] [--base R]
 //                         [--reference-factor F] [--incremental-share S] [--regular-iterations K] [--json FILE]
 // (the last two set stochastic Jacobi's split of each batch, for tuning them).
 #include "bench/bench_scenes.h"
@@ -85,6 +85,8 @@ radiosity::StochasticSolution solve(const PatchMesh &mesh, const RayScene &rays,
     return radiosity::solve_stochastic(mesh, rays, o);
 }
 
+std::uint64_t g_base_per_patch = 64;  // the first run's rays per patch
+
 Case run_case(const std::string &family, const Scene &scene, const std::string &method, int run_count, double reference_factor) {
     Case c;
     c.family = family, c.scene = scene.name, c.method = method;
@@ -99,8 +101,8 @@ Case run_case(const std::string &family, const Scene &scene, const std::string &
     // run, and the run's rate is set against the mean of the two.
     auto raw = [&] { return bench::intersect_throughput(rays, segments, threads, 1).rays_per_second; };
     std::vector<double> raw_rates{raw()};
-    // Runs of R·2^k rays, R = 64 per patch (at least 2²²), then the reference.
-    const std::uint64_t base = std::max<std::uint64_t>(64 * mesh.radiating_patches, 1ull << 22);
+    // Runs of R·2^k rays, R = --base per patch (64; at least 2²² rays), then the reference.
+    const std::uint64_t base = std::max<std::uint64_t>(g_base_per_patch * mesh.radiating_patches, 1ull << 22);
     std::vector<radiosity::StochasticSolution> solutions;
     for (int k = 0; k < run_count; ++k) {
         solutions.push_back(solve(mesh, rays, method, base << k, 1));
@@ -195,12 +197,13 @@ int main(int argc, char **argv) {
         else if (!std::strcmp(argv[k], "--bunny") && k + 1 < argc) bunny_path = argv[++k];
         else if (!std::strcmp(argv[k], "--method") && k + 1 < argc) methods = {argv[++k]};
         else if (!std::strcmp(argv[k], "--runs") && k + 1 < argc) runs = std::max(1, std::atoi(argv[++k]));
+        else if (!std::strcmp(argv[k], "--base") && k + 1 < argc) g_base_per_patch = std::max(1ull, std::strtoull(argv[++k], nullptr, 10));
         else if (!std::strcmp(argv[k], "--reference-factor") && k + 1 < argc) reference_factor = std::atof(argv[++k]);
         else if (!std::strcmp(argv[k], "--json") && k + 1 < argc) json_path = argv[++k];
         else if (!std::strcmp(argv[k], "--incremental-share") && k + 1 < argc) g_incremental_share = std::atof(argv[++k]);
         else if (!std::strcmp(argv[k], "--regular-iterations") && k + 1 < argc) g_regular_iterations = std::atoi(argv[++k]);
         else {
-            std::fprintf(stderr, "usage: bench_stochastic [--quick] [--min N] [--max N] [--bunny FILE] [--method M] [--runs K] "
+            std::fprintf(stderr, "usage: bench_stochastic [--quick] [--min N] [--max N] [--bunny FILE] [--method M] [--runs K] [--base R] "
                                  "[--reference-factor F] [--incremental-share S] [--regular-iterations K] [--json FILE]\n");
             return 2;
         }
