@@ -57,18 +57,6 @@ struct Case {
     std::size_t dense_peak_bytes = 0;
 };
 
-/// Relative RMS of a − b over patches and channels, area-weighted.
-double relative_rms(const PatchMesh &mesh, const radiosity::Radiosity &a, const radiosity::Radiosity &b) {
-    double num = 0, den = 0;
-    for (Eigen::Index i = 0; i < a.rows(); ++i)
-        for (int c = 0; c < 3; ++c) {
-            const double A = mesh.patches[static_cast<std::size_t>(i)].area;
-            num += A * (a(i, c) - b(i, c)) * (a(i, c) - b(i, c));
-            den += A * b(i, c) * b(i, c);
-        }
-    return std::sqrt(num / den);
-}
-
 double g_epsilon = radiosity::HierarchicalOptions{}.epsilon;
 int g_dense_samples = 0;  // hybrid's shadow rays per Gauss point; 0: its default
 
@@ -118,13 +106,13 @@ Case run_case(const std::string &family, const Scene &scene, std::size_t dense_m
         const radiosity::Solution dense = radiosity::solve(radiosity::make_system(mesh, F), so);
         c.dense_seconds = seconds_since(t) + c.mesh_seconds;
         c.dense_peak_bytes = peak_resident_bytes();
-        c.dense_difference = relative_rms(mesh, s.patch_B, dense.B);
+        c.dense_difference = radiosity::relative_rms_difference(mesh, s.patch_B, dense.B);
         c.dense = true;
         // The same comparison with the hierarchy's elements held to the input patches (no split
         // below them): the links' error alone, without the dense solve's coarser discretisation.
         radiosity::HierarchicalOptions same = o;
         same.min_area = HUGE_VAL;
-        c.dense_difference_unsplit = relative_rms(mesh, radiosity::solve_hierarchical(mesh, rays, same).patch_B, dense.B);
+        c.dense_difference_unsplit = radiosity::relative_rms_difference(mesh, radiosity::solve_hierarchical(mesh, rays, same).patch_B, dense.B);
     }
     return c;
 }

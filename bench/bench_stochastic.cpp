@@ -58,17 +58,6 @@ struct Case {
     std::vector<Target> targets;
 };
 
-/// Relative RMS of a − b over patches and channels, area-weighted.
-double relative_rms(const PatchMesh &mesh, const radiosity::Radiosity &a, const radiosity::Radiosity &b) {
-    double num = 0, den = 0;
-    for (Eigen::Index i = 0; i < a.rows(); ++i) {
-        const double A = mesh.patches[static_cast<std::size_t>(i)].area;
-        num += A * (a.row(i) - b.row(i)).squaredNorm();
-        den += A * b.row(i).squaredNorm();
-    }
-    return std::sqrt(num / den);
-}
-
 double g_incremental_share = radiosity::StochasticOptions{}.incremental_share;
 int g_regular_iterations = radiosity::StochasticOptions{}.regular_iterations;
 
@@ -121,7 +110,7 @@ Case run_case(const std::string &family, const Scene &scene, const std::string &
         r.rays = s.rays;
         r.seconds = s.record.seconds;
         r.rays_per_second = double(s.rays) / s.record.seconds;
-        const double d = relative_rms(mesh, s.B, reference.B);
+        const double d = radiosity::relative_rms_difference(mesh, s.B, reference.B);
         r.error = std::sqrt(std::max(0.0, d * d - reference.error_estimate * reference.error_estimate));
         r.error_estimate = s.error_estimate;
         r.peak_bytes = s.peak_bytes;

@@ -71,6 +71,10 @@ Solution solve_gauss_seidel(const System &, const Options &);
 Solution solve_southwell(const System &, const Options &);
 Solution solve_bicgstab(const System &, const Options &);
 
+/// sqrt(Σ A ‖a − b‖² / Σ A ‖b‖²) over the rows (patches of `mesh`, in order) and channels: how
+/// far solution a is from solution b, area-weighted, relative to b.
+double relative_rms_difference(const PatchMesh &mesh, const Radiosity &a, const Radiosity &b);
+
 /// Southwell's displayable estimate: B plus the ambient term ρ · (Σ A ΔB / Σ A) / (1 − ρ̄), where
 /// ΔB is the unshot radiosity and ρ̄ the area-weighted mean reflectance (Cohen et al. 1988).
 Radiosity with_ambient(const System &system, const Radiosity &B, const Radiosity &unshot);

@@ -79,6 +79,16 @@ double relative_residual(const System &s, const Radiosity &B) {
     return norm_E > 0 ? r.norm() / norm_E : r.norm();
 }
 
+double relative_rms_difference(const PatchMesh &mesh, const Radiosity &a, const Radiosity &b) {
+    double num = 0, den = 0;
+    for (Eigen::Index i = 0; i < a.rows(); ++i) {
+        const double A = mesh.patches[static_cast<std::size_t>(i)].area;
+        num += A * (a.row(i) - b.row(i)).squaredNorm();
+        den += A * b.row(i).squaredNorm();
+    }
+    return den > 0 ? std::sqrt(num / den) : 0.0;
+}
+
 Radiosity with_ambient(const System &s, const Radiosity &B, const Radiosity &unshot) {
     const double total_area = s.area.sum();
     const Eigen::RowVector3d mean_unshot = (s.area.transpose() * unshot) / total_area;

@@ -1,9 +1,9 @@
 // Hierarchical radiosity (radiosity/hierarchical.h): the furnace, the links' row sums against
 // the oracle's own bounds, agreement with the dense solve on the same patches as ε falls, and
 // the same bits for any thread count.
-#include "core/ray_scene.h"
 #include "formfactor/formfactor.h"
 #include "radiosity/hierarchical.h"
+#include "radiosity/meshed.h"
 
 #include <catch2/catch.hpp>
 
@@ -12,17 +12,9 @@
 #include <cstring>
 
 using namespace lambert;
+using test::Meshed;
 
 namespace {
-struct Meshed {
-    Scene scene;
-    PatchMesh mesh;
-    std::vector<std::array<std::uint32_t, 4>> quads;
-    RayScene rays;
-    Meshed(const std::string &name, double h)
-        : scene(load_scene(name)), mesh(mesh_scene(scene, {.max_edge = h})), quads(mesh.index_quads()), rays(mesh.vertices, quads) {}
-};
-
 radiosity::HierarchicalOptions options(double epsilon, double min_area = 0) {
     radiosity::HierarchicalOptions o;
     o.epsilon = epsilon;
@@ -30,18 +22,6 @@ radiosity::HierarchicalOptions options(double epsilon, double min_area = 0) {
     o.tol = 1e-8;
     o.progress = false;
     return o;
-}
-
-/// Relative RMS difference of two per-patch solutions, area-weighted over patches and channels.
-double relative_rms(const PatchMesh &mesh, const radiosity::Radiosity &a, const radiosity::Radiosity &b) {
-    double num = 0, den = 0;
-    for (Eigen::Index i = 0; i < a.rows(); ++i)
-        for (int c = 0; c < 3; ++c) {
-            const double A = mesh.patches[i].area;
-            num += A * (a(i, c) - b(i, c)) * (a(i, c) - b(i, c));
-            den += A * b(i, c) * b(i, c);
-        }
-    return std::sqrt(num / den);
 }
 }  // namespace
 
@@ -110,7 +90,7 @@ TEST_CASE("hierarchical: converges to the dense solve on the same patches as eps
         for (const double epsilon : {1e-1, 1e-2, 1e-3}) {
             const radiosity::HierarchicalSolution s = radiosity::solve_hierarchical(m.mesh, m.rays, options(epsilon, 1e30));
             REQUIRE(s.stats.leaves == m.mesh.radiating_patches);
-            errors.push_back(relative_rms(m.mesh, s.patch_B, dense.B));
+            errors.push_back(radiosity::relative_rms_difference(m.mesh, s.patch_B, dense.B));
             std::printf("hierarchical vs dense, %s: epsilon %g, %zu links, relative RMS %.3g\n", c.scene, epsilon, s.stats.links, errors.back());
         }
         REQUIRE(errors[1] < errors[0]);

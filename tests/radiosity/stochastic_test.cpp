@@ -7,9 +7,9 @@
 // distribution's probability p with a tolerance of 5 binomial standard errors sqrt(p(1 − p)/n)
 // (patches taken as independent); a mean over independent runs against 5 of its standard
 // errors, estimated from the runs themselves.
-#include "core/ray_scene.h"
 #include "formfactor/formfactor.h"
 #include "radiosity/stochastic.h"
+#include "radiosity/meshed.h"
 
 #include <boost/math/distributions/students_t.hpp>
 #include <catch2/catch.hpp>
@@ -19,17 +19,9 @@
 #include <cstdio>
 
 using namespace lambert;
+using test::Meshed;
 
 namespace {
-struct Meshed {
-    Scene scene;
-    PatchMesh mesh;
-    std::vector<std::array<std::uint32_t, 4>> quads;
-    RayScene rays;
-    Meshed(const std::string &name, double h)
-        : scene(load_scene(name)), mesh(mesh_scene(scene, {.max_edge = h})), quads(mesh.index_quads()), rays(mesh.vertices, quads) {}
-};
-
 radiosity::StochasticOptions options(const std::string &method, std::uint64_t rays, int batches, std::uint64_t seed = 1) {
     radiosity::StochasticOptions o;
     o.method = method;
@@ -77,14 +69,6 @@ void require_calibrated(const Shares &s, int nu) {
     }
 }
 
-double relative_rms(const PatchMesh &mesh, const radiosity::Radiosity &a, const radiosity::Radiosity &b) {
-    double num = 0, den = 0;
-    for (Eigen::Index i = 0; i < a.rows(); ++i) {
-        num += mesh.patches[i].area * (a.row(i) - b.row(i)).squaredNorm();
-        den += mesh.patches[i].area * b.row(i).squaredNorm();
-    }
-    return std::sqrt(num / den);
-}
 }  // namespace
 
 TEST_CASE("stochastic: furnace box, every patch within 5 sigma of E/(1-rho), sigma honest over independent runs", "[stochastic]") {
@@ -169,7 +153,7 @@ TEST_CASE("stochastic: against the dense direct solve, z-scores as t predicts, e
             std::vector<double> errors, estimates;
             for (const std::uint64_t rays : {std::uint64_t(1) << 19, std::uint64_t(1) << 21}) {
                 const radiosity::StochasticSolution s = radiosity::solve_stochastic(m.mesh, m.rays, options(method, rays, batches));
-                errors.push_back(relative_rms(m.mesh, s.B, dense.B));
+                errors.push_back(radiosity::relative_rms_difference(m.mesh, s.B, dense.B));
                 estimates.push_back(s.error_estimate);
                 std::printf("%s, %s, %zu patches, %.3g rays: relative RMS error %.4g, estimated %.4g\n", c.scene, method.c_str(), n,
                             double(s.rays), errors.back(), estimates.back());
