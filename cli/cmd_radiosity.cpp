@@ -145,6 +145,25 @@ void print_balance(const radiosity::EnergyBalance &b) {
                  b.emitted.y, b.emitted.z, b.absorbed.x, b.absorbed.y, b.absorbed.z, b.escaped.x, b.escaped.y, b.escaped.z);
 }
 
+/// solution.json's energy_balance_watts; `how` ends its note (how the terms were found).
+nlohmann::json balance_json(const radiosity::EnergyBalance &b, const Scene &scene, const std::string &how) {
+    return {{"emitted", rgb_json(b.emitted)}, {"absorbed", rgb_json(b.absorbed)}, {"escaped", rgb_json(b.escaped)},
+            {"note", "areas in m² (scene length unit " + scene.length_unit + "); " + how}};
+}
+
+/// baked.ply of B on `mesh` and, with a camera, image.exr and image.png (their entry goes into
+/// j["image"]); returns the images' part of the "wrote" line.
+std::string write_pictures(const RadiosityOptions &o, const Scene &scene, const PatchMesh &mesh, const radiosity::Radiosity &B,
+                           const std::filesystem::path &dir, nlohmann::json &j) {
+    write_baked_ply(dir / "baked.ply", mesh, B);
+    if (scene.camera) {
+        j["image"] = write_images(o, scene, mesh, B, dir);
+        return ", image.exr, image.png";
+    }
+    if (!o.common.quiet) std::fprintf(stderr, "%s: note: the scene has no camera, so no image is rendered\n", scene.source.c_str());
+    return "";
+}
+
 /// elements.csv: the leaves of the hierarchical solution, with their input patch.
 std::string elements_csv(const radiosity::HierarchicalSolution &s) {
     std::ostringstream csv;
@@ -185,17 +204,8 @@ void run_hierarchical(const RadiosityOptions &o, const Scene &scene, const Patch
     j["iterations"] = s.record.iterations;
     j["residual_history"] = s.record.residuals;
     j["hierarchical"] = radiosity::describe(s);
-    j["energy_balance_watts"] = {{"emitted", rgb_json(balance.emitted)}, {"absorbed", rgb_json(balance.absorbed)},
-                                 {"escaped", rgb_json(balance.escaped)},
-                                 {"note", "areas in m² (scene length unit " + scene.length_unit + "); in a closed scene emitted = absorbed"}};
-    write_baked_ply(dir / "baked.ply", s.elements, s.B);
-    std::string images;
-    if (scene.camera) {
-        j["image"] = write_images(o, scene, s.elements, s.B, dir);
-        images = ", image.exr, image.png";
-    } else if (!o.common.quiet) {
-        std::fprintf(stderr, "%s: note: the scene has no camera, so no image is rendered\n", scene.source.c_str());
-    }
+    j["energy_balance_watts"] = balance_json(balance, scene, "in a closed scene emitted = absorbed");
+    const std::string images = write_pictures(o, scene, s.elements, s.B, dir, j);
     write_text_file(dir / "solution.json", j.dump(2) + "\n");
     const double total = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     // Timings and memory go to their own file: everything else is the same bytes for any thread count.
@@ -241,30 +251,21 @@ void run_stochastic(const RadiosityOptions &o, const Scene &scene, const PatchMe
     j["converged"] = s.record.converged;
     j["iterations"] = s.record.iterations;
     j["stochastic"] = radiosity::describe(s);
-    j["energy_balance_watts"] = {{"emitted", rgb_json(balance.emitted)}, {"absorbed", rgb_json(balance.absorbed)},
-                                 {"escaped", rgb_json(balance.escaped)},
-                                 {"note", "areas in m² (scene length unit " + scene.length_unit +
-                                              "); absorbed from the estimated irradiance, escaped = emitted − absorbed"}};
-    write_baked_ply(dir / "baked.ply", mesh, s.B);
-    std::string images;
-    if (scene.camera) {
-        j["image"] = write_images(o, scene, mesh, s.B, dir);
-        images = ", image.exr, image.png";
-    } else if (!o.common.quiet) {
-        std::fprintf(stderr, "%s: note: the scene has no camera, so no image is rendered\n", scene.source.c_str());
-    }
+    j["energy_balance_watts"] = balance_json(balance, scene, "absorbed from the estimated irradiance, escaped = emitted − absorbed");
+    const std::string images = write_pictures(o, scene, mesh, s.B, dir, j);
     write_text_file(dir / "solution.json", j.dump(2) + "\n");
     const double total = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     // Timings and memory go to their own file: everything else is the same bytes for any thread count.
+    const double rays_per_second = s.record.seconds > 0 ? double(s.rays) / s.record.seconds : 0.0;
     write_text_file(dir / "timings.json", nlohmann::json{{"seconds", {{"solve", s.record.seconds}, {"total", total}}},
-                                                         {"rays_per_second", s.record.seconds > 0 ? double(s.rays) / s.record.seconds : 0.0},
+                                                         {"rays_per_second", rays_per_second},
                                                          {"memory_bytes", {{"peak_resident", s.peak_bytes}}}}
                                                   .dump(2) +
                                               "\n");
     if (!o.common.quiet) {
         std::fprintf(stderr, "%s: %u patches, solver %s: %d batches, %.4g rays, relative RMS error %.3g (estimated), %.2f s (%.3g M rays/s), peak %s\n",
                      scene.source.c_str(), mesh.radiating_patches, s.method.c_str(), s.batches, double(s.rays), s.error_estimate,
-                     s.record.seconds, s.record.seconds > 0 ? 1e-6 * double(s.rays) / s.record.seconds : 0.0, format_bytes(double(s.peak_bytes)).c_str());
+                     s.record.seconds, 1e-6 * rays_per_second, format_bytes(double(s.peak_bytes)).c_str());
         std::fprintf(stderr, "  %.3g%% of the rays met no radiating front face%s\n", 100 * s.lost_share,
                      s.closed && s.method == "stochastic-jacobi" ? " (closed: constant control variate)" : "");
         print_balance(balance);
@@ -379,16 +380,8 @@ void run(const RadiosityOptions &o) {
     // Timings go to their own file: everything else is the same bytes for any thread count.
     const nlohmann::json timings = {{"form_factors", ff_seconds}, {"solve", solution.seconds},
                                     {"total", std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count()}};
-    j["energy_balance_watts"] = {{"emitted", rgb_json(balance.emitted)}, {"absorbed", rgb_json(balance.absorbed)}, {"escaped", rgb_json(balance.escaped)},
-                                 {"note", "areas in m² (scene length unit " + scene.length_unit + "); in a closed scene emitted = absorbed"}};
-    write_baked_ply(dir / "baked.ply", mesh, solution.B);
-    std::string images;
-    if (scene.camera) {
-        j["image"] = write_images(o, scene, mesh, solution.B, dir);
-        images = ", image.exr, image.png";
-    } else if (!o.common.quiet) {
-        std::fprintf(stderr, "%s: note: the scene has no camera, so no image is rendered\n", scene.source.c_str());
-    }
+    j["energy_balance_watts"] = balance_json(balance, scene, "in a closed scene emitted = absorbed");
+    const std::string images = write_pictures(o, scene, mesh, solution.B, dir, j);
     write_text_file(dir / "solution.json", j.dump(2) + "\n");
     write_text_file(dir / "timings.json", nlohmann::json{{"seconds", timings}}.dump(2) + "\n");
     if (!o.common.quiet) {
