@@ -36,9 +36,12 @@ constexpr std::uint64_t kBlock = 1024;            // rays (or particles) handed 
 constexpr double kUnshotStop = 1e-6;              // the incremental phase ends when this share of the emitted power is unshot
 constexpr int kMaxIncremental = 10000;            // ... or after this many iterations (ρ close to 1)
 constexpr int kMaxBounces = 100000;               // a random walk's longest path
-constexpr double kClosedLoss = 1e-6;              // a scene whose rays are lost at most this often is closed
+constexpr double kClosedLoss = 1e-6;              // closed(): a scene whose rays are lost at most this often
 // Stream tags: every stream is hash(tag, batch, iteration or particle, ...).
 enum Tag : std::uint64_t { kShoot = 0x5A, kWalk = 0x3C, kOffset = 0x77 };
+
+/// A scene whose rays are lost (escaped, back faces, obstructions) at most kClosedLoss of the time.
+bool closed(std::uint64_t lost, std::uint64_t cast) { return cast > 0 && double(lost) <= kClosedLoss * double(cast); }
 
 double scalar(const Eigen::RowVector3d &v) { return std::abs(v(0)) + std::abs(v(1)) + std::abs(v(2)); }
 
@@ -234,7 +237,7 @@ class Solver {
         if (batch == 0) {
             incremental_iterations_ = k;
             const std::uint64_t cast = tally_.cast() - cast_before;
-            closed_ = cast > 0 && double(tally_.lost()) <= kClosedLoss * double(cast);
+            closed_ = closed(tally_.lost(), cast);
             use_cv_ = o_.control_variate && closed_;
         }
         if (S > 1e-3 * S0) truncated_ = true;
@@ -278,12 +281,16 @@ class Solver {
             std::vector<Particle> alive;
             std::vector<Ray> rays;
             std::vector<Hit> hits;
-            for (std::uint64_t k = range.begin(); k < range.end(); ++k) {
-                const std::uint32_t i = alloc.patch_of(k);
-                Rng rng(o_.seed, hash(kWalk, batch, k));
+            // The block's particles, a run of them per emitter (set up once per run, as in shoot).
+            std::uint32_t i = alloc.patch_of(range.begin());
+            for (std::uint64_t k = range.begin(); k < range.end(); ++i) {
+                if (alloc.first[i + 1] <= k) continue;
                 const PatchRays patch(mesh_, i, alloc.first[i + 1] - alloc.first[i], mix64(hash(kWalk, batch, i, ~0ull)), epsilon);
-                rays.push_back(patch(k - alloc.first[i], rng));
-                alive.push_back({rng, ratio[i]});
+                for (const std::uint64_t end = std::min(range.end(), alloc.first[i + 1]); k < end; ++k) {
+                    Rng rng(o_.seed, hash(kWalk, batch, k));
+                    rays.push_back(patch(k - alloc.first[i], rng));
+                    alive.push_back({rng, ratio[i]});
+                }
             }
             std::uint64_t cast = 0, lost = 0;
             std::array<Point3, 4> corners;
@@ -322,7 +329,7 @@ class Solver {
             tally_.lose(lost), tally_.cast(cast);
             progress.advance(cast);
         }, tbb::simple_partitioner());
-        if (batch == 0) closed_ = tally_.cast() > 0 && double(tally_.lost()) <= kClosedLoss * double(tally_.cast());
+        if (batch == 0) closed_ = closed(tally_.lost(), tally_.cast());
         const Radiosity received = tally_.take(alloc.total / double(particles));
         return {(emitted_ + rho_.cwiseProduct(received)).array().colwise() / area_.array(), received.array().colwise() / area_.array()};
     }
@@ -370,7 +377,6 @@ class Solver {
         s.control_variate = control_variate_;
         s.incremental_iterations = incremental_iterations_;
         s.record.solver = o_.method;
-        s.record.B = s.B;
         s.record.iterations = s.batches;
         s.record.converged = !truncated_ && (o_.target_error <= 0 || s.error_estimate <= o_.target_error);
         s.record.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();

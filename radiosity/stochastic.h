@@ -60,7 +60,7 @@ struct StochasticSolution {
     Radiosity B;         // per radiating patch: the mean over batches
     Radiosity stderr_B;  // per radiating patch: the standard error of B (t with batches − 1 degrees of freedom)
     Radiosity H;         // per radiating patch: the irradiance (W/m²), the mean over batches
-    Solution record;     // solver, iterations = batches, residuals = the error estimate after each batch, converged
+    Solution record;     // solver, iterations = batches, residuals = the error estimate after each batch, converged (its B is left empty: B above)
     std::string method;
     int batches = 0;
     std::uint64_t rays = 0;           // cast, over all batches
