@@ -228,9 +228,9 @@ void RayScene::closest_hits(std::span<const Ray> rays, std::span<Hit> out) const
                     std::numeric_limits<float>::infinity(), static_cast<unsigned>(k), embree_time(r.time));
             stream[k].hit.geomID = RTC_INVALID_GEOMETRY_ID;
             stream[k].hit.instID[0] = RTC_INVALID_GEOMETRY_ID;
-            ignore[2 * k] = r.from_patch;
+            ignore[2 * k] = r.lifted ? kNoPatch : r.from_patch;
             ignore[2 * k + 1] = kNoPatch;
-            named |= r.from_patch != kNoPatch;
+            named |= r.from_patch != kNoPatch && !r.lifted;
         }
         QueryContext query = make_context(kNoPatch, kNoPatch);
         if (named) query.context.filter = ignore_named_patches, query.per_ray = ignore.data();

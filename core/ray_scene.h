@@ -45,6 +45,12 @@ struct Ray {
     Point3 origin;
     Vector3 direction;
     std::uint32_t from_patch = kNoPatch;
+    /// The caller's promise that the origin is lifted ε off from_patch along its normal and the
+    /// direction leaves its front: the ray cannot meet from_patch (its t there is −ε/cos θ, and
+    /// float error in t is ~10⁻⁷/cos θ of the scene's size, below ε/cos θ), so no hit needs
+    /// discarding and RayScene spares the filter callback on every candidate hit. The ray is not
+    /// trimmed either, as for any named from_patch.
+    bool lifted = false;
     double time = 0;  // seconds, for moving geometry
 };
 

@@ -11,18 +11,22 @@
 #include "core/sampling.h"
 
 #include <tbb/blocked_range.h>
+#include <tbb/enumerable_thread_specific.h>
 #include <tbb/global_control.h>
 #include <tbb/parallel_for.h>
 
 #include <algorithm>
 #include <atomic>
+#include <bit>
 #include <chrono>
 #include <cmath>
-#include <numeric>  // std::gcd, std::iota
+#include <numeric>  // std::gcd
 #include <cstdio>
 #include <cstring>
 #include <optional>
 #include <string>
+#include <utility>  // std::exchange, std::pair
+#include <vector>
 
 namespace lambert::radiosity {
 
@@ -37,6 +41,7 @@ constexpr double kUnshotStop = 1e-6;              // the incremental phase ends 
 constexpr int kMaxIncremental = 10000;            // ... or after this many iterations (ρ close to 1)
 constexpr int kMaxBounces = 100000;               // a random walk's longest path
 constexpr double kClosedLoss = 1e-6;              // closed(): a scene whose rays are lost at most this often
+constexpr std::size_t kPatchBlock = 4096;         // patches per block of the loops and sums over patches
 // Stream tags: every stream is hash(tag, batch, iteration or particle, ...).
 enum Tag : std::uint64_t { kShoot = 0x5A, kWalk = 0x3C, kOffset = 0x77 };
 
@@ -45,27 +50,74 @@ bool closed(std::uint64_t lost, std::uint64_t cast) { return cast > 0 && double(
 
 double scalar(const Eigen::RowVector3d &v) { return std::abs(v(0)) + std::abs(v(1)) + std::abs(v(2)); }
 
-/// Systematic sampling of `count` items over the patches in proportion to weight[i] ≥ 0 (one
-/// random offset ξ: item k lies in patch i when ⌊ξ + count · prefix_i / Σ⌋ ≤ k < ⌊ξ + count · prefix_{i+1} / Σ⌋).
-struct Allocation {
-    std::vector<std::uint64_t> first;  // #R + 1: patch i's items are [first[i], first[i + 1])
+/// f(i) for i in [0, n), in parallel over blocks of patches (for work per patch that is
+/// independent of the other patches: the same result for any thread count).
+template <class F> void parallel_over(std::size_t n, const F &f) {
+    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, kPatchBlock), [&](const auto &range) {
+        for (std::size_t i = range.begin(); i < range.end(); ++i) f(i);
+    });
+}
+
+/// Σ f(i) over [0, n): each fixed block of patches summed in order, then the blocks in order
+/// (the same sum for any thread count).
+template <class F> double sum_over(std::size_t n, const F &f) {
+    std::vector<double> partial((n + kPatchBlock - 1) / kPatchBlock, 0.0);
+    tbb::parallel_for(std::size_t(0), partial.size(), [&](std::size_t b) {
+        for (std::size_t i = b * kPatchBlock, end = std::min(n, i + kPatchBlock); i < end; ++i) partial[b] += f(i);
+    });
+    double s = 0;
+    for (double x : partial) s += x;
+    return s;
+}
+
+/// Systematic sampling of `count` items over sources (patches, or a sparse set of them) in
+/// proportion to weight[m] ≥ 0, with one random offset ξ: item k belongs to source m when
+/// ⌊ξ + count · prefix_m / Σ⌋ ≤ k < ⌊ξ + count · prefix_{m+1} / Σ⌋. The prefix sums run in
+/// fixed blocks (each block's sum in order, then the blocks' in order), so they are the same
+/// for any thread count, and nondecreasing: a block's running sum starts from the sum of the
+/// blocks before it, whose last term is that block's total.
+class Allocation {
+  public:
+    std::vector<std::uint64_t> first;  // sources + 1: source m's items are [first[m], first[m + 1])
     double total = 0;                  // Σ weight
     std::uint64_t count = 0;
-    Allocation(const std::vector<double> &weight, std::uint64_t items, double xi) : first(weight.size() + 1), count(items) {
-        for (double w : weight) total += w;  // in patch order: the same sum for any thread count
-        double prefix = 0;
+
+    void build(const std::vector<double> &weight, std::uint64_t items, double xi) {
+        const std::size_t n = weight.size(), blocks = (n + kPatchBlock - 1) / kPatchBlock;
+        first.resize(n + 1);
+        base_.assign(blocks + 1, 0.0);
+        count = items;
+        tbb::parallel_for(std::size_t(0), blocks, [&](std::size_t b) {
+            double s = 0;
+            for (std::size_t i = b * kPatchBlock, end = std::min(n, i + kPatchBlock); i < end; ++i) s += weight[i];
+            base_[b + 1] = s;
+        });
+        for (std::size_t b = 0; b < blocks; ++b) base_[b + 1] += base_[b];
+        total = base_[blocks];
         first[0] = 0;
-        for (std::size_t i = 0; i < weight.size(); ++i) {
-            prefix += weight[i];
-            const double at = total > 0 ? std::floor(xi + double(items) * (prefix / total)) : 0.0;
-            first[i + 1] = std::clamp<std::uint64_t>(static_cast<std::uint64_t>(std::max(0.0, at)), first[i], items);
-        }
+        tbb::parallel_for(std::size_t(0), blocks, [&](std::size_t b) {
+            double local = 0;
+            for (std::size_t i = b * kPatchBlock, end = std::min(n, i + kPatchBlock); i < end; ++i) {
+                local += weight[i];
+                const double at = total > 0 ? std::floor(xi + double(items) * ((base_[b] + local) / total)) : 0.0;
+                first[i + 1] = std::min<std::uint64_t>(static_cast<std::uint64_t>(std::max(0.0, at)), items);
+            }
+        });
         first.back() = items;
     }
-    /// The patch of item k.
-    std::uint32_t patch_of(std::uint64_t k) const {
+    /// The source of item k.
+    std::uint32_t source_of(std::uint64_t k) const {
         return static_cast<std::uint32_t>(std::upper_bound(first.begin(), first.end(), k) - first.begin() - 1);
     }
+    /// The source of item k, given that it is source i or later (a few steps, then a search).
+    std::uint32_t source_of(std::uint64_t k, std::uint32_t i) const {
+        for (int step = 0; step < 4; ++step, ++i)
+            if (first[i + 1] > k) return i;
+        return static_cast<std::uint32_t>(std::upper_bound(first.begin() + i, first.end(), k) - first.begin() - 1);
+    }
+
+  private:
+    std::vector<double> base_;  // the blocks' prefix sums
 };
 
 /// The rays leaving one patch: the r-th of `count` takes a distinct cell of an nx × ny grid
@@ -90,22 +142,30 @@ class PatchRays {
             for (stride_ = static_cast<std::uint64_t>(double(cells_) * 0.6180339887498949); std::gcd(stride_, cells_) != 1; ++stride_) {
             }
         corners_ = mesh.corners(i, storage_);
+        kind_ = kind_of(corners_);
         lift_ = epsilon * mesh.patches[i].normal;
-        // A parallelogram maps the square affinely (strata stay square), a triangle by the
-        // triangle warp; anything else by the general polygon warp.
-        const Point3 *v = corners_.data();
-        if (corners_.size() == 4 && glm::length(v[0] + v[2] - v[1] - v[3]) <= 1e-12 * glm::length(v[2] - v[0])) kind_ = Kind::parallelogram;
-        else if (corners_.size() == 3) kind_ = Kind::triangle;
     }
     Ray operator()(std::uint64_t r, Rng &rng) const {
         const Point2 up = cell((r + offset_position_) % cells_, rng), ud = cell((stride_ * r + offset_direction_) % cells_, rng);
-        const Point3 *v = corners_.data();
-        const Point3 x = kind_ == Kind::parallelogram ? v[0] + up.x * (v[1] - v[0]) + up.y * (v[3] - v[0])
-                         : kind_ == Kind::triangle    ? warp::square_to_uniform_triangle(v[0], v[1], v[2], up)
-                                                      : warp::square_to_uniform_polygon(corners_, up);
-        return Ray{x + lift_, frame_.to_world(warp::square_to_cosine_hemisphere(ud)), i_};  // of unit length
+        return Ray{point(corners_, kind_, up) + lift_, frame_.to_world(warp::square_to_cosine_hemisphere(ud)), i_, true};  // unit, lifted
     }
     std::uint64_t count() const { return count_; }
+
+    /// A parallelogram maps the square affinely (strata stay square), a triangle by the
+    /// triangle warp; anything else by the general polygon warp.
+    enum class Kind { parallelogram, triangle, other };
+    static Kind kind_of(std::span<const Point3> corners) {
+        const Point3 *v = corners.data();
+        if (corners.size() == 4 && glm::length(v[0] + v[2] - v[1] - v[3]) <= 1e-12 * glm::length(v[2] - v[0])) return Kind::parallelogram;
+        return corners.size() == 3 ? Kind::triangle : Kind::other;
+    }
+    /// The uniform point of the polygon that u ∈ [0,1)² maps to.
+    static Point3 point(std::span<const Point3> corners, Kind kind, Point2 u) {
+        const Point3 *v = corners.data();
+        return kind == Kind::parallelogram ? v[0] + u.x * (v[1] - v[0]) + u.y * (v[3] - v[0])
+               : kind == Kind::triangle    ? warp::square_to_uniform_triangle(v[0], v[1], v[2], u)
+                                           : warp::square_to_uniform_polygon(corners, u);
+    }
 
   private:
     /// A jittered point of cell c of the grid.
@@ -113,7 +173,6 @@ class PatchRays {
         const double jx = rng.uniform(), jy = rng.uniform();
         return {(double(c % nx_) + jx) / double(nx_), (double(c / nx_) + jy) / double(ny_)};
     }
-    enum class Kind { parallelogram, triangle, other };
     std::uint32_t i_;
     std::uint64_t count_;
     Frame frame_;
@@ -124,34 +183,94 @@ class PatchRays {
     Kind kind_ = Kind::other;
 };
 
-/// What the rays of one pass delivered, per patch and channel, as fixed-point shares (atomic
-/// integer sums: the same for any order of the rays).
+/// Power on a set of patches, in increasing patch order: the incremental phase's unshot power,
+/// nonzero only where the last pass's rays arrived (so its passes cost O(rays), not O(n)).
+struct SparsePower {
+    std::vector<std::uint32_t> patch;
+    std::vector<Eigen::RowVector3d> power;
+    std::size_t size() const { return patch.size(); }
+};
+
+/// What the rays of one pass delivered, per patch and channel, as fixed-point shares (integer
+/// sums: the same for any order of the rays), and which patches they reached (a bitmap, so that
+/// a sparse pass finds them in O(n/64) words, in patch order). Each thread scores into its own
+/// arrays (Scores), without atomics: the hits land anywhere, and a locked add on a cache line
+/// that is not there stalls every load after it. The price is 24 bytes per patch per thread.
 class Tally {
   public:
-    explicit Tally(std::size_t n) : acc_(3 * n, 0) {}
-    void add(std::uint32_t j, const std::array<std::int64_t, 3> &share) {
-        for (int c = 0; c < 3; ++c)
-            if (share[c]) std::atomic_ref<std::int64_t>(acc_[3 * j + c]).fetch_add(share[c], std::memory_order_relaxed);
-    }
+    class Scores {
+      public:
+        explicit Scores(std::size_t n) : acc_(3 * n, 0), reached_((n + 63) / 64, 0) {}
+        void add(std::uint32_t j, const std::array<std::int64_t, 3> &share) {
+            for (std::size_t c = 0; c < 3; ++c) acc_[3 * std::size_t(j) + c] += share[c];
+            reached_[j / 64] |= 1ull << (j % 64);
+        }
+
+      private:
+        friend class Tally;
+        std::vector<std::int64_t> acc_;
+        std::vector<std::uint64_t> reached_;
+    };
+
+    explicit Tally(std::size_t n) : n_(n), words_((n + 63) / 64), scores_([n] { return Scores(n); }) {}
+    /// The calling thread's scores.
+    Scores &local() { return scores_.local(); }
     void lose(std::uint64_t rays) { lost_.fetch_add(rays, std::memory_order_relaxed); }
     void cast(std::uint64_t rays) { cast_.fetch_add(rays, std::memory_order_relaxed); }
-    /// The power delivered (each unit share worth `unit`), and reset.
-    Radiosity take(double unit) {
-        Radiosity out(static_cast<Eigen::Index>(acc_.size() / 3), 3);
-        for (std::size_t k = 0; k < acc_.size(); ++k) out(static_cast<Eigen::Index>(k / 3), static_cast<Eigen::Index>(k % 3)) = double(acc_[k]) * unit / kFixedOne;
-        std::fill(acc_.begin(), acc_.end(), 0);
-        return out;
+
+    /// f(i, the power delivered to i) for every patch i (each unit share worth `unit`), in
+    /// parallel (f must touch patch i's data only); then reset.
+    template <class F> void drain_all(double unit, const F &f) {
+        parallel_over(n_, [&](std::size_t i) { f(i, drain(i, unit)); });
+        for (Scores &s : scores_) std::fill(s.reached_.begin(), s.reached_.end(), 0);
+    }
+    /// The power delivered to the patches reached, in patch order, into `out`; then reset.
+    void drain_reached(double unit, SparsePower &out) {
+        constexpr std::size_t words_per_block = 64;
+        const std::size_t blocks = (words_ + words_per_block - 1) / words_per_block;
+        std::vector<std::uint64_t> reached(words_, 0);
+        std::vector<std::size_t> start(blocks + 1, 0);  // each block's first place in out
+        tbb::parallel_for(std::size_t(0), blocks, [&](std::size_t b) {
+            for (std::size_t w = b * words_per_block, end = std::min(words_, w + words_per_block); w < end; ++w) {
+                for (Scores &s : scores_) reached[w] |= std::exchange(s.reached_[w], 0);
+                start[b + 1] += std::size_t(std::popcount(reached[w]));
+            }
+        });
+        for (std::size_t b = 0; b < blocks; ++b) start[b + 1] += start[b];
+        out.patch.resize(start.back()), out.power.resize(start.back());
+        tbb::parallel_for(std::size_t(0), blocks, [&](std::size_t b) {
+            std::size_t at = start[b];
+            for (std::size_t w = b * words_per_block, end = std::min(words_, w + words_per_block); w < end; ++w)
+                for (std::uint64_t bits = reached[w]; bits; bits &= bits - 1) {
+                    const std::size_t i = 64 * w + std::size_t(std::countr_zero(bits));
+                    out.patch[at] = static_cast<std::uint32_t>(i), out.power[at] = drain(i, unit);
+                    ++at;
+                }
+        });
     }
     std::uint64_t lost() const { return lost_.load(); }
     std::uint64_t cast() const { return cast_.load(); }
 
   private:
-    std::vector<std::int64_t> acc_;
+    /// Patch i's sum over the threads' scores, as power; and reset them.
+    Eigen::RowVector3d drain(std::size_t i, double unit) {
+        std::array<std::int64_t, 3> sum{};
+        for (Scores &s : scores_)
+            for (std::size_t c = 0; c < 3; ++c) sum[c] += std::exchange(s.acc_[3 * i + c], 0);
+        return {double(sum[0]) * unit / kFixedOne, double(sum[1]) * unit / kFixedOne, double(sum[2]) * unit / kFixedOne};
+    }
+    std::size_t n_, words_;
+    tbb::enumerable_thread_specific<Scores> scores_;
     std::atomic<std::uint64_t> lost_{0}, cast_{0};
 };
 
+/// A share in fixed point, rounded half away from zero (inline: std::llround is a call).
 std::array<std::int64_t, 3> fixed_share(const Eigen::RowVector3d &ratio) {
-    return {std::llround(ratio(0) * kFixedOne), std::llround(ratio(1) * kFixedOne), std::llround(ratio(2) * kFixedOne)};
+    auto fixed = [](double x) {
+        x *= kFixedOne;
+        return static_cast<std::int64_t>(x >= 0 ? x + 0.5 : x - 0.5);
+    };
+    return {fixed(ratio(0)), fixed(ratio(1)), fixed(ratio(2))};
 }
 
 class Solver {
@@ -170,49 +289,58 @@ class Solver {
         mean_rho_ = a > 0 ? ar / a : 0;
     }
 
-    /// Rays leave the patches in proportion to |power| (summed over channels), each carrying its
-    /// patch's power / its expected number of rays; returns the power each patch receives
-    /// (before its ρ). Batch and iteration name the pass's streams.
-    Radiosity shoot(const Radiosity &power, std::uint64_t rays, std::uint64_t batch, std::uint64_t iteration, Progress &progress) {
+    /// One pass: rays leave the sources in proportion to |power| (summed over channels), each
+    /// carrying its source's power / its expected number of rays, and the tally gets what they
+    /// deliver; returns the worth of a unit share, for draining the tally (0: nothing was shot).
+    /// Sources: size(), patch(m) and power(m) of source m (patches in increasing order). Batch
+    /// and iteration name the pass's streams, and each patch's stream is named by the patch.
+    template <class Sources>
+    double shoot(const Sources &sources, std::uint64_t rays, std::uint64_t batch, std::uint64_t iteration, Progress &progress) {
         rays = std::clamp<std::uint64_t>(rays, 1, kMaxRaysPerShot);
-        std::vector<double> weight(n_);
-        std::vector<std::array<std::int64_t, 3>> share(n_);
-        for (std::uint32_t i = 0; i < n_; ++i) {
-            weight[i] = scalar(power.row(i));
-            if (weight[i] > 0) share[i] = fixed_share(power.row(i) / weight[i]);
-        }
+        weight_.resize(sources.size());
+        parallel_over(sources.size(), [&](std::size_t m) { weight_[m] = scalar(sources.power(m)); });
         Rng offset(o_.seed, hash(kOffset, batch, iteration));
-        const Allocation alloc(weight, rays, offset.uniform());
-        if (!(alloc.total > 0)) return Radiosity::Zero(n_, 3);
+        alloc_.build(weight_, rays, offset.uniform());
+        const Allocation &alloc = alloc_;
+        if (!(alloc.total > 0)) return 0;
         const double epsilon = vis_.epsilon();
         tbb::parallel_for(tbb::blocked_range<std::uint64_t>(0, rays, kBlock), [&](const auto &range) {
             check_interrupt();  // Ctrl-C: Interrupted leaves the parallel loop, nothing is written
             thread_local std::vector<Ray> batch_rays;
             thread_local std::vector<Hit> hits;
-            batch_rays.clear();
-            // The block's rays, a run of them per patch (the patches in order: a binary search
-            // for the first, then steps to the next patch with rays).
-            std::uint32_t i = alloc.patch_of(range.begin());
-            for (std::uint64_t k = range.begin(); k < range.end(); ++i) {
-                if (alloc.first[i + 1] <= k) continue;
-                const std::uint64_t stream = hash(kShoot, batch, iteration, i), end = std::min(range.end(), alloc.first[i + 1]);
-                const PatchRays patch(mesh_, i, alloc.first[i + 1] - alloc.first[i], mix64(stream), epsilon);
+            struct Run {
+                std::size_t end;  // in batch_rays
+                std::array<std::int64_t, 3> share;
+            };
+            thread_local std::vector<Run> runs;
+            batch_rays.clear(), runs.clear();
+            // The block's rays, a run of them per source (in order).
+            std::uint32_t m = alloc.source_of(range.begin());
+            for (std::uint64_t k = range.begin(); k < range.end();) {
+                m = alloc.source_of(k, m);
+                const std::uint32_t i = sources.patch(m);
+                const std::uint64_t stream = hash(kShoot, batch, iteration, i), end = std::min(range.end(), alloc.first[m + 1]);
+                const PatchRays patch(mesh_, i, alloc.first[m + 1] - alloc.first[m], mix64(stream), epsilon);
                 Rng rng(o_.seed, stream);
-                if (k > alloc.first[i]) rng.advance(4 * (k - alloc.first[i]));
-                for (; k < end; ++k) batch_rays.push_back(patch(k - alloc.first[i], rng));
+                if (k > alloc.first[m]) rng.advance(4 * (k - alloc.first[m]));
+                for (; k < end; ++k) batch_rays.push_back(patch(k - alloc.first[m], rng));
+                runs.push_back({batch_rays.size(), fixed_share(sources.power(m) / weight_[m])});
             }
             hits.resize(batch_rays.size());
             vis_.closest_hits(batch_rays, hits);
+            Tally::Scores &score = tally_.local();
             std::uint64_t lost = 0;
-            for (std::size_t r = 0; r < hits.size(); ++r) {
-                const std::uint32_t j = hits[r].patch;
-                if (j < n_ && glm::dot(batch_rays[r].direction, mesh_.patches[j].normal) < 0) tally_.add(j, share[batch_rays[r].from_patch]);
-                else ++lost;
-            }
+            std::size_t r = 0;
+            for (const Run &run : runs)
+                for (; r < run.end; ++r) {
+                    const std::uint32_t j = hits[r].patch;
+                    if (j < n_ && glm::dot(batch_rays[r].direction, mesh_.patches[j].normal) < 0) score.add(j, run.share);
+                    else ++lost;
+                }
             tally_.lose(lost), tally_.cast(hits.size());
             progress.advance(hits.size());
         }, tbb::simple_partitioner());
-        return tally_.take(alloc.total / double(rays));
+        return alloc.total / double(rays);
     }
 
     struct Batch {
@@ -221,18 +349,34 @@ class Solver {
 
     /// One batch of stochastic Jacobi.
     Batch jacobi_batch(std::uint64_t batch, std::uint64_t budget, Progress &progress) {
-        // Incremental: shoot the unshot power, rays in proportion to it, until 10⁻⁶ is left.
-        Radiosity P = emitted_, unshot = emitted_;
-        const double S0 = power_scalar(emitted_);
+        // Incremental: shoot the unshot power, rays in proportion to it, until 10⁻⁶ is left. It
+        // lives where the last pass's rays arrived (SparsePower): a pass costs O(its rays).
+        Radiosity P = emitted_;
+        SparsePower unshot;
+        for (std::uint32_t i = 0; i < n_; ++i)
+            if (scalar(emitted_.row(i)) > 0) unshot.patch.push_back(i), unshot.power.push_back(emitted_.row(i));
+        auto power_of = [](const SparsePower &u) { return sum_over(u.size(), [&](std::size_t m) { return scalar(u.power[m]); }); };
+        const double S0 = power_of(unshot);
         const double base = std::max(1.0, o_.incremental_share * double(budget) * (1 - mean_rho_));  // rays for the emitted power
         const std::uint64_t cast_before = tally_.cast();
         int k = 0;
         double S = S0;
+        const struct {
+            const SparsePower &u;
+            std::size_t size() const { return u.size(); }
+            std::uint32_t patch(std::size_t m) const { return u.patch[m]; }
+            const Eigen::RowVector3d &power(std::size_t m) const { return u.power[m]; }
+        } unshot_sources{unshot};
         for (; k < kMaxIncremental && S > kUnshotStop * S0; ++k) {
             const auto rays = static_cast<std::uint64_t>(std::max(64.0, std::round(base * S / S0)));
-            unshot = rho_.cwiseProduct(shoot(unshot, rays, batch, std::uint64_t(k), progress));
-            P += unshot;
-            S = power_scalar(unshot);
+            const double unit = shoot(unshot_sources, rays, batch, std::uint64_t(k), progress);
+            tally_.drain_reached(unit, unshot);
+            parallel_over(unshot.size(), [&](std::size_t m) {
+                const auto i = Eigen::Index(unshot.patch[m]);
+                unshot.power[m] = unshot.power[m].cwiseProduct(rho_.row(i));
+                P.row(i) += unshot.power[m];
+            });
+            S = power_of(unshot);
         }
         if (batch == 0) {
             incremental_iterations_ = k;
@@ -241,7 +385,11 @@ class Solver {
             use_cv_ = o_.control_variate && closed_;
         }
         if (S > 1e-3 * S0) truncated_ = true;
-        // Regular: P ← Φ_E + ρ × shoot(P̄), P̄ the running average of the regular iterations.
+        // Regular: P ← Φ_E + ρ × shoot(P̄), P̄ the running average of the regular iterations;
+        // what is shot is P̄ − cA, c the control variate, and cA is added back to what arrives.
+        // Iteration r's P̄ is E + ρ ⊙ R/(r − 1), R the sum of what the iterations before it
+        // received (for r = 1, P from the incremental phase): one n × 3 array read and written
+        // per pass, as the passes are bound by memory traffic at 10⁵ patches and more.
         const std::uint64_t used = tally_.cast() - cast_before;
         const std::uint64_t rest = std::max(budget > used ? budget - used : 0, budget / 4);
         const int K = std::max(1, o_.regular_iterations);
@@ -249,31 +397,50 @@ class Solver {
         Eigen::RowVector3d c = Eigen::RowVector3d::Zero();
         if (use_cv_) c = median_radiosity(P);
         if (batch == 0) control_variate_ = RGB(c(0), c(1), c(2));
-        const Radiosity cA = area_ * c;  // n × 3
-        Radiosity sum = Radiosity::Zero(n_, 3), source = P, received_sum = Radiosity::Zero(n_, 3);
-        for (int r = 1; r <= K; ++r) {
-            const Radiosity received = shoot(source - cA, rays, batch, std::uint64_t(kMaxIncremental + r), progress) + cA;
-            received_sum += received;
-            sum += emitted_ + rho_.cwiseProduct(received);
-            source = sum / double(r);
+        Radiosity R = Radiosity::Zero(n_, 3);
+        int done = 0;  // iterations in R
+        struct {
+            const Solver &s;
+            const Radiosity &P, &R;
+            const Eigen::RowVector3d &c;
+            const int &done;
+            std::size_t size() const { return s.n_; }
+            std::uint32_t patch(std::size_t m) const { return static_cast<std::uint32_t>(m); }
+            Eigen::RowVector3d power(std::size_t m) const {
+                const auto i = Eigen::Index(m);
+                const Eigen::RowVector3d average = done == 0 ? Eigen::RowVector3d(P.row(i))
+                                                             : Eigen::RowVector3d(s.emitted_.row(i) + s.rho_.row(i).cwiseProduct(R.row(i)) / double(done));
+                return average - s.area_(i) * c;
+            }
+        } average_sources{*this, P, R, c, done};
+        for (; done < K; ++done) {
+            const double unit = shoot(average_sources, rays, batch, std::uint64_t(kMaxIncremental + done + 1), progress);
+            tally_.drain_all(unit, [&](std::size_t u, const Eigen::RowVector3d &arrived) {
+                const auto i = Eigen::Index(u);
+                R.row(i) += arrived + area_(i) * c;
+            });
         }
-        return {(sum / double(K)).array().colwise() / area_.array(), (received_sum / double(K)).array().colwise() / area_.array()};
+        Batch out{Radiosity(n_, 3), Radiosity(n_, 3)};
+        parallel_over(n_, [&](std::size_t u) {
+            const auto i = Eigen::Index(u);
+            out.H.row(i) = R.row(i) / (double(K) * area_(i));
+            out.B.row(i) = (emitted_.row(i) / area_(i)) + rho_.row(i).cwiseProduct(out.H.row(i));
+        });
+        return out;
     }
 
     /// One batch of the random walk.
     Batch walk_batch(std::uint64_t batch, std::uint64_t budget, Progress &progress) {
         const auto particles = std::clamp<std::uint64_t>(static_cast<std::uint64_t>(double(budget) * (1 - mean_rho_)), 1, kMaxRaysPerShot);
-        std::vector<double> weight(n_);
-        std::vector<Eigen::RowVector3d> ratio(n_, Eigen::RowVector3d::Zero());
-        for (std::uint32_t i = 0; i < n_; ++i) {
-            weight[i] = scalar(emitted_.row(i));
-            if (weight[i] > 0) ratio[i] = emitted_.row(i) / weight[i];
-        }
+        weight_.resize(n_);
+        parallel_over(n_, [&](std::size_t i) { weight_[i] = scalar(emitted_.row(Eigen::Index(i))); });
         Rng offset(o_.seed, hash(kOffset, batch, kWalk));
-        const Allocation alloc(weight, particles, offset.uniform());
+        alloc_.build(weight_, particles, offset.uniform());
+        const Allocation &alloc = alloc_;
         const double epsilon = vis_.epsilon();
         tbb::parallel_for(tbb::blocked_range<std::uint64_t>(0, particles, kBlock), [&](const auto &range) {
             check_interrupt();
+            Tally::Scores &score = tally_.local();
             struct Particle {
                 Rng rng;
                 Eigen::RowVector3d w;
@@ -282,14 +449,15 @@ class Solver {
             std::vector<Ray> rays;
             std::vector<Hit> hits;
             // The block's particles, a run of them per emitter (set up once per run, as in shoot).
-            std::uint32_t i = alloc.patch_of(range.begin());
-            for (std::uint64_t k = range.begin(); k < range.end(); ++i) {
-                if (alloc.first[i + 1] <= k) continue;
+            std::uint32_t i = alloc.source_of(range.begin());
+            for (std::uint64_t k = range.begin(); k < range.end();) {
+                i = alloc.source_of(k, i);
                 const PatchRays patch(mesh_, i, alloc.first[i + 1] - alloc.first[i], mix64(hash(kWalk, batch, i, ~0ull)), epsilon);
+                const Eigen::RowVector3d w = emitted_.row(i) / weight_[i];
                 for (const std::uint64_t end = std::min(range.end(), alloc.first[i + 1]); k < end; ++k) {
                     Rng rng(o_.seed, hash(kWalk, batch, k));
                     rays.push_back(patch(k - alloc.first[i], rng));
-                    alive.push_back({rng, ratio[i]});
+                    alive.push_back({rng, w});
                 }
             }
             std::uint64_t cast = 0, lost = 0;
@@ -307,7 +475,7 @@ class Solver {
                         continue;
                     }
                     Particle &q = alive[r];
-                    tally_.add(j, fixed_share(q.w));  // the collision estimator scores what arrives
+                    score.add(j, fixed_share(q.w));  // the collision estimator scores what arrives
                     const double survive = rho_.row(j).maxCoeff();
                     if (!(q.rng.uniform() < survive)) continue;  // absorbed
                     q.w = q.w.cwiseProduct(rho_.row(j)) / survive;
@@ -316,9 +484,10 @@ class Solver {
                     // point of j, not from where it arrived (that would be the continuous
                     // solution's walk, the path tracer's).
                     const Point2 u{q.rng.uniform(), q.rng.uniform()}, v{q.rng.uniform(), q.rng.uniform()};
-                    const Point3 x = warp::square_to_uniform_polygon(mesh_.corners(j, corners), v);
+                    const auto polygon = mesh_.corners(j, corners);
+                    const Point3 x = PatchRays::point(polygon, PatchRays::kind_of(polygon), v);
                     const Vector3 d = Frame::from_normal(p->normal).to_world(warp::square_to_cosine_hemisphere(u));
-                    rays[kept] = Ray{x + epsilon * p->normal, d, j};  // d of unit length
+                    rays[kept] = Ray{x + epsilon * p->normal, d, j, true};  // d of unit length, lifted
                     alive[kept] = q;
                     ++kept;
                 }
@@ -330,8 +499,13 @@ class Solver {
             progress.advance(cast);
         }, tbb::simple_partitioner());
         if (batch == 0) closed_ = closed(tally_.lost(), tally_.cast());
-        const Radiosity received = tally_.take(alloc.total / double(particles));
-        return {(emitted_ + rho_.cwiseProduct(received)).array().colwise() / area_.array(), received.array().colwise() / area_.array()};
+        Batch out{Radiosity(n_, 3), Radiosity(n_, 3)};
+        tally_.drain_all(alloc.total / double(particles), [&](std::size_t u, const Eigen::RowVector3d &received) {
+            const auto i = Eigen::Index(u);
+            out.B.row(i) = (emitted_.row(i) + rho_.row(i).cwiseProduct(received)) / area_(i);
+            out.H.row(i) = received / area_(i);
+        });
+        return out;
     }
 
     StochasticSolution run() {
@@ -386,26 +560,26 @@ class Solver {
 
   private:
     double power_scalar(const Radiosity &P) const {
-        double s = 0;
-        for (std::uint32_t i = 0; i < n_; ++i) s += scalar(P.row(i));
-        return s;
+        return sum_over(n_, [&](std::size_t i) { return scalar(P.row(Eigen::Index(i))); });
     }
-    /// The area-weighted median of B = P / A, per channel.
+    /// The area-weighted median of B = P / A, per channel: the least B at which the area of the
+    /// patches at or below it reaches half the total. By selection (nth_element), O(n).
     Eigen::RowVector3d median_radiosity(const Radiosity &P) const {
         Eigen::RowVector3d c;
-        std::vector<std::uint32_t> order(n_);
-        const double half = 0.5 * area_.sum();
+        std::vector<std::pair<double, double>> v(n_);  // (B, area)
         for (int ch = 0; ch < 3; ++ch) {
-            std::iota(order.begin(), order.end(), 0u);
-            auto B = [&](std::uint32_t i) { return P(i, ch) / area_(i); };
-            std::sort(order.begin(), order.end(), [&](std::uint32_t a, std::uint32_t b) { return B(a) < B(b) || (B(a) == B(b) && a < b); });
-            double acc = 0;
-            c(ch) = 0;
-            for (std::uint32_t i : order)
-                if ((acc += area_(i)) >= half) {
-                    c(ch) = B(i);
-                    break;
-                }
+            for (std::uint32_t i = 0; i < n_; ++i) v[i] = {P(i, ch) / area_(i), area_(i)};
+            double target = 0.5 * area_.sum();
+            std::size_t lo = 0, hi = v.size();
+            while (hi - lo > 1) {
+                const std::size_t mid = lo + (hi - lo) / 2;
+                std::nth_element(v.begin() + std::ptrdiff_t(lo), v.begin() + std::ptrdiff_t(mid), v.begin() + std::ptrdiff_t(hi));
+                double left = 0;
+                for (std::size_t k = lo; k < mid; ++k) left += v[k].second;
+                if (left >= target) hi = mid;
+                else target -= left, lo = mid;
+            }
+            c(ch) = v[lo].first;
         }
         return c;
     }
@@ -424,6 +598,8 @@ class Solver {
     Eigen::VectorXd area_;
     double mean_rho_ = 0;
     Tally tally_;
+    std::vector<double> weight_;  // shoot()'s, kept from pass to pass
+    Allocation alloc_;
     int incremental_iterations_ = 0;
     bool closed_ = false, use_cv_ = false;
     std::atomic<bool> truncated_{false};
