@@ -11,6 +11,7 @@ endif()
 
 option(LAMBERT_BUILD_TESTS "Build the Catch2 tests"        ${PROJECT_IS_TOP_LEVEL})
 option(LAMBERT_BUILD_BENCH "Build the benchmarks"          ${PROJECT_IS_TOP_LEVEL})
+option(LAMBERT_BUILD_EXAMPLES "Build the example programs" ${PROJECT_IS_TOP_LEVEL})
 option(LAMBERT_WERROR      "Treat warnings as errors"      OFF)
 option(LAMBERT_SANITIZE    "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 
@@ -67,6 +68,9 @@ add_subdirectory(radiosity)
 add_subdirectory(pathtrace)
 add_subdirectory(compare)
 add_subdirectory(cli)
+if(LAMBERT_BUILD_EXAMPLES)
+  add_subdirectory(examples)
+endif()
 
 if(LAMBERT_BUILD_TESTS)
   enable_testing()

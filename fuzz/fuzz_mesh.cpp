@@ -1,4 +1,5 @@
-// PLY, OFF and STL through the mesh loader (OpenMesh): the first byte picks the format.
+// PLY, OFF and STL through the mesh loader (PLY and OFF by our readers, STL by OpenMesh): the
+// first byte picks the format.
 #include "fuzz_common.h"
 #include "meshing/scene.h"
 

@@ -3,7 +3,7 @@
 // Scene that has already been validated: finite coordinates, non-degenerate planar faces,
 // ρ ∈ [0,1), E ≥ 0, ρ + ρ_s ≤ 1. Errors are InputError naming the file and the place.
 //
-// Units (DESIGN.md): lengths in scene units (`meters_per_unit` converts to metres), exitance E
+// Units: lengths in scene units (`meters_per_unit` converts to metres), exitance E
 // and radiosity B in W/m² per RGB channel, reflectance dimensionless. A patch's normal is the
 // right-hand-rule normal of its polygon; light leaves and arrives on that side only.
 #pragma once

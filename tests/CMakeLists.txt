@@ -36,3 +36,9 @@ add_test(NAME "cli: demo and its report in Chromium" COMMAND bash ${CMAKE_CURREN
 add_test(NAME "cli: compare at 1e5 patches, hierarchical" COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/compare/compare_cli.sh $<TARGET_FILE:lambert> large)
 add_test(NAME "cli: interruption (SIGINT, SIGTERM)" COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/interrupt.sh $<TARGET_FILE:lambert>)
 add_test(NAME "cli: same bytes for 1 and 2 threads" COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/determinism.sh $<TARGET_FILE:lambert>)
+
+# The example program, checked against the lambert executable on the same scene.
+if(TARGET minimal)
+  add_test(NAME "example: minimal.cpp agrees with lambert radiosity"
+           COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/examples/minimal.sh $<TARGET_FILE:minimal> $<TARGET_FILE:lambert>)
+endif()

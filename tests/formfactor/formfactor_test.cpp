@@ -118,7 +118,7 @@ TEST_CASE("formfactor: pairs and rays are within 5σ, and their errors shrink 4�
     for (Method m : {Method::pairs, Method::rays}) {
         for (const Case &c : cases()) {
             // The kernel's 1/r² singularity at a shared edge gives `pairs` infinite variance
-            // there (DESIGN.md): its error bars are not to be trusted, so it is not tested.
+            // there: its error bars are not to be trusted, so it is not tested.
             const bool singular = m == Method::pairs && (std::string(c.scene) == "perpendicular_squares" ||
                                                          (std::string(c.scene) == "furnace_box" && std::string(c.to) == "x0"));
             if (singular) continue;
