@@ -1,4 +1,5 @@
-// The three estimators of F_ij (formfactor.h).
+// The three sampling estimators of F_ij (formfactor.h); adaptive.cpp and hemisphere.cpp hold
+// the two exact-visibility methods.
 //
 // pairs   F_ij ≈ (1/N) Σ_k A_j cosθ_x cosθ_y / (π r²) · V(x_k, y_k), x_k stratified on A_i,
 //         y_k stratified on A_j and shuffled (the lecture's estimator). Its variance is infinite
@@ -19,6 +20,7 @@
 #include "core/interrupt.h"
 #include "core/rng.h"
 #include "core/sampling.h"
+#include "core/weld.h"
 #include "formfactor/analytic.h"
 #include "formfactor/quadrature.h"
 
@@ -95,65 +97,21 @@ void find_blockers(PatchGeometry &g, const PatchMesh &mesh) {
     }
 }
 
-namespace {
-
-/// Union–find with path halving.
-struct Components {
-    std::vector<std::uint32_t> parent;
-    explicit Components(std::size_t n) : parent(n) { std::iota(parent.begin(), parent.end(), 0u); }
-    std::uint32_t find(std::uint32_t a) {
-        while (parent[a] != a) a = parent[a] = parent[parent[a]];
-        return a;
-    }
-    void join(std::uint32_t a, std::uint32_t b) {
-        a = find(a), b = find(b);
-        if (a != b) parent[std::max(a, b)] = std::min(a, b);
-    }
-};
-
-}  // namespace
-
 void find_shells(PatchGeometry &g) {
     const std::size_t n = g.corners.size();
     g.shell.assign(n, -1);
     g.shell_outward.clear(), g.shell_lo.clear(), g.shell_hi.clear();
     if (n == 0) return;
-    // Weld the corners: a grid of cells 1e-9 of the scene's size, corners in neighbouring cells
-    // within that distance are one.
+    // Weld the corners within 1e-9 of the scene's size.
     const double eps = 1e-9 * std::max(g.scene_diagonal, 1e-300);
-    Point3 origin = g.corners[0][0];  // cells counted from the scene's lowest corner: at most ~1e9 of them a side
+    Point3 origin = g.corners[0][0];
     for (std::size_t k = 0; k < n; ++k)
         for (int m = 0; m < g.count[k]; ++m) origin = glm::min(origin, g.corners[k][m]);
-    struct CellHash {
-        std::size_t operator()(const std::array<std::int64_t, 3> &c) const {
-            const auto u = [](std::int64_t v) { return static_cast<std::uint64_t>(v); };
-            return static_cast<std::size_t>(u(c[0]) * 73856093u ^ u(c[1]) * 19349663u ^ u(c[2]) * 83492791u);
-        }
-    };
-    std::unordered_map<std::array<std::int64_t, 3>, std::vector<std::uint32_t>, CellHash> grid;
     std::vector<Point3> welded;
+    VertexWelder welder(welded, origin, eps);
     std::vector<std::array<std::uint32_t, 4>> id(n);
     for (std::size_t k = 0; k < n; ++k)
-        for (int m = 0; m < g.count[k]; ++m) {
-            const Point3 &p = g.corners[k][m];
-            const Vector3 q = (p - origin) / eps;
-            const std::array<std::int64_t, 3> cell{static_cast<std::int64_t>(q.x), static_cast<std::int64_t>(q.y), static_cast<std::int64_t>(q.z)};
-            std::uint32_t found = UINT32_MAX;
-            for (int a = -1; a <= 1 && found == UINT32_MAX; ++a)
-                for (int b = -1; b <= 1 && found == UINT32_MAX; ++b)
-                    for (int c = -1; c <= 1 && found == UINT32_MAX; ++c) {
-                        const auto it = grid.find({cell[0] + a, cell[1] + b, cell[2] + c});
-                        if (it == grid.end()) continue;
-                        for (std::uint32_t v : it->second)
-                            if (glm::length(welded[v] - p) <= eps) found = v;
-                    }
-            if (found == UINT32_MAX) {
-                found = static_cast<std::uint32_t>(welded.size());
-                welded.push_back(p);
-                grid[cell].push_back(found);
-            }
-            id[k][m] = found;
-        }
+        for (int m = 0; m < g.count[k]; ++m) id[k][m] = welder.add(g.corners[k][m]);
     // Every undirected edge with the patches that have it and the direction they go along it.
     struct Use {
         std::uint32_t patch;
@@ -167,13 +125,13 @@ void find_shells(PatchGeometry &g) {
             if (a == b) open[k] = 1;  // a degenerate edge: leave the patch out
             else edges[{std::min(a, b), std::max(a, b)}].push_back({k, a < b});
         }
-    Components parts(n);
+    UnionFind parts(n);
     for (const auto &[edge, uses] : edges) {
         if (uses.size() != 2 || uses[0].forward == uses[1].forward || uses[0].patch == uses[1].patch) {
             for (const Use &u : uses) open[u.patch] = 1;
             continue;
         }
-        parts.join(uses[0].patch, uses[1].patch);
+        parts.unite(uses[0].patch, uses[1].patch);
     }
     // A component is a shell when none of its patches has an unmatched edge.
     std::vector<std::uint8_t> closed(n, 1);
@@ -182,7 +140,7 @@ void find_shells(PatchGeometry &g) {
     std::vector<int> index(n, -1);
     std::vector<double> volume;
     for (std::uint32_t k = 0; k < n; ++k) {
-        const std::uint32_t root = parts.find(k);
+        const auto root = static_cast<std::uint32_t>(parts.find(k));
         if (!closed[root]) continue;
         if (index[root] < 0) {
             index[root] = static_cast<int>(volume.size()), volume.push_back(0);
@@ -277,13 +235,13 @@ void find_faces(PatchGeometry &g, const PatchMesh &mesh) {
             edges[{std::min(a, b), std::max(a, b)}].push_back(k);
         }
     }
-    Components parts(n);
+    UnionFind parts(n);
     for (const auto &[edge, patches] : edges)
         if (patches.size() == 2 && mesh.patches[patches[0]].surface == mesh.patches[patches[1]].surface && coplanar(patches[0], patches[1]))
-            parts.join(patches[0], patches[1]);
+            parts.unite(patches[0], patches[1]);
     std::map<std::uint32_t, std::vector<std::uint32_t>> components;
     for (std::uint32_t k = 0; k < n; ++k)
-        if (g.blocks[k]) components[parts.find(k)].push_back(k);
+        if (g.blocks[k]) components[static_cast<std::uint32_t>(parts.find(k))].push_back(k);
     for (const auto &[root, members] : components) {
         if (members.size() < 2) continue;
         // The boundary: the directed edges whose reverse no member has, chained into one loop.

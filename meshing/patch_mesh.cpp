@@ -18,6 +18,7 @@
 #include "core/output_file.h"
 #include "core/progress.h"
 #include "core/interrupt.h"
+#include "core/weld.h"
 #include "meshing/cgal_remesh.h"
 
 #include <algorithm>
@@ -55,36 +56,6 @@ struct CellHash {
     }
 };
 
-/// Merges points closer than eps (checked across neighbouring cells).
-class Welder {
-  public:
-    Welder(std::vector<Point3> &points, double eps) : points_(points), eps_(eps), cell_(4 * eps) {}
-    std::uint32_t add(const Point3 &p) {
-        const CellKey c = key(p);
-        for (std::int64_t dx = -1; dx <= 1; ++dx)
-            for (std::int64_t dy = -1; dy <= 1; ++dy)
-                for (std::int64_t dz = -1; dz <= 1; ++dz) {
-                    const auto it = grid_.find({c.x + dx, c.y + dy, c.z + dz});
-                    if (it == grid_.end()) continue;
-                    for (std::uint32_t id : it->second)
-                        if (glm::length(points_[id] - p) <= eps_) return id;
-                }
-        const auto id = static_cast<std::uint32_t>(points_.size());
-        points_.push_back(p);
-        grid_[c].push_back(id);
-        return id;
-    }
-
-  private:
-    CellKey key(const Point3 &p) const {
-        return {static_cast<std::int64_t>(std::floor(p.x / cell_)), static_cast<std::int64_t>(std::floor(p.y / cell_)),
-                static_cast<std::int64_t>(std::floor(p.z / cell_))};
-    }
-    std::vector<Point3> &points_;
-    double eps_, cell_;
-    std::unordered_map<CellKey, std::vector<std::uint32_t>, CellHash> grid_;
-};
-
 struct Face {
     std::uint32_t surface;
     std::vector<std::vector<std::uint32_t>> loops;  // loops[0] outer, then holes
@@ -95,19 +66,6 @@ struct Face {
 std::uint64_t segment_key(std::uint32_t a, std::uint32_t b) {
     return (static_cast<std::uint64_t>(std::min(a, b)) << 32) | std::max(a, b);
 }
-
-struct UnionFind {
-    std::vector<std::size_t> parent;
-    std::size_t add() {
-        parent.push_back(parent.size());
-        return parent.size() - 1;
-    }
-    std::size_t find(std::size_t x) {
-        while (parent[x] != x) x = parent[x] = parent[parent[x]];
-        return x;
-    }
-    void unite(std::size_t a, std::size_t b) { parent[find(a)] = find(b); }
-};
 
 /// Inserts into each loop edge the welded vertices that lie on it (T-junction removal).
 void split_edges_at_vertices(std::vector<Face> &faces, const std::vector<Point3> &points, double eps) {
@@ -187,7 +145,7 @@ class MeshBuilder {
             for (const Polygon &p : s.faces)
                 for (const Point3 &q : p.outer) lo = glm::min(lo, q), hi = glm::max(hi, q);
         eps_ = 1e-9 * glm::length(hi - lo);
-        Welder welder(mesh_.vertices, eps_);
+        VertexWelder welder(mesh_.vertices, lo, eps_);
         for (std::uint32_t s = 0; s < scene.surfaces.size(); ++s) {
             const Surface &surface = scene.surfaces[s];
             mesh_.surfaces.push_back({surface.name, surface.material, surface.velocity, surface.obstruction_only, 0, 0, 0});
