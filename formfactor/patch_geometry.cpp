@@ -1,0 +1,407 @@
+// The shared per-patch geometry of the form-factor methods (patch_geometry.h).
+#include "formfactor/patch_geometry.h"
+
+#include "core/frame.h"
+#include "core/weld.h"
+
+#include <algorithm>
+#include <bit>
+#include <cmath>
+#include <limits>
+#include <map>
+#include <set>
+
+namespace lambert::formfactor {
+
+PatchGeometry::PatchGeometry(const PatchMesh &mesh) {
+    const std::size_t n = mesh.patches.size();
+    corners.resize(n);
+    count.resize(n);
+    diameter.resize(n);
+    radius.resize(n);
+    for (std::uint32_t i = 0; i < n; ++i) {
+        std::array<Point3, 4> storage;
+        const auto c = mesh.corners(i, storage);
+        count[i] = static_cast<int>(c.size());
+        for (std::size_t k = 0; k < c.size(); ++k) corners[i][k] = c[k];
+        double d = 0;
+        for (std::size_t a = 0; a < c.size(); ++a)
+            for (std::size_t b = a + 1; b < c.size(); ++b) d = std::max(d, glm::length(c[a] - c[b]));
+        diameter[i] = d;
+        double r = 0;
+        for (const Point3 &p : c) r = std::max(r, glm::length(p - mesh.patches[i].centroid));
+        radius[i] = r;
+    }
+    if (n > 0) {
+        Point3 lo = corners[0][0], hi = lo;
+        for (std::uint32_t i = 0; i < n; ++i)
+            for (const Point3 &p : polygon(i)) lo = glm::min(lo, p), hi = glm::max(hi, p);
+        scene_diagonal = glm::length(hi - lo);
+    }
+    parallelogram.resize(n);
+    first_fan_fraction.resize(n, 1.0);
+    for (std::uint32_t i = 0; i < n; ++i) {
+        if (count[i] != 4) continue;
+        const auto &c = corners[i];
+        parallelogram[i] = glm::length((c[0] + c[2]) - (c[1] + c[3])) <= 1e-12 * (glm::length(c[2] - c[0]) + glm::length(c[3] - c[1]));
+        const double a0 = glm::length(glm::cross(c[1] - c[0], c[2] - c[0])), a1 = glm::length(glm::cross(c[2] - c[0], c[3] - c[0]));
+        first_fan_fraction[i] = a0 / (a0 + a1);
+    }
+    find_blockers(*this, mesh);
+    bvh = PolygonBvh(corners, count, blocks);
+    find_shells(*this);
+    find_convex_shells(*this, mesh);
+    find_faces(*this, mesh);
+    find_tiles(*this, mesh);
+}
+
+void find_blockers(PatchGeometry &g, const PatchMesh &mesh) {
+    const std::size_t n = g.corners.size();
+    g.blocks.assign(n, 0);
+    const double eps = 1e-9 * g.scene_diagonal;
+    // Patches of one surface come one after another and mostly share its plane: the last plane's
+    // answer is reused while the plane stays the same.
+    Plane last{Vector3(0.0), 0.0};
+    bool last_blocks = false, have_last = false;
+    const PolygonBvh all(g.corners, g.count);  // whether a plane has corners on both sides, without a scan of all
+    for (std::uint32_t k = 0; k < n; ++k) {
+        const Plane h = plane_of(mesh.patches[k]);
+        if (have_last && glm::length(h.n - last.n) <= 1e-12 && std::abs(h.d - last.d) <= eps) {
+            g.blocks[k] = last_blocks;
+            continue;
+        }
+        last = h, last_blocks = all.reaches_beyond(h, eps) && all.reaches_beyond({-h.n, -h.d}, eps), have_last = true;
+        g.blocks[k] = last_blocks;
+    }
+}
+
+void find_shells(PatchGeometry &g) {
+    const std::size_t n = g.corners.size();
+    g.shell.assign(n, -1);
+    g.shell_outward.clear(), g.shell_lo.clear(), g.shell_hi.clear();
+    if (n == 0) return;
+    // Weld the corners within 1e-9 of the scene's size.
+    const double eps = 1e-9 * std::max(g.scene_diagonal, 1e-300);
+    Point3 origin = g.corners[0][0];
+    for (std::size_t k = 0; k < n; ++k)
+        for (int m = 0; m < g.count[k]; ++m) origin = glm::min(origin, g.corners[k][m]);
+    std::vector<Point3> welded;
+    VertexWelder welder(welded, origin, eps);
+    std::vector<std::array<std::uint32_t, 4>> id(n);
+    for (std::size_t k = 0; k < n; ++k)
+        for (int m = 0; m < g.count[k]; ++m) id[k][m] = welder.add(g.corners[k][m]);
+    // Every undirected edge with the patches that have it and the direction they go along it.
+    struct Use {
+        std::uint32_t patch;
+        bool forward;
+    };
+    std::map<std::pair<std::uint32_t, std::uint32_t>, std::vector<Use>> edges;
+    std::vector<std::uint8_t> open(n, 0);
+    for (std::uint32_t k = 0; k < n; ++k)
+        for (int m = 0; m < g.count[k]; ++m) {
+            const std::uint32_t a = id[k][m], b = id[k][(m + 1) % g.count[k]];
+            if (a == b) open[k] = 1;  // a degenerate edge: leave the patch out
+            else edges[{std::min(a, b), std::max(a, b)}].push_back({k, a < b});
+        }
+    UnionFind parts(n);
+    for (const auto &[edge, uses] : edges) {
+        if (uses.size() != 2 || uses[0].forward == uses[1].forward || uses[0].patch == uses[1].patch) {
+            for (const Use &u : uses) open[u.patch] = 1;
+            continue;
+        }
+        parts.unite(uses[0].patch, uses[1].patch);
+    }
+    // A component is a shell when none of its patches has an unmatched edge.
+    std::vector<std::uint8_t> closed(n, 1);
+    for (std::uint32_t k = 0; k < n; ++k)
+        if (open[k]) closed[parts.find(k)] = 0;
+    std::vector<int> index(n, -1);
+    std::vector<double> volume;
+    for (std::uint32_t k = 0; k < n; ++k) {
+        const auto root = static_cast<std::uint32_t>(parts.find(k));
+        if (!closed[root]) continue;
+        if (index[root] < 0) {
+            index[root] = static_cast<int>(volume.size()), volume.push_back(0);
+            g.shell_lo.push_back(g.corners[k][0]), g.shell_hi.push_back(g.corners[k][0]);
+        }
+        g.shell[k] = index[root];
+        for (const Point3 &p : g.polygon(k)) g.shell_lo[index[root]] = glm::min(g.shell_lo[index[root]], p), g.shell_hi[index[root]] = glm::max(g.shell_hi[index[root]], p);
+        // Signed volume by the divergence theorem, relative to the shell's first corner.
+        const Point3 o = g.corners[root][0];
+        const auto &c = g.corners[k];
+        for (int m = 1; m + 1 < g.count[k]; ++m) volume[index[root]] += glm::dot(c[0] - o, glm::cross(c[m] - o, c[m + 1] - o)) / 6;
+    }
+    g.shell_outward.resize(volume.size());
+    for (std::size_t s = 0; s < volume.size(); ++s) g.shell_outward[s] = volume[s] > 0;
+}
+
+void find_convex_shells(PatchGeometry &g, const PatchMesh &mesh) {
+    const std::size_t shells = g.shell_outward.size();
+    g.shell_planes.assign(shells, {});
+    g.solid_corners.assign(shells, {}), g.solid_corner_planes.assign(shells, {});
+    std::vector<std::vector<std::uint32_t>> members(shells);
+    for (std::uint32_t k = 0; k < g.shell.size(); ++k)
+        if (g.shell[k] >= 0) members[g.shell[k]].push_back(k);
+    const double eps = 1e-9 * g.scene_diagonal;
+    for (std::size_t s = 0; s < shells; ++s) {
+        std::vector<Plane> planes;
+        bool convex = true;
+        for (std::uint32_t k : members[s]) {
+            Plane h = plane_of(mesh.patches[k]);
+            if (!g.shell_outward[s]) h = {-h.n, -h.d};
+            const bool known = std::any_of(planes.begin(), planes.end(), [&](const Plane &q) {
+                return glm::length(q.n - h.n) <= 1e-9 && std::abs(q.d - h.d) <= eps;
+            });
+            if (known) continue;
+            if (planes.size() == PatchGeometry::kMaxShellPlanes) {
+                convex = false;
+                break;
+            }
+            planes.push_back(h);
+        }
+        for (std::size_t m = 0; convex && m < members[s].size(); ++m)
+            for (const Point3 &p : g.polygon(members[s][m]))
+                if (std::any_of(planes.begin(), planes.end(), [&](const Plane &h) { return h.side(p) > eps; })) convex = false;
+        if (!convex) continue;
+        g.shell_planes[s] = std::move(planes);
+        const std::vector<Plane> &solid = g.shell_planes[s];
+        if (!g.shell_outward[s]) continue;
+        std::vector<Point3> corners;
+        std::vector<std::uint64_t> masks;
+        bool small = true;
+        for (std::size_t m = 0; small && m < members[s].size(); ++m)
+            for (const Point3 &p : g.polygon(members[s][m])) {
+                std::uint64_t mask = 0;
+                for (std::size_t h = 0; h < solid.size(); ++h)
+                    if (std::abs(solid[h].side(p)) <= eps) mask |= std::uint64_t{1} << h;
+                if (std::popcount(mask) < 3 || std::any_of(corners.begin(), corners.end(), [&](const Point3 &q) { return glm::length(q - p) <= eps; }))
+                    continue;
+                if (corners.size() == PatchGeometry::kMaxSolidCorners) {
+                    small = false;
+                    break;
+                }
+                corners.push_back(p), masks.push_back(mask);
+            }
+        if (small && corners.size() >= 4) g.solid_corners[s] = std::move(corners), g.solid_corner_planes[s] = std::move(masks);
+    }
+}
+
+namespace {
+
+/// Whether patch k lies in plane h: its normal h's (within 1e-9) and its corners within eps of it.
+bool lies_in(const PatchGeometry &g, const PatchMesh &mesh, const Plane &h, std::uint32_t k, double eps) {
+    if (glm::length(mesh.patches[k].normal - h.n) > 1e-9) return false;
+    const auto c = g.polygon(k);
+    return std::all_of(c.begin(), c.end(), [&](const Point3 &p) { return std::abs(h.side(p)) <= eps; });
+}
+
+}  // namespace
+
+void find_faces(PatchGeometry &g, const PatchMesh &mesh) {
+    const std::size_t n = mesh.patches.size();
+    g.face.assign(n, -1);
+    g.face_patches.clear(), g.face_polygon.clear();
+    const double eps = 1e-9 * g.scene_diagonal;
+    auto coplanar = [&](std::uint32_t a, std::uint32_t b) { return lies_in(g, mesh, plane_of(mesh.patches[a]), b, eps); };
+    // Patches that can block, of one surface, joined across shared edges where coplanar.
+    std::map<std::pair<std::uint32_t, std::uint32_t>, std::vector<std::uint32_t>> edges;
+    for (std::uint32_t k = 0; k < n; ++k) {
+        if (!g.blocks[k]) continue;
+        const Patch &p = mesh.patches[k];
+        for (int m = 0, c = p.vertex_count(); m < c; ++m) {
+            const std::uint32_t a = p.v[m], b = p.v[(m + 1) % c];
+            edges[{std::min(a, b), std::max(a, b)}].push_back(k);
+        }
+    }
+    UnionFind parts(n);
+    for (const auto &[edge, patches] : edges)
+        if (patches.size() == 2 && mesh.patches[patches[0]].surface == mesh.patches[patches[1]].surface && coplanar(patches[0], patches[1]))
+            parts.unite(patches[0], patches[1]);
+    std::map<std::uint32_t, std::vector<std::uint32_t>> components;
+    for (std::uint32_t k = 0; k < n; ++k)
+        if (g.blocks[k]) components[static_cast<std::uint32_t>(parts.find(k))].push_back(k);
+    for (const auto &[root, members] : components) {
+        if (members.size() < 2) continue;
+        // The boundary: the directed edges whose reverse no member has, chained into one loop.
+        std::set<std::pair<std::uint32_t, std::uint32_t>> directed;
+        for (std::uint32_t k : members) {
+            const Patch &p = mesh.patches[k];
+            for (int m = 0, c = p.vertex_count(); m < c; ++m) directed.insert({p.v[m], p.v[(m + 1) % c]});
+        }
+        std::map<std::uint32_t, std::uint32_t> next;
+        bool simple = true;
+        for (const auto &[a, b] : directed)
+            if (!directed.count({b, a})) simple &= next.emplace(a, b).second;
+        if (!simple || next.size() < 3) continue;
+        std::vector<std::uint32_t> loop{next.begin()->first};
+        while (loop.size() <= next.size()) {
+            const auto it = next.find(loop.back());
+            if (it == next.end() || it->second == loop.front()) break;
+            loop.push_back(it->second);
+        }
+        if (loop.size() != next.size() || next.at(loop.back()) != loop.front()) continue;
+        // Its corners: the loop's points where it turns; it must turn the same way everywhere.
+        const Normal3 &normal = mesh.patches[members[0]].normal;
+        std::vector<Point3> corners;
+        bool convex = true;
+        for (std::size_t k = 0; k < loop.size() && convex; ++k) {
+            const Point3 &a = mesh.vertices[loop[(k + loop.size() - 1) % loop.size()]], &b = mesh.vertices[loop[k]],
+                         &c = mesh.vertices[loop[(k + 1) % loop.size()]];
+            const double turn = glm::dot(glm::cross(b - a, c - b), normal);
+            if (std::abs(turn) <= 1e-9 * glm::length(b - a) * glm::length(c - b)) continue;  // straight on
+            if (turn < 0) convex = false;
+            corners.push_back(b);
+        }
+        if (!convex || corners.size() < 3 || corners.size() > PatchGeometry::kMaxFaceCorners) continue;
+        double area = 0;
+        for (std::uint32_t k : members) area += mesh.patches[k].area;
+        if (std::abs(glm::length(vector_area(corners)) - area) > 1e-9 * area) continue;
+        const int f = static_cast<int>(g.face_patches.size());
+        for (std::uint32_t k : members) g.face[k] = f;
+        g.face_patches.push_back(members);
+        g.face_polygon.push_back(std::move(corners));
+    }
+}
+
+void find_tiles(PatchGeometry &g, const PatchMesh &mesh) {
+    g.tile.assign(mesh.patches.size(), -1);
+    g.tile_patches.clear(), g.tile_polygon.clear();
+    const double eps = 1e-9 * g.scene_diagonal;
+    // Radiating patches by surface and plane (normal and offset rounded: coplanar patches that
+    // rounding puts apart only make smaller tiles), each checked against the group's first plane.
+    std::map<std::array<long long, 5>, std::vector<std::uint32_t>> groups;
+    for (std::uint32_t k = 0; k < mesh.radiating_patches; ++k) {
+        const Plane h = plane_of(mesh.patches[k]);
+        groups[{mesh.patches[k].surface, std::llround(h.n.x * 1e6), std::llround(h.n.y * 1e6), std::llround(h.n.z * 1e6),
+                std::llround(h.d / (1e3 * eps))}]
+            .push_back(k);
+    }
+    for (const auto &[key, members] : groups) {
+        if (members.size() < 2) continue;
+        const Plane h = plane_of(mesh.patches[members[0]]);
+        const Frame frame = Frame::from_normal(h.n);
+        double width = 0;
+        for (std::uint32_t k : members) width = std::max(width, 3 * g.diameter[k]);
+        std::map<std::pair<long long, long long>, std::vector<std::uint32_t>> squares;
+        for (std::uint32_t k : members) {
+            if (!lies_in(g, mesh, h, k, eps)) continue;
+            const Vector3 local = frame.to_local(mesh.patches[k].centroid);
+            squares[{static_cast<long long>(std::floor(local.x / width)), static_cast<long long>(std::floor(local.y / width))}].push_back(k);
+        }
+        for (const auto &[square, patches] : squares) {
+            if (patches.size() < 2) continue;
+            // The patches' bounding rectangle in the plane's frame, 1e-9 of the scene larger:
+            // four corners that hold every patch whatever rounding does to its corners' order.
+            Point2 lo(std::numeric_limits<double>::infinity()), hi(-std::numeric_limits<double>::infinity());
+            for (std::uint32_t k : patches)
+                for (const Point3 &p : g.polygon(k)) {
+                    const Point2 local(frame.to_local(p));
+                    lo = glm::min(lo, local), hi = glm::max(hi, local);
+                }
+            lo -= Vector2(eps), hi += Vector2(eps);
+            auto at = [&](double x, double y) { return Point3(x * frame.s + y * frame.t + h.d * h.n); };
+            const int t = static_cast<int>(g.tile_patches.size());
+            for (std::uint32_t k : patches) g.tile[k] = t;
+            g.tile_patches.push_back(patches);
+            g.tile_polygon.push_back({at(lo.x, lo.y), at(hi.x, lo.y), at(hi.x, hi.y), at(lo.x, hi.y)});  // counter-clockwise about h.n
+        }
+    }
+}
+
+Enclosure enclosure_surface(const PatchMesh &mesh, const PatchGeometry &g) {
+    if (mesh.patches.empty() || mesh.radiating_patches != mesh.patches.size()) return {};
+    const double eps = 1e-9 * g.scene_diagonal;
+    std::vector<std::vector<std::uint32_t>> members(g.shell_outward.size());
+    for (std::uint32_t k = 0; k < g.shell.size(); ++k)
+        if (g.shell[k] >= 0) members[static_cast<std::size_t>(g.shell[k])].push_back(k);
+    auto in_front = [&](const Plane &h, std::span<const Point3> points, double offset) {
+        return std::all_of(points.begin(), points.end(), [&](const Point3 &p) { return h.side(p) > offset; });
+    };
+    // The part of a polygon inside a convex solid (its planes' normals out), within `offset`.
+    auto inside = [&](std::span<const Point3> polygon, const std::vector<Plane> &solid, double offset) {
+        Polygon3 part, next;
+        part.n = static_cast<int>(polygon.size());
+        std::copy(polygon.begin(), polygon.end(), part.v.begin());
+        for (const Plane &h : solid) {
+            if (part.n < 3) break;
+            clip(part.span(), {-h.n, -h.d}, -offset, next);
+            part = next;
+        }
+        return part;
+    };
+    for (std::size_t s = 0; s < mesh.surfaces.size(); ++s) {
+        const PatchSurface &room = mesh.surfaces[s];
+        const std::uint32_t first = room.first_patch, last = room.first_patch + room.patch_count;
+        if (room.patch_count == 0) continue;
+        const int shell = g.shell[first];
+        if (shell < 0 || g.shell_outward[static_cast<std::size_t>(shell)] || members[static_cast<std::size_t>(shell)].size() != room.patch_count) continue;
+        bool enclosure = true;
+        for (std::uint32_t k = first; enclosure && k < last; ++k) enclosure = g.shell[k] == shell && !g.blocks[k];
+        // Each room patch lies outside each solid, apart from it by a plane (one of the solid's
+        // with all of the patch's corners in front, or the patch's own with all of the solid's),
+        // or the solid rests on it: its points there see only the solid's inside (the solid lies
+        // in front of the patch's plane, so what it covers of the patch is one of its faces).
+        std::vector<double> covered(room.patch_count, 0.0);
+        std::vector<std::vector<std::size_t>> resting(room.patch_count);  // the solids that cover some of each
+        auto against = [&](std::size_t t) {
+            const std::vector<Plane> &solid = g.shell_planes[t];
+            for (std::uint32_t k = first; k < last; ++k) {
+                const auto corners = g.polygon(k);
+                Point3 lo = corners[0], hi = corners[0];
+                for (const Point3 &p : corners) lo = glm::min(lo, p), hi = glm::max(hi, p);
+                if (glm::any(glm::lessThan(g.shell_hi[t] + eps, lo)) || glm::any(glm::lessThan(hi + eps, g.shell_lo[t]))) continue;  // boxes apart
+                const Plane own = plane_of(mesh.patches[k]);
+                if (std::any_of(solid.begin(), solid.end(), [&](const Plane &h) { return in_front(h, corners, eps); }) ||
+                    std::all_of(members[t].begin(), members[t].end(), [&](std::uint32_t m) { return in_front(own, g.polygon(m), eps); }))
+                    continue;
+                const Polygon3 part = inside(corners, solid, eps);
+                if (part.n >= 3) covered[k - first] += warp::polygon_area(part.span()), resting[k - first].push_back(t);
+            }
+        };
+        std::vector<std::uint8_t> solid_checked(g.shell_outward.size(), 0);
+        for (std::uint32_t k = 0; enclosure && k < mesh.patches.size(); ++k) {
+            if (k >= first && k < last) continue;
+            const int t = g.shell[k];
+            if (t >= 0 && g.shell_outward[static_cast<std::size_t>(t)] && !g.shell_planes[static_cast<std::size_t>(t)].empty()) {
+                if (!solid_checked[static_cast<std::size_t>(t)]) against(static_cast<std::size_t>(t)), solid_checked[static_cast<std::size_t>(t)] = 1;
+                continue;
+            }
+            // Not a solid's: it must not block, and face into the room (a ray could meet its back otherwise).
+            const Plane h = plane_of(mesh.patches[k]);
+            enclosure = !g.blocks[k];
+            for (std::uint32_t r = first; enclosure && r < last; ++r)
+                for (const Point3 &p : g.polygon(r))
+                    if (h.side(p) < -eps) enclosure = false;
+        }
+        // Two solids that cover the same part of a patch (they overlap) would count it twice.
+        // (Footprints that only touch share a strip of the eps bands, at most 2 eps wide.)
+        for (std::uint32_t k = first; enclosure && k < last; ++k) {
+            const auto corners = g.polygon(k);
+            double perimeter = 0;
+            for (std::size_t c = 0; c < corners.size(); ++c) perimeter += glm::length(corners[(c + 1) % corners.size()] - corners[c]);
+            for (std::size_t a = 0; enclosure && a < resting[k - first].size(); ++a)
+                for (std::size_t b = a + 1; enclosure && b < resting[k - first].size(); ++b) {
+                    const Polygon3 part = inside(inside(corners, g.shell_planes[resting[k - first][a]], eps).span(),
+                                                 g.shell_planes[resting[k - first][b]], eps);
+                    if (part.n >= 3 && warp::polygon_area(part.span()) > 4 * eps * perimeter) enclosure = false;
+                }
+        }
+        if (!enclosure) continue;
+        double uncovered = 0;
+        for (std::uint32_t k = first; k < last; ++k) uncovered += std::max(0.0, mesh.patches[k].area - covered[k - first]);
+        return {static_cast<int>(s), uncovered / room.area};
+    }
+    return {};
+}
+
+bool faces_each_other(const PatchMesh &mesh, const PatchGeometry &g, std::uint32_t i, std::uint32_t j) {
+    if (i == j) return false;
+    const Patch &pi = mesh.patches[i], &pj = mesh.patches[j];
+    const double tol = 1e-12 * (g.diameter[i] + g.diameter[j]);
+    bool j_in_front = false, i_in_front = false;
+    for (const Point3 &p : g.polygon(j)) j_in_front |= glm::dot(p - pi.centroid, pi.normal) > tol;
+    for (const Point3 &p : g.polygon(i)) i_in_front |= glm::dot(p - pj.centroid, pj.normal) > tol;
+    return j_in_front && i_in_front;
+}
+
+}  // namespace lambert::formfactor
