@@ -79,23 +79,31 @@ std::size_t resolve_index(const std::string &token, std::size_t n_vertices, cons
     return static_cast<std::size_t>(resolved);
 }
 
-}  // namespace
+/// Faces grouped by (group, material), in the order they first appear.
+struct Bucket {
+    std::string group, material, where;
+    std::vector<Polygon> faces;
+};
 
-Scene load_obj_scene(const std::filesystem::path &path) {
+/// The OBJ file's faces by group and material; with `read_materials`, its MTL files too (else
+/// `mtllib` and `usemtl` only name them).
+struct ObjFile {
+    std::vector<Bucket> buckets;
+    std::map<std::string, Material> materials;
+};
+
+ObjFile parse_obj(const std::filesystem::path &path, bool read_materials) {
     TextRecords records(path, '#', "a text OBJ file");
     static const std::set<std::string> skipped{"vt", "vn", "vp", "s", "l", "p", "cstype", "deg", "bmat", "step",
                                                "curv", "curv2", "surf", "parm", "trim", "hole", "scrv", "sp", "end",
                                                "con", "mg", "bevel", "c_interp", "d_interp", "lod", "usemap",
                                                "maplib", "shadow_obj", "trace_obj", "ctech", "stech"};
     std::vector<Point3> vertices;
-    std::map<std::string, Material> materials;
+    ObjFile out;
+    std::map<std::string, Material> &materials = out.materials;
     bool have_mtllib = false;
     std::string group = "default", material;
-    struct Bucket {
-        std::string group, material, where;
-        std::vector<Polygon> faces;
-    };
-    std::vector<Bucket> buckets;
+    std::vector<Bucket> &buckets = out.buckets;
     std::map<std::pair<std::string, std::string>, std::size_t> bucket_of;
     std::set<std::string> warned;
 
@@ -138,15 +146,25 @@ Scene load_obj_scene(const std::filesystem::path &path) {
         } else if (kw == "mtllib") {
             std::string file;
             if (!(in >> file)) throw InputError(where, "expected a file name after 'mtllib'");
-            for (auto &[name, m] : load_mtl(path.parent_path() / file)) materials[name] = m;
-            have_mtllib = true;
+            if (read_materials) {
+                for (auto &[name, m] : load_mtl(path.parent_path() / file)) materials[name] = m;
+                have_mtllib = true;
+            }
         } else if (skipped.count(kw)) {
             warn_once(warned, records.path(), kw);
         } else {
             throw InputError(where, "unknown OBJ statement '" + kw + "' (expected v, f, o, g, usemtl or mtllib)");
         }
     }
+    return out;
+}
 
+}  // namespace
+
+Scene load_obj_scene(const std::filesystem::path &path) {
+    ObjFile obj = parse_obj(path, true);
+    std::vector<Bucket> &buckets = obj.buckets;
+    std::map<std::string, Material> &materials = obj.materials;
     Scene scene;
     scene.source = path.string();
     scene.name = path.stem().string();
@@ -168,6 +186,14 @@ Scene load_obj_scene(const std::filesystem::path &path) {
     }
     validate_scene(scene);
     return scene;
+}
+
+std::vector<Polygon> load_obj_faces(const std::filesystem::path &path) {
+    std::vector<Polygon> faces;
+    for (Bucket &b : parse_obj(path, false).buckets)
+        for (Polygon &p : b.faces) faces.push_back(std::move(p));
+    if (faces.empty()) throw InputError(path.string(), "no faces (expected an OBJ mesh with faces)");
+    return faces;
 }
 
 }  // namespace lambert

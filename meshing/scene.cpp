@@ -50,11 +50,11 @@ std::vector<Polygon> load_mesh_faces(const std::filesystem::path &path) {
     const std::string ext = lower(path.extension().string());
     if (ext != ".ply" && ext != ".off" && ext != ".stl" && ext != ".obj")
         throw InputError(path.string(), "unknown mesh extension '" + ext + "' (expected .ply, .off, .stl or .obj)");
-    if (ext == ".ply" || ext == ".off") {  // our readers: each reads the file once and reports a missing one
+    if (ext == ".ply" || ext == ".off" || ext == ".obj") {  // our readers: each reads the file once and reports a missing one
         std::error_code ec;
         if (std::filesystem::is_regular_file(path, ec) && std::filesystem::file_size(path, ec) == 0)
             throw InputError(path.string(), "empty file (expected a mesh)");
-        return ext == ".ply" ? load_ply_faces(path) : load_off_faces(path);
+        return ext == ".ply" ? load_ply_faces(path) : ext == ".off" ? load_off_faces(path) : load_obj_faces(path);
     }
     const std::string bytes = read_text_file(path);  // also checks that it exists
     if (bytes.empty()) throw InputError(path.string(), "empty file (expected a mesh)");

@@ -100,8 +100,11 @@ Scene load_vs3_scene(const std::filesystem::path &path);
 /// A PLY/OFF/STL/OBJ mesh file as faces of one surface named after the file.
 std::vector<Polygon> load_mesh_faces(const std::filesystem::path &path);
 /// ASCII OFF and PLY (ASCII, binary), our own readers (meshing/load_off.cpp, load_ply.cpp);
-/// STL and OBJ mesh files go through OpenMesh.
+/// STL mesh files go through OpenMesh.
 std::vector<Polygon> load_off_faces(const std::filesystem::path &path);
+/// An OBJ file's faces, whatever their groups and materials (a mesh file named by a JSON scene):
+/// the OBJ scene reader's parser, without reading the MTL files.
+std::vector<Polygon> load_obj_faces(const std::filesystem::path &path);
 std::vector<Polygon> load_ply_faces(const std::filesystem::path &path);
 
 /// The built-in scenes, embedded from scenes/*.json at build time.

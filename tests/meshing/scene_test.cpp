@@ -135,6 +135,26 @@ TEST_CASE("OBJ + MTL: groups are surfaces, Kd is rho, Ke is E", "[scene][obj]") 
     REQUIRE_THROWS_WITH(load_scene((dir / "badmtl.obj").string()), Catch::Contains("badmtl.mtl:1 (material x): error: rho (red) is 1.2"));
 }
 
+TEST_CASE("mesh files: an OBJ named by a JSON scene is one surface, read by the OBJ scene reader's parser", "[scene][mesh][obj]") {
+    test::TempDir dir;
+    // Two groups and a material whose MTL file does not exist: a mesh file's groups and
+    // materials are ignored (the JSON surface has the material), so neither is an error.
+    write(dir / "two.obj", "mtllib missing.mtl\nv 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nv 0.5 2 0\n"
+                           "g a\nusemtl m\nf 1 2 3 4\ng b\nf 4/1 3/1 5/1\n");
+    write(dir / "scene.json", R"({"surfaces": [{"name": "m", "material": {"rho": 0.3}, "type": "mesh", "file": "two.obj"}]})");
+    const Scene s = load_scene((dir / "scene.json").string());
+    REQUIRE(s.surfaces.size() == 1);
+    REQUIRE(s.surfaces[0].faces.size() == 2);
+    REQUIRE(area(s.surfaces[0]) == Approx(1.5));
+    // Errors name the OBJ file and its line, as for an OBJ scene.
+    write(dir / "bad.obj", "v 0 0 0\nv 1 0 0\nf 1 2 3\n");
+    write(dir / "bad.json", R"({"surfaces": [{"name": "m", "material": {}, "type": "mesh", "file": "bad.obj"}]})");
+    REQUIRE_THROWS_WITH(load_scene((dir / "bad.json").string()), Catch::Contains("bad.obj:3: error: vertex index 3 out of range (2 vertices so far)"));
+    write(dir / "empty.obj", "v 0 0 0\n");
+    write(dir / "empty.json", R"({"surfaces": [{"name": "m", "material": {}, "type": "mesh", "file": "empty.obj"}]})");
+    REQUIRE_THROWS_WITH(load_scene((dir / "empty.json").string()), Catch::Contains("empty.obj: error: no faces"));
+}
+
 TEST_CASE("View3D .vs3: S and O surfaces, names, subsurfaces as holes, combined surfaces", "[scene][vs3]") {
     test::TempDir dir;
     write(dir / "room.vs3",
