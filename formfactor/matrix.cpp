@@ -1,6 +1,7 @@
 // The form-factor matrix: rows computed in parallel (each row writes only its own slot, so the
 // result does not depend on the thread count), dense while it fits the memory budget, sparse
 // beyond; reciprocity and closure diagnostics and corrections; aggregation to surfaces.
+#include "core/check.h"
 #include "core/error.h"
 #include "core/memory.h"
 #include "core/progress.h"
@@ -11,6 +12,7 @@
 #include "core/interrupt.h"
 #include <tbb/task_arena.h>
 
+#include <cmath>
 #include <mutex>
 #include <stdexcept>
 
@@ -126,6 +128,13 @@ FormFactors compute_rows(const PatchMesh &mesh, const PatchGeometry &geometry, c
         } catch (const Interrupted &) {
             if (!options.keep_partial) throw;
             return;  // this row stays empty; the run ends as soon as every task sees the flag
+        }
+        // What every method promises of a row (estimators.h): entries in strictly increasing j,
+        // inside the matrix, finite. A row that breaks it is a bug, never bad input.
+        for (std::size_t k = 0; k < row.size(); ++k) {
+            CHECK_LT(row[k].j, n);
+            if (k > 0) CHECK_LT(row[k - 1].j, row[k].j);
+            LAMBERT_CHECK(std::isfinite(row[k].F) && std::isfinite(row[k].E) && std::isfinite(row[k].F_T) && std::isfinite(row[k].E_T));
         }
         done[i] = 1;
         if (dense) {

@@ -1,6 +1,7 @@
 // Stochastic Jacobi and the random-walk estimator (stochastic.h).
 #include "radiosity/stochastic.h"
 
+#include "core/check.h"
 #include "core/error.h"
 #include "core/frame.h"
 #include "core/hash.h"
@@ -104,6 +105,7 @@ class Allocation {
             }
         });
         first.back() = items;
+        for (std::size_t i = 0; i < n; ++i) DCHECK_LE(first[i], first[i + 1]);  // nondecreasing prefix sums
     }
     /// The source of item k.
     std::uint32_t source_of(std::uint64_t k) const {
@@ -246,6 +248,7 @@ class Tally {
                     out.patch[at] = static_cast<std::uint32_t>(i), out.power[at] = drain(i, unit);
                     ++at;
                 }
+            CHECK_EQ(at, start[b + 1]);  // the block filled exactly its places
         });
     }
     std::uint64_t lost() const { return lost_.load(); }
