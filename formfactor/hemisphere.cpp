@@ -73,16 +73,31 @@ namespace lambert::formfactor {
 
 namespace {
 
-constexpr double kLift = 1e-9;  // clip height above the emitter's plane, relative to the scene's size
+// Tolerances: one policy, two scales.
+// - kSceneEps, lengths against the scene's size (its bounding-box diagonal): whether a point
+//   lies on a plane, a segment touches a polygon, two chords coincide. 1e-9 is ten million times
+//   a double's rounding of coordinates, and far below any feature a scene models. kLift, the
+//   clip's height above patch i's plane, is the same length.
+// - kRelEps, a quantity against its own scale: an area against its polygon's size, a corner's
+//   distance from a line against its coordinates, a piece's area against the patch's. 1e-12 is a
+//   thousand times the rounding of such computations.
+// - kSameDirection: unit normals whose dot product exceeds it are one plane's (about 4.5e-5 rad).
+// None of the tests these decide is an exact predicate: what lies within the tolerance counts
+// as on the plane or line, a case the callers handle on its own, so rounding can move a decision
+// only within the tolerance.
+constexpr double kSceneEps = 1e-9, kRelEps = 1e-12, kSameDirection = 1 - 1e-9;
+constexpr double kLift = kSceneEps;  // clip height above the emitter's plane, relative to the scene's size
+constexpr double kProbeMargin = 1e-9;  // a probe inside a projected polygon by more than this, relative
+constexpr double kValueMargin = 1e-9;  // a child rule's value below its parent's share by more than this, relative
 // An entry's shadows are sharp (RowIntegrator::sharp_shadows) where their edges' penumbrae on
-// patch i are narrower than this share of its size, twice the first level's point spacing (a
-// quarter took the office's misses beyond their estimates by over 1e-5 from 5085 to 1702 of
-// 5.9 M entries, a half to 1103, for 25 s and 28 s more than none; the whole matrix 49, 74, 77 s).
+// patch i are narrower than this share of its size, twice the first level's point spacing: a
+// narrower penumbra can fall between the first level's points, which then agree on a wrong
+// value (docs/benchmarks.md has what a quarter and a half cost and caught on the office).
 constexpr double kSharp = 0.5;
 constexpr int kMaxRegions = 1024;  // regions of each entry refined alone
 // Far clear entries (integrate_far): |Q3 − Q2| at most a hundredth of the tolerance and at most
-// 1e-9, so that the row sums stay exact to about 1e-9 (with 1e-2 of the tolerance alone, rows of
-// an empty room at 1e-4 summed to 1 only within 1.9e-7; 1e-9 keeps them within 1e-9).
+// 1e-9. The far entries' errors are not redistributed (their rule's error is not the views'), so
+// the absolute bound keeps the row sums exact to about 1e-9 whatever the tolerance.
 constexpr double kFarShare = 1e-2, kFarAgreement = 1e-9;
 
 template <class P>
@@ -107,7 +122,7 @@ bool sliver(const P &p) {
     double r2 = glm::dot(p.v[0], p.v[0]);
     for (int k = 1; k < p.n; ++k) lo = glm::min(lo, p.v[k]), hi = glm::max(hi, p.v[k]), r2 = std::min(r2, glm::dot(p.v[k], p.v[k]));
     const double diagonal = glm::length(hi - lo);
-    return 2 * std::abs(signed_area(p)) <= 1e-12 * diagonal * (1 + std::sqrt(r2));
+    return 2 * std::abs(signed_area(p)) <= kRelEps * diagonal * (1 + std::sqrt(r2));
 }
 
 /// The contour integral over a convex polygon in the plane at unit height (counter-clockwise):
@@ -176,7 +191,7 @@ void HemisphereView::Poly::push(const Point2 &p, int t) {
 double HemisphereView::tolerance(const Poly &p) {
     double scale = 1;
     for (int k = 0; k < p.n; ++k) scale = std::max(scale, std::abs(p.v[k].x) + std::abs(p.v[k].y));
-    return 1e-12 * scale;
+    return kRelEps * scale;
 }
 
 /// Splits a convex polygon by a line: front side(p) ≥ 0, back ≤ 0; corners within eps of the
@@ -231,12 +246,12 @@ int HemisphereView::split(const Poly &p, double eps, const Line &line, int line_
 
 bool HemisphereView::surely_solid(const Cut &cut, const Point2 &corner, const Box &box) {
     // The part is convex and holds the chord's ends and the corner. sliver() compares its doubled
-    // area with 1e-12 · diagonal · (1 + distance from the origin), both at most the fragment's
+    // area with kRelEps · diagonal · (1 + distance from the origin), both at most the fragment's
     // box's (2 |half| and |centre| + |half|, by their 1-norms); twice that, against rounding.
     const double diagonal = 2 * (box.half.x + box.half.y);
     const double radius = std::abs(box.centre.x) + std::abs(box.centre.y) + box.half.x + box.half.y;
     const Vector2 u = cut.b - cut.a, w = corner - cut.a;
-    return std::abs(u.x * w.y - u.y * w.x) > 2e-12 * diagonal * (1 + radius);
+    return std::abs(u.x * w.y - u.y * w.x) > 2 * kRelEps * diagonal * (1 + radius);
 }
 
 void HemisphereView::copy(const Poly &from, Poly &to) {
@@ -414,7 +429,7 @@ HemisphereView::HemisphereView(const PatchMesh &mesh, const PatchGeometry &g, st
                 const Solid &solid = solids_[static_cast<std::size_t>(s.solid)];
                 for (int h = solid.planes; h < solid.planes + solid.plane_count && across[e] == kCuts; ++h) {
                     const LocalPlane &plane = solid_planes_[static_cast<std::size_t>(h)];
-                    if (glm::dot(plane.n, member.n) > 1 - 1e-9) continue;  // the member's own plane
+                    if (glm::dot(plane.n, member.n) > kSameDirection) continue;  // the member's own plane
                     if (std::abs(glm::dot(plane.n, a) - plane.d) <= eps && std::abs(glm::dot(plane.n, b) - plane.d) <= eps) across[e] = h;
                 }
             }
@@ -484,7 +499,7 @@ void HemisphereView::find_hidden_shells() {
                 const Point2 a = projection(a3), b = projection(b3);
                 const Vector2 e = b - a;
                 const double len = glm::length(e), cross = e.x * (p.y - a.y) - e.y * (p.x - a.x);
-                if (std::abs(cross) <= 1e-9 * len * (1 + glm::length(p) + glm::length(a))) ++positive, ++negative;
+                if (std::abs(cross) <= kProbeMargin * len * (1 + glm::length(p) + glm::length(a))) ++positive, ++negative;
                 else if (cross > 0) ++positive;
                 else ++negative;
             }
@@ -564,7 +579,7 @@ inline HemisphereView::Shape HemisphereView::measure(int source, const Poly &p, 
         }
         low = std::min(low, s.high);
     }
-    return {{0.5 * (lo + hi), 0.5 * (hi - lo)}, 1e-12 * scale, low};
+    return {{0.5 * (lo + hi), 0.5 * (hi - lo)}, kRelEps * scale, low};
 }
 
 int HemisphereView::new_leaf(int label, const Poly *polygon, int parent) {
@@ -594,7 +609,7 @@ void HemisphereView::view(const Point3 &x, std::vector<std::pair<std::uint32_t, 
     Poly projected;
     for (std::size_t k = 0; k < sources_.size(); ++k) e_[k] = e_of(sources_[k]);
     // A solid goes in as its outline from points more than the lift outside it. Its planes that x
-    // sees the front of by more than a relative 1e-12 (faces seen nearer edge-on cover nothing)
+    // sees the front of by more than 1e-3 of the lift (faces seen nearer edge-on cover nothing)
     // give the depth over the outline.
     front_.clear();
     for (std::size_t m = 0; m < solids_.size(); ++m) {
@@ -977,7 +992,7 @@ class RowIntegrator {
     /// where its views hold everything.
     RowIntegrator(const PatchMesh &mesh, const PatchGeometry &g, std::uint32_t i, std::pair<std::uint32_t, std::uint32_t> lumped = {0, 0})
         : mesh_(mesh), g_(g), i_(i), acc_(mesh.radiating_patches, 0.0), error_(mesh.radiating_patches, 0.0),
-          mark_(mesh.radiating_patches, 0), in_rule_(mesh.radiating_patches, 0), lumped_(lumped) {}
+          state_(mesh.radiating_patches, EntryState::absent), in_rule_(mesh.radiating_patches, 0), lumped_(lumped) {}
 
     /// Row i, increasing j; nothing where the lumped entry's estimate exceeds its target after
     /// the views (it cannot be refined alone: hemisphere_row then goes without lumping).
@@ -1080,7 +1095,7 @@ class RowIntegrator {
         }
         if (2 * blockers >= sources) return false;
         in_views_.assign(mesh_.radiating_patches, 0);
-        is_clear_.assign(mesh_.radiating_patches, 0);
+        clearance_.assign(mesh_.radiating_patches, Clearance::blocked);
         sharp_.assign(mesh_.radiating_patches, 0);
         for (std::uint32_t j = 0; j < mesh_.radiating_patches; ++j) {
             if (j == i_ || !faces_each_other(mesh_, g_, i_, j)) continue;
@@ -1099,11 +1114,11 @@ class RowIntegrator {
             Clear c{j, static_cast<int>(front.size()), {}, plane_of(mesh_.patches[j])};
             std::copy(front.begin(), front.end(), c.polygon.begin());
             if (integrate_far(c, tolerance)) {
-                is_clear_[j] = 2;
+                clearance_[j] = Clearance::far;
                 continue;
             }
             clear_.push_back(c);
-            is_clear_[j] = 1;
+            clearance_[j] = Clearance::clear;
         }
         return true;
     }
@@ -1170,7 +1185,7 @@ class RowIntegrator {
         const Receiver receiver(g_.polygon(j), mesh_.patches[j].normal, plane_of(mesh_.patches[i_]));
         if (receiver.empty()) return true;
         entry_candidates(j, receiver, candidates_);
-        const double eps = 1e-9 * g_.scene_diagonal;
+        const double eps = kSceneEps * g_.scene_diagonal;
         auto crosses = [&](const std::vector<Plane> &solid, const Point3 &a, const Point3 &b) {
             auto outside = [&](const Point3 &p) { return std::any_of(solid.begin(), solid.end(), [&](const Plane &h) { return h.side(p) > eps; }); };
             if (!outside(a) && !outside(b)) return false;
@@ -1233,7 +1248,7 @@ class RowIntegrator {
                 for (const auto &[j, e] : cells[k].error) {
                     if (!wanted(j)) continue;
                     E[j] += e;
-                    if (!mark_[j]) mark_[j] = 1, entries.push_back(j);
+                    if (state_[j] == EntryState::absent) state_[j] = EntryState::in_row, entries.push_back(j);
                 }
             }
         };
@@ -1245,15 +1260,15 @@ class RowIntegrator {
         // patch i are 0.
         if (!whole_second_ && !in_views_.empty())
             for (std::uint32_t j = 0; j < mesh_.radiating_patches; ++j)
-                if (in_views_[j] && !mark_[j] && !afresh_[j] && second_whatever(j) && !hidden_by_one_shell(j)) mark_[j] = 1, entries.push_back(j);
+                if (in_views_[j] && state_[j] == EntryState::absent && !afresh_[j] && second_whatever(j) && !hidden_by_one_shell(j)) state_[j] = EntryState::in_row, entries.push_back(j);
         // Where every entry takes the second level (most of what patch i faces can block), it
         // takes it whether or not a point of the first level saw it: on 85 sampled rows of the
         // 2720-patch cube grid, 2072 of 16 964 such entries (contacts and kinks aside, which
         // phase 2 takes anyway) got up to 2.7e-5 there, where the first level had 0, estimate 0.
         if (whole_second_) {
             for (std::uint32_t j = 0; j < mesh_.radiating_patches; ++j)
-                if (j != i_ && !mark_[j] && !afresh_[j] && !lumped(j) && faces_each_other(mesh_, g_, i_, j)) mark_[j] = 1, entries.push_back(j);
-            if (lumped_.first < lumped_.second && !mark_[lumped_.first]) mark_[lumped_.first] = 1, entries.push_back(lumped_.first);
+                if (j != i_ && state_[j] == EntryState::absent && !afresh_[j] && !lumped(j) && faces_each_other(mesh_, g_, i_, j)) state_[j] = EntryState::in_row, entries.push_back(j);
+            if (lumped_.first < lumped_.second && state_[lumped_.first] == EntryState::absent) state_[lumped_.first] = EntryState::in_row, entries.push_back(lumped_.first);
         }
         std::sort(entries.begin(), entries.end());
         // The second level's entries. Shadows between every point count in the first level's
@@ -1322,18 +1337,18 @@ class RowIntegrator {
         // cabinet face's plane: 1.5e-4 short, estimate 2.4e-5), and a thin strip in front can
         // hold no point at all. The cells the plane cuts count their bound instead of their
         // estimates (kink_bound); where the sum exceeds the tolerance, the entry is integrated
-        // afresh over the front part (refine_entry), where f_j is smooth. (Each of those entries
-        // was refined alone before, whatever its size: on the 2720-patch grid, 85 % of phase 2's
-        // points, and 9 in 10 of the entries were below 1e-4.)
+        // afresh over the front part (refine_entry), where f_j is smooth. Refining every kinked
+        // entry alone, whatever its bound, would spend most of phase 2 on entries far below the
+        // tolerance.
         for (std::uint32_t j = 0; j < mesh_.radiating_patches; ++j) {
             if (j == i_ || lumped(j) || !faces_each_other(mesh_, g_, i_, j) || far(j)) continue;  // (an enclosure touches nothing)
             if (!afresh_[j] && !contact_of(j) && !kinked(j)) continue;
-            if (!afresh_[j] && !contact_of(j) && mark_[j]) {  // kinked alone, and in the views' cells: bounded there
+            if (!afresh_[j] && !contact_of(j) && state_[j] != EntryState::absent) {  // kinked alone, and in the views' cells: bounded there
                 E[j] = kink_bound(j, cells, cells_of(j));
                 kink_bounded_.push_back(j);
                 continue;
             }
-            if (!mark_[j]) mark_[j] = 1, entries.push_back(j);
+            if (state_[j] == EntryState::absent) state_[j] = EntryState::in_row, entries.push_back(j);
             E[j] = std::max(E[j], 1.0);
         }
         std::sort(entries.begin(), entries.end());
@@ -1365,7 +1380,7 @@ class RowIntegrator {
             auto second_of = [&](std::uint32_t j) { return correction > 0 ? F[j] - first_of(j) : F[j]; };
             double first = 0, second = 0;  // Σ of the other entries' weights
             for (std::uint32_t j : entries)
-                if (mark_[j] != 2) first += first_of(j), second += second_of(j);
+                if (state_[j] != EntryState::refined_alone) first += first_of(j), second += second_of(j);
             // Scales such that Σ shares = correction where the values allow (≤ 1 where they are taken).
             auto scale = [&](double amount, double budget) {
                 return budget <= 0 ? 0.0 : amount > 0 ? std::min(1.0, amount / budget) : amount / budget;
@@ -1374,17 +1389,17 @@ class RowIntegrator {
             auto share = [&](std::uint32_t j) { return s1 * first_of(j) + s2 * second_of(j); };
             bool more = false;
             for (std::uint32_t j : entries)
-                if (mark_[j] != 2 && E[j] + std::abs(share(j)) > (lumped(j) ? lumped_tolerance : tolerance)) {
+                if (state_[j] != EntryState::refined_alone && E[j] + std::abs(share(j)) > (lumped(j) ? lumped_tolerance : tolerance)) {
                     if (lumped(j)) return std::nullopt;
                     check_interrupt();
                     const double before = F[j];
                     refine_entry(j, cells, cells_of(j), tolerance, F[j], E[j]);
                     correction += F[j] - before;
-                    mark_[j] = 2, ++refined_, more = true;
+                    state_[j] = EntryState::refined_alone, ++refined_, more = true;
                 }
             if (more) continue;
             for (std::uint32_t j : entries)
-                if (mark_[j] != 2) {
+                if (state_[j] != EntryState::refined_alone) {
                     const double s = share(j);
                     F[j] -= s, E[j] += std::abs(s);
                 }
@@ -1396,7 +1411,7 @@ class RowIntegrator {
         for (std::uint32_t j : entries) {
             for (; far_entry != far_.end() && far_entry->j < j; ++far_entry) row.push_back(*far_entry);
             if (F[j] != 0 || E[j] != 0) row.push_back({j, F[j], E[j]});  // (no point saw it at any level: none)
-            E[j] = 0, mark_[j] = 0;
+            E[j] = 0, state_[j] = EntryState::absent;
         }
         row.insert(row.end(), far_entry, far_.end());
         regions_ = static_cast<int>(second_level.empty() ? first_level.size() : second_level.size());
@@ -1414,7 +1429,7 @@ class RowIntegrator {
         const Plane plane_j = plane_of(mesh_.patches[j]);
         const Receiver receiver(g_.polygon(j), mesh_.patches[j].normal, plane_of(mesh_.patches[i_]));
         const Normal3 &ni = mesh_.patches[i_].normal;
-        const double eps = 1e-12 * g_.diameter[i_], whole = glm::length(vector_area(g_.polygon(i_)));
+        const double eps = kRelEps * g_.diameter[i_], whole = glm::length(vector_area(g_.polygon(i_)));
         double bound = 0;
         std::vector<Polygon3> parts;
         for (std::size_t k : active) {
@@ -1440,7 +1455,7 @@ class RowIntegrator {
     }
 
     /// Whether A_j's plane cuts patch i (corners more than a relative 1e-12 on both sides).
-    bool cuts_patch_i(std::uint32_t j) const { return cuts(plane_of(mesh_.patches[j]), g_.polygon(i_), 1e-12 * g_.diameter[i_]); }
+    bool cuts_patch_i(std::uint32_t j) const { return cuts(plane_of(mesh_.patches[j]), g_.polygon(i_), kRelEps * g_.diameter[i_]); }
 
     /// Whether A_j stands on patch i: its plane cuts patch i along a line that A_j touches
     /// (within 1e-9 of the scene's size). f_j is 0 behind the plane and jumps, where A_j meets
@@ -1448,7 +1463,7 @@ class RowIntegrator {
     /// cannot resolve, however they agree.
     bool stands_on(std::uint32_t j) const {
         const std::optional<std::array<Point3, 2>> cut = chord(j);
-        return cut && segment_polygon_distance((*cut)[0], (*cut)[1], g_.polygon(j), mesh_.patches[j].normal) <= 1e-9 * g_.scene_diagonal;
+        return cut && segment_polygon_distance((*cut)[0], (*cut)[1], g_.polygon(j), mesh_.patches[j].normal) <= kSceneEps * g_.scene_diagonal;
     }
 
     /// Where A_j's plane cuts patch i (cuts_patch_i): the chord between the corners on the plane
@@ -1457,7 +1472,7 @@ class RowIntegrator {
         if (!cuts_patch_i(j)) return std::nullopt;
         const Plane plane_j = plane_of(mesh_.patches[j]);
         const auto c = g_.polygon(i_);
-        const double eps = 1e-12 * g_.diameter[i_];
+        const double eps = kRelEps * g_.diameter[i_];
         std::array<Point3, 2> cut;
         int n = 0;
         for (std::size_t k = 0, l = c.size() - 1; k < c.size() && n < 2; l = k++) {
@@ -1493,7 +1508,7 @@ class RowIntegrator {
     /// Whether a chord through patch i lies on one of the row's cuts (within 1e-9 of the scene's
     /// size).
     bool on_row_cut(const std::array<Point3, 2> &cut) const {
-        const double eps = 1e-9 * g_.scene_diagonal;
+        const double eps = kSceneEps * g_.scene_diagonal;
         return std::any_of(row_cuts_.begin(), row_cuts_.end(), [&](const Plane &h) { return std::abs(h.side(cut[0])) <= eps && std::abs(h.side(cut[1])) <= eps; });
     }
 
@@ -1536,7 +1551,7 @@ class RowIntegrator {
     std::optional<Contact> contact(std::uint32_t j) const {
         Contact out;
         const Plane plane_i = plane_of(mesh_.patches[i_]), plane_j = plane_of(mesh_.patches[j]);
-        const double eps = 1e-9 * g_.scene_diagonal;
+        const double eps = kSceneEps * g_.scene_diagonal;
         const auto c = g_.polygon(i_);
         // Patch i's edge on A_j's plane.
         int edge = -1;
@@ -1599,7 +1614,7 @@ class RowIntegrator {
                 for (const Plane &side : {h, behind}) {
                     Polygon3 q;
                     clip(p.span(), side, 0.0, q);
-                    if (q.n >= 3 && glm::length(vector_area(q.span())) > 1e-12 * whole) next.push_back(q);
+                    if (q.n >= 3 && glm::length(vector_area(q.span())) > kRelEps * whole) next.push_back(q);
                 }
             parts.swap(next);
         }
@@ -1636,7 +1651,7 @@ class RowIntegrator {
             quadrature::patch_rule(children[m].corners.span(), 2, nodes_);
             double f0 = 0;
             for (const quadrature::Node &node : nodes_) f0 += node.w * receiver.visible_factor(node.x, mesh_.patches[i_].normal, {}, g_);
-            if (value_at(c.child_rules[m], j) < f0 * children[m].fraction * (1 - 1e-9)) return true;
+            if (value_at(c.child_rules[m], j) < f0 * children[m].fraction * (1 - kValueMargin)) return true;
         }
         return false;
     }
@@ -1764,7 +1779,7 @@ class RowIntegrator {
             double size = 0;
             for (std::size_t a = 0; a < c.size(); ++a)
                 for (std::size_t b = a + 1; b < c.size(); ++b) size = std::max(size, glm::length(c[a] - c[b]));
-            if (size > g_.diameter[i_] / 8 && segment_polygon_distance(touch->a, touch->b, c, pi.normal) <= 1e-9 * g_.scene_diagonal)
+            if (size > g_.diameter[i_] / 8 && segment_polygon_distance(touch->a, touch->b, c, pi.normal) <= kSceneEps * g_.scene_diagonal)
                 e.error = std::max(e.error, e.fine);
         };
         // A new cell over region r: its fine rule (its children's rules, by Receiver) against
@@ -1886,9 +1901,9 @@ class RowIntegrator {
     }
 
     /// Whether entry j's shaft from patch i holds nothing that can block (choose_views).
-    bool clear(std::uint32_t j) const { return !is_clear_.empty() && is_clear_[j]; }
+    bool clear(std::uint32_t j) const { return !clearance_.empty() && clearance_[j] != Clearance::blocked; }
     /// Whether entry j is clear and integrated alone, apart from the views (integrate_far).
-    bool far(std::uint32_t j) const { return !is_clear_.empty() && is_clear_[j] == 2; }
+    bool far(std::uint32_t j) const { return !clearance_.empty() && clearance_[j] == Clearance::far; }
 
     int regions() const { return regions_; }
 
@@ -1898,7 +1913,11 @@ class RowIntegrator {
     std::uint32_t i_;
     int refined_ = 0, viewed_ = 0;
     std::vector<Clear> clear_;
-    std::vector<std::uint8_t> is_clear_;  // per radiating patch: 1 in clear_, 2 in far_
+    /// An entry's shaft from patch i: holds something that can block (or the entry is not in
+    /// the row); holds nothing (the entry in clear_); holds nothing and the entry far enough
+    /// that its 2 × 2 and 3 × 3 rules agree (in far_).
+    enum class Clearance : std::uint8_t { blocked, clear, far };
+    std::vector<Clearance> clearance_;    // per radiating patch (choose_views; empty where it keeps no shafts)
     std::vector<RowEntry> far_;           // integrate_far(), increasing j
     struct Alone {                        // an entry refined alone (refine_entry)
         std::uint32_t j;
@@ -1916,7 +1935,11 @@ class RowIntegrator {
     std::vector<std::pair<std::uint32_t, Contact>> contacts_;                         // find_afresh(): contact_of, increasing j
     std::vector<std::uint8_t> include_, in_views_;  // choose_views: the patches the views hold, the entries they give
     std::vector<double> acc_, error_;
-    std::vector<std::uint8_t> mark_, in_rule_;  // per patch: an entry of the row; in the rule being summed
+    /// Where an entry stands in integrate_views: not (yet) in the row; in it, to take its share
+    /// of the phase-2 correction; or refined alone, its value final.
+    enum class EntryState : std::uint8_t { absent, in_row, refined_alone };
+    std::vector<EntryState> state_;      // per patch
+    std::vector<std::uint8_t> in_rule_;  // per patch: in the rule being summed
     std::pair<std::uint32_t, std::uint32_t> lumped_;  // patches given as one entry, at the first (none where first == second)
     std::vector<std::uint8_t> second_wanted_;   // per radiating patch: what the second level's views give (near_, in_views_)
     std::vector<std::uint32_t> touched_, candidates_, occluders_;
