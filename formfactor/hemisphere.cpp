@@ -332,7 +332,7 @@ HemisphereView::HemisphereView(const PatchMesh &mesh, const PatchGeometry &g, st
         if (!face_in[f]) continue;
         const std::uint32_t first = g.face_patches[f][0];
         Source s{};
-        s.patch = kFace;
+        s.kind = Source::Kind::face;
         s.shell = g.shell[first];
         const std::vector<Point3> &poly = g.face_polygon[f];
         if (!clipped(poly, mesh.patches[first].normal, s)) continue;
@@ -355,7 +355,7 @@ HemisphereView::HemisphereView(const PatchMesh &mesh, const PatchGeometry &g, st
         std::array<Point3, PatchGeometry::kMaxSolidCorners> local;
         for (std::size_t m = 0; m < corners.size(); ++m) local[m] = to_local(corners[m]);
         Source s{};
-        s.patch = kSolid;
+        s.kind = Source::Kind::solid;
         s.shell = -1;
         s.solid = static_cast<int>(solids_.size());
         s.d = 1;  // e_: set per view
@@ -388,12 +388,13 @@ HemisphereView::HemisphereView(const PatchMesh &mesh, const PatchGeometry &g, st
     // Nearer first: the near polygons split the plane first and hide most of the rest at once.
     std::sort(sources_.begin(), sources_.end(), [](const Source &a, const Source &b) {
         if (a.order != b.order) return a.order < b.order;
+        if (a.kind != b.kind) return a.kind < b.kind;
         if (a.patch != b.patch) return a.patch < b.patch;
         return a.face < b.face || (a.face == b.face && a.solid < b.solid);
     });
     members_of_.assign(sources_.size(), {0, 0});
     for (std::size_t k = 0; k < sources_.size(); ++k) {
-        if (sources_[k].patch != kFace && sources_[k].patch != kSolid) continue;
+        if (!sources_[k].group()) continue;
         if (sources_[k].solid >= 0) solids_[sources_[k].solid].source = static_cast<int>(k);
         const std::vector<Source> &m = sources_[k].solid >= 0 ? solid_parts[sources_[k].solid] : members[sources_[k].face];
         members_of_[k] = {static_cast<int>(members_.size()), static_cast<int>(m.size())};
@@ -407,7 +408,7 @@ HemisphereView::HemisphereView(const PatchMesh &mesh, const PatchGeometry &g, st
     member_edges_.assign(members_.size(), {});
     for (std::size_t k = 0; k < sources_.size(); ++k) {
         const Source &s = sources_[k];
-        if (s.patch != kFace && s.patch != kSolid) continue;
+        if (!s.group()) continue;
         const auto [first, count] = members_of_[k];
         for (int m = first; m < first + count; ++m) {
             const Source &member = members_[static_cast<std::size_t>(m)];
@@ -443,8 +444,8 @@ HemisphereView::HemisphereView(const PatchMesh &mesh, const PatchGeometry &g, st
     outline_.assign(solids_.size(), 0);
     front_of_.assign(solids_.size(), {0, 0});
     for (int k = 0; k < static_cast<int>(sources_.size()); ++k) {
-        const std::uint32_t p = sources_[k].patch;
-        (p == kFace || p == kSolid || g.blocks[p] ? sequence_ : hull_).push_back(k);
+        const Source &s = sources_[k];
+        (s.group() || g.blocks[s.patch] ? sequence_ : hull_).push_back(k);
     }
     sum_.assign(mesh.radiating_patches, 0.0);
     counted_.assign(mesh.radiating_patches, 0);
@@ -660,10 +661,11 @@ void HemisphereView::view(const Point3 &x, std::vector<std::pair<std::uint32_t, 
         const Node &node = nodes_[leaf];
         if (node.front >= 0 || node.label < 0) continue;
         visible_[node.label] = 1;
-        const std::uint32_t patch = sources_[node.label].patch;
+        const Source &s = sources_[node.label];
+        const std::uint32_t patch = s.patch;
         const bool front = e_[node.label] < 0;
-        if (front && (patch == kFace || patch == kSolid)) grouped_.push_back({node.label, leaf});
-        const bool counted = front && want(patch);  // radiates nothing, not wanted, or a face or solid (below)
+        if (front && s.group()) grouped_.push_back({node.label, leaf});
+        const bool counted = front && !s.group() && want(patch);  // radiates nothing, not wanted, or a face or solid (below)
         if (!counted && !lumping) continue;
         const double f = contour(cells_.data() + node.first, node.count);
         covered += f;
@@ -681,7 +683,7 @@ void HemisphereView::view(const Point3 &x, std::vector<std::pair<std::uint32_t, 
     // solid is seen whole.
     for (const int k : sequence_) {
         const Source &s = sources_[k];
-        if ((s.patch != kFace && s.patch != kSolid) || !visible_[k] || e_[k] >= 0) continue;
+        if (!s.group() || !visible_[k] || e_[k] >= 0) continue;
         const auto leaves = std::equal_range(grouped_.begin(), grouped_.end(), std::pair<int, int>{k, -1},
                                              [](const auto &a, const auto &b) { return a.first < b.first; });
         const auto [first, count] = members_of_[k];
@@ -939,7 +941,7 @@ int HemisphereView::seen(const Vector3 &d) const {
     while (nodes_[k].front >= 0) k = nodes_[k].line.side(p) > 0 ? nodes_[k].front : nodes_[k].back;
     if (const int label = nodes_[k].label; label >= 0) {
         const Source &s = sources_[label];
-        if (s.patch != kFace && s.patch != kSolid) return static_cast<int>(s.patch);
+        if (!s.group()) return static_cast<int>(s.patch);
         const auto [first, count] = members_of_[label];  // the face's or solid's patch whose projection holds p
         for (int m = first; m < first + count; ++m) {
             const Source &member = members_[m];

@@ -79,9 +79,14 @@ class HemisphereView {
     static constexpr int kSourceCorners = 12;
     static_assert(kSourceCorners >= int(PatchGeometry::kMaxFaceCorners) + 1 && kSourceCorners >= int(PatchGeometry::kMaxSolidCorners));
     struct Source {  // a polygon clipped to the half-space above i's plane, in i's frame
-        // kFace: a face's polygon (PatchGeometry::face), its patches in members_; kSolid: a
-        // solid's corners, its outline projected from each point, its patches in members_.
-        std::uint32_t patch;
+        /// A patch; a solid's corners, its outline projected from each point, its patches in
+        /// members_; or a face's polygon (PatchGeometry::face), its patches in members_. The
+        /// order is the sort's among sources at one distance.
+        enum class Kind : std::uint8_t { patch, solid, face };
+        Kind kind = Kind::patch;
+        std::uint32_t patch = 0;  // Kind::patch: the patch
+        /// A solid or a face: a source that stands for a group of patches.
+        bool group() const { return kind != Kind::patch; }
         int count;
         std::array<Point3, kSourceCorners> q;  // (t, b, height) relative to i's centroid
         Vector3 n;                // plane n · q = d
@@ -163,7 +168,6 @@ class HemisphereView {
     /// leaf(kWhole, it).
     template <Descent Mode, class Leaf> void descend(int source, const Poly &polygon, Leaf &&leaf);
     static constexpr int kWhole = -2;
-    static constexpr std::uint32_t kFace = 0xffffffffu, kSolid = 0xfffffffeu;
     void insert(int source, const Poly &polygon);
     /// Whether the patches of a face or solid in the view are seen whole: every fragment of its
     /// polygon reached a leaf and took it, and none of those leaves was taken since.

@@ -35,5 +35,27 @@ done
 for method in hybrid adaptive hemisphere; do
     run "room.vs3.$method" formfactor "$root/examples/room.vs3" --method $method --surfaces --stderr E.mtx -o F.csv
 done
+# A cluttered room (what the built-in scenes lack): boxes resting on the floor and against a
+# wall, a table on four legs, a floating box, a lamp. Solids, faces and contacts for hemisphere.
+cat > "$work/office.json" <<'JSON'
+{ "name": "office", "materials": { "white": { "rho": 0.7 }, "grey": { "rho": 0.4 }, "lamp": { "rho": 0.5, "E": 10 } },
+  "surfaces": [
+    { "name": "room", "material": "white", "type": "box", "min": [0, 0, 0], "max": [4, 3, 2.5], "normals": "inward" },
+    { "name": "cabinet", "material": "grey", "type": "box", "min": [3.2, 2.4, 0], "max": [4, 3, 1.2], "omit": ["-z", "+x", "+y"] },
+    { "name": "desk_top", "material": "grey", "type": "box", "min": [1, 1, 0.7], "max": [2.6, 1.8, 0.75] },
+    { "name": "leg1", "material": "grey", "type": "box", "min": [1, 1, 0], "max": [1.05, 1.05, 0.7], "omit": ["-z", "+z"] },
+    { "name": "leg2", "material": "grey", "type": "box", "min": [2.55, 1, 0], "max": [2.6, 1.05, 0.7], "omit": ["-z", "+z"] },
+    { "name": "leg3", "material": "grey", "type": "box", "min": [1, 1.75, 0], "max": [1.05, 1.8, 0.7], "omit": ["-z", "+z"] },
+    { "name": "leg4", "material": "grey", "type": "box", "min": [2.55, 1.75, 0], "max": [2.6, 1.8, 0.7], "omit": ["-z", "+z"] },
+    { "name": "crate", "material": "white", "type": "box", "min": [0.3, 2.2, 0.4], "max": [0.8, 2.7, 0.9] },
+    { "name": "lamp", "material": "lamp", "type": "rectangle", "corner": [1.5, 1.2, 2.49], "edge1": [0, 0.6, 0], "edge2": [1, 0, 0] }
+  ] }
+JSON
+for method in hybrid hemisphere; do
+    run "office.$method" formfactor ../office.json --max-edge 0.5 --method $method -o F.mtx --stderr E.mtx
+done
+run "office.surfaces" formfactor ../office.json --max-edge 0.5 --method hemisphere --surfaces --stderr E.mtx -o F.csv
+run "office.stochastic" radiosity ../office.json --max-edge 0.25 --solver stochastic-jacobi -o out
+run "office.hierarchical" radiosity ../office.json --max-edge 0.25 --solver hierarchical -o out
 cd "$work"
-find . -type f ! -name '*timings*' | sort | xargs sha256sum
+find . -type f ! -name '*timings*' ! -name office.json | sort | xargs sha256sum
