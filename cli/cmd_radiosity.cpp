@@ -301,10 +301,7 @@ void run(const RadiosityOptions &o) {
                              : "beyond 3000 patches the dense path grows as n^2 in form factors and n^3 in the LU; --solver direct to force it");
     }
     const std::filesystem::path dir(o.output);
-    auto make_dir = [&] {
-        if (!std::filesystem::is_directory(dir) && !std::filesystem::create_directory(dir))
-            throw InputError(o.output, "cannot create the output directory");
-    };
+    auto make_dir = [&] { make_output_directory(dir); };
     if (chosen.solver.solver == "hierarchical") {
         make_dir();
         return run_hierarchical(chosen, scene, mesh, dir, start);

@@ -218,8 +218,7 @@ std::string run(const Scene &scene, const Options &o, const std::filesystem::pat
     const auto start = Clock::now();
     if (!scene.camera) throw InputError(scene.source, "the scene has no camera (expected a \"camera\" object): compare renders both images through it");
     if (!scene.has_emitter()) throw InputError(scene.source, "no surface emits light (expected a material with E > 0)");
-    if (!std::filesystem::is_directory(dir) && !std::filesystem::create_directories(dir))
-        throw InputError(dir.string(), "cannot create the output directory");
+    make_output_directory(dir);
     const Camera &camera = *scene.camera;
     const int W = o.width > 0 ? o.width : camera.width, H = o.height > 0 ? o.height : camera.height;
     auto say = [&](const char *fmt, auto... args) {

@@ -76,4 +76,13 @@ void write_text_file(const std::filesystem::path &path, const std::string &text)
     out.commit();
 }
 
+void make_output_directory(const std::filesystem::path &dir) {
+    std::error_code ec;
+    if (std::filesystem::is_directory(dir, ec)) return;
+    if (std::filesystem::exists(dir, ec))
+        throw InputError(dir.string(), "exists and is not a directory (expected an output directory, or a name that does not exist yet)");
+    std::filesystem::create_directories(dir, ec);
+    if (ec || !std::filesystem::is_directory(dir)) throw InputError(dir.string(), "cannot create the output directory (" + ec.message() + ")");
+}
+
 }  // namespace lambert

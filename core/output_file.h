@@ -32,6 +32,10 @@ class OutputFile {
 /// Removes every OutputFile temporary still open (the interrupt watchdog, before it ends the process).
 void remove_temporary_outputs();
 
+/// Makes an output directory and its missing parents (nothing when it is a directory already).
+/// Throws InputError naming it when it exists and is not a directory, or cannot be made.
+void make_output_directory(const std::filesystem::path &dir);
+
 /// Writes `text` to `path` atomically. Throws InputError naming the path on failure.
 void write_text_file(const std::filesystem::path &path, const std::string &text);
 

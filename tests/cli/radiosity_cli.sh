@@ -54,6 +54,12 @@ expect_error "*no_emitter.json: error: no surface emits light*" radiosity "$(dir
 # A dense path that cannot fit stops before its form factors, pointing to the hierarchy, and leaves no directory.
 expect_error "*the dense path for 10680 patches*--solver hierarchical*" radiosity cornell --max-edge 20 --solver direct --max-memory 1 -o "$dir/d"
 [ ! -e "$dir/d" ] || fail "the dense path's memory error left $dir/d"
+# OUTDIR: missing parents are made; an existing file is refused by name and left as it was.
+"$lambert" radiosity parallel_squares --max-edge 0.5 -o "$dir/new/nested/out" -q 2>/dev/null || fail "nested OUTDIR"
+[ -f "$dir/new/nested/out/patches.csv" ] || fail "nested OUTDIR: no patches.csv"
+echo keep > "$dir/afile"
+expect_error "*afile: error: exists and is not a directory*" radiosity parallel_squares --max-edge 0.5 -o "$dir/afile"
+[ "$(cat "$dir/afile")" = keep ] || fail "the refused OUTDIR file was changed"
 # --solver auto says what it chose.
 err=$("$lambert" radiosity furnace_box --max-edge 0.5 --method rays --samples 64 -o "$dir/e" 2>&1 >/dev/null) || fail "auto run"
 [[ $err == *"--solver auto chose direct"* ]] || fail "auto did not say its choice: $err"
