@@ -4,6 +4,7 @@
 #include "core/frame.h"
 
 #include <algorithm>
+#include <cmath>
 #include <set>
 #include <sstream>
 
@@ -54,10 +55,18 @@ void check_loop(const std::vector<Point3> &loop, const std::string &where, const
     if (loop.size() < 3)
         throw InputError(where, std::string(what) + " has " + std::to_string(loop.size()) +
                                     " vertices (expected at least 3)");
-    for (std::size_t k = 0; k < loop.size(); ++k)
+    // Lengths, areas and planarity square the coordinates: beyond 1e150 the squares overflow,
+    // and every later test would see infinities (a face "degenerate" for the wrong reason).
+    constexpr double kMaxCoordinate = 1e150;
+    for (std::size_t k = 0; k < loop.size(); ++k) {
         if (!all_finite(loop[k]))
             throw InputError(where, std::string(what) + " vertex " + std::to_string(k) +
                                         " is not finite (expected finite coordinates)");
+        const double size = std::max({std::abs(loop[k].x), std::abs(loop[k].y), std::abs(loop[k].z)});
+        if (size > kMaxCoordinate)
+            throw InputError(where, std::string(what) + " vertex " + std::to_string(k) + " has a coordinate of " + fmt(size) +
+                                        ", whose square overflows (expected coordinates below 1e150 in magnitude)");
+    }
     const double diam = diameter(loop);
     for (std::size_t k = 0; k < loop.size(); ++k)
         if (glm::length(loop[(k + 1) % loop.size()] - loop[k]) <= 1e-12 * diam)
