@@ -301,14 +301,13 @@ void run(const RadiosityOptions &o) {
                              : "beyond 3000 patches the dense path grows as n^2 in form factors and n^3 in the LU; --solver direct to force it");
     }
     const std::filesystem::path dir(o.output);
-    auto make_dir = [&] { make_output_directory(dir); };
     if (chosen.solver.solver == "hierarchical") {
-        make_dir();
+        make_output_directory(dir);
         return run_hierarchical(chosen, scene, mesh, dir, start);
     }
     if (radiosity::is_stochastic(chosen.solver.solver)) {
         if (!o.ff_file.empty()) throw InputError("--ff", "solver " + chosen.solver.solver + " shoots rays and uses no form-factor matrix");
-        make_dir();
+        make_output_directory(dir);
         return run_stochastic(chosen, scene, mesh, dir, start);
     }
     if (o.ff_file.empty()) {
@@ -320,7 +319,7 @@ void run(const RadiosityOptions &o) {
                                 (chosen.solver.solver == "direct" ? ", the LU" : "") + ") needs " + format_bytes(bytes) + ", more than the " +
                                 format_bytes(double(budget)) + " budget; use --solver hierarchical (no matrix), fewer patches, or --max-memory");
     }
-    make_dir();
+    make_output_directory(dir);
 
     formfactor::FormFactors F;
     double ff_seconds = 0;

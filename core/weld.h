@@ -12,6 +12,19 @@
 
 namespace lambert {
 
+/// A cell of a uniform grid of points (integer coordinates), and its hash, for the grids that
+/// find points near a point or a segment.
+struct GridCell {
+    std::int64_t x, y, z;
+    bool operator==(const GridCell &) const = default;
+};
+struct GridCellHash {
+    std::size_t operator()(const GridCell &c) const {
+        const auto u = [](std::int64_t v) { return static_cast<std::uint64_t>(v); };
+        return static_cast<std::size_t>(u(c.x) * 73856093u ^ u(c.y) * 19349663u ^ u(c.z) * 83492791u);
+    }
+};
+
 /// Merges points closer than eps. add(p) returns the id of a point already added within eps of
 /// p (the first found, over the 27 grid cells around p's, each in the order of addition), or
 /// appends p and returns its new id. Cells are 4·eps wide and counted from `origin` (a corner of
@@ -21,7 +34,7 @@ class VertexWelder {
     VertexWelder(std::vector<Point3> &points, const Point3 &origin, double eps)
         : points_(points), origin_(origin), eps_(eps), cell_(4 * eps) {}
     std::uint32_t add(const Point3 &p) {
-        const Cell c = cell(p);
+        const GridCell c = cell(p);
         for (std::int64_t dx = -1; dx <= 1; ++dx)
             for (std::int64_t dy = -1; dy <= 1; ++dy)
                 for (std::int64_t dz = -1; dz <= 1; ++dz) {
@@ -37,17 +50,7 @@ class VertexWelder {
     }
 
   private:
-    struct Cell {
-        std::int64_t x, y, z;
-        bool operator==(const Cell &) const = default;
-    };
-    struct CellHash {
-        std::size_t operator()(const Cell &c) const {
-            const auto u = [](std::int64_t v) { return static_cast<std::uint64_t>(v); };
-            return static_cast<std::size_t>(u(c.x) * 73856093u ^ u(c.y) * 19349663u ^ u(c.z) * 83492791u);
-        }
-    };
-    Cell cell(const Point3 &p) const {
+    GridCell cell(const Point3 &p) const {
         const Vector3 q = (p - origin_) / cell_;
         return {static_cast<std::int64_t>(std::floor(q.x)), static_cast<std::int64_t>(std::floor(q.y)),
                 static_cast<std::int64_t>(std::floor(q.z))};
@@ -55,7 +58,7 @@ class VertexWelder {
     std::vector<Point3> &points_;
     Point3 origin_;
     double eps_, cell_;
-    std::unordered_map<Cell, std::vector<std::uint32_t>, CellHash> grid_;
+    std::unordered_map<GridCell, std::vector<std::uint32_t>, GridCellHash> grid_;
 };
 
 /// Disjoint sets over [0, size()) with path halving; unite(a, b) makes the smaller root the

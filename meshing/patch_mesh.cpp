@@ -46,16 +46,6 @@ std::vector<std::array<std::uint32_t, 4>> PatchMesh::index_quads() const {
 
 namespace {
 
-struct CellKey {
-    std::int64_t x, y, z;
-    bool operator==(const CellKey &) const = default;
-};
-struct CellHash {
-    std::size_t operator()(const CellKey &k) const {
-        return static_cast<std::size_t>((k.x * 73856093) ^ (k.y * 19349663) ^ (k.z * 83492791));
-    }
-};
-
 struct Face {
     std::uint32_t surface;
     std::vector<std::vector<std::uint32_t>> loops;  // loops[0] outer, then holes
@@ -80,9 +70,9 @@ void split_edges_at_vertices(std::vector<Face> &faces, const std::vector<Point3>
                 total_edge += glm::length(points[loop[(k + 1) % loop.size()]] - points[loop[k]]);
     const double diag = glm::length(hi - lo);
     const double cell = std::max({total_edge / std::max<std::size_t>(n_edges, 1), diag / std::cbrt(static_cast<double>(points.size())), 1e-300});
-    std::unordered_map<CellKey, std::vector<std::uint32_t>, CellHash> grid;
+    std::unordered_map<GridCell, std::vector<std::uint32_t>, GridCellHash> grid;
     auto key = [&](const Point3 &p) {
-        return CellKey{static_cast<std::int64_t>(std::floor((p.x - lo.x) / cell)),
+        return GridCell{static_cast<std::int64_t>(std::floor((p.x - lo.x) / cell)),
                        static_cast<std::int64_t>(std::floor((p.y - lo.y) / cell)),
                        static_cast<std::int64_t>(std::floor((p.z - lo.z) / cell))};
     };
@@ -105,7 +95,7 @@ void split_edges_at_vertices(std::vector<Face> &faces, const std::vector<Point3>
                     if (t <= 0 || t >= 1) return;
                     if (glm::length(pa + t * d - points[c]) <= eps) on_edge.push_back({t, c});
                 };
-                const CellKey c0 = key(glm::min(pa, pb) - Vector3(eps)), c1 = key(glm::max(pa, pb) + Vector3(eps));
+                const GridCell c0 = key(glm::min(pa, pb) - Vector3(eps)), c1 = key(glm::max(pa, pb) + Vector3(eps));
                 const double cells = double(c1.x - c0.x + 1) * double(c1.y - c0.y + 1) * double(c1.z - c0.z + 1);
                 if (cells > 4.0 * points.size()) {
                     for (std::uint32_t c = 0; c < points.size(); ++c) consider(c);

@@ -562,9 +562,6 @@ class Solver {
     }
 
   private:
-    double power_scalar(const Radiosity &P) const {
-        return sum_over(n_, [&](std::size_t i) { return scalar(P.row(Eigen::Index(i))); });
-    }
     /// The area-weighted median of B = P / A, per channel: the least B at which the area of the
     /// patches at or below it reaches half the total. By selection (nth_element), O(n).
     Eigen::RowVector3d median_radiosity(const Radiosity &P) const {
