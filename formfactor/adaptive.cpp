@@ -20,6 +20,7 @@
 #include "formfactor/estimators.h"
 #include "formfactor/quadrature.h"
 #include "formfactor/receiver.h"
+#include "formfactor/refinement.h"
 
 #include <algorithm>
 #include <cmath>
@@ -35,10 +36,7 @@ constexpr double kFloor = 1e-2;  // tolerance floor as a fraction of the unocclu
 
 double polygon_area(std::span<const Point3> p) { return glm::length(vector_area(p)); }
 
-struct Result {
-    double value = 0, error = 0;
-    int regions = 0;
-};
+using Result = RefinementTotals;  // the integral, its error estimate, the regions it took
 
 /// A region of the adaptive integral: its rule (coarse), its children's rules and their sum (fine).
 struct Cell {
@@ -90,8 +88,7 @@ class Integrator {
     /// tolerance · max(the running value, floor), or the region budget is spent.
     Result integrate(std::span<const Region> roots, const std::vector<std::uint32_t> &occluders, double tolerance, double floor) {
         std::vector<Cell> cells;
-        Result total;
-        std::vector<std::size_t> heap;
+        RefinementTotals total;
         for (const Region &root : roots) {
             std::vector<std::uint32_t> own;
             if (roots.size() == 1) own = occluders;
@@ -101,33 +98,19 @@ class Integrator {
             total.value += cells.back().fine;
             total.error += cells.back().error;
             ++total.regions;
-            heap.push_back(cells.size() - 1);
         }
-        auto worse = [&](std::size_t p, std::size_t q) { return cells[p].error < cells[q].error; };
-        std::make_heap(heap.begin(), heap.end(), worse);
-        while (!heap.empty() && total.error > tolerance * std::max(total.value, floor) && total.regions < kMaxRegions) {
-            std::pop_heap(heap.begin(), heap.end(), worse);
-            const std::size_t worst = heap.back();
-            heap.pop_back();
-            total.value -= cells[worst].fine;
-            total.error -= cells[worst].error;
-            --total.regions;
-            const std::array<Region, 4> children = split(cells[worst].region);
-            const std::array<double, 4> child_coarse = cells[worst].child_rules;
-            const std::vector<std::uint32_t> parent_occluders = std::move(cells[worst].occluders);
+        auto more = [&](const RefinementTotals &t) { return t.error > tolerance * std::max(t.value, floor) && t.regions < kMaxRegions; };
+        refine_worst_first(cells, total, more, [&](std::size_t worst, std::vector<Cell> &out) {
+            const std::array<Region, 4> children = split(out[worst].region);
+            const std::array<double, 4> child_coarse = out[worst].child_rules;
+            const std::vector<std::uint32_t> parent_occluders = std::move(out[worst].occluders);
             for (int k = 0; k < 4; ++k) {
                 std::vector<std::uint32_t> own;
                 occluders_of(children[k], parent_occluders, own);
-                ++total.regions;
-                cells.push_back(make_cell(children[k], std::move(own), child_coarse[k]));
-                total.value += cells.back().fine;
-                total.error += cells.back().error;
-                heap.push_back(cells.size() - 1);
-                std::push_heap(heap.begin(), heap.end(), worse);
+                out.push_back(make_cell(children[k], std::move(own), child_coarse[k]));
             }
-        }
-        total.error = std::max(0.0, total.error);
-        return total;
+        });
+        return {total.value, std::max(0.0, total.error), total.regions};
     }
 
   private:

@@ -1,4 +1,4 @@
-// The three sampling estimators of F_ij (formfactor.h); adaptive.cpp and hemisphere.cpp hold
+// The three sampling estimators of F_ij (formfactor.h); adaptive.cpp and hemisphere/ hold
 // the two exact-visibility methods.
 //
 // pairs   F_ij ≈ (1/N) Σ_k A_j cosθ_x cosθ_y / (π r²) · V(x_k, y_k), x_k stratified on A_i,

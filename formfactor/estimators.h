@@ -37,10 +37,10 @@ struct RowDebug {
     std::uint32_t entry = kNone;   // in: an entry j to describe
     std::string how;               // out: how entry j was computed
 };
-/// The `hemisphere` estimator's row i (hemisphere.cpp): entries with F or E non-zero, increasing j.
+/// The `hemisphere` estimator's row i (hemisphere/row.h): entries with F or E non-zero, increasing j.
 /// With `lumped` (the patches [first, second) of an enclosure, enclosure_surface, where every
 /// other patch can block): where its views hold every blocker, the row gives those patches as
-/// one entry, at `first`, the rest of what each point sees (HemisphereView), integrated and
+/// one entry, at `first`, the rest of what each point sees (hemisphere::View), integrated and
 /// estimated like any other entry; where that entry's estimate then exceeds the tolerance, the
 /// row is computed again with them one by one.
 std::vector<RowEntry> hemisphere_row(const PatchMesh &mesh, const PatchGeometry &g, std::uint32_t i, const Options &options,

@@ -1,7 +1,7 @@
 // Internal to formfactor/: the exact factor from a point to the part of a patch that none of a
 // set of occluders hides (as Walton's View3D computes it: projection of the obstructions onto
 // the receiver and polygon subtraction). The `adaptive` estimator integrates it over the outer
-// patch; `hemisphere` uses it to refine single entries of a row (hemisphere.cpp).
+// patch; `hemisphere` uses it to refine single entries of a row (hemisphere/row_alone.cpp).
 #pragma once
 
 #include "formfactor/estimators.h"

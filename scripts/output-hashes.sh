@@ -57,5 +57,21 @@ done
 run "office.surfaces" formfactor ../office.json --max-edge 0.5 --method hemisphere --surfaces --stderr E.mtx -o F.csv
 run "office.stochastic" radiosity ../office.json --max-edge 0.25 --solver stochastic-jacobi -o out
 run "office.hierarchical" radiosity ../office.json --max-edge 0.25 --solver hierarchical -o out
+# An open block (no enclosure: the sky sees what the ground and walls do not): buildings on a
+# ground plane, for the views that hold only blockers and the entries with clear shafts.
+cat > "$work/block.json" <<'JSON'
+{ "name": "block", "materials": { "ground": { "rho": 0.3 }, "wall": { "rho": 0.5 } },
+  "surfaces": [
+    { "name": "ground", "material": "ground", "type": "rectangle", "corner": [0, 0, 0], "edge1": [40, 0, 0], "edge2": [0, 40, 0] },
+    { "name": "a", "material": "wall", "type": "box", "min": [5, 5, 0], "max": [15, 12, 12], "omit": ["-z"] },
+    { "name": "b", "material": "wall", "type": "box", "min": [22, 6, 0], "max": [30, 14, 20], "omit": ["-z"] },
+    { "name": "c", "material": "wall", "type": "box", "min": [8, 20, 0], "max": [16, 34, 8], "omit": ["-z"] },
+    { "name": "d", "material": "wall", "type": "box", "min": [24, 22, 0], "max": [34, 30, 16], "omit": ["-z"] }
+  ] }
+JSON
+for method in hemisphere adaptive; do
+    run "block.$method" formfactor ../block.json --max-edge 4 --method $method --tolerance 1e-5 -o F.mtx --stderr E.mtx
+done
+run "office.adaptive" formfactor ../office.json --max-edge 1 --method adaptive -o F.mtx --stderr E.mtx
 cd "$work"
-find . -type f ! -name '*timings*' ! -name office.json | sort | xargs sha256sum
+find . -type f ! -name '*timings*' ! -name office.json ! -name block.json | sort | xargs sha256sum

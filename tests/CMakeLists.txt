@@ -6,7 +6,7 @@ lambert_add_test(meshing
   DEPS lambert::meshing lambert::core OpenMeshCore)
 
 lambert_add_test(formfactor
-  SOURCES formfactor/analytic_test.cpp formfactor/formfactor_test.cpp formfactor/adaptive_test.cpp formfactor/hemisphere_test.cpp
+  SOURCES formfactor/analytic_test.cpp formfactor/formfactor_test.cpp formfactor/adaptive_test.cpp formfactor/hemisphere_test.cpp formfactor/hemisphere_parts_test.cpp
   DEPS lambert::formfactor lambert::meshing lambert::core)
 
 lambert_add_test(radiosity

@@ -12,7 +12,7 @@
 #include "core/sampling.h"
 #include "formfactor/analytic.h"
 #include "formfactor/estimators.h"
-#include "formfactor/hemisphere.h"
+#include "formfactor/hemisphere/view.h"
 #include "formfactor/receiver.h"
 #include "formfactor/shaft.h"
 #include "formfactor_runs.h"
@@ -426,11 +426,12 @@ int check_against_rays(const Scene &scene, double max_edge, std::uint32_t stride
     std::vector<std::pair<std::uint32_t, double>> seen;
     int checked = 0, near_edges = 0;
     for (std::uint32_t i = 0; i < mesh.radiating_patches; i += stride) {
-        formfactor::HemisphereView view(mesh, g, i);
+        formfactor::hemisphere::View view(mesh, g, i);
         const Frame frame = Frame::from_normal(mesh.patches[i].normal);
         for (int p = 0; p < 4; ++p) {
             const Point3 x = g.sample(i, {0.05 + 0.9 * rng.uniform(), 0.05 + 0.9 * rng.uniform()});
             view.view(x, seen);
+            view.tree().check();  // the visibility tree's invariants (hemisphere/bsp.h) after every view
             std::vector<Ray> batch;
             for (int d = 0; d < 64; ++d)
                 batch.push_back({x,
@@ -613,7 +614,7 @@ TEST_CASE("hemisphere: a view's factors equal Receiver's, the integrand of the e
         int compared = 0, nonzero = 0, beyond = 0;
         double worst = 0;
         for (std::uint32_t i = 0; i < mesh.radiating_patches; i += 5) {
-            formfactor::HemisphereView view(mesh, g, i);
+            formfactor::hemisphere::View view(mesh, g, i);
             const Patch &pi = mesh.patches[i];
             const formfactor::Plane plane_i{pi.normal, glm::dot(pi.normal, pi.centroid)};
             std::vector<std::vector<std::uint32_t>> others(mesh.radiating_patches);  // every patch but i and j

@@ -1,21 +1,21 @@
 // Internal to formfactor/: exact hidden-surface removal from a point, for the `hemisphere`
-// estimator (hemisphere.cpp).
+// estimator (hemisphere/row.h).
 //
 // From a point x on patch i, every polygon in front of i's plane is projected centrally onto
 // the plane at unit height above x: the open hemisphere maps onto the whole plane, and a
 // direction (u, v, 1) meets the polygon whose projection covers (u, v) nearest along it. The
-// projections are inserted into a 2D BSP tree (as in Chin & Feiner's shadow-volume BSP trees,
-// 1989) whose leaves are labelled with the nearest polygon so far: a polygon's fragment that
-// reaches a leaf replaces the leaf's label where it is nearer (polygons do not cross, so one of
-// the two is nearer over the whole fragment). The form factor from x to the part of A_j that x
-// sees is then the contour integral over the leaves labelled j; they tile what x sees, so in a
-// closed enclosure the factors of one point sum to 1 up to rounding. The back faces of closed
-// shells (PatchGeometry::shell) are left out from points on the side their normals face.
+// projections go into a visibility tree (hemisphere/bsp.h) whose leaves are labelled with the
+// nearest polygon. The form factor from x to the part of A_j that x sees is then the contour
+// integral over the leaves labelled j; they tile what x sees, so in a closed enclosure the
+// factors of one point sum to 1 up to rounding. The back faces of closed shells
+// (PatchGeometry::shell) are left out from points on the side their normals face.
+//
 // Patches that cannot block (PatchGeometry::blocks: those on the scene's convex hull, a room's
 // walls) are not inserted. Nothing lies behind them, so no two of them overlap as seen from a
 // point of the scene, and only patches that can block hide them: after those are in the tree,
 // each of them goes down it, and its fragments that reach empty leaves are its factor, summed
 // at once. The tree holds the blockers alone and is not cut further by the wall patches.
+//
 // Blockers that PatchGeometry joins into faces (a box's side meshed into a grid: coplanar, one
 // convex polygon together) go in as their face's polygon, so that the tree is cut along the
 // faces' edges, not the grid's; a convex solid (PatchGeometry::solid_corners: a box) seen from
@@ -25,21 +25,20 @@
 // its face or solid (or taken whole where no fragment of them was hidden): what x sees of it.
 #pragma once
 
-#include "formfactor/estimators.h"
+#include "formfactor/hemisphere/bsp.h"
+#include "formfactor/patch_geometry.h"
 
 #include <array>
-#include <cmath>
 #include <cstdint>
-#include <limits>
 #include <utility>
 #include <vector>
 
-namespace lambert::formfactor {
+namespace lambert::formfactor::hemisphere {
 
-class HemisphereView {
+class View {
   public:
     /// The scene as seen from the front of patch i: every patch but i, clipped to the half-space
-    /// 1e-9 of the scene's size above i's plane (so that projections stay finite; the band cut
+    /// kLift of the scene's size above i's plane (so that projections stay finite; the band cut
     /// off is seen at elevations of order 1e-9 and weighs their square).
     /// With `include`, only the patches k with (*include)[k]: the factors of the patches it
     /// holds are then exact for those whose every blocker it holds too. Closed shells' back faces
@@ -51,8 +50,8 @@ class HemisphereView {
     /// (1 − Σ over the leaves that hold anything). That is their factor where nothing but them
     /// lies beyond the view's blockers (an enclosure around them: enclosure_surface), and the
     /// view holds every blocker (no `include`).
-    HemisphereView(const PatchMesh &mesh, const PatchGeometry &g, std::uint32_t i, const std::vector<std::uint8_t> *include = nullptr,
-                   std::pair<std::uint32_t, std::uint32_t> lumped = {0, 0});
+    View(const PatchMesh &mesh, const PatchGeometry &g, std::uint32_t i, const std::vector<std::uint8_t> *include = nullptr,
+         std::pair<std::uint32_t, std::uint32_t> lumped = {0, 0});
 
     /// f_j(x) = F(x → the part of A_j that x sees) for every radiating patch j that x sees the
     /// front of, increasing j, into `out` (replaced). x lies on patch i. With `wanted`, only for
@@ -66,14 +65,10 @@ class HemisphereView {
     /// After view(x): the patch that x sees in world direction d (−1: none, or d not in front of
     /// i's plane). For tests against ray casting.
     int seen(const Vector3 &d) const;
+    /// After view(x): the visibility tree, for tests of its invariants.
+    const VisibilityBsp &tree() const { return tree_; }
 
   private:
-    struct Line {
-        double a = 0, b = 0, c = 0;  // a u + b v + c, (a, b) a unit vector; the inside is > 0
-        double side(const Point2 &p) const { return a * p.x + b * p.y + c; }
-    };
-    /// The line through p and q, its inside on the left of p → q.
-    static Line line_through(const Point2 &p, const Point2 &q);
     // A face of PatchGeometry::kMaxFaceCorners clipped once; a solid of kMaxSolidCorners, and
     // its outline from a point.
     static constexpr int kSourceCorners = 12;
@@ -105,79 +100,43 @@ class HemisphereView {
         int planes, plane_count;  // its planes in solid_planes_
         int source = -1;          // in sources_
     };
-    struct alignas(64) Node {  // one cache line: a descent touches one line per node
-        Line line;
-        int front = -1, back = -1;  // inner node: children; leaf: front = -1
-        int label = -1;             // leaf: source index, −1 nothing
-        std::uint32_t first = 0, count = 0;  // labelled leaf: its polygon in cells_
-        int parent = -1;
-        // The greatest height above i's plane of what the subtree's leaves hold (∞ if one holds
-        // nothing): a fragment whose every point is higher is hidden everywhere below the node.
-        double top = std::numeric_limits<double>::infinity();
-    };
-    static constexpr int kCorners = 64;
-    struct Poly {  // a convex polygon; tag[k]: the source edge that edge k → k+1 lies on, −1 a tree line
-        Poly() {}      // the corners left uninitialised: only the first n are ever read
-        int n = 0;
-        std::array<Point2, kCorners> v;
-        std::array<int, kCorners> tag;
-        void push(const Point2 &p, int t);
-    };
-    struct Box {  // a bounding box by its centre and half extent (measure() makes a fragment's)
-        Point2 centre{0.0}, half{0.0};
-        /// 1: all of it beyond eps in front of the line, −1: beyond eps behind, 0: neither.
-        int side(const Line &l, double eps) const {
-            const double c = l.side(centre), r = std::abs(l.a) * half.x + std::abs(l.b) * half.y;
-            return c - r > eps ? 1 : (c + r < -eps ? -1 : 0);
-        }
-    };
-    struct Shape {  // what a fragment's descent needs of it, until it is cut
-        Box box;
-        double eps;  // tolerance(p)
-        double low;  // its least height
-    };
-    struct Task {
-        Task() {}  // not value-initialised: emplace_back() would zero all 64 corners
-        int node = 0;
-        Poly poly;
+    /// The depth oracle of the tree (VisibilityBsp): heights over the projection plane.
+    struct Depth {
+        const View &view;
+        double depth(int source, const Point2 &p) const { return view.depth(source, p); }
+        double lowest(int source, const Polygon2 &p, const Box &box) const { return view.lowest(source, p, box); }
     };
 
-    static double tolerance(const Poly &p);
-    struct Cut {  // what split() saw of a cut: the chord along the line, each part's farthest corner from it
-        Point2 a{0.0}, b{0.0};
-        Point2 front{0.0}, back{0.0};
-    };
-    static int split(const Poly &p, double eps, const Line &line, int line_tag, Poly &front, Poly &back, Cut *cut = nullptr);
-    /// Whether a part of a cut is certainly no sliver, from the cut alone: the part holds the
-    /// triangle of the chord and its farthest corner (Cut::front or Cut::back), whose area is
-    /// compared with the greatest threshold that sliver() can set for any part of the fragment
-    /// (box its bounding box).
-    static bool surely_solid(const Cut &cut, const Point2 &corner, const Box &box);
-    static void copy(const Poly &from, Poly &to);
-    /// Whether p lies in the counter-clockwise convex polygon q (its edges included).
-    static bool inside(const Poly &q, const Point2 &p);
+    // The constructor's steps.
+    Point3 to_local(const Point3 &p) const;
+    /// The part of a polygon (plane normal nk) above the lift, in i's frame; false if none.
+    bool clip_above(std::span<const Point3> polygon, const Normal3 &nk, Source &s) const;
+    void add_faces(const PatchGeometry &g, const std::vector<std::uint8_t> &face_in);
+    void add_solids(const PatchGeometry &g, std::vector<std::vector<Source>> &solid_members, std::vector<std::vector<Source>> &solid_parts);
+    void sort_sources(const std::vector<std::vector<Source>> &face_members, const std::vector<std::vector<Source>> &solid_parts);
+    void find_member_edges(const PatchGeometry &g);
+    void prepare_shells(const PatchGeometry &g, std::uint32_t i);
+
+    // view()'s steps.
+    void outline_solids();
+    void insert_blockers();
+    template <class Want> void add_hulls(Want &&want);
+    template <class Want> void sum_leaves(Want &&want);
+    template <class Want> void add_members(Want &&want);
+    /// One member of a face or solid seen in part: its projection cut down to each leaf that holds the group.
+    void add_member_parts(int member, const Polygon2 &projected, std::span<const std::pair<int, int>> leaves);
+    void add(std::uint32_t patch, double f) {
+        if (!counted_[patch]) counted_[patch] = 1, touched_.push_back(patch);  // (a sum can be 0 after a leaf: a mark)
+        sum_[patch] += f;
+    }
+
     /// The source's central projection, counter-clockwise, its edges tagged 0, 1, …; false if
     /// it is seen edge-on. A solid's: the convex hull of its corners' projections.
-    bool project(const Source &source, Poly &out) const;
-    /// How a polygon goes down the tree (descend): a source that can block, to be inserted; one
-    /// that cannot (hull_), seen where the leaves hold nothing.
-    enum class Descent { insert, hull };
-    /// Down the tree with the projection of `source`'s polygon: leaf(node, fragment) at every leaf
-    /// that a fragment reaches unhidden (Node::top), slivers dropped (dropped_ counts both). A
-    /// fragment that meets no labelled leaf below the node it reaches (hull: Extent) stops there:
-    /// leaf(kWhole, it).
-    template <Descent Mode, class Leaf> void descend(int source, const Poly &polygon, Leaf &&leaf);
-    static constexpr int kWhole = -2;
-    void insert(int source, const Poly &polygon);
-    /// Whether the patches of a face or solid in the view are seen whole: every fragment of its
-    /// polygon reached a leaf and took it, and none of those leaves was taken since.
-    bool seen_whole(int source) const { return intact_[source] != 0; }
-    /// A source that cannot block: its factor is summed at once, and the tree left as it is
-    /// (see view()).
-    void add_hull(int source, const Poly &polygon);
-    bool settle(int leaf, int source, const Poly &g);
+    bool project(const Source &source, Polygon2 &out) const;
     void find_hidden_shells();
     double depth(int source, const Point2 &p) const;
+    /// A lower bound on the source's height over a fragment whose bounding box is `box`.
+    double lowest(int source, const Polygon2 &p, const Box &box) const;
     /// A point q (i's frame, above the lift) projected from this view's x onto the plane at unit height.
     Point2 projection(const Point3 &q) const { return Point2(q.x - x_.x, q.y - x_.y) / q.z; }
     /// d − n · x for x (per view): below 0 where x sees the source's front.
@@ -185,11 +144,6 @@ class HemisphereView {
     double e_of(const Source &s) const { return e_of(s.n, s.d); }
     /// Whether the shell (−1: none) is a solid that goes in as its outline from this view's x.
     bool in_outline(int shell) const { return shell >= 0 && solid_of_shell_[shell] >= 0 && outline_[solid_of_shell_[shell]]; }
-    int new_leaf(int label, const Poly *polygon, int parent);
-    double highest(int source, const Point2 *p, std::size_t n) const;
-    /// The fragment's bounding box, rounding scale (tolerance) and, with `heights`, least height
-    /// (else ∞: a source that cannot block is hidden by leaves, not by heights).
-    [[gnu::always_inline]] inline Shape measure(int source, const Poly &p, bool heights) const;
 
     const PatchMesh &mesh_;
     double lift_ = 0;  // the clip height above i's plane
@@ -227,27 +181,12 @@ class HemisphereView {
     std::vector<std::uint8_t> outline_;  // per solid: x lies outside it, and it goes in as its outline
     std::vector<std::pair<Vector3, double>> front_;  // the planes of the solids that x sees the front of: n, e = d − n · x
     std::vector<std::pair<int, int>> front_of_;      // per solid: its planes in front_ [first, first + count)
-    std::vector<std::uint8_t> intact_;  // per source: seen_whole
     std::vector<std::pair<int, int>> grouped_;  // the leaves that hold faces or solids: (label, leaf), by label
-    int dropped_ = 0;                   // fragments that descend() dropped (hidden, or slivers)
     std::vector<std::array<Line, kSourceCorners>> lines_;  // per source: its projected edges' lines (inside > 0)
-    std::vector<Node> nodes_;
-    // Per node: the bounding box of the cells of the labelled leaves below it (empty: lo > hi).
-    // A fragment of a patch that cannot block whose box misses it lies in empty leaves only.
-    struct Extent {
-        Point2 lo{std::numeric_limits<double>::infinity()}, hi{-std::numeric_limits<double>::infinity()};
-        bool misses(const Box &b) const {
-            return b.centre.x + b.half.x < lo.x || b.centre.x - b.half.x > hi.x || b.centre.y + b.half.y < lo.y || b.centre.y - b.half.y > hi.y;
-        }
-        bool misses(const Extent &e) const { return e.hi.x < lo.x || e.lo.x > hi.x || e.hi.y < lo.y || e.lo.y > hi.y; }
-    };
-    std::vector<Extent> extent_;
-    static Extent extent_of(const Point2 *p, int n);
-    std::vector<Point2> cells_;
-    std::vector<Task> stack_;
+    VisibilityBsp tree_;
     std::vector<double> sum_;
     std::vector<std::uint8_t> counted_;  // per radiating patch: in touched_
     std::vector<std::uint32_t> touched_;
 };
 
-}  // namespace lambert::formfactor
+}  // namespace lambert::formfactor::hemisphere

@@ -1,0 +1,84 @@
+// Internal to formfactor/hemisphere/: the geometry of one entry F_ij of a row, as pure functions
+// of the two patches. These find where the integrand f_j(x) = F(x → what x sees of A_j), as x
+// runs over patch i, is not smooth, so that the row's quadrature cells can be cut along it:
+// - a chord: where A_j's plane cuts patch i (f_j is 0 behind the plane and falls to 0 at it
+//   like the distance in front: a kink);
+// - standing on: A_j touches that chord (a panel standing on the patch: f_j jumps there);
+// - a contact: A_j touches an edge or chord of patch i along a segment (f_j is logarithmically
+//   singular along it, and at the segment's ends where they lie inside the edge);
+// - pieces: patch i cut along such planes into regions that quadrature rules take.
+#pragma once
+
+#include "formfactor/shaft.h"
+
+#include <array>
+#include <optional>
+#include <span>
+#include <vector>
+
+namespace lambert::formfactor::hemisphere {
+
+/// Patch i, the row's emitter, as the entries' geometry needs it.
+struct RowPatch {
+    std::span<const Point3> polygon;  // convex, counter-clockwise about `normal`
+    Normal3 normal{0.0, 0.0, 1.0};
+    Plane plane;
+    double diameter = 0;
+    double scene_eps = 0;  // kSceneEps · the scene's diagonal: lengths that count as 0
+    /// kRelEps · diameter: how far a corner must lie from a plane to be off it.
+    double rel_eps() const;
+    /// |area| of the patch.
+    double area() const;
+};
+
+/// Whether the plane has corners of the polygon more than eps on both sides.
+bool cuts(const Plane &h, std::span<const Point3> polygon, double eps);
+
+/// The distance from p to the segment [a, b].
+double segment_distance(const Point3 &p, const Point3 &a, const Point3 &b);
+
+/// The distance between segment [a, b] and a convex polygon in the same plane (normal n, corners
+/// counter-clockwise about it): 0 where they meet (the segment clipped to the polygon's edges,
+/// Cyrus–Beck), else the least corner-to-segment distance.
+double segment_polygon_distance(const Point3 &a, const Point3 &b, std::span<const Point3> polygon, const Normal3 &n);
+
+using Chord = std::array<Point3, 2>;
+
+/// Where `plane` cuts patch i (corners more than rel_eps() on both sides): the chord between the
+/// corners on the plane and where edges cross it (patch i is convex: two points); none where it
+/// does not cut.
+std::optional<Chord> chord(const RowPatch &i, const Plane &plane);
+
+/// Whether a polygon (normal n) stands on patch i: its plane cuts patch i along a chord that the
+/// polygon touches (within scene_eps).
+bool stands_on(const RowPatch &i, std::span<const Point3> polygon, const Normal3 &n, const Plane &plane);
+
+/// Whether a chord through patch i lies on one of the planes (within scene_eps).
+bool on_cut(const RowPatch &i, const Chord &c, std::span<const Plane> cuts);
+
+/// Whether `plane` cuts patch i along a line that is not on one of the planes `cuts`.
+bool kinked(const RowPatch &i, const Plane &plane, std::span<const Plane> cuts);
+
+/// Where A_j touches an edge of patch i, or the chord that its plane cuts through patch i
+/// (A_j stands on it): the segment [a, b] of the edge or chord it touches, and the planes across
+/// it through the segment's ends that lie inside the edge or chord (none where A_j touches all
+/// of it).
+struct Contact {
+    Point3 a{0.0}, b{0.0};
+    std::vector<Plane> cuts;
+};
+std::optional<Contact> contact(const RowPatch &i, std::span<const Point3> polygon_j, const Plane &plane_j);
+
+/// Convex parts of patch i cut along planes (both sides kept, parts of area at most kRelEps of
+/// the patch's dropped), as regions whose fractions are their areas over the patch's: triangles
+/// whole, quads cut across into nearly square ones, larger parts fanned.
+std::vector<Region> regions_of(const RowPatch &i, std::vector<Polygon3> parts, std::span<const Plane> cuts);
+
+/// Patch i cut along the planes, both sides kept.
+std::vector<Region> pieces(const RowPatch &i, std::span<const Plane> cuts);
+
+/// The part of patch i in front of `plane`, cut along the planes `cuts` and the contact's (if
+/// any): f_j has no jump inside any piece and its singular points are corners.
+std::vector<Region> front_pieces(const RowPatch &i, const Plane &plane, std::span<const Plane> cuts, const Contact *touch);
+
+}  // namespace lambert::formfactor::hemisphere

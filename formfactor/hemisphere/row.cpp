@@ -1,0 +1,516 @@
+// The `hemisphere` row: what the views hold and their two levels (see row.h); the entries
+// refined alone are in row_alone.cpp.
+#include "formfactor/hemisphere/row.h"
+
+#include "core/interrupt.h"
+#include "formfactor/analytic.h"
+#include "formfactor/hemisphere/redistribution.h"
+#include "formfactor/hemisphere/tolerances.h"
+
+#include <algorithm>
+#include <cmath>
+#include <stdexcept>
+
+namespace lambert::formfactor::hemisphere {
+
+namespace {
+
+// An entry's shadows are sharp (sharp_shadows) where their edges' penumbrae on patch i are
+// narrower than this share of its size, twice the first level's point spacing: a narrower
+// penumbra can fall between the first level's points, which then agree on a wrong value
+// (docs/benchmarks.md has what a quarter and a half cost and caught on the office).
+constexpr double kSharp = 0.5;
+// Far clear entries (integrate_far): |Q3 − Q2| at most a hundredth of the tolerance and at most
+// 1e-9. The far entries' errors are not redistributed (their rule's error is not the views'), so
+// the absolute bound keeps the row sums exact to about 1e-9 whatever the tolerance.
+constexpr double kFarShare = 1e-2, kFarAgreement = 1e-9;
+
+}  // namespace
+
+RowIntegrator::RowIntegrator(const PatchMesh &mesh, const PatchGeometry &g, std::uint32_t i, std::pair<std::uint32_t, std::uint32_t> lumped)
+    : mesh_(mesh), g_(g), i_(i),
+      patch_i_{g.polygon(i), mesh.patches[i].normal, plane_of(mesh.patches[i]), g.diameter[i], kSceneEps * g.scene_diagonal},
+      candidates_of_(mesh, g, i), lumped_(lumped), value_(mesh.radiating_patches, 0.0), error_(mesh.radiating_patches, 0.0),
+      state_(mesh.radiating_patches, EntryState::absent), acc_(mesh.radiating_patches, 0.0), in_rule_(mesh.radiating_patches, 0) {}
+
+std::optional<std::vector<RowEntry>> RowIntegrator::integrate(double tolerance) {
+    const bool partial = choose_views(tolerance);
+    // The lumped entry is the rest of what each point sees: only where the views hold every blocker.
+    if (partial || lumped(i_)) lumped_ = {0, 0};
+    find_row_cuts();
+    find_afresh();
+    if (!partial || viewed_ > 0) view_.emplace(mesh_, g_, i_, partial ? &include_ : nullptr, lumped_);
+    whole_second_ = !partial;  // most of what patch i faces can block: its shadows are everywhere
+    return integrate_views(pieces(patch_i_, row_cuts_), tolerance);
+}
+
+std::vector<std::uint32_t> RowIntegrator::far_entries() const {
+    std::vector<std::uint32_t> out;
+    for (const RowEntry &e : far_) out.push_back(e.j);
+    return out;
+}
+
+Receiver RowIntegrator::receiver_of(std::uint32_t j) const { return Receiver(g_.polygon(j), mesh_.patches[j].normal, patch_i_.plane); }
+
+// ---- What the views hold ----
+
+/// Where at least half of the patches in front of i's plane can block (PatchGeometry::blocks),
+/// the trees hold everything and give every entry: returns false. Otherwise each entry's shaft
+/// from patch i is searched for blockers first (a shaft costs about as much as one tree spends
+/// on ten entries). An entry whose shaft holds none has f_j(x) = F(x → A_j) at every x of patch
+/// i, by the contour formula alone: it goes to clear_. The trees hold only the other entries
+/// (in_views_) and the blockers in front of i's plane (include_). Returns true. Either way a view
+/// gives every entry at its point, so its factors still sum to what the point sees in all.
+bool RowIntegrator::choose_views(double tolerance) {
+    const Plane &plane_i = patch_i_.plane;
+    const double lift = kLift * g_.scene_diagonal;
+    std::size_t sources = 0, blockers = 0;
+    include_.assign(mesh_.patches.size(), 0);
+    for (std::uint32_t k = 0; k < mesh_.patches.size(); ++k) {
+        if (k == i_) continue;
+        const auto c = g_.polygon(k);
+        if (std::none_of(c.begin(), c.end(), [&](const Point3 &p) { return plane_i.side(p) > lift; })) continue;
+        ++sources;
+        if (g_.blocks[k]) ++blockers, include_[k] = 1;
+    }
+    if (2 * blockers >= sources) return false;
+    in_views_.assign(mesh_.radiating_patches, 0);
+    clearance_.assign(mesh_.radiating_patches, Clearance::blocked);
+    sharp_.assign(mesh_.radiating_patches, 0);
+    for (std::uint32_t j = 0; j < mesh_.radiating_patches; ++j) {
+        if (j == i_ || !faces_each_other(mesh_, g_, i_, j)) continue;
+        const Receiver receiver = receiver_of(j);
+        if (receiver.empty()) continue;
+        if (blockers > 0) {
+            candidates_of_.of(j, receiver, candidates_);
+            if (!candidates_.empty()) {
+                include_[j] = in_views_[j] = 1, ++viewed_;
+                sharp_[j] = sharp_shadows(j, candidates_);
+                continue;
+            }
+        }
+        const auto front = receiver.polygon();
+        if (front.size() > 5) throw std::logic_error("hemisphere: a patch's front part has more than 5 corners");
+        Clear c{j, static_cast<int>(front.size()), {}, plane_j(j)};
+        std::copy(front.begin(), front.end(), c.polygon.begin());
+        if (integrate_far(c, tolerance)) {
+            clearance_[j] = Clearance::far;
+            continue;
+        }
+        clear_.push_back(c);
+        clearance_[j] = Clearance::clear;
+    }
+    return true;
+}
+
+double RowIntegrator::separation(std::uint32_t a, std::uint32_t b) const {
+    return glm::length(mesh_.patches[a].centroid - mesh_.patches[b].centroid) - g_.radius[a] - g_.radius[b];
+}
+
+/// Whether an occluder in entry j's shaft lies so near patch i, compared with A_j, that the edge
+/// of its shadow on patch i (as A_j's points cast it) is sharp at the scale of patch i (kSharp):
+/// that edge's penumbra is about diam(A_j) · a / b wide (a, b: the occluder's distances from
+/// patch i and from A_j), here bounded from below with a ≥ the spheres' separation and b ≤ the
+/// centroids' distance and both radii.
+bool RowIntegrator::sharp_shadows(std::uint32_t j, std::span<const std::uint32_t> occluders) const {
+    const double dj = g_.diameter[j], limit = kSharp * g_.diameter[i_], ri = g_.radius[i_], rj = g_.radius[j];
+    const Point3 &ci = mesh_.patches[i_].centroid, &cj = mesh_.patches[j].centroid;
+    for (std::uint32_t k : occluders) {
+        const Point3 &ck = mesh_.patches[k].centroid;
+        const double rk = g_.radius[k];
+        const double a = std::max(0.0, glm::length(ci - ck) - ri - rk), b = glm::length(ck - cj) + rk + rj;
+        if (dj * a < limit * b) return true;
+    }
+    return false;
+}
+
+/// A clear entry at least patch i's size away from it, whose plane does not cut it: f_j is
+/// smooth over patch i, and its 3 × 3 Gauss rule is taken, with |Q3 − Q2| as the error, where
+/// that is small enough (kFarShare, kFarAgreement; far_). Its 13 points replace the views' 80.
+/// The views' row sum then lacks Σ_far f_j at each point, a smooth function that their rule
+/// integrates as closely as these rules do, so the second phase's correction still holds and
+/// the row's sum moves by at most the far entries' errors.
+bool RowIntegrator::integrate_far(const Clear &c, double tolerance) {
+    const std::uint32_t j = c.j;
+    if (cuts_patch_i(j)) return false;
+    if (!(separation(j) >= g_.diameter[i_])) return false;
+    double q[2] = {0, 0};
+    for (int order : {2, 3}) {
+        quadrature::patch_rule(patch_i_.polygon, order, nodes_);
+        for (const quadrature::Node &node : nodes_) q[order - 2] += node.w * analytic::contour_sum(node.x, patch_i_.normal, c.corners());
+    }
+    const double error = std::abs(q[1] - q[0]);
+    if (error > std::min(kFarShare * tolerance, kFarAgreement)) return false;
+    far_.push_back({j, q[1], error});
+    return true;
+}
+
+/// Whether one convex solid (PatchGeometry::shell_planes) among the blockers in entry j's shaft
+/// hides all of A_j's part in front of patch i from all of patch i: F_ij = 0 exactly. S's shadow
+/// from a point (the points whose segments to it cross S's surface) is convex: where the
+/// segments from p to two points cross it, the segment from p to a point between them crosses
+/// the segment joining those crossings, inside S. So S hides all of A_j from a point where it
+/// hides A_j's corners, and the points from which it hides all of A_j (the intersection of the
+/// shadows of A_j's points) form a convex set, which holds patch i where it holds patch i's
+/// corners: every segment from a corner of patch i to a corner of A_j must cross S's surface. A
+/// segment does where it passes through S taken kSceneEps of the scene's size smaller (so that
+/// grazing S does not count) and one of its ends lies outside S (a segment inside a room, the
+/// solid its walls bound, crosses nothing).
+bool RowIntegrator::hidden_by_one_shell(std::uint32_t j) {
+    const Receiver receiver = receiver_of(j);
+    if (receiver.empty()) return true;
+    candidates_of_.of(j, receiver, candidates_);
+    const double eps = patch_i_.scene_eps;
+    auto crosses = [&](const std::vector<Plane> &solid, const Point3 &a, const Point3 &b) {
+        auto outside = [&](const Point3 &p) { return std::any_of(solid.begin(), solid.end(), [&](const Plane &h) { return h.side(p) > eps; }); };
+        if (!outside(a) && !outside(b)) return false;
+        double t0 = 0, t1 = 1;
+        for (const Plane &h : solid) {
+            const double sa = h.side(a) + eps, sb = h.side(b) + eps;  // ≤ 0 inside the smaller solid
+            if (sa > 0 && sb > 0) return false;
+            if (sa > 0) t0 = std::max(t0, sa / (sa - sb));
+            else if (sb > 0) t1 = std::min(t1, sa / (sa - sb));
+        }
+        return t0 < t1;
+    };
+    int tried = -1;
+    for (std::uint32_t k : candidates_) {
+        const int s = g_.shell[k];
+        if (s < 0 || s == tried || g_.shell_planes[s].empty()) continue;
+        tried = s;  // a shell's patches come one after another more often than not
+        const std::vector<Plane> &solid = g_.shell_planes[s];
+        bool all = true;
+        for (const Point3 &a : patch_i_.polygon)
+            for (const Point3 &b : receiver.polygon())
+                if (all && !crosses(solid, a, b)) all = false;
+        if (all) return true;
+    }
+    return false;
+}
+
+/// Whether entry j takes the views' second level whatever its estimate: it touches an edge of
+/// patch i or its plane cuts patch i (phase 2 starts from its cells), it is nearer than patch
+/// i's size, or its shadows are sharp (sharp_shadows).
+bool RowIntegrator::second_whatever(std::uint32_t j) const {
+    return contact_of(j) || kinked(j) || separation(j) < g_.diameter[i_] || (!sharp_.empty() && sharp_[j]);
+}
+
+// ---- The entries' geometry ----
+
+/// Whether A_j's plane cuts patch i (corners more than a relative kRelEps on both sides).
+bool RowIntegrator::cuts_patch_i(std::uint32_t j) const { return cuts(plane_j(j), patch_i_.polygon, patch_i_.rel_eps()); }
+
+/// row_cuts_: the planes of the blockers that stand on patch i, each once. What such a blocker
+/// hides from a point of patch i changes at once where the point crosses its plane (a box
+/// resting on a floor patch hides all of A_j from the points under it, and maybe little from
+/// those just beside it).
+void RowIntegrator::find_row_cuts() {
+    row_cuts_.clear();
+    for (std::uint32_t k = 0; k < mesh_.patches.size(); ++k) {
+        if (k == i_ || !g_.blocks[k]) continue;
+        const Plane plane = plane_j(k);
+        if (stands_on(patch_i_, g_.polygon(k), mesh_.patches[k].normal, plane) && !on_cut(patch_i_, *chord(patch_i_, plane), row_cuts_))
+            row_cuts_.push_back(plane);
+    }
+}
+
+/// afresh_[j]: the views' rules cannot resolve f_j, however they agree, and entry j is
+/// integrated afresh over pieces of patch i of its own (front_pieces): A_j touches an edge or
+/// chord of patch i along only part of it (Contact::cuts: non-conforming meshes, a wall patch on
+/// a floor patch's edge, offset; a cabinet face's patch standing on a floor patch), where f_j is
+/// singular at the contact's ends too, and where such an end lies inside the edge no cell's
+/// rules see it: their estimates can be 6× short. The cuts make those ends corners of the pieces
+/// (as at a shared edge's ends, where the rules converge). The contacts found on the way are
+/// kept for refine_entry (contact_of).
+void RowIntegrator::find_afresh() {
+    afresh_.assign(mesh_.radiating_patches, 0);
+    contacts_.clear();
+    for (std::uint32_t j = 0; j < mesh_.radiating_patches; ++j) {
+        if (j == i_ || lumped(j) || !faces_each_other(mesh_, g_, i_, j)) continue;  // (an enclosure touches nothing)
+        std::optional<Contact> touch = contact(patch_i_, g_.polygon(j), plane_j(j));
+        if (!touch) continue;
+        afresh_[j] = !touch->cuts.empty();
+        contacts_.emplace_back(j, std::move(*touch));
+    }
+}
+
+/// Entry j's contact with an edge of patch i, or null (find_afresh).
+const Contact *RowIntegrator::contact_of(std::uint32_t j) const {
+    const auto it = std::lower_bound(contacts_.begin(), contacts_.end(), j, [](const auto &e, std::uint32_t k) { return e.first < k; });
+    return it != contacts_.end() && it->first == j ? &it->second : nullptr;
+}
+
+// ---- The views' levels ----
+
+/// The region's 2 × 2 Gauss rule, Σ_k w_k f(x_k) · fraction, over the entries of a level of the
+/// views: all of them (false), or only those of the second (true: near_view_).
+SparseRow RowIntegrator::rule(const Region &r, bool second) {
+    quadrature::patch_rule(r.corners.span(), 2, nodes_);
+    touched_.clear();
+    const Normal3 &ni = patch_i_.normal;
+    View *view = second && !whole_second_ ? (near_view_ ? &*near_view_ : nullptr) : (view_ ? &*view_ : nullptr);
+    // The views give only their entries (not the clear ones, which they may hold as blockers of
+    // others): the second level's, or all those of in_views_.
+    const std::vector<std::uint8_t> *wanted = second ? &second_wanted_ : in_views_.empty() ? nullptr : &in_views_;
+    auto accumulate = [&](std::uint32_t j, double value) {
+        if (!in_rule_[j]) in_rule_[j] = 1, touched_.push_back(j);
+        acc_[j] += value;
+    };
+    for (const quadrature::Node &node : nodes_) {
+        if (view) {
+            view->view(node.x, seen_, wanted);
+            for (const auto &[j, f] : seen_) accumulate(j, node.w * r.fraction * f);
+        }
+        for (const Clear &c : clear_) {  // what x sees of A_j: its part in front of i's plane, from the front
+            if (second && !near_[c.j]) continue;
+            const double f = c.plane.side(node.x) > 0 ? analytic::contour_sum(node.x, ni, c.corners()) : 0.0;
+            accumulate(c.j, node.w * r.fraction * f);
+        }
+    }
+    std::sort(touched_.begin(), touched_.end());
+    SparseRow out;
+    out.reserve(touched_.size());
+    for (std::uint32_t j : touched_) out.push_back({j, acc_[j]}), acc_[j] = 0, in_rule_[j] = 0;
+    return out;
+}
+
+RowIntegrator::Cell RowIntegrator::make_cell(const Region &r, const SparseRow &coarse, bool second) {
+    Cell c{r, {}, {}, {}};
+    const std::array<Region, 4> children = split(r);
+    for (int k = 0; k < 4; ++k) c.child_rules[k] = rule(children[k], second);
+    const std::array<const SparseRow *, 4> parts{&c.child_rules[0], &c.child_rules[1], &c.child_rules[2], &c.child_rules[3]};
+    add_rows(parts, c.fine);
+    for_each_difference(c.fine, coarse, [&](std::uint32_t j, double d) { c.error.push_back({j, std::abs(d)}); });
+    return c;
+}
+
+/// Adds the level's cells' values and estimates of the entries `wanted` to value_ and error_.
+template <class Wanted>
+void RowIntegrator::add_level(const std::vector<std::size_t> &level, Wanted &&wanted) {
+    for (std::size_t k : level) {
+        for (const auto &[j, f] : cells_[k].fine)
+            if (wanted(j)) value_[j] += f;
+        for (const auto &[j, e] : cells_[k].error) {
+            if (!wanted(j)) continue;
+            error_[j] += e;
+            enter(j);
+        }
+    }
+}
+
+/// Phase 1 (views) in two levels, over the row's pieces of patch i. The first gives every
+/// entry: each piece's 2 × 2 rule and its quarters' (20 views of everything the views hold),
+/// the quarters' sum the value and its difference from the piece's rule the error estimate. The
+/// second splits every piece for the entries that need it (choose_second_level). Phase 2: every
+/// entry still over the tolerance is refined alone (refine_and_redistribute).
+std::optional<std::vector<RowEntry>> RowIntegrator::integrate_views(const std::vector<Region> &roots, double tolerance) {
+    for (const Region &root : roots) {
+        check_interrupt();
+        // With every entry in the second level, the first level's rules serve only as its
+        // coarse ones: the pieces' own rules are not made.
+        cells_.push_back(make_cell(root, whole_second_ ? SparseRow{} : rule(root, false), false));
+        first_level_.push_back(cells_.size() - 1);
+    }
+    add_level(first_level_, [](std::uint32_t) { return true; });
+    add_unseen_entries();
+    std::sort(entries_.begin(), entries_.end());
+    choose_second_level(tolerance);
+    integrate_second_level();
+    bound_singular_entries();
+    std::sort(entries_.begin(), entries_.end());
+    // Shadows between every point: an entry whose views saw no shadow in some cell, though
+    // occluders stand in the cell's shaft, may be too large by up to that cell's value (the
+    // entries at most the tolerance cannot be off by more). The first level's were counted in
+    // choose_second_level. (Not the lumped entry: its shaft is the whole room's, so the guard
+    // would take its whole value. Where the points miss a shadow on it they miss the entry that
+    // casts it, which then counts too little by as much: the open case of shadows between every
+    // point.)
+    for (std::uint32_t j : entries_)
+        if (near_[j] && !lumped(j) && value_[j] > tolerance && error_[j] <= tolerance)
+            error_[j] = std::max(error_[j], unsampled_shadows(j, second_level_));
+    if (!refine_and_redistribute(tolerance)) return std::nullopt;
+    return assemble_row();
+}
+
+/// The entries that take the second level whatever their estimates, also where no point saw
+/// them: the light can fall between every point as shadows can (floor patches under a desk's
+/// edge see ceiling patches through a strip along it that no point of the first level saw).
+/// Those that one convex solid hides from all of patch i are 0. Where every entry takes the
+/// second level (most of what patch i faces can block), every entry takes it whether or not a
+/// point of the first level saw it (docs/benchmarks.md: the cube grid's entries that the first
+/// level missed).
+void RowIntegrator::add_unseen_entries() {
+    if (!whole_second_ && !in_views_.empty())
+        for (std::uint32_t j = 0; j < mesh_.radiating_patches; ++j)
+            if (in_views_[j] && state_[j] == EntryState::absent && !afresh_[j] && second_whatever(j) && !hidden_by_one_shell(j)) enter(j);
+    if (whole_second_) {
+        for (std::uint32_t j = 0; j < mesh_.radiating_patches; ++j)
+            if (j != i_ && state_[j] == EntryState::absent && !afresh_[j] && !lumped(j) && faces_each_other(mesh_, g_, i_, j)) enter(j);
+        if (lumped_.first < lumped_.second) enter(lumped_.first);
+    }
+}
+
+/// near_: the second level's entries (their estimates exceed the tolerance, they lie less than
+/// patch i's size away or have sharp shadows, or phase 2 starts from their cells whatever their
+/// estimates), and the views that give them (near_view_: only those entries and the blockers in
+/// their shafts). Shadows between every point count in the first level's estimates
+/// (unsampled_shadows), so that an entry whose 20 points per piece all miss a shadow in its shaft
+/// goes on. Where the second level's trees would hold most of what the first level's hold (where
+/// most of what patch i faces can block, and in a grid of cubes, where most entries have sharp
+/// shadows), every entry takes the second level in the first level's trees: a tree costs about
+/// the same for any entries it gives.
+void RowIntegrator::choose_second_level(double tolerance) {
+    near_.assign(mesh_.radiating_patches, 0);
+    std::vector<std::uint8_t> hold(mesh_.patches.size(), 0);  // what the second level's views hold
+    std::size_t held = 0;
+    bool any_near = false;
+    for (std::uint32_t j : entries_) {
+        if (afresh_[j]) continue;  // integrated afresh over pieces of its own: the views' values are not used
+        if (!whole_second_ && !second_whatever(j) && error_[j] <= tolerance) {
+            if (value_[j] > tolerance) error_[j] = std::max(error_[j], unsampled_shadows(j, first_level_));
+            if (error_[j] <= tolerance) continue;
+        }
+        near_[j] = 1, any_near = true;
+        if (whole_second_ || clear(j)) continue;  // clear: by the contour formula at each point (rule)
+        if (!hold[j]) hold[j] = 1, ++held;
+        const Receiver receiver = receiver_of(j);
+        if (receiver.empty()) continue;
+        candidates_of_.of(j, receiver, candidates_);
+        for (std::uint32_t k : candidates_)
+            if (!hold[k]) hold[k] = 1, ++held;
+    }
+    if (!any_near) return;
+    if (!whole_second_ && view_ && 2 * held > view_->size()) {
+        whole_second_ = true;
+        for (std::uint32_t j : entries_) near_[j] = !afresh_[j];
+    } else if (!whole_second_ && held > 0) {
+        near_view_.emplace(mesh_, g_, i_, &hold);
+    }
+    second_wanted_.assign(mesh_.radiating_patches, 0);
+    for (std::uint32_t j : entries_) second_wanted_[j] = near_[j] && (in_views_.empty() || in_views_[j]);
+}
+
+/// The second level: each first-level cell's quarters as cells of their own, over the near_
+/// entries, whose values and estimates they replace. The first level's row sum is the exact one
+/// where its points' factors sum to a constant (1 in a closed enclosure): the second level's
+/// change goes into correction_, back onto the other entries with phase 2's.
+void RowIntegrator::integrate_second_level() {
+    if (second_wanted_.empty()) return;  // no entry takes it
+    for (std::size_t r : first_level_) {
+        check_interrupt();
+        const std::array<Region, 4> quarters = split(cells_[r].region);
+        for (int k = 0; k < 4; ++k) {
+            SparseRow coarse;  // the quarter's first-level rule, over the second level's entries
+            for (const auto &e : cells_[r].child_rules[k])
+                if (near_[e.first]) coarse.push_back(e);
+            cells_.push_back(make_cell(quarters[k], coarse, true));
+            second_level_.push_back(cells_.size() - 1);
+        }
+    }
+    for (std::uint32_t j : entries_)
+        if (near_[j]) correction_ -= value_[j], value_[j] = error_[j] = 0;
+    add_level(second_level_, [&](std::uint32_t j) { return near_[j] != 0; });
+    for (std::uint32_t j : entries_)
+        if (near_[j]) correction_ += value_[j];
+}
+
+/// The entries that the views' rules cannot resolve (find_afresh) are refined alone whatever
+/// their estimates: E ≥ 1 until then (every entry lies in [0, 1]). So is an entry that touches
+/// an edge of patch i (its cells on the contact are split small: see refine_entry). One whose
+/// plane cuts patch i elsewhere than along the row's cuts (kinked): f_j is 0 behind the plane
+/// and, in front, falls to 0 at it like the distance. Where a cell's points all lie in front,
+/// the rules integrate the front's smooth continuation over the whole cell, negative behind,
+/// and agree on it, and a thin strip in front can hold no point at all. The cells the plane
+/// cuts count their bound instead of their estimates (kink_bound); where the sum exceeds the
+/// tolerance, the entry is integrated afresh over the front part (refine_entry), where f_j is
+/// smooth. Refining every kinked entry alone, whatever its bound, would spend most of phase 2
+/// on entries far below the tolerance.
+void RowIntegrator::bound_singular_entries() {
+    for (std::uint32_t j = 0; j < mesh_.radiating_patches; ++j) {
+        if (j == i_ || lumped(j) || !faces_each_other(mesh_, g_, i_, j) || far(j)) continue;  // (an enclosure touches nothing)
+        if (!afresh_[j] && !contact_of(j) && !kinked(j)) continue;
+        if (!afresh_[j] && !contact_of(j) && state_[j] != EntryState::absent) {  // kinked alone, and in the views' cells: bounded there
+            error_[j] = kink_bound(j, cells_of(j));
+            kink_bounded_.push_back(j);
+            continue;
+        }
+        enter(j);
+        error_[j] = std::max(error_[j], 1.0);
+    }
+}
+
+/// Phase 2: every entry whose estimate, with what the correction would give it, exceeds the
+/// tolerance is refined alone, its change added to the correction, until none is; then the
+/// correction goes onto the others (redistribution.h). False where the lumped entry would need
+/// refining (it cannot be: hemisphere_row goes without lumping).
+bool RowIntegrator::refine_and_redistribute(double tolerance) {
+    refined_ = 0;
+    // The lumped entry stands for the enclosure's patches that face patch i: its target is
+    // their tolerances summed, what those entries one by one would promise of their sum.
+    double lumped_tolerance = 0;
+    for (std::uint32_t j = lumped_.first; j < lumped_.second; ++j)
+        if (faces_each_other(mesh_, g_, i_, j)) lumped_tolerance += tolerance;
+    std::vector<std::pair<double, double>> others;
+    for (;;) {
+        others.clear();
+        for (std::uint32_t j : entries_)
+            if (state_[j] != EntryState::refined_alone) others.push_back({value_[j], error_[j]});
+        const Redistribution shares = redistribute(correction_, others);
+        bool more = false;
+        for (std::uint32_t j : entries_)
+            if (state_[j] != EntryState::refined_alone &&
+                error_[j] + std::abs(shares.share(value_[j], error_[j])) > (lumped(j) ? lumped_tolerance : tolerance)) {
+                if (lumped(j)) return false;
+                check_interrupt();
+                const double before = value_[j];
+                refine_entry(j, cells_of(j), tolerance, value_[j], error_[j]);
+                correction_ += value_[j] - before;
+                state_[j] = EntryState::refined_alone, ++refined_, more = true;
+            }
+        if (more) continue;
+        for (std::uint32_t j : entries_)
+            if (state_[j] != EntryState::refined_alone) {
+                const double s = shares.share(value_[j], error_[j]);
+                value_[j] -= s, error_[j] += std::abs(s);
+            }
+        return true;
+    }
+}
+
+/// The row from value_ and error_, with the far entries merged in (both increase in j).
+std::vector<RowEntry> RowIntegrator::assemble_row() {
+    std::vector<RowEntry> row;
+    row.reserve(entries_.size() + far_.size());
+    auto far_entry = far_.begin();
+    for (std::uint32_t j : entries_) {
+        for (; far_entry != far_.end() && far_entry->j < j; ++far_entry) row.push_back(*far_entry);
+        if (value_[j] != 0 || error_[j] != 0) row.push_back({j, value_[j], error_[j]});  // (no point saw it at any level: none)
+        error_[j] = 0, state_[j] = EntryState::absent;
+    }
+    row.insert(row.end(), far_entry, far_.end());
+    regions_ = static_cast<int>(second_level_.empty() ? first_level_.size() : second_level_.size());
+    return row;
+}
+
+}  // namespace lambert::formfactor::hemisphere
+
+namespace lambert::formfactor {
+
+std::vector<RowEntry> hemisphere_row(const PatchMesh &mesh, const PatchGeometry &g, std::uint32_t i, const Options &options, RowDebug *debug,
+                                     std::pair<std::uint32_t, std::uint32_t> lumped) {
+    std::optional<hemisphere::RowIntegrator> integrator;
+    integrator.emplace(mesh, g, i, lumped);
+    std::optional<std::vector<RowEntry>> row = integrator->integrate(tolerance_of(options));
+    if (!row) {  // the lumped entry needs more than the views: the row again with the enclosure's patches one by one
+        integrator.emplace(mesh, g, i);
+        row = integrator->integrate(tolerance_of(options));
+    }
+    if (debug) {
+        debug->regions = integrator->regions(), debug->refined = integrator->refined();
+        debug->far = integrator->far_entries();
+        if (debug->entry != RowDebug::kNone) debug->how = integrator->describe(debug->entry);
+    }
+    return std::move(*row);
+}
+
+}  // namespace lambert::formfactor

@@ -1,0 +1,195 @@
+// Internal to formfactor/hemisphere/: one row of F by the `hemisphere` estimator.
+//
+//   F_ij = 1/A_i ∫_{A_i} f_j(x) dA_x,  f_j(x) = F(x → the part of A_j that x sees),
+//
+// where f(x) = (f_j(x))_j comes from one hidden-surface removal from x (hemisphere/view.h):
+// every patch's visible part is known exactly, so the inner integrals of a whole row cost one
+// tree instead of one shaft per pair. The outer integral is adaptive over A_i in two phases, with
+// one rule: each region carries its 2 × 2 Gauss rule (coarse) and the sum of its four children's
+// (fine), and entry j's error estimate is E_j = Σ over the regions of |fine_j − coarse_j| (the
+// coarse rule's error: the usual conservative estimate for the fine value returned).
+//
+//  1. Views, in two levels over the row's pieces of patch i (the whole patch, or its pieces cut
+//     along the planes of blockers standing on it, entry_geometry.h: a box resting across a
+//     floor patch hides all of A_j from the points under it and maybe little from those beside
+//     it, a jump no rule resolves). The first level gives every entry: each piece's own rule and
+//     its quarters' (20 points per piece) over everything the views hold. The second splits each
+//     piece once for the entries that need it (64 points per piece), with views that hold only
+//     those entries and the blockers in their shafts: an entry whose estimate exceeds the
+//     tolerance (absolute, per entry); one less than patch i's size away (f_j is then
+//     near-singular at the first level's scale); and one with sharp shadows (an occluder in its
+//     shaft so near patch i, compared with A_j, that its shadow's edge on patch i is narrower
+//     than half the patch). Where the second level's trees would hold most of what the first's
+//     do, every entry takes it in the first level's trees. The entries that take it whatever
+//     their estimates (near, sharp, a contact or a kink) take it also where no point of the
+//     first level saw them (light can fall between every point as shadows can), unless one
+//     convex solid hides them from all of patch i.
+//  2. Entries alone: each j whose E_j still exceeds the tolerance goes on from its cells by
+//     itself (refine_entry), its f_j computed by Receiver (receiver.h: the occluders in the
+//     region's shaft to A_j, clipped and subtracted) instead of by views: a few µs per point,
+//     where a view costs milliseconds, and the entries left are a few percent of the row.
+//     The region that contributes most to E_j is split (formfactor/refinement.h) until E_j is
+//     within the tolerance or the region budget is spent. What they change goes back onto the
+//     row's other entries (redistribution.h).
+//
+// A shadow can still fall between all of a cell's points: the rules then agree on the
+// unoccluded value. Where a cell's shaft to A_j holds occluders and none of its points saw a
+// shadow on A_j, the cell's error estimate is its whole value (the entry lies between 0 and
+// it); this sends such entries on, and keeps phase 2 splitting until the shadow is found or the
+// shafts are clear. An entry that touches an edge or chord of patch i along part of it is
+// refined alone afresh over pieces of its own, cut also where the contact ends. One whose plane
+// cuts patch i (f_j has a kink along the cut) but not along one of the row's cuts has the cells
+// that the plane cuts bounded instead (kink_bound), and is refined alone afresh, over the part
+// of patch i in front of it, where that bound exceeds the tolerance. Where most of what patch i
+// faces cannot block (PatchGeometry::blocks), the entries whose shafts hold no blocker take the
+// contour formula directly and the trees hold only the rest (choose_views): those at least
+// patch i's size away whose 2 × 2 and 3 × 3 Gauss rules agree closely are integrated alone by
+// the latter, the others at each point of the views. No random numbers.
+#pragma once
+
+#include "formfactor/estimators.h"
+#include "formfactor/hemisphere/candidates.h"
+#include "formfactor/hemisphere/entry_geometry.h"
+#include "formfactor/hemisphere/sparse_row.h"
+#include "formfactor/hemisphere/view.h"
+#include "formfactor/quadrature.h"
+
+#include <array>
+#include <cstdint>
+#include <optional>
+#include <string>
+#include <utility>
+#include <vector>
+
+namespace lambert::formfactor::hemisphere {
+
+class RowIntegrator {
+  public:
+    /// With `lumped` (an enclosure's patches, hemisphere_row), row i gives them as one entry
+    /// where its views hold everything.
+    RowIntegrator(const PatchMesh &mesh, const PatchGeometry &g, std::uint32_t i, std::pair<std::uint32_t, std::uint32_t> lumped = {0, 0});
+
+    /// Row i, increasing j; nothing where the lumped entry's estimate exceeds its target after
+    /// the views (it cannot be refined alone: hemisphere_row then goes without lumping).
+    std::optional<std::vector<RowEntry>> integrate(double tolerance);
+
+    /// How entry j of the row was computed (after integrate(); for --debug-pair).
+    std::string describe(std::uint32_t j) const;
+    /// Entries refined alone, the far entries (integrate_far), the views' regions at the end.
+    int refined() const { return refined_; }
+    std::vector<std::uint32_t> far_entries() const;
+    int regions() const { return regions_; }
+
+  private:
+    /// A region and what the views' rules gave over it, per entry.
+    struct Cell {
+        Region region;
+        std::array<SparseRow, 4> child_rules;
+        SparseRow fine;
+        SparseRow error;  // |fine_j − coarse_j|
+    };
+    struct Clear {  // an entry whose shaft holds nothing that can block
+        std::uint32_t j;
+        int n;
+        std::array<Point3, 5> polygon;  // A_j's part in front of i's plane (a quad cut once)
+        Plane plane;                    // A_j's
+        std::span<const Point3> corners() const { return {polygon.data(), static_cast<std::size_t>(n)}; }
+    };
+    /// An entry's shaft from patch i: holds something that can block (or the entry is not in
+    /// the row); holds nothing (the entry in clear_); holds nothing and the entry far enough
+    /// that its 2 × 2 and 3 × 3 rules agree (in far_).
+    enum class Clearance : std::uint8_t { blocked, clear, far };
+    /// Where an entry stands in the views' integral: not (yet) in the row; in it, to take its
+    /// share of the phase-2 correction; or refined alone, its value final.
+    enum class EntryState : std::uint8_t { absent, in_row, refined_alone };
+    struct Alone {  // an entry refined alone (refine_entry)
+        std::uint32_t j;
+        int pieces;   // afresh over this many pieces of patch i; 0: from the views' regions
+        int regions;  // regions at the end
+    };
+
+    // What the views hold (row.cpp).
+    bool lumped(std::uint32_t j) const { return j >= lumped_.first && j < lumped_.second; }
+    bool choose_views(double tolerance);
+    bool integrate_far(const Clear &c, double tolerance);
+    bool sharp_shadows(std::uint32_t j, std::span<const std::uint32_t> occluders) const;
+    bool hidden_by_one_shell(std::uint32_t j);
+    bool second_whatever(std::uint32_t j) const;
+    /// A lower bound on the distance between patches a and b, from spheres about their centroids.
+    double separation(std::uint32_t a, std::uint32_t b) const;
+    double separation(std::uint32_t j) const { return separation(i_, j); }
+    bool clear(std::uint32_t j) const { return !clearance_.empty() && clearance_[j] != Clearance::blocked; }
+    bool far(std::uint32_t j) const { return !clearance_.empty() && clearance_[j] == Clearance::far; }
+
+    // The entries' geometry against patch i (entry_geometry.h).
+    Plane plane_j(std::uint32_t j) const { return plane_of(mesh_.patches[j]); }
+    bool cuts_patch_i(std::uint32_t j) const;
+    bool kinked(std::uint32_t j) const { return hemisphere::kinked(patch_i_, plane_j(j), row_cuts_); }
+    void find_row_cuts();
+    void find_afresh();
+    const Contact *contact_of(std::uint32_t j) const;
+    Receiver receiver_of(std::uint32_t j) const;
+
+    // The views' two levels (row.cpp).
+    SparseRow rule(const Region &r, bool second);
+    Cell make_cell(const Region &r, const SparseRow &coarse, bool second);
+    std::optional<std::vector<RowEntry>> integrate_views(const std::vector<Region> &roots, double tolerance);
+    template <class Wanted> void add_level(const std::vector<std::size_t> &level, Wanted &&wanted);
+    void enter(std::uint32_t j) {
+        if (state_[j] == EntryState::absent) state_[j] = EntryState::in_row, entries_.push_back(j);
+    }
+    void add_unseen_entries();
+    void choose_second_level(double tolerance);
+    void integrate_second_level();
+    void bound_singular_entries();
+    const std::vector<std::size_t> &cells_of(std::uint32_t j) const { return near_[j] ? second_level_ : first_level_; }
+    bool refine_and_redistribute(double tolerance);
+    std::vector<RowEntry> assemble_row();
+
+    // Entries alone (row_alone.cpp).
+    double kink_bound(std::uint32_t j, const std::vector<std::size_t> &active);
+    bool views_saw_shadow(const Cell &c, std::uint32_t j, Receiver &receiver);
+    double unsampled_shadows(std::uint32_t j, const std::vector<std::size_t> &active);
+    void refine_entry(std::uint32_t j, const std::vector<std::size_t> &active, double tolerance, double &F, double &E);
+
+    const PatchMesh &mesh_;
+    const PatchGeometry &g_;
+    std::uint32_t i_;
+    RowPatch patch_i_;
+    OccluderCandidates candidates_of_;
+    int refined_ = 0, viewed_ = 0, regions_ = 0;
+    std::pair<std::uint32_t, std::uint32_t> lumped_;  // patches given as one entry, at the first (none where first == second)
+
+    // choose_views:
+    std::vector<Clear> clear_;
+    std::vector<Clearance> clearance_;    // per radiating patch (empty where it keeps no shafts)
+    std::vector<RowEntry> far_;           // integrate_far(), increasing j
+    std::vector<std::uint8_t> sharp_;     // per radiating patch: sharp_shadows (empty where it keeps no shafts)
+    std::vector<std::uint8_t> include_, in_views_;  // the patches the views hold, the entries they give
+    // The entries' geometry:
+    std::vector<Plane> row_cuts_;          // find_row_cuts()
+    std::vector<std::uint8_t> afresh_;     // find_afresh()
+    std::vector<std::pair<std::uint32_t, Contact>> contacts_;  // find_afresh(): contact_of, increasing j
+    // The views' levels:
+    std::optional<View> view_, near_view_;   // the first level's and second's
+    std::vector<std::uint8_t> near_;         // per radiating patch: an entry of the second level
+    bool whole_second_ = false;              // every entry takes the second level, in view_
+    std::vector<std::uint8_t> second_wanted_;  // per radiating patch: what the second level's views give (near_, in_views_)
+    std::vector<Cell> cells_;                // the first level's cells, then the second level's
+    std::vector<std::size_t> first_level_, second_level_;
+    std::vector<double> value_, error_;      // per radiating patch: F_j and E_j so far
+    std::vector<std::uint32_t> entries_;     // the j in the row (state_ in_row or refined_alone)
+    std::vector<EntryState> state_;          // per patch
+    double correction_ = 0;                  // Σ of the changes to go back onto the other entries
+    // Phase 2:
+    std::vector<Alone> alone_;
+    std::vector<std::uint32_t> kink_bounded_;  // kinked entries whose views' cells kink_bound bounded
+    // Scratch:
+    std::vector<double> acc_;
+    std::vector<std::uint8_t> in_rule_;  // per patch: in the rule being summed
+    std::vector<std::uint32_t> touched_, candidates_, occluders_;
+    std::vector<quadrature::Node> nodes_;
+    SparseRow seen_;
+};
+
+}  // namespace lambert::formfactor::hemisphere
