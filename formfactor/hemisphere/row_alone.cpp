@@ -139,9 +139,9 @@ void RowIntegrator::refine_entry(std::uint32_t j, const std::vector<std::size_t>
         if (!shadowed && !e.occluders.empty()) e.error = std::max(e.error, e.fine);
     };
     // Where A_j touches an edge of patch i, f_j has a logarithmic singularity along the contact,
-    // and a cell on it can have rules that agree by chance (a cell 0.09 wide: 7.3e-5 apart,
-    // 2.8e-4 off). Such a cell counts its whole value as its error until it is at most an eighth
-    // of patch i's size.
+    // and a cell on it can have rules that agree by chance: their errors go like h²(ln h + c),
+    // which vanishes at some width h. Such a cell counts its whole value as its error until it
+    // is at most an eighth of patch i's size.
     const Contact *touch = contact_of(j);
     auto on_contact = [&](EntryCell &e) {
         if (touch && size_of(e.region) > patch_i_.diameter / 8 &&
