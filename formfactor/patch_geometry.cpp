@@ -50,6 +50,7 @@ PatchGeometry::PatchGeometry(const PatchMesh &mesh) {
     find_blockers(*this, mesh);
     bvh = PolygonBvh(corners, count, blocks);
     find_shells(*this);
+    enclosed = is_enclosed(*this, mesh);
     find_convex_shells(*this, mesh);
     find_faces(*this, mesh);
     find_tiles(*this, mesh);
@@ -75,38 +76,58 @@ void find_blockers(PatchGeometry &g, const PatchMesh &mesh) {
     }
 }
 
-void find_shells(PatchGeometry &g) {
+namespace {
+
+/// Every undirected edge of the patches that `in` selects (all where null), with the patches
+/// that have it and the direction they go along it; corners welded within 1e-9 of the scene's
+/// size. A patch with a degenerate edge is marked in `degenerate`.
+struct EdgeUse {
+    std::uint32_t patch;
+    bool forward;
+};
+std::map<std::pair<std::uint32_t, std::uint32_t>, std::vector<EdgeUse>> edge_uses(const PatchGeometry &g, const std::vector<std::uint8_t> *in,
+                                                                                  std::vector<std::uint8_t> &degenerate) {
     const std::size_t n = g.corners.size();
-    g.shell.assign(n, -1);
-    g.shell_outward.clear(), g.shell_lo.clear(), g.shell_hi.clear();
-    if (n == 0) return;
-    // Weld the corners within 1e-9 of the scene's size.
+    degenerate.assign(n, 0);
+    std::map<std::pair<std::uint32_t, std::uint32_t>, std::vector<EdgeUse>> edges;
+    if (n == 0) return edges;
     const double eps = 1e-9 * std::max(g.scene_diagonal, 1e-300);
     Point3 origin = g.corners[0][0];
     for (std::size_t k = 0; k < n; ++k)
         for (int m = 0; m < g.count[k]; ++m) origin = glm::min(origin, g.corners[k][m]);
     std::vector<Point3> welded;
     VertexWelder welder(welded, origin, eps);
-    std::vector<std::array<std::uint32_t, 4>> id(n);
-    for (std::size_t k = 0; k < n; ++k)
-        for (int m = 0; m < g.count[k]; ++m) id[k][m] = welder.add(g.corners[k][m]);
-    // Every undirected edge with the patches that have it and the direction they go along it.
-    struct Use {
-        std::uint32_t patch;
-        bool forward;
-    };
-    std::map<std::pair<std::uint32_t, std::uint32_t>, std::vector<Use>> edges;
-    std::vector<std::uint8_t> open(n, 0);
-    for (std::uint32_t k = 0; k < n; ++k)
+    for (std::uint32_t k = 0; k < n; ++k) {
+        if (in && !(*in)[k]) continue;
+        std::array<std::uint32_t, 4> id;
+        for (int m = 0; m < g.count[k]; ++m) id[m] = welder.add(g.corners[k][m]);
         for (int m = 0; m < g.count[k]; ++m) {
-            const std::uint32_t a = id[k][m], b = id[k][(m + 1) % g.count[k]];
-            if (a == b) open[k] = 1;  // a degenerate edge: leave the patch out
+            const std::uint32_t a = id[m], b = id[(m + 1) % g.count[k]];
+            if (a == b) degenerate[k] = 1;
             else edges[{std::min(a, b), std::max(a, b)}].push_back({k, a < b});
         }
+    }
+    return edges;
+}
+
+/// Whether an edge joins exactly two patches that go along it in opposite directions.
+bool matched(const std::vector<EdgeUse> &uses) {
+    return uses.size() == 2 && uses[0].forward != uses[1].forward && uses[0].patch != uses[1].patch;
+}
+
+}  // namespace
+
+void find_shells(PatchGeometry &g) {
+    const std::size_t n = g.corners.size();
+    g.shell.assign(n, -1);
+    g.shell_outward.clear(), g.shell_lo.clear(), g.shell_hi.clear();
+    if (n == 0) return;
+    std::vector<std::uint8_t> open;  // a degenerate or unmatched edge: the patch is in no shell
+    const auto edges = edge_uses(g, nullptr, open);
     UnionFind parts(n);
     for (const auto &[edge, uses] : edges) {
-        if (uses.size() != 2 || uses[0].forward == uses[1].forward || uses[0].patch == uses[1].patch) {
-            for (const Use &u : uses) open[u.patch] = 1;
+        if (!matched(uses)) {
+            for (const EdgeUse &u : uses) open[u.patch] = 1;
             continue;
         }
         parts.unite(uses[0].patch, uses[1].patch);
@@ -133,6 +154,24 @@ void find_shells(PatchGeometry &g) {
     }
     g.shell_outward.resize(volume.size());
     for (std::size_t s = 0; s < volume.size(); ++s) g.shell_outward[s] = volume[s] > 0;
+}
+
+bool is_enclosed(const PatchGeometry &g, const PatchMesh &mesh) {
+    if (mesh.patches.empty() || mesh.radiating_patches != mesh.patches.size()) return false;
+    // The walls, the patches that cannot block and have the scene in front of their planes,
+    // must close up edge to edge by themselves: a closed surface of them is convex with its
+    // normals in, and holds everything else (solids resting on it, which close their own edges,
+    // included). The other patches that cannot block face away from the whole scene (a box's
+    // foot on the floor, the roof of the tallest building) and see nothing.
+    const double eps = 1e-9 * g.scene_diagonal;
+    const PolygonBvh all(g.corners, g.count);
+    std::vector<std::uint8_t> walls(g.blocks.size());
+    for (std::uint32_t k = 0; k < walls.size(); ++k) walls[k] = !g.blocks[k] && all.reaches_beyond(plane_of(mesh.patches[k]), eps);
+    if (std::count(walls.begin(), walls.end(), 1) < 4) return false;
+    std::vector<std::uint8_t> degenerate;
+    const auto edges = edge_uses(g, &walls, degenerate);
+    if (std::find(degenerate.begin(), degenerate.end(), 1) != degenerate.end()) return false;
+    return std::all_of(edges.begin(), edges.end(), [](const auto &e) { return matched(e.second); });
 }
 
 void find_convex_shells(PatchGeometry &g, const PatchMesh &mesh) {

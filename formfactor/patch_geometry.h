@@ -45,6 +45,15 @@ struct PatchGeometry {
     std::vector<int> shell;
     std::vector<std::uint8_t> shell_outward;
     std::vector<Point3> shell_lo, shell_hi;
+    // enclosed: every patch radiates, and the walls (the patches that cannot block and have the
+    // scene in front of their planes) close up edge to edge by themselves: a convex room, with
+    // solids resting on its floor or not. Together they bound a convex volume that holds
+    // everything, so every ray from a point of the scene meets a patch, and a point's factors to
+    // the patches' fronts sum to 1 less what the backs of blockers take (a one-sided panel seen
+    // from behind); patches that face away from the whole scene see nothing. Open scenes (a
+    // sky), rooms that are not convex (an L-shaped room, whose walls can block), walls meshed
+    // apart (T-junctions) and obstruction-only patches: not enclosed.
+    bool enclosed = false;
     // shell_planes[s]: where shell s bounds a convex solid, its faces' distinct planes, normals
     // out of it (every corner of the shell within 1e-9 of the scene's size behind each); empty
     // for a shell that is not convex or has more than kMaxShellPlanes of them.
@@ -97,6 +106,8 @@ void find_blockers(PatchGeometry &g, const PatchMesh &mesh);
 
 /// Fills g.shell, g.shell_outward and the shells' boxes from g's corners (PatchGeometry's constructor calls it).
 void find_shells(PatchGeometry &g);
+/// Whether the scene is enclosed (PatchGeometry::enclosed), from g's corners and g.blocks.
+bool is_enclosed(const PatchGeometry &g, const PatchMesh &mesh);
 /// Fills g.shell_planes, g.solid_corners and g.solid_corner_planes from the shells and the
 /// patches' planes (PatchGeometry's constructor calls it, after find_blockers).
 void find_convex_shells(PatchGeometry &g, const PatchMesh &mesh);

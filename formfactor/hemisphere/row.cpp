@@ -440,8 +440,9 @@ void RowIntegrator::bound_singular_entries() {
 }
 
 /// Phase 2: every entry whose estimate, with what the correction would give it, exceeds the
-/// tolerance is refined alone, its change added to the correction, until none is; then the
-/// correction goes onto the others (redistribution.h). False where the lumped entry would need
+/// tolerance is refined alone, its change added to the correction, until none is; then, in an
+/// enclosed scene (PatchGeometry::enclosed), the correction goes onto the others
+/// (redistribution.h). False where the lumped entry would need
 /// refining (it cannot be: hemisphere_row goes without lumping).
 bool RowIntegrator::refine_and_redistribute(double tolerance) {
     refined_ = 0;
@@ -455,7 +456,10 @@ bool RowIntegrator::refine_and_redistribute(double tolerance) {
         others.clear();
         for (std::uint32_t j : entries_)
             if (state_[j] != EntryState::refined_alone) others.push_back({value_[j], error_[j]});
-        const Redistribution shares = redistribute(correction_, others);
+        // Only where the points' factors sum to a constant: in an enclosed scene. Elsewhere what
+        // the points miss (a sky, the backs of obstruction-only patches) varies over patch i, the
+        // first level's row sum is not exact, and the entries keep their own values.
+        const Redistribution shares = redistribute(g_.enclosed ? correction_ : 0.0, others);
         bool more = false;
         for (std::uint32_t j : entries_)
             if (state_[j] != EntryState::refined_alone &&

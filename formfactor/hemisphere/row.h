@@ -29,8 +29,9 @@
 //     region's shaft to A_j, clipped and subtracted) instead of by views: a few µs per point,
 //     where a view costs milliseconds, and the entries left are a few percent of the row.
 //     The region that contributes most to E_j is split (formfactor/refinement.h) until E_j is
-//     within the tolerance or the region budget is spent. What they change goes back onto the
-//     row's other entries (redistribution.h).
+//     within the tolerance or the region budget is spent. In an enclosed scene
+//     (PatchGeometry::enclosed), where each point's factors sum to 1, what they change goes back
+//     onto the row's other entries (redistribution.h), so that the row keeps its exact sum.
 //
 // A shadow can still fall between all of a cell's points: the rules then agree on the
 // unoccluded value. Where a cell's shaft to A_j holds occluders and none of its points saw a

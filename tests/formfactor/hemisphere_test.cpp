@@ -412,6 +412,38 @@ TEST_CASE("hemisphere: what can block is told apart from the scene's hull", "[fo
     for (std::uint32_t k = 0; k < squares.patches.size(); ++k) REQUIRE(h.blocks[k] == (squares.patches[k].surface == 2));
 }
 
+TEST_CASE("hemisphere: enclosed scenes are told from open ones, where the row sum is not redistributed", "[formfactor][hemisphere]") {
+    // Enclosed: every patch radiates and the ones that cannot block are one convex shell with
+    // normals in, so every ray from the scene meets a patch. Open: a sky, or a shell with its
+    // normals out, or no closed shell at all.
+    auto enclosed = [](const Scene &scene, double h) {
+        const PatchMesh mesh = mesh_scene(scene, {.max_edge = h});
+        return formfactor::PatchGeometry(mesh).enclosed;
+    };
+    REQUIRE(enclosed(load_scene("furnace_box"), 0.34));
+    REQUIRE(enclosed(load_scene("sphere_interior"), 1.0));
+    REQUIRE(enclosed(room_with_cubes(), 1.5));
+    REQUIRE(enclosed(room_with_turned_solids(), 0.4));  // solids resting on the floor, their feet facing it
+    REQUIRE_FALSE(enclosed(load_scene("parallel_squares"), 0.5));
+    REQUIRE_FALSE(enclosed(load_scene("obstructed_squares"), 0.5));
+    REQUIRE_FALSE(enclosed(squares_with(0.2, 0.7, 0.1, 0.9, 0.5), 0.5));
+    // The Cornell box is open at the front (the camera's side).
+    REQUIRE_FALSE(enclosed(load_scene("cornell"), 100));
+    // In an open scene each row's sum (1 − the patch's sky view factor) matches `adaptive`'s
+    // within the two rows' summed estimates: two squares facing each other across a gap, a
+    // block between them.
+    const Scene scene = squares_with(0.2, 0.7, 0.1, 0.9, 0.5);
+    const Run h = run_method(scene, Method::hemisphere, 0.25, 1e-5);
+    const Run a = run_method(scene, Method::adaptive, 0.25, 1e-8);
+    for (std::size_t i = 0; i < h.F.size(); ++i) {
+        double sh = 0, eh = 0, sa = 0, ea = 0;
+        h.F.for_each_in_row(i, [&](std::size_t, double f, double e) { sh += f, eh += e; });
+        a.F.for_each_in_row(i, [&](std::size_t, double f, double e) { sa += f, ea += e; });
+        INFO("row " << i << ": hemisphere " << sh << " ± " << eh << ", adaptive " << sa << " ± " << ea);
+        REQUIRE(std::abs(sh - sa) <= eh + ea);
+    }
+}
+
 namespace {
 
 /// From a few points on every `stride`-th patch, 64 cosine-distributed directions each: the patch
