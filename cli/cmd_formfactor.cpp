@@ -37,9 +37,7 @@ std::pair<std::uint32_t, std::uint32_t> parse_pair(const std::string &text) {
 void run(const FormFactorOptions &o) {
     const auto start = std::chrono::steady_clock::now();
     const Scene scene = load_scene(o.scene);
-    if (!scene.has_emitter())
-        std::fprintf(stderr, "%s: warning: no surface emits light (form factors do not need one; radiosity will)\n", scene.source.c_str());
-    const PatchMesh mesh = mesh_scene(scene, o.mesh.meshing());
+    const PatchMesh mesh = o.mesh.mesh(scene, o.common.quiet);
     const auto quads = mesh.index_quads();
     const RayScene rays(mesh.vertices, quads);
 
@@ -118,8 +116,11 @@ void run(const FormFactorOptions &o) {
         const formfactor::SurfaceMatrix S = corrections_asked ? formfactor::aggregate_surfaces(F, mesh) : run.S;
         std::filesystem::path areas = o.output;
         areas.replace_filename(std::filesystem::path(o.output).stem().string() + "_areas.csv");
-        formfactor::write_surface_csv(o.output, areas, S, !o.stderr_path.empty());
-        if (!o.common.quiet) std::fprintf(stderr, "wrote %s and %s\n", o.output.c_str(), areas.c_str());
+        formfactor::write_surface_csv(o.output, areas, S, o.stderr_path);
+        if (!o.common.quiet) {
+            if (o.stderr_path.empty()) std::fprintf(stderr, "wrote %s and %s\n", o.output.c_str(), areas.c_str());
+            else std::fprintf(stderr, "wrote %s, %s and %s\n", o.output.c_str(), areas.c_str(), o.stderr_path.c_str());
+        }
     } else {
         formfactor::write_matrix_market(o.output, F, false, comment.str());
         if (!o.stderr_path.empty()) formfactor::write_matrix_market(o.stderr_path, F, true, "standard errors of\n" + comment.str());
@@ -136,9 +137,9 @@ void run(const FormFactorOptions &o) {
                      F.nonzeros(), seconds);
         const std::size_t left_out = run.enclosure < 0 ? 0 : mesh.surfaces[static_cast<std::size_t>(run.enclosure)].patch_count;
         if (left_out < F.size()) {
-            std::fprintf(stderr, "  reciprocity |A_i F_ij - A_j F_ji| / max: max %.3g, mean %.3g over %zu pairs; / max(A_i, A_j): max %.3g "
-                         "(before corrections)\n",
-                         d.reciprocity_max, d.reciprocity_mean, d.pairs_checked, d.reciprocity_absolute_max);
+            std::fprintf(stderr, "  reciprocity |A_i F_ij - A_j F_ji| / max: max %.3g, mean %.3g over the %zu pairs with both entries "
+                         "non-zero; / max(A_i, A_j): max %.3g over those and the %zu seen from one side only (before corrections)\n",
+                         d.reciprocity_max, d.reciprocity_mean, d.pairs_checked, d.reciprocity_absolute_max, d.pairs_one_sided);
             std::fprintf(stderr, "  row sums: min %.6f, max %.6f, mean %.6f (before corrections)\n", d.row_sum_min, d.row_sum_max, d.row_sum_mean);
         }
         if (run.enclosure >= 0)
@@ -166,7 +167,7 @@ void register_formfactor(CLI::App &app) {
         ->needs(surfaces);
     cmd->add_option("-o,--output", o->output, "F.mtx (Matrix Market), or F.csv with --surfaces");
     cmd->add_option("--csv", o->csv, "Patch table id,surface,area,cx,cy,cz,nx,ny,nz");
-    cmd->add_option("--stderr", o->stderr_path, "Standard errors, E.mtx (with --surfaces: F_stderr.csv beside -o)");
+    cmd->add_option("--stderr", o->stderr_path, "Each entry's error: E.mtx, or with --surfaces a CSV like the matrix's (E.csv)");
     cmd->add_option("--debug-pair", o->debug_pair, "Recompute one entry i,j and print how it was computed");
     add_common(*cmd, o->common);
     cmd->callback([o] { run(*o); });

@@ -1,5 +1,6 @@
 // `lambert mesh SCENE [--max-edge H | --patches N] -o patches.ply [--csv patches.csv]`:
-// subdivides the scene into patches and writes them.
+// subdivides the scene into patches (without a size, its faces as they are, as every other
+// command meshes them) and writes them.
 #include "cli/commands.h"
 #include "core/error.h"
 #include "meshing/patch_mesh.h"
@@ -23,7 +24,7 @@ void run_mesh(const MeshOptions &o) {
     if (!scene.has_emitter())
         std::fprintf(stderr, "%s: warning: no surface emits light (E = 0 everywhere); radiosity and path tracing need an emitter\n",
                      scene.source.c_str());
-    const PatchMesh mesh = mesh_scene(scene, o.mesh.meshing());
+    const PatchMesh mesh = o.mesh.mesh(scene, o.common.quiet);
     write_patches_ply(o.output, mesh);
     if (!o.csv.empty()) write_patches_csv(o.csv, mesh);
     const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
@@ -44,15 +45,11 @@ void register_mesh(CLI::App &app) {
     auto options = std::make_shared<MeshOptions>();
     auto *cmd = app.add_subcommand("mesh", "Subdivide a scene into patches and write them (PLY, and CSV with --csv)");
     cmd->add_option("scene", options->scene, "Built-in scene name or scene file")->required();
-    add_mesh_flags(*cmd, options->mesh, "");
+    add_mesh_flags(*cmd, options->mesh, " (default: faces as they are, as in the other commands)");
     cmd->add_option("-o,--output", options->output, "Patch mesh (.ply)")->required();
     cmd->add_option("--csv", options->csv, "Patch table id,surface,area,cx,cy,cz,nx,ny,nz (.csv)");
     add_common(*cmd, options->common);
-    cmd->callback([options] {
-        if (!options->mesh.given())
-            throw CLI::ValidationError("mesh", "give --max-edge H or --patches N");
-        run_mesh(*options);
-    });
+    cmd->callback([options] { run_mesh(*options); });
 }
 
 }  // namespace lambert::cli

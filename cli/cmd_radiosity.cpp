@@ -180,13 +180,53 @@ std::string elements_csv(const radiosity::HierarchicalSolution &s) {
 }
 
 /// --solver hierarchical: no matrix; the leaves' solution, and its area averages per input patch.
-void run_hierarchical(const RadiosityOptions &o, const Scene &scene, const PatchMesh &mesh, const std::filesystem::path &dir,
+/// A number as %g prints it (std::to_string would print 1e-9 as 0.000000).
+std::string number(double x) {
+    char text[32];
+    std::snprintf(text, sizeof text, "%g", x);
+    return text;
+}
+
+/// One rule for a solve that stops short of its target (--tol, --target-error): an error, exit
+/// 1, and nothing written (the output directory removed where this run made it and it is
+/// empty); with --keep-partial the result is written first, marked "converged": false.
+/// `shortfall` says what was not reached (empty: converged).
+void refuse_unless_kept(const RadiosityOptions &o, const std::string &shortfall, const std::filesystem::path &dir, bool made_dir) {
+    if (shortfall.empty() || o.ff.keep_partial) return;
+    std::error_code ec;
+    if (made_dir && std::filesystem::is_empty(dir, ec)) std::filesystem::remove(dir, ec);
+    throw ResourceError(shortfall + "; nothing written (--keep-partial writes the result, marked \"converged\": false)");
+}
+
+/// After the outputs: a kept result that did not converge still exits 1.
+void fail_if_short(const std::string &shortfall) {
+    if (!shortfall.empty()) throw ResourceError(shortfall + "; wrote the result marked \"converged\": false (--keep-partial)");
+}
+
+/// Before an iterative solve whose error falls as ρ_max^k: where the sweeps that --tol needs,
+/// ln(tol) / ln(ρ_max), exceed the iteration limit, say so and which solver solves it.
+void warn_if_slow(const Scene &scene, const radiosity::System &system, const radiosity::Options &ro, bool quiet) {
+    if (quiet || !(ro.solver == "jacobi" || ro.solver == "gauss-seidel" || ro.solver == "southwell") || system.rho.size() == 0) return;
+    const double rho = system.rho.maxCoeff();
+    if (!(rho > 0)) return;
+    const double sweeps = std::log(ro.tol) / std::log(rho);
+    if (sweeps <= ro.max_iterations) return;
+    std::fprintf(stderr,
+                 "%s: warning: rho up to %.9g: solver %s needs about %.3g sweeps to reach --tol %g (its error falls as rho^k), more than "
+                 "--max-iterations %d; --solver direct (or bicgstab) solves it in one go\n",
+                 scene.source.c_str(), rho, ro.solver.c_str(), sweeps, ro.tol, ro.max_iterations);
+}
+
+void run_hierarchical(const RadiosityOptions &o, const Scene &scene, const PatchMesh &mesh, const std::filesystem::path &dir, bool made_dir,
                       std::chrono::steady_clock::time_point start) {
     const auto quads = mesh.index_quads();
     const RayScene rays(mesh.vertices, quads);
     const radiosity::HierarchicalSolution s = radiosity::solve_hierarchical(mesh, rays, o.solver.hierarchical(o.ff, !o.common.quiet));
     const double m2 = scene.meters_per_unit * scene.meters_per_unit;
     const radiosity::EnergyBalance balance = radiosity::energy_balance(s, m2);
+    const std::string shortfall =
+        s.record.converged ? "" : "solver hierarchical did not reach --tol " + number(o.solver.tol) + " in its iteration limit (raise --max-iterations)";
+    refuse_unless_kept(o, shortfall, dir, made_dir);
 
     write_text_file(dir / "patches.csv", patch_table_csv(mesh, [&](std::size_t i) {
                         const auto row = static_cast<Eigen::Index>(i);
@@ -224,12 +264,11 @@ void run_hierarchical(const RadiosityOptions &o, const Scene &scene, const Patch
         print_balance(balance);
         std::fprintf(stderr, "  wrote %s/{patches.csv, elements.csv, solution.json, timings.json, baked.ply%s}\n", o.output.c_str(), images.c_str());
     }
-    if (!s.record.converged)
-        throw ResourceError("solver hierarchical did not reach --tol " + std::to_string(o.solver.tol) + " in its iteration limit (raise --max-iterations)");
+    fail_if_short(shortfall);
 }
 
 /// --solver stochastic-jacobi | random-walk: no matrix; B per patch with its standard error.
-void run_stochastic(const RadiosityOptions &o, const Scene &scene, const PatchMesh &mesh, const std::filesystem::path &dir,
+void run_stochastic(const RadiosityOptions &o, const Scene &scene, const PatchMesh &mesh, const std::filesystem::path &dir, bool made_dir,
                     std::chrono::steady_clock::time_point start) {
     const auto quads = mesh.index_quads();
     const RayScene rays(mesh.vertices, quads);
@@ -242,6 +281,13 @@ void run_stochastic(const RadiosityOptions &o, const Scene &scene, const PatchMe
             return RGB(M(row, 0), M(row, 1), M(row, 2));
         };
     };
+    const std::string shortfall =
+        s.record.converged ? ""
+        : o.solver.target_error > 0 && s.error_estimate > o.solver.target_error
+            ? "solver " + s.method + " did not reach --target-error " + number(o.solver.target_error) + " in " + std::to_string(s.batches) +
+                  " batches (estimated " + number(s.error_estimate) + ")"
+            : "solver " + s.method + " stopped its iterations short (ρ too close to 1): the result is biased low";
+    refuse_unless_kept(o, shortfall, dir, made_dir);
     write_text_file(dir / "patches.csv", patch_table_csv(mesh, rgb(s.B), rgb(s.stderr_B)));
     nlohmann::json j;
     j["scene"] = scene.source;
@@ -274,11 +320,7 @@ void run_stochastic(const RadiosityOptions &o, const Scene &scene, const PatchMe
                          s.unreached);
         std::fprintf(stderr, "  wrote %s/{patches.csv (with stderr_r,g,b), solution.json, timings.json, baked.ply%s}\n", o.output.c_str(), images.c_str());
     }
-    if (!s.record.converged)
-        throw ResourceError(o.solver.target_error > 0 && s.error_estimate > o.solver.target_error
-                                ? "solver " + s.method + " did not reach --target-error " + std::to_string(o.solver.target_error) + " in " +
-                                      std::to_string(s.batches) + " batches (estimated " + std::to_string(s.error_estimate) + ")"
-                                : "solver " + s.method + " stopped its iterations short (ρ too close to 1): the result is biased low");
+    fail_if_short(shortfall);
 }
 
 void run(const RadiosityOptions &o) {
@@ -286,7 +328,7 @@ void run(const RadiosityOptions &o) {
     const Scene scene = load_scene(o.scene);
     if (!scene.has_emitter())
         throw InputError(scene.source, "no surface emits light (expected a material with E > 0): radiosity would be zero everywhere");
-    const PatchMesh mesh = mesh_scene(scene, o.mesh.meshing());
+    const PatchMesh mesh = o.mesh.mesh(scene, o.common.quiet);
     // --solver auto: the dense path (an n² matrix of form factors, an n³ LU) while it takes
     // seconds, the hierarchy beyond; a matrix given with --ff is solved as it is.
     RadiosityOptions chosen = o;
@@ -301,14 +343,16 @@ void run(const RadiosityOptions &o) {
                              : "beyond 3000 patches the dense path grows as n^2 in form factors and n^3 in the LU; --solver direct to force it");
     }
     const std::filesystem::path dir(o.output);
+    std::error_code ec;
+    const bool made_dir = !std::filesystem::exists(dir, ec);
     if (chosen.solver.solver == "hierarchical") {
         make_output_directory(dir);
-        return run_hierarchical(chosen, scene, mesh, dir, start);
+        return run_hierarchical(chosen, scene, mesh, dir, made_dir, start);
     }
     if (radiosity::is_stochastic(chosen.solver.solver)) {
         if (!o.ff_file.empty()) throw InputError("--ff", "solver " + chosen.solver.solver + " shoots rays and uses no form-factor matrix");
         make_output_directory(dir);
-        return run_stochastic(chosen, scene, mesh, dir, start);
+        return run_stochastic(chosen, scene, mesh, dir, made_dir, start);
     }
     if (o.ff_file.empty()) {
         // F and its errors, and for direct the LU besides: stop before computing n² entries that cannot be held.
@@ -353,9 +397,14 @@ void run(const RadiosityOptions &o) {
     ro.max_iterations = o.solver.max_iterations;
     ro.max_shots = o.max_shots;
     ro.unshot_fraction = o.unshot_fraction;
+    warn_if_slow(scene, system, ro, o.common.quiet);
     const radiosity::Solution solution = radiosity::solve(system, ro);
     const double m2 = scene.meters_per_unit * scene.meters_per_unit;
     const radiosity::EnergyBalance balance = radiosity::energy_balance(system, solution.B, m2);
+    const std::string shortfall = solution.converged ? ""
+                                  : "solver " + solution.solver + " did not reach --tol " + number(o.solver.tol) +
+                                        " in its iteration limit (raise --max-iterations)";
+    refuse_unless_kept(o, shortfall, dir, made_dir);
 
     write_text_file(dir / "patches.csv", patch_table_csv(mesh, [&](std::size_t i) {
                         const auto row = static_cast<Eigen::Index>(i);
@@ -388,8 +437,7 @@ void run(const RadiosityOptions &o) {
         print_balance(balance);
         std::fprintf(stderr, "  wrote %s/{patches.csv, solution.json, timings.json, baked.ply%s}\n", o.output.c_str(), images.c_str());
     }
-    if (!solution.converged) throw ResourceError("solver " + solution.solver + " did not reach --tol " + std::to_string(o.solver.tol) +
-                                                 " in its iteration limit (raise --max-iterations)");
+    fail_if_short(shortfall);
 }
 }  // namespace
 
@@ -403,7 +451,9 @@ void register_radiosity(CLI::App &app) {
     cmd->add_option("--unshot", o->unshot_fraction, "southwell: stop when this fraction of the emitted power is unshot")
         ->check(CLI::Range(0.0, 1.0));
     cmd->add_flag("--keep-partial", o->ff.keep_partial,
-                  "On Ctrl-C or SIGTERM during the form factors, write the rows computed to OUTDIR/F.partial.mtx (marked lambert:partial); exit status 130");
+                  "Keep what a run that stops short has done: on Ctrl-C or SIGTERM during the form factors, the rows computed "
+                  "(OUTDIR/F.partial.mtx, marked lambert:partial; exit status 130); where the solve misses --tol or --target-error, "
+                  "the result, marked \"converged\": false (exit status 1; without it nothing is written)");
     cmd->add_option("--ff", o->ff_file, "Use this form-factor matrix (Matrix Market, as `lambert formfactor` writes it)");
     cmd->add_option("--ff-row-tolerance", o->ff_row_tolerance,
                     "--ff rows may sum to at most 1 + this (Monte Carlo noise; default 1e-3)")->check(CLI::NonNegativeNumber);

@@ -33,6 +33,10 @@ struct MeshFlags {
     int patches = 0;
     bool given() const { return max_edge > 0 || patches > 0; }
     MeshingOptions meshing() const;
+    /// The scene meshed by these flags. Where no size is given and faces had to be split (a
+    /// corner of another face on an edge, or more than four corners), says so on stderr unless
+    /// quiet: the patches are then not the file's faces one for one.
+    PatchMesh mesh(const Scene &scene, bool quiet) const;
 };
 void add_mesh_flags(CLI::App &command, MeshFlags &flags, const std::string &default_text);
 

@@ -14,6 +14,19 @@ MeshingOptions MeshFlags::meshing() const {
     return m;
 }
 
+PatchMesh MeshFlags::mesh(const Scene &scene, bool quiet) const {
+    PatchMesh mesh = mesh_scene(scene, meshing());
+    std::size_t faces = 0;
+    for (const Surface &s : scene.surfaces) faces += s.faces.size();
+    if (!given() && !quiet && mesh.patches.size() != faces)
+        std::fprintf(stderr,
+                     "%s: %zu faces meshed as %zu patches: faces were split where a corner of another face lies on their edge (so that "
+                     "patches meet edge to edge) or where they have more than four corners; patch ids are not face numbers (--csv maps "
+                     "each patch to its surface)\n",
+                     scene.source.c_str(), faces, mesh.patches.size());
+    return mesh;
+}
+
 void add_mesh_flags(CLI::App &cmd, MeshFlags &f, const std::string &default_text) {
     auto *max_edge = cmd.add_option("--max-edge", f.max_edge, "Longest patch edge, in scene units" + default_text)->check(CLI::PositiveNumber);
     auto *patches = cmd.add_option("--patches", f.patches, "About this many patches in all")->check(CLI::PositiveNumber);

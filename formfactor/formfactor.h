@@ -142,13 +142,15 @@ FormFactors compute(const PatchMesh &mesh, const Visibility &visibility, const O
 
 /// Reciprocity and closure as computed, before any correction.
 struct Diagnostics {
-    double reciprocity_max = 0, reciprocity_mean = 0;  // |A_i F_ij − A_j F_ji| / max(A_i F_ij, A_j F_ji), over pairs with either > 0
-    // max |A_i F_ij − A_j F_ji| / max(A_i, A_j) over the same pairs: in the units of an entry, at
-    // most twice the larger of the two entries' absolute errors (the relative figure is 1 for a
-    // pair that one side sees and the other does not, however small).
+    // |A_i F_ij − A_j F_ji| / max(A_i F_ij, A_j F_ji), over the pairs_checked pairs whose two
+    // entries are both non-zero (for a pair that only one side sees it would be 1, however
+    // small the entry: those are in the absolute figure alone).
+    double reciprocity_max = 0, reciprocity_mean = 0;
+    // max |A_i F_ij − A_j F_ji| / max(A_i, A_j) over every pair with either entry non-zero: in the
+    // units of an entry, at most twice the larger of the two entries' absolute errors.
     double reciprocity_absolute_max = 0;
     double row_sum_min = 0, row_sum_max = 0, row_sum_mean = 0;
-    std::size_t pairs_checked = 0;
+    std::size_t pairs_checked = 0, pairs_one_sided = 0;
 };
 /// Rows of the patches of surface `left_out` (an index into mesh.surfaces), and pairs with one
 /// of them, are not counted (compute_surfaces leaves them out).
@@ -200,8 +202,9 @@ void write_matrix_market(const std::filesystem::path &path, const FormFactors &F
 /// Reads a Matrix Market coordinate real matrix (F.mtx); InputError naming the file and line.
 /// With form_factors, a negative entry is an error too.
 Eigen::SparseMatrix<double, Eigen::RowMajor> read_matrix_market(const std::filesystem::path &path, bool form_factors = false);
-/// Surface matrix as CSV (names as header row and first column), and areas as `name,area`.
+/// Surface matrix as CSV (names as header row and first column), areas as `name,area`, and,
+/// where `errors_path` is not empty, the entries' errors as a CSV like the matrix's.
 void write_surface_csv(const std::filesystem::path &matrix_path, const std::filesystem::path &areas_path,
-                       const SurfaceMatrix &S, bool std_errors);
+                       const SurfaceMatrix &S, const std::filesystem::path &errors_path = {});
 
 }  // namespace lambert::formfactor

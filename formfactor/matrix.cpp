@@ -250,9 +250,13 @@ Diagnostics diagnose(const FormFactors &F, const PatchMesh &mesh, int left_out) 
             const double a = Ai * Fij, b = mesh.patches[j].area * Fji;
             const double m = std::max(std::abs(a), std::abs(b));
             if (m <= 0) return;
+            d.reciprocity_absolute_max = std::max(d.reciprocity_absolute_max, std::abs(a - b) / std::max(Ai, mesh.patches[j].area));
+            if (a == 0 || b == 0) {
+                ++d.pairs_one_sided;
+                return;
+            }
             const double rel = std::abs(a - b) / m;
             d.reciprocity_max = std::max(d.reciprocity_max, rel);
-            d.reciprocity_absolute_max = std::max(d.reciprocity_absolute_max, std::abs(a - b) / std::max(Ai, mesh.patches[j].area));
             sum_rel += rel;
             ++d.pairs_checked;
         });

@@ -93,7 +93,7 @@ Eigen::SparseMatrix<double, Eigen::RowMajor> read_matrix_market(const std::files
 }
 
 void write_surface_csv(const std::filesystem::path &matrix_path, const std::filesystem::path &areas_path, const SurfaceMatrix &S,
-                       bool std_errors) {
+                       const std::filesystem::path &errors_path) {
     auto matrix_text = [&](const Eigen::MatrixXd &M) {
         std::ostringstream os;
         os.precision(12);
@@ -108,11 +108,7 @@ void write_surface_csv(const std::filesystem::path &matrix_path, const std::file
         return os.str();
     };
     write_text_file(matrix_path, matrix_text(S.F));
-    if (std_errors) {
-        std::filesystem::path e = matrix_path;
-        e.replace_filename(matrix_path.stem().string() + "_stderr" + matrix_path.extension().string());
-        write_text_file(e, matrix_text(S.E));
-    }
+    if (!errors_path.empty()) write_text_file(errors_path, matrix_text(S.E));
     std::ostringstream os;
     os.precision(17);
     os << "surface,area\n";

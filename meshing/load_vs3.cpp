@@ -50,9 +50,10 @@ Scene load_vs3_scene(const std::filesystem::path &path) {
             }
             case 'C': break;
             case 'F': {
-                int format = 0;
+                std::string format;  // a whole token: "3a" (View3D's shape records R, Q, T) is not 3
                 if (!(in >> format)) throw InputError(where, "expected a format number after 'F'");
-                if (format != 3) throw InputError(where, "format " + std::to_string(format) + " is not supported (expected F 3, 3-D)");
+                if (format != "3")
+                    throw InputError(where, "geometry format " + format + " is not supported (expected F 3: V vertex and S/O surface records)");
                 format_seen = true;
                 break;
             }

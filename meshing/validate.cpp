@@ -4,6 +4,10 @@
 #include "core/frame.h"
 
 #include <algorithm>
+#include <array>
+#include <cstdint>
+#include <cstdio>
+#include <cstring>
 #include <cmath>
 #include <set>
 #include <sstream>
@@ -164,15 +168,85 @@ void validate_material(const Material &m, const std::string &where) {
         throw InputError(where, "phong_exponent is " + fmt(m.phong_exponent) + " (expected a finite number ≥ 0)");
 }
 
+namespace {
+
+/// A face's corners sorted, so that the same corners in any order or orientation compare equal.
+std::vector<std::array<double, 3>> corner_key(const Polygon &f) {
+    std::vector<std::array<double, 3>> key;
+    key.reserve(f.outer.size());
+    for (const Point3 &p : f.outer) key.push_back({p.x, p.y, p.z});
+    std::sort(key.begin(), key.end());
+    return key;
+}
+
+void warn_coincident_faces(const Scene &scene) {
+    struct Entry {
+        std::uint64_t hash;
+        std::uint32_t surface, face;
+    };
+    std::vector<Entry> entries;
+    for (std::size_t s = 0; s < scene.surfaces.size(); ++s)
+        for (std::size_t f = 0; f < scene.surfaces[s].faces.size(); ++f) {
+            std::uint64_t h = 1469598103934665603ull;  // FNV-1a over the sorted corners' bits
+            for (const auto &c : corner_key(scene.surfaces[s].faces[f]))
+                for (double x : c) {
+                    std::uint64_t bits;
+                    const double v = x == 0 ? 0.0 : x;  // −0 and +0 alike
+                    std::memcpy(&bits, &v, sizeof bits);
+                    h = (h ^ bits) * 1099511628211ull;
+                }
+            entries.push_back({h, static_cast<std::uint32_t>(s), static_cast<std::uint32_t>(f)});
+        }
+    std::sort(entries.begin(), entries.end(), [](const Entry &a, const Entry &b) {
+        return a.hash != b.hash ? a.hash < b.hash : a.surface != b.surface ? a.surface < b.surface : a.face < b.face;
+    });
+    auto face = [&](const Entry &e) -> const Polygon & { return scene.surfaces[e.surface].faces[e.face]; };
+    auto name = [&](const Entry &e) { return "face " + std::to_string(e.face) + " of surface '" + scene.surfaces[e.surface].name + "'"; };
+    std::size_t found = 0;
+    constexpr std::size_t kShown = 5;
+    for (std::size_t a = 0; a < entries.size(); ++a)
+        for (std::size_t b = a + 1; b < entries.size() && entries[b].hash == entries[a].hash; ++b) {
+            if (corner_key(face(entries[a])) != corner_key(face(entries[b]))) continue;
+            if (++found <= kShown)
+                std::fprintf(stderr, "%s: warning: %s and %s coincide (the same corners): F between them is 0 and rays meet either; remove one\n",
+                             scene.source.c_str(), name(entries[a]).c_str(), name(entries[b]).c_str());
+        }
+    if (found > kShown) std::fprintf(stderr, "%s: warning: %zu more pairs of coincident faces\n", scene.source.c_str(), found - kShown);
+}
+
+}  // namespace
+
 void validate_scene(const Scene &scene) {
     std::size_t faces = 0;
     std::set<std::string> names;
+    // The emitted power E · A of every surface and of the scene, and the radiosity it can build
+    // up to, E / (1 − ρ), must be finite, and so must the squares that residuals and error
+    // estimates sum: kMaxPower keeps n · (E A / (1 − ρ))² within double's range for any n a
+    // machine can hold.
+    constexpr double kMaxPower = 1e150;
+    double total = 0;
+    const char *channel[3] = {"red", "green", "blue"};
     for (const Surface &s : scene.surfaces) {
         faces += s.faces.size();
         if (!names.insert(s.name).second)
             throw InputError(s.where, "duplicate surface name '" + s.name + "' (expected unique names)");
+        double area = 0;
+        for (const Polygon &f : s.faces) {
+            area += glm::length(vector_area(f.outer));
+            for (const auto &hole : f.holes) area -= glm::length(vector_area(hole));
+        }
+        for (int c = 0; c < 3; ++c) {
+            const double power = s.material.E[c] * area / (1 - s.material.rho[c]);
+            total += power;
+            if (!(power <= kMaxPower) || !(total <= kMaxPower))
+                throw InputError(s.where, std::string("E (") + channel[c] + ") = " + fmt(s.material.E[c]) + " W/m² over " + fmt(area) +
+                                              " of area: the power it can build up to, E · A / (1 − rho), passes " + fmt(kMaxPower) +
+                                              (!(power <= kMaxPower) ? "" : " in the scene's sum") +
+                                              " (expected a power whose squares a double holds: scale E down, as the solution scales with it)");
+        }
     }
     if (faces == 0) throw InputError(scene.source, "scene has no surfaces (expected at least one face)");
+    warn_coincident_faces(scene);
 }
 
 }  // namespace lambert

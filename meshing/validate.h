@@ -16,7 +16,10 @@ inline constexpr double kPlanarityTolerance = 1e-6;
 void validate_polygon(const Polygon &polygon, const std::string &where);
 /// ρ, ρ_s ∈ [0,1) per channel, E ≥ 0 and finite, ρ + ρ_s ≤ 1, Phong exponent ≥ 0.
 void validate_material(const Material &material, const std::string &where);
-/// At least one surface with a face; unique surface names.
+/// At least one surface with a face; unique surface names; every surface's power E · A / (1 − ρ)
+/// and the scene's sum of them at most 1e150. Warns on stderr (not an error) of faces that
+/// coincide: the same corners, in any order and either orientation (F is 0 between them, and
+/// the path tracer's rays meet either).
 void validate_scene(const Scene &scene);
 
 }  // namespace lambert

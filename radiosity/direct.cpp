@@ -4,6 +4,8 @@
 #include "core/error.h"
 #include "radiosity/radiosity.h"
 
+#include <cmath>
+
 #include <Eigen/LU>
 #include <Eigen/SparseLU>
 
@@ -30,7 +32,7 @@ Solution solve_direct(const System &s, const Options &) {
     }
     out.iterations = 1;
     out.residuals.push_back(relative_residual(s, out.B));
-    out.converged = true;
+    out.converged = std::isfinite(out.residuals.back());
     return out;
 }
 

@@ -34,7 +34,7 @@ System make_system(const PatchMesh &mesh, const formfactor::FormFactors &F);
 Radiosity apply_F(const formfactor::FormFactors &F, const Radiosity &B);
 /// Row i of F B: Σ_j F_ij B_j.
 Eigen::RowVector3d gather_row(const formfactor::FormFactors &F, Eigen::Index i, const Radiosity &B);
-/// ‖E + ρ∘(F B) − B‖ / ‖E‖.
+/// ‖E + ρ∘(F B) − B‖ / ‖E‖ (∞ where it is not finite, so that no comparison with a tolerance passes).
 double relative_residual(const System &system, const Radiosity &B);
 
 struct Options {

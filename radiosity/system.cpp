@@ -2,6 +2,9 @@
 #include "core/error.h"
 #include "radiosity/radiosity.h"
 
+#include <cmath>
+#include <limits>
+
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
 
@@ -76,7 +79,8 @@ Radiosity apply_F(const formfactor::FormFactors &F, const Radiosity &B) {
 double relative_residual(const System &s, const Radiosity &B) {
     const double norm_E = s.E.norm();
     const Radiosity r = s.E + s.rho.cwiseProduct(apply_F(*s.F, B)) - B;
-    return norm_E > 0 ? r.norm() / norm_E : r.norm();
+    const double residual = norm_E > 0 ? r.norm() / norm_E : r.norm();
+    return std::isfinite(residual) ? residual : std::numeric_limits<double>::infinity();  // never a NaN that compares false
 }
 
 double relative_rms_difference(const PatchMesh &mesh, const Radiosity &a, const Radiosity &b) {

@@ -24,7 +24,7 @@ for scene in $("$lambert" scenes | awk '{print $1}'); do
         run "$scene.$method" formfactor "$scene" --max-edge $h --method $method -o F.mtx --stderr E.mtx
     done
     [ "$scene" = cornell ] || run "$scene.adaptive" formfactor "$scene" --max-edge $h --method adaptive -o F.mtx --stderr E.mtx
-    run "$scene.surfaces" formfactor "$scene" --max-edge $h --method hemisphere --surfaces --stderr E.mtx -o F.csv
+    run "$scene.surfaces" formfactor "$scene" --max-edge $h --method hemisphere --surfaces --stderr E.csv -o F.csv
     case "$scene" in
     cornell | furnace_box)  # the scenes with an emitter
         for solver in direct hierarchical stochastic-jacobi; do
@@ -33,7 +33,7 @@ for scene in $("$lambert" scenes | awk '{print $1}'); do
     esac
 done
 for method in hybrid adaptive hemisphere; do
-    run "room.vs3.$method" formfactor "$root/examples/room.vs3" --method $method --surfaces --stderr E.mtx -o F.csv
+    run "room.vs3.$method" formfactor "$root/examples/room.vs3" --method $method --surfaces --stderr E.csv -o F.csv
 done
 # A cluttered room (what the built-in scenes lack): boxes resting on the floor and against a
 # wall, a table on four legs, a floating box, a lamp. Solids, faces and contacts for hemisphere.
@@ -54,7 +54,7 @@ JSON
 for method in hybrid hemisphere; do
     run "office.$method" formfactor ../office.json --max-edge 0.5 --method $method -o F.mtx --stderr E.mtx
 done
-run "office.surfaces" formfactor ../office.json --max-edge 0.5 --method hemisphere --surfaces --stderr E.mtx -o F.csv
+run "office.surfaces" formfactor ../office.json --max-edge 0.5 --method hemisphere --surfaces --stderr E.csv -o F.csv
 run "office.stochastic" radiosity ../office.json --max-edge 0.25 --solver stochastic-jacobi -o out
 run "office.hierarchical" radiosity ../office.json --max-edge 0.25 --solver hierarchical -o out
 # An open block (no enclosure: the sky sees what the ground and walls do not): buildings on a

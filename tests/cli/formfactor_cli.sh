@@ -8,15 +8,55 @@ trap 'rm -rf "$dir"' EXIT
 fail() { echo "FAIL: $*"; exit 1; }
 
 # Surface matrix of the parallel squares: CSV with names, areas beside it, stderr beside it.
-"$lambert" formfactor parallel_squares --max-edge 0.5 --surfaces --stderr x -o "$dir/F.csv" -q || fail "surfaces run"
+out=$("$lambert" formfactor parallel_squares --max-edge 0.5 --surfaces --stderr "$dir/E.csv" -o "$dir/F.csv" 2>&1) || fail "surfaces run: $out"
+echo "$out" | grep -q "wrote $dir/F.csv, $dir/F_areas.csv and $dir/E.csv" || fail "the wrote line names the three files: $out"
 [ "$(head -1 "$dir/F.csv")" = "surface,bottom,top" ] || fail "header: $(head -1 "$dir/F.csv")"
 awk -F, 'NR == 2 { d = $3 - 0.199824896; if (d < -1e-6 || d > 1e-6) exit 1 }' "$dir/F.csv" || fail "F(bottom, top) = $(sed -n 2p "$dir/F.csv")"
 [ "$(cat "$dir/F_areas.csv")" = $'surface,area\nbottom,1\ntop,1' ] || fail "areas: $(cat "$dir/F_areas.csv")"
-[ -s "$dir/F_stderr.csv" ] || fail "no F_stderr.csv"
+[ "$(head -1 "$dir/E.csv")" = "surface,bottom,top" ] || fail "E.csv (--stderr names it): $(head -1 "$dir/E.csv" 2>&1)"
+[ ! -e "$dir/F_stderr.csv" ] || fail "F_stderr.csv written beside -o where --stderr named E.csv"
+
+# Without --max-edge the faces are the patches, and no warning asks for an emitter that form
+# factors do not need; `mesh` meshes the same way. A face split at a T-junction (a corner of
+# the wall on the floor's edge) is said to be split.
+out=$("$lambert" formfactor parallel_squares -o "$dir/P.mtx" 2>&1) || fail "faces run: $out"
+echo "$out" | grep -q "2 patches" || fail "parallel squares without --max-edge: $out"
+echo "$out" | grep -qi "warning" && fail "a warning where form factors need no emitter: $out"
+"$lambert" mesh parallel_squares -o "$dir/P.ply" --csv "$dir/P.csv" -q || fail "mesh without --max-edge"
+[ "$(wc -l < "$dir/P.csv")" -eq 3 ] || fail "mesh without --max-edge: $(cat "$dir/P.csv")"
+cat > "$dir/t.json" <<'JSON'
+{ "surfaces": [
+  { "name": "floor", "material": { "rho": 0.5, "E": 1 }, "type": "rectangle", "corner": [0, 0, 0], "edge1": [1, 0, 0], "edge2": [0, 1, 0] },
+  { "name": "wall", "material": { "rho": 0.5 }, "type": "rectangle", "corner": [0.5, 0, 0], "edge1": [0, 0, 1], "edge2": [0.5, 0, 0] } ] }
+JSON
+out=$("$lambert" formfactor "$dir/t.json" -o "$dir/T.mtx" --csv "$dir/T.csv" 2>&1) || fail "T-junction run: $out"
+echo "$out" | grep -q "2 faces meshed as [0-9]* patches: faces were split where a corner of another face lies on their edge" ||
+    fail "the split faces are not said: $out"
+
+# A non-convex quadrilateral (a dart; View3D refuses these) is meshed as its triangles: its
+# surface matrix is the same as that of the dart written as two triangles combined into one
+# surface, within the two runs' error columns.
+vs3_head=$'T dart\nC encl=0 list=0 eps=1.e-6\nF 3\nV 1 0 0 0\nV 2 1 0.4 0\nV 3 2 0 0\nV 4 1 1.5 0\nV 5 0 0 1\nV 6 0 1.5 1\nV 7 2 1.5 1\nV 8 2 0 1'
+printf '%s\nS 1 1 2 3 4 0 0 0.9 dart\nS 2 5 6 7 8 0 0 0.9 top\nEnd of data\n' "$vs3_head" > "$dir/dart.vs3"
+printf '%s\nS 1 1 2 4 0 0 0 0.9 dart\nS 2 2 3 4 0 0 1 0.9 dart_b\nS 3 5 6 7 8 0 0 0.9 top\nEnd of data\n' "$vs3_head" > "$dir/dart2.vs3"
+"$lambert" formfactor "$dir/dart.vs3" --method adaptive --tolerance 1e-7 --surfaces --stderr "$dir/dE.csv" -o "$dir/d.csv" -q || fail "dart run"
+"$lambert" formfactor "$dir/dart2.vs3" --method adaptive --tolerance 1e-7 --surfaces --stderr "$dir/d2E.csv" -o "$dir/d2.csv" -q || fail "two-triangle dart run"
+python3 - "$dir" <<'PY' || fail "dart against its two triangles: $(cat "$dir/d.csv" "$dir/d2.csv")"
+import csv, sys
+d = sys.argv[1]
+def read(name):
+    rows = list(csv.reader(open(f"{d}/{name}")))
+    return {(r[0], h): float(v) for r in rows[1:] for h, v in zip(rows[0][1:], r[1:])}
+a, ea, b, eb = read("d.csv"), read("dE.csv"), read("d2.csv"), read("d2E.csv")
+assert set(a) == set(b), (sorted(a), sorted(b))
+assert a[("dart", "top")] > 0.1
+for k in a:
+    assert abs(a[k] - b[k]) <= ea[k] + eb[k] + 1e-12, (k, a[k], b[k], ea[k], eb[k])
+PY
 
 # A surface that encloses all the rest (the sphere's inside) takes its entries from the other
 # surfaces' rows and its own from closure: none of its rows is computed, and F = 1 exactly.
-out=$("$lambert" formfactor sphere_interior --surfaces --stderr x -o "$dir/S.csv" 2>&1) || fail "sphere run: $out"
+out=$("$lambert" formfactor sphere_interior --surfaces --stderr "$dir/SE.csv" -o "$dir/S.csv" 2>&1) || fail "sphere run: $out"
 echo "$out" | grep -q "sphere encloses the rest: its 1152 patches' rows were not computed" || fail "enclosure message: $out"
 [ "$(cat "$dir/S.csv")" = $'surface,sphere\nsphere,1' ] || fail "sphere F: $(cat "$dir/S.csv")"
 "$lambert" formfactor sphere_interior --surfaces --every-row --method rays --samples 64 -o "$dir/S2.csv" -q || fail "sphere --every-row"

@@ -83,7 +83,22 @@ grep -q '"method": "random-walk"' "$dir/rw/solution.json" || fail "random-walk s
 expect_error "*--ff: error: solver stochastic-jacobi shoots rays and uses no form-factor matrix*" \
   radiosity cornell --max-edge 150 --solver stochastic-jacobi --ff "$dir/F.mtx" -o "$dir/f"
 [ ! -e "$dir/f" ] || fail "the --ff error left $dir/f"
-# A target the batches cannot reach: an error exit that says so.
-expect_error "*did not reach --target-error*" radiosity furnace_box --max-edge 0.5 --solver random-walk --target-error 1e-9 \
+# A target the batches cannot reach: an error exit that says so, and nothing written (one rule
+# for every solver); with --keep-partial the result, marked "converged": false, and still exit 1.
+expect_error "*did not reach --target-error*nothing written*" radiosity furnace_box --max-edge 0.5 --solver random-walk --target-error 1e-9 \
   --rays 20000 --ray-batches 2 --max-batches 4 -o "$dir/g"
+[ ! -e "$dir/g" ] || fail "a run that missed its target left $dir/g"
+cat > "$dir/grey.json" <<'JSON'
+{ "surfaces": [ { "name": "box", "material": { "rho": 0.999999, "E": 1 }, "type": "box", "min": [0, 0, 0], "max": [1, 1, 1], "normals": "inward" } ] }
+JSON
+err=$("$lambert" radiosity "$dir/grey.json" --max-edge 0.5 --solver jacobi --max-iterations 50 -o "$dir/grey" 2>&1) && fail "jacobi at rho 0.999999 converged in 50 sweeps"
+[[ $err == *"warning: rho up to 0.999999: solver jacobi needs about 1.38e+07 sweeps"*"--solver direct"* ]] || fail "no warning before sweeping: $err"
+[[ $err == *"did not reach --tol"*"nothing written"* ]] || fail "jacobi's shortfall: $err"
+[ ! -e "$dir/grey" ] || fail "a run that missed --tol left $dir/grey"
+"$lambert" radiosity "$dir/grey.json" --max-edge 0.5 --solver jacobi --max-iterations 50 --keep-partial -o "$dir/grey" -q 2>/dev/null &&
+  fail "--keep-partial made a short run exit 0"
+grep -q '"converged": false' "$dir/grey/solution.json" || fail "--keep-partial: no solution marked converged: false"
+mkdir "$dir/kept"
+"$lambert" radiosity "$dir/grey.json" --max-edge 0.5 --solver hierarchical --max-iterations 2 -o "$dir/kept" -q 2>/dev/null && fail "hierarchical in 2 sweeps"
+[ -d "$dir/kept" ] || fail "a directory that existed before the run was removed"
 echo "ok radiosity cli"

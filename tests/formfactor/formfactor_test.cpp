@@ -246,6 +246,33 @@ TEST_CASE("formfactor: Embree and brute-force visibility give the same matrix", 
     }
 }
 
+TEST_CASE("formfactor: the relative reciprocity figure is over pairs both sides see, the absolute one over all", "[formfactor]") {
+    // Sampled rows see some pairs from one side only (F_ij > 0, F_ji = 0), whose relative figure
+    // would be 1 however small the entry: recomputed here pair by pair.
+    const Run r = run("furnace_box", Method::rays, 0.34, 16);
+    const formfactor::Diagnostics d = formfactor::diagnose(r.F, r.mesh);
+    double relative = 0, absolute = 0;
+    std::size_t both = 0, one = 0;
+    for (std::size_t i = 0; i < r.F.size(); ++i)
+        for (std::size_t j = i + 1; j < r.F.size(); ++j) {
+            const double a = r.mesh.patches[i].area * r.F.value(i, j), b = r.mesh.patches[j].area * r.F.value(j, i);
+            if (a == 0 && b == 0) continue;
+            absolute = std::max(absolute, std::abs(a - b) / std::max(r.mesh.patches[i].area, r.mesh.patches[j].area));
+            if (a == 0 || b == 0) {
+                ++one;
+                continue;
+            }
+            ++both;
+            relative = std::max(relative, std::abs(a - b) / std::max(a, b));
+        }
+    REQUIRE(one > 0);  // 16 rays a patch leave pairs unseen from one side
+    REQUIRE(d.pairs_one_sided == one);
+    REQUIRE(d.pairs_checked == both);
+    REQUIRE(d.reciprocity_max == relative);
+    REQUIRE(d.reciprocity_max < 1);
+    REQUIRE(d.reciprocity_absolute_max == absolute);
+}
+
 TEST_CASE("formfactor: reciprocity averaging and closure scaling", "[formfactor]") {
     Run r = run("furnace_box", Method::rays, 0.34, 256);
     const formfactor::Diagnostics raw = formfactor::diagnose(r.F, r.mesh);
