@@ -37,7 +37,7 @@ std::pair<std::uint32_t, std::uint32_t> parse_pair(const std::string &text) {
 void run(const FormFactorOptions &o) {
     const auto start = std::chrono::steady_clock::now();
     const Scene scene = load_scene(o.scene);
-    const PatchMesh mesh = o.mesh.mesh(scene, o.common.quiet);
+    const PatchMesh mesh = o.mesh.mesh(scene, o.common.quiet, o.ff.max_memory_gb);
     const auto quads = mesh.index_quads();
     const RayScene rays(mesh.vertices, quads);
 

@@ -50,7 +50,7 @@ void run(const PathtraceOptions &o) {
     const std::filesystem::path image_path(o.output);
     if (o.output.empty() && o.debug_pixel.empty()) throw InputError("pathtrace", "expected -o image.exr (the output image)");
     if (o.debug_pixel.empty() && image_path.extension() != ".exr") throw InputError(o.output, "expected an .exr output name (image.png and image.json are written beside it)");
-    const PatchMesh mesh = o.mesh.mesh(scene, o.common.quiet);
+    const PatchMesh mesh = o.mesh.mesh(scene, o.common.quiet, o.max_memory_gb);
     const Camera camera = scene.camera.value_or(Camera{});
     const pathtrace::TraceScene trace(mesh, camera.shutter_open, camera.shutter_close);
 

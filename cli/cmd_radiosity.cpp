@@ -328,7 +328,7 @@ void run(const RadiosityOptions &o) {
     const Scene scene = load_scene(o.scene);
     if (!scene.has_emitter())
         throw InputError(scene.source, "no surface emits light (expected a material with E > 0): radiosity would be zero everywhere");
-    const PatchMesh mesh = o.mesh.mesh(scene, o.common.quiet);
+    const PatchMesh mesh = o.mesh.mesh(scene, o.common.quiet, o.ff.max_memory_gb);
     // --solver auto: the dense path (an n² matrix of form factors, an n³ LU) while it takes
     // seconds, the hierarchy beyond; a matrix given with --ff is solved as it is.
     RadiosityOptions chosen = o;

@@ -36,7 +36,7 @@ struct MeshFlags {
     /// The scene meshed by these flags. Where no size is given and faces had to be split (a
     /// corner of another face on an edge, or more than four corners), says so on stderr unless
     /// quiet: the patches are then not the file's faces one for one.
-    PatchMesh mesh(const Scene &scene, bool quiet) const;
+    PatchMesh mesh(const Scene &scene, bool quiet, double max_memory_gb = 0) const;
 };
 void add_mesh_flags(CLI::App &command, MeshFlags &flags, const std::string &default_text);
 

@@ -14,8 +14,10 @@ MeshingOptions MeshFlags::meshing() const {
     return m;
 }
 
-PatchMesh MeshFlags::mesh(const Scene &scene, bool quiet) const {
-    PatchMesh mesh = mesh_scene(scene, meshing());
+PatchMesh MeshFlags::mesh(const Scene &scene, bool quiet, double max_memory_gb) const {
+    MeshingOptions options = meshing();
+    options.max_memory = static_cast<std::size_t>(max_memory_gb * 1e9);
+    PatchMesh mesh = mesh_scene(scene, options);
     std::size_t faces = 0;
     for (const Surface &s : scene.surfaces) faces += s.faces.size();
     if (!given() && !quiet && mesh.patches.size() != faces)

@@ -15,6 +15,7 @@
 #include "core/error.h"
 #include "core/csv.h"
 #include "core/frame.h"
+#include "core/memory.h"
 #include "core/output_file.h"
 #include "core/progress.h"
 #include "core/interrupt.h"
@@ -349,7 +350,43 @@ double total_area(const Scene &scene) {
 
 }  // namespace
 
+namespace {
+
+/// Before meshing: stops where the patches the flags ask for cannot be held (a --max-edge typo
+/// on a scene in mm asks for ~10¹¹), from A / h² per face (a lower estimate: quads of side h;
+/// triangles are about twice as many).
+void check_patch_count(const Scene &scene, const MeshingOptions &options) {
+    double patches = 0;
+    std::string asked;
+    if (options.max_edge > 0 && std::isfinite(options.max_edge)) {
+        const double h2 = options.max_edge * options.max_edge;
+        for (const Surface &s : scene.surfaces)
+            for (const Polygon &p : s.faces) patches += std::max(1.0, glm::length(vector_area(p.outer)) / h2);
+        std::ostringstream os;
+        os << "--max-edge " << options.max_edge << " (" << scene.length_unit << ")";
+        asked = os.str();
+    } else if (options.max_edge <= 0 && options.target_patches > 0) {
+        patches = options.target_patches;
+        asked = "--patches " + std::to_string(options.target_patches);
+    } else {
+        return;
+    }
+    const std::size_t budget = memory_budget(options.max_memory);
+    const double bytes = patches * kBytesPerPatch;
+    if (!(bytes <= double(budget))) {
+        std::ostringstream os;
+        os.precision(3);
+        os << scene.source << ": " << asked << " asks for about " << patches << " patches, at least " << format_bytes(bytes)
+           << " for the patches and their ray scene alone, more than the " << format_bytes(double(budget))
+           << " budget (expected a larger --max-edge, fewer --patches, or a larger --max-memory where the command has it)";
+        throw ResourceError(os.str());
+    }
+}
+
+}  // namespace
+
 PatchMesh mesh_scene(const Scene &scene, const MeshingOptions &options) {
+    check_patch_count(scene, options);
     if (options.max_edge > 0) return MeshBuilder(scene, options.max_edge).take();
     if (options.target_patches <= 0) throw InputError(scene.source, "give --max-edge H > 0 or --patches N > 0");
     // Quads of side h cover area A with about A/h² patches; refine h from the count reached.

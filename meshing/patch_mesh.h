@@ -51,7 +51,12 @@ struct PatchMesh {
 struct MeshingOptions {
     double max_edge = 0;    // > 0: no patch edge longer than this (scene units); ∞: faces as they are
     int target_patches = 0;  // > 0 (and max_edge = 0): about this many patches in all
+    std::size_t max_memory = 0;  // the memory budget (memory_budget: 0 is 80 % of what is available)
 };
+
+/// What every command holds per patch at least (the patch, its share of the vertices, the ray
+/// scene's triangles and BVH), for the guard in mesh_scene.
+inline constexpr double kBytesPerPatch = 200;
 
 /// Subdivides every surface: planar convex quads close to parallelograms into regular grids of
 /// near-square quads (opposite sides of a quad, and the sides they share an edge with, get the

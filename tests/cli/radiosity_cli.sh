@@ -51,6 +51,14 @@ expect_error "*neg.mtx:4: error: negative form factor*" radiosity parallel_squar
 printf '%%%%MatrixMarket matrix coordinate real general\n2 2 2\n1 2 1.5\n2 1 0.2\n' > "$dir/big.mtx"
 expect_error "*big.mtx: error: row 1 sums to 1.5*" radiosity parallel_squares --ff "$dir/big.mtx" -o "$dir/c"
 expect_error "*no_emitter.json: error: no surface emits light*" radiosity "$(dirname "$0")/../bad_input/no_emitter.json" -o "$dir/c"
+# A --max-edge typo on a scene in mm (~10^12 patches) stops before meshing, in every command that
+# meshes, naming the count and the flags, and leaves nothing behind.
+for cmd in "mesh cornell --max-edge 0.001 -o $dir/typo.ply" "formfactor cornell --max-edge 0.001 -o $dir/typo.mtx" \
+           "radiosity cornell --max-edge 0.001 -o $dir/typo" "pathtrace cornell --max-edge 0.001 --patch-estimates -o $dir/typo.exr"; do
+  # shellcheck disable=SC2086
+  expect_error "*--max-edge 0.001 (mm) asks for about *e+12 patches*budget*--max-edge*--patches*--max-memory*" $cmd
+done
+[ -z "$(ls "$dir" | grep typo)" ] || fail "the patch-count guard left $(ls "$dir" | grep typo)"
 # A dense path that cannot fit stops before its form factors, pointing to the hierarchy, and leaves no directory.
 expect_error "*the dense path for 10680 patches*--solver hierarchical*" radiosity cornell --max-edge 20 --solver direct --max-memory 1 -o "$dir/d"
 [ ! -e "$dir/d" ] || fail "the dense path's memory error left $dir/d"
