@@ -69,18 +69,18 @@ void add_compare_flags(CLI::App &cmd, CompareFlags &f) {
     add_formfactor_flags(cmd, f.ff);
     add_solver_flags(cmd, f.solver);
     cmd.add_option("--integrator", f.integrator, "Path tracer integrator (default path-mis)")->check(CLI::IsMember(pathtrace::integrator_names()));
-    cmd.add_option("--spp", f.spp, "Samples per pixel of both images (default 128)")->check(CLI::PositiveNumber);
-    cmd.add_option("--batches", f.batches, "Batches, for the per-pixel variance (default 32)")->check(CLI::Range(2, 1 << 20));
-    cmd.add_option("--resolution", f.resolution, "Image size W H (default: the camera's)")->expected(2)->check(CLI::PositiveNumber);
+    cmd.add_option("--spp", f.spp, "Samples per pixel of both images (default 128)")->check(positive());
+    cmd.add_option("--batches", f.batches, "Batches, for the per-pixel variance (default 32)")->check(in_range(2, 1 << 20));
+    cmd.add_option("--resolution", f.resolution, "Image size W H (default: the camera's)")->expected(2)->check(positive());
     cmd.add_option("--filter", f.filter, "Reconstruction filter box (default) or gaussian")->check(CLI::IsMember({"box", "gaussian"}));
-    cmd.add_option("--filter-radius", f.filter_radius, "Filter radius in pixels")->check(CLI::PositiveNumber);
-    cmd.add_option("--filter-sigma", f.filter_sigma, "Gaussian filter σ in pixels")->check(CLI::PositiveNumber);
+    cmd.add_option("--filter-radius", f.filter_radius, "Filter radius in pixels")->check(positive());
+    cmd.add_option("--filter-sigma", f.filter_sigma, "Gaussian filter σ in pixels")->check(positive());
     cmd.add_option("--shading", f.shading, "Radiosity image: flat or smooth (default " + f.shading + ")")->check(CLI::IsMember({"flat", "smooth"}));
-    cmd.add_option("--patch-samples", f.patch_samples, "Path-traced samples per patch (default 256)")->check(CLI::PositiveNumber);
-    cmd.add_option("--levels", f.levels, "Mesh refinement levels h, h/2, ... (default 3)")->check(CLI::Range(1, 6));
-    cmd.add_option("--steps", f.steps, "Path tracer convergence: 1, 2, 4, ... spp, this many (default 6)")->check(CLI::Range(2, 16));
+    cmd.add_option("--patch-samples", f.patch_samples, "Path-traced samples per patch (default 256)")->check(positive());
+    cmd.add_option("--levels", f.levels, "Mesh refinement levels h, h/2, ... (default 3)")->check(in_range(1, 6));
+    cmd.add_option("--steps", f.steps, "Path tracer convergence: 1, 2, 4, ... spp, this many (default 6)")->check(in_range(2, 16));
     cmd.add_option("--reference-spp", f.reference_spp, "Spp of the convergence study's reference (default 8 × the largest step)")
-        ->check(CLI::PositiveNumber);
+        ->check(positive());
     cmd.add_flag("--no-report", f.no_report, "Write metrics.json and the images, but not report.html");
     add_common(cmd, f.common);
 }

@@ -149,26 +149,26 @@ void register_pathtrace(CLI::App &app) {
                     "path (default): the lecture's, one light sample per bounce, Russian roulette; path-mis: light and BRDF "
                     "sampling by MIS; naive: no light sampling; bdpt: bidirectional with MIS")
         ->check(CLI::IsMember(pathtrace::integrator_names()));
-    auto *spp = cmd->add_option("--spp", o->spp, "Samples per pixel (default 64), stratified within each batch")->check(CLI::PositiveNumber);
-    auto *time = cmd->add_option("--time", o->time_limit, "Render batches until this many seconds have passed")->check(CLI::PositiveNumber);
+    auto *spp = cmd->add_option("--spp", o->spp, "Samples per pixel (default 64), stratified within each batch")->check(positive());
+    auto *time = cmd->add_option("--time", o->time_limit, "Render batches until this many seconds have passed")->check(positive());
     spp->excludes(time);
     cmd->add_option("--batches", o->batches, "Independent batches, for the per-pixel variance (default 8; with --time: samples per batch = spp/batches)")
-        ->check(CLI::PositiveNumber);
-    cmd->add_option("--max-depth", o->max_depth, "At most this many bounces (biased; default: until absorbed)")->check(CLI::NonNegativeNumber);
+        ->check(positive());
+    cmd->add_option("--max-depth", o->max_depth, "At most this many bounces (biased; default: until absorbed)")->check(non_negative());
     cmd->add_option("--filter", o->filter, "Reconstruction filter box (1 px, default) or gaussian")->check(CLI::IsMember({"box", "gaussian"}));
-    cmd->add_option("--filter-radius", o->filter_radius, "Filter radius in pixels (box 0.5, gaussian 1.5)")->check(CLI::PositiveNumber);
-    cmd->add_option("--filter-sigma", o->filter_sigma, "Gaussian filter σ in pixels (0.5)")->check(CLI::PositiveNumber);
-    cmd->add_option("--max-memory", o->max_memory_gb, "Memory budget in GB (default: 80% of what is available)")->check(CLI::PositiveNumber);
+    cmd->add_option("--filter-radius", o->filter_radius, "Filter radius in pixels (box 0.5, gaussian 1.5)")->check(positive());
+    cmd->add_option("--filter-sigma", o->filter_sigma, "Gaussian filter σ in pixels (0.5)")->check(positive());
+    cmd->add_option("--max-memory", o->max_memory_gb, "Memory budget in GB (default: 80% of what is available)")->check(positive());
     cmd->add_flag("--keep-partial", o->keep_partial,
                   "On Ctrl-C or SIGTERM, write the batches done (marked partial) instead of nothing; the exit status is still 130");
     cmd->add_flag("--independent", o->independent, "Independent uniform pixel samples instead of stratified ones (for comparison)");
-    cmd->add_option("--seed", o->seed, "Random seed (default 0)");
-    cmd->add_option("--threads", o->threads, "Threads (default: all cores)")->check(CLI::NonNegativeNumber);
-    cmd->add_option("--resolution", o->resolution, "Image size W H (default: the camera's)")->expected(2)->check(CLI::PositiveNumber);
+    cmd->add_option("--seed", o->seed, "Random seed (default 0)")->check(non_negative());
+    cmd->add_option("--threads", o->threads, "Threads (default: all cores)")->check(non_negative());
+    cmd->add_option("--resolution", o->resolution, "Image size W H (default: the camera's)")->expected(2)->check(positive());
     cmd->add_option("--debug-pixel", o->debug_pixel, "Replay the samples of pixel x,y and print them (no files written)")
-        ->expected(2)->delimiter(',')->check(CLI::NonNegativeNumber);
+        ->expected(2)->delimiter(',')->check(non_negative());
     cmd->add_flag("--patch-estimates", o->patch_estimates, "Also estimate every patch's B with its standard error: patches.csv beside the image");
-    cmd->add_option("--patch-samples", o->patch_samples, "Points per patch for --patch-estimates (default 256)")->check(CLI::PositiveNumber);
+    cmd->add_option("--patch-samples", o->patch_samples, "Points per patch for --patch-estimates (default 256)")->check(positive());
     add_mesh_flags(*cmd, o->mesh, " (for --patch-estimates; default: faces as they are)");
     cmd->add_option("-o,--output", o->output, "Output image, .exr (image.png and image.json are written beside it); required unless --debug-pixel");
     add_common(*cmd, o->common);

@@ -447,22 +447,22 @@ void register_radiosity(CLI::App &app) {
     cmd->add_option("scene", o->scene, "Built-in scene name or scene file")->required();
     add_mesh_flags(*cmd, o->mesh, " (default: faces as they are)");
     add_solver_flags(*cmd, o->solver);
-    cmd->add_option("--max-shots", o->max_shots, "southwell: stop after this many shots")->check(CLI::PositiveNumber);
+    cmd->add_option("--max-shots", o->max_shots, "southwell: stop after this many shots")->check(positive());
     cmd->add_option("--unshot", o->unshot_fraction, "southwell: stop when this fraction of the emitted power is unshot")
-        ->check(CLI::Range(0.0, 1.0));
+        ->check(in_range(0.0, 1.0));
     cmd->add_flag("--keep-partial", o->ff.keep_partial,
                   "Keep what a run that stops short has done: on Ctrl-C or SIGTERM during the form factors, the rows computed "
                   "(OUTDIR/F.partial.mtx, marked lambert:partial; exit status 130); where the solve misses --tol or --target-error, "
                   "the result, marked \"converged\": false (exit status 1; without it nothing is written)");
     cmd->add_option("--ff", o->ff_file, "Use this form-factor matrix (Matrix Market, as `lambert formfactor` writes it)");
     cmd->add_option("--ff-row-tolerance", o->ff_row_tolerance,
-                    "--ff rows may sum to at most 1 + this (Monte Carlo noise; default 1e-3)")->check(CLI::NonNegativeNumber);
+                    "--ff rows may sum to at most 1 + this (Monte Carlo noise; default 1e-3)")->check(non_negative());
     add_formfactor_flags(*cmd, o->ff);
-    cmd->add_option("--spp", o->spp, "Image: samples per pixel, stratified (default 16)")->check(CLI::PositiveNumber);
+    cmd->add_option("--spp", o->spp, "Image: samples per pixel, stratified (default 16)")->check(positive());
     cmd->add_option("--filter", o->filter, "Image: reconstruction filter box (1 px, default) or gaussian")
         ->check(CLI::IsMember({"box", "gaussian"}));
-    cmd->add_option("--filter-radius", o->filter_radius, "Filter radius in pixels (box 0.5, gaussian 1.5)")->check(CLI::PositiveNumber);
-    cmd->add_option("--filter-sigma", o->filter_sigma, "Gaussian filter σ in pixels (0.5)")->check(CLI::PositiveNumber);
+    cmd->add_option("--filter-radius", o->filter_radius, "Filter radius in pixels (box 0.5, gaussian 1.5)")->check(positive());
+    cmd->add_option("--filter-sigma", o->filter_sigma, "Gaussian filter σ in pixels (0.5)")->check(positive());
     cmd->add_option("--shading", o->shading, "Image: flat (each patch's B, default) or smooth (interpolated vertex radiosity)")
         ->check(CLI::IsMember({"flat", "smooth"}));
     cmd->add_option("-o,--output", o->output, "Output directory (created if missing)")->required();

@@ -28,6 +28,12 @@ struct CommonOptions {
 void add_common(CLI::App &command, CommonOptions &options);
 
 /// --max-edge H | --patches N. Neither: every face one patch (`faces as they are`).
+/// Checks of numeric flags whose messages say what was expected, and that refuse NaN and ±∞
+/// (CLI11's PositiveNumber and Range let NaN through and print the range of a double).
+CLI::Validator positive();                      // a finite number > 0
+CLI::Validator non_negative();                  // a finite number ≥ 0
+CLI::Validator in_range(double lo, double hi);  // a finite number in [lo, hi]
+
 struct MeshFlags {
     double max_edge = 0;
     int patches = 0;

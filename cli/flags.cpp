@@ -2,11 +2,37 @@
 #include "cli/commands.h"
 #include "core/csv.h"
 
+#include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <limits>
 #include <sstream>
 
 namespace lambert::cli {
+
+namespace {
+
+/// A check of a number: `expected` says what it must be, `ok` decides for a finite value.
+CLI::Validator number_check(std::string expected, std::function<bool(double)> ok) {
+    return CLI::Validator(
+        [expected, ok](std::string &text) -> std::string {
+            char *end = nullptr;
+            const double x = std::strtod(text.c_str(), &end);
+            if (text.empty() || *end != '\0' || !std::isfinite(x) || !ok(x)) return "'" + text + "' is not " + expected;
+            return {};
+        },
+        expected);
+}
+
+}  // namespace
+
+CLI::Validator positive() { return number_check("a finite number > 0", [](double x) { return x > 0; }); }
+CLI::Validator non_negative() { return number_check("a finite number >= 0", [](double x) { return x >= 0; }); }
+CLI::Validator in_range(double lo, double hi) {
+    std::ostringstream os;
+    os << "a finite number in [" << lo << ", " << hi << "]";
+    return number_check(os.str(), [lo, hi](double x) { return x >= lo && x <= hi; });
+}
 
 MeshingOptions MeshFlags::meshing() const {
     MeshingOptions m{max_edge, patches};
@@ -30,8 +56,8 @@ PatchMesh MeshFlags::mesh(const Scene &scene, bool quiet, double max_memory_gb) 
 }
 
 void add_mesh_flags(CLI::App &cmd, MeshFlags &f, const std::string &default_text) {
-    auto *max_edge = cmd.add_option("--max-edge", f.max_edge, "Longest patch edge, in scene units" + default_text)->check(CLI::PositiveNumber);
-    auto *patches = cmd.add_option("--patches", f.patches, "About this many patches in all")->check(CLI::PositiveNumber);
+    auto *max_edge = cmd.add_option("--max-edge", f.max_edge, "Longest patch edge, in scene units" + default_text)->check(positive());
+    auto *patches = cmd.add_option("--patches", f.patches, "About this many patches in all")->check(positive());
     max_edge->excludes(patches);
 }
 
@@ -81,26 +107,26 @@ void add_solver_flags(CLI::App &cmd, SolverFlags &f) {
     names.push_back("random-walk");
     names.push_back("auto");
     cmd.add_option("--solver", f.solver, help)->check(CLI::IsMember(names));
-    cmd.add_option("--tol", f.tol, "Relative residual to stop at (default 1e-6)")->check(CLI::PositiveNumber);
-    cmd.add_option("--max-iterations", f.max_iterations, "Iteration limit (default 10000)")->check(CLI::PositiveNumber);
+    cmd.add_option("--tol", f.tol, "Relative residual to stop at (default 1e-6)")->check(positive());
+    cmd.add_option("--max-iterations", f.max_iterations, "Iteration limit (default 10000)")->check(positive());
     cmd.add_option("--epsilon", f.epsilon,
                    "hierarchical: a link may err by at most this fraction of the emitted power per radiating area (default 3e-2; smaller is finer)")
-        ->check(CLI::PositiveNumber);
+        ->check(positive());
     cmd.add_option("--min-area", f.min_area, "hierarchical: smallest element, in scene units^2 (default 1e-4 of the radiating area)")
-        ->check(CLI::PositiveNumber);
-    cmd.add_option("--max-passes", f.max_passes, "hierarchical: refinement passes at most (default 8)")->check(CLI::PositiveNumber);
+        ->check(positive());
+    cmd.add_option("--max-passes", f.max_passes, "hierarchical: refinement passes at most (default 8)")->check(positive());
     cmd.add_option("--rays", f.rays,
                    "stochastic: rays in all (default " + std::to_string(radiosity::kDefaultRaysPerPatch) +
                        " per patch, at least 4194304); with --target-error, the batches' size comes from it")
-        ->check(CLI::PositiveNumber);
+        ->check(positive());
     cmd.add_option("--target-error", f.target_error,
                    "stochastic: run batches until the estimated relative RMS error (area-weighted) is at most this, e.g. 0.01")
-        ->check(CLI::Range(0.0, 1.0).description("in (0, 1)"));
+        ->check(in_range(0.0, 1.0).description("in (0, 1)"));
     cmd.add_option("--ray-batches", f.ray_batches,
                    "stochastic: independent batches (at least, with --target-error; default 8): each patch's standard error is their spread")
-        ->check(CLI::Range(2, 100000));
+        ->check(in_range(2, 100000));
     cmd.add_option("--max-batches", f.max_batches, "stochastic, with --target-error: give up after this many batches (default 10000)")
-        ->check(CLI::Range(2, 100000000));
+        ->check(in_range(2, 100000000));
 }
 
 radiosity::StochasticOptions SolverFlags::stochastic(const FormFactorFlags &ff, bool progress) const {
@@ -142,19 +168,19 @@ void add_formfactor_flags(CLI::App &cmd, FormFactorFlags &f) {
         ->check(CLI::IsMember({"hybrid", "pairs", "rays", "adaptive", "hemisphere"}));
     cmd.add_option("--tolerance", f.tolerance, "adaptive: relative error target per entry (default 1e-5); "
                                                "hemisphere: absolute target of each entry's error estimate (default 3e-4)")
-        ->check(CLI::Range(1e-12, 1.0));
+        ->check(in_range(1e-12, 1.0));
     cmd.add_option("--samples", f.samples, "hybrid: shadow rays per Gauss point (16); pairs: point pairs per pair (256); "
                                            "rays: rays per patch (4096)")
-        ->check(CLI::PositiveNumber);
-    cmd.add_option("--seed", f.seed, "Random seed (default 0)");
-    cmd.add_option("--threads", f.threads, "Threads (default: all cores)")->check(CLI::NonNegativeNumber);
+        ->check(positive());
+    cmd.add_option("--seed", f.seed, "Random seed (default 0)")->check(non_negative());
+    cmd.add_option("--threads", f.threads, "Threads (default: all cores)")->check(non_negative());
     cmd.add_option("--reciprocity", f.reciprocity, "none (default) or average: A_i F_ij = A_j F_ji by averaging")
         ->check(CLI::IsMember({"none", "average"}));
     cmd.add_option("--closure", f.closure, "none (default) or scale: closed enclosures, rows sum to 1 keeping reciprocity")
         ->check(CLI::IsMember({"none", "scale"}));
     cmd.add_option("--storage", f.storage, "auto (default: dense while it fits), dense or sparse")
         ->check(CLI::IsMember({"auto", "dense", "sparse"}));
-    cmd.add_option("--max-memory", f.max_memory_gb, "Memory budget in GB (default: 80% of what is available)")->check(CLI::PositiveNumber);
+    cmd.add_option("--max-memory", f.max_memory_gb, "Memory budget in GB (default: 80% of what is available)")->check(positive());
 }
 
 std::string partial_rows_comment(const formfactor::FormFactors &F, const std::string &what) {

@@ -107,7 +107,16 @@ err=$("$lambert" formfactor parallel_squares --debug-pair 1,x 2>&1 >/dev/null) &
 err=$("$lambert" formfactor parallel_squares -o "$dir/missing/F.mtx" 2>&1 >/dev/null) && fail "missing output directory accepted"
 [[ $err == *"error: output directory"* ]] || fail "message: $err"
 [ ! -e "$dir/missing" ] || fail "created the missing directory"
-err=$("$lambert" formfactor cornell --patches 200 --storage dense --max-memory 0.000001 -o "$dir/G.mtx" 2>&1 >/dev/null) && fail "memory guard"
+err=$("$lambert" formfactor cornell --patches 200 --storage dense --max-memory 0.0001 -o "$dir/G.mtx" 2>&1 >/dev/null) && fail "memory guard"
 [[ $err == *"--storage sparse"* ]] || fail "memory message: $err"
 [ ! -e "$dir/G.mtx" ] || fail "partial output after the memory error"
+# Numbers that are not numbers: NaN and infinities are refused, and the message says what was
+# expected (not the range of a double).
+for flag in "--max-edge nan" "--max-edge inf" "--tolerance nan --method adaptive" "--samples -5" "--threads -1" "--seed -1"; do
+  # shellcheck disable=SC2086
+  err=$("$lambert" formfactor parallel_squares $flag -o "$dir/N.mtx" 2>&1 >/dev/null) && fail "$flag accepted"
+  [[ $err == *"is not a finite number"* || $err == *"not in"* ]] || fail "message for $flag: $err"
+  [[ $err == *"1797693134862315"* ]] && fail "message for $flag prints a double's range: $err"
+  [ ! -e "$dir/N.mtx" ] || fail "output after $flag"
+done
 echo "ok formfactor cli"
