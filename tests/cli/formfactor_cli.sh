@@ -119,4 +119,8 @@ for flag in "--max-edge nan" "--max-edge inf" "--tolerance nan --method adaptive
   [[ $err == *"1797693134862315"* ]] && fail "message for $flag prints a double's range: $err"
   [ ! -e "$dir/N.mtx" ] || fail "output after $flag"
 done
+# Progress where stderr is not a terminal (a log file): whole lines, no carriage returns.
+"$lambert" formfactor cornell --max-edge 100 --method rays --samples 40000 -o "$dir/R.mtx" 2> "$dir/log.txt" || fail "progress run"
+grep -q $'\r' "$dir/log.txt" && fail "carriage returns in a log: $(od -c "$dir/log.txt" | head)"
+grep -q "^form factors (rays.*100% " "$dir/log.txt" || fail "no final progress line in the log of a run over a second: $(cat "$dir/log.txt")"
 echo "ok formfactor cli"
