@@ -24,7 +24,7 @@ Solution solve_gauss_seidel(const System &s, const Options &o) {
             out.B.row(i) = updated;
         }
         out.iterations = k + 1;
-        out.residuals.push_back(std::sqrt(change2) / norm_E);
+        out.residuals.push_back(finite_or_infinite(std::sqrt(change2) / norm_E));
         if (out.residuals.back() < o.tol) {
             out.residuals.back() = relative_residual(s, out.B);
             if (out.residuals.back() < o.tol) {

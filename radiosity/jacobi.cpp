@@ -15,7 +15,7 @@ Solution solve_jacobi(const System &s, const Options &o) {
         check_interrupt();
         const Radiosity gathered = s.E + s.rho.cwiseProduct(apply_F(*s.F, out.B));
         // The residual of the previous iterate is the step just taken.
-        const double residual = (gathered - out.B).norm() / norm_E;
+        const double residual = finite_or_infinite((gathered - out.B).norm() / norm_E);
         out.B = gathered;
         out.iterations = k + 1;
         out.residuals.push_back(residual);
@@ -25,6 +25,7 @@ Solution solve_jacobi(const System &s, const Options &o) {
             if (out.converged) break;
         }
     }
+    if (!out.converged && !out.residuals.empty()) out.residuals.back() = relative_residual(s, out.B);
     return out;
 }
 

@@ -13,6 +13,8 @@
 
 #include <Eigen/Dense>
 
+#include <cmath>
+#include <limits>
 #include <span>
 #include <string>
 #include <vector>
@@ -34,6 +36,9 @@ System make_system(const PatchMesh &mesh, const formfactor::FormFactors &F);
 Radiosity apply_F(const formfactor::FormFactors &F, const Radiosity &B);
 /// Row i of F B: Σ_j F_ij B_j.
 Eigen::RowVector3d gather_row(const formfactor::FormFactors &F, Eigen::Index i, const Radiosity &B);
+/// x, or ∞ where x is not finite: a residual that overflowed (or is 0/0) compares as never
+/// below a tolerance and prints as inf, not as nan or 0.
+inline double finite_or_infinite(double x) { return std::isfinite(x) ? x : std::numeric_limits<double>::infinity(); }
 /// ‖E + ρ∘(F B) − B‖ / ‖E‖ (∞ where it is not finite, so that no comparison with a tolerance passes).
 double relative_residual(const System &system, const Radiosity &B);
 

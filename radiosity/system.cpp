@@ -80,7 +80,7 @@ double relative_residual(const System &s, const Radiosity &B) {
     const double norm_E = s.E.norm();
     const Radiosity r = s.E + s.rho.cwiseProduct(apply_F(*s.F, B)) - B;
     const double residual = norm_E > 0 ? r.norm() / norm_E : r.norm();
-    return std::isfinite(residual) ? residual : std::numeric_limits<double>::infinity();  // never a NaN that compares false
+    return finite_or_infinite(residual);
 }
 
 double relative_rms_difference(const PatchMesh &mesh, const Radiosity &a, const Radiosity &b) {

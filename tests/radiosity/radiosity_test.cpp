@@ -9,6 +9,8 @@
 
 #include <catch2/catch.hpp>
 
+#include <limits>
+
 using namespace lambert;
 
 namespace {
@@ -86,6 +88,26 @@ TEST_CASE("radiosity: three-surface enclosure (floor, ceiling, walls of a cube) 
     rho << 0.7, 0.7, 0.7, 0.2, 0.4, 0.6, 0.5, 0.5, 0.1;
     E << 0, 0, 0, 10, 8, 6, 0, 0.5, 0;
     check_closed_form(F, Eigen::Vector3d(1, 1, 4), rho, E);
+}
+
+TEST_CASE("radiosity: a residual that is not finite reads infinite, and no solver calls it converged", "[radiosity]") {
+    // E whose squares overflow (the loaders refuse such scenes; the library must not report
+    // them as solved): the residual's norm is not finite, so it is ∞, never NaN or 0.
+    const test::Furnace furnace(64);
+    radiosity::System s = radiosity::make_system(furnace.mesh, furnace.F);
+    s.E.setConstant(1e300);
+    const radiosity::Radiosity B = s.E;
+    REQUIRE(radiosity::relative_residual(s, B) == std::numeric_limits<double>::infinity());
+    for (const char *solver : {"direct", "jacobi", "gauss-seidel"}) {
+        INFO(solver);
+        radiosity::Options o;
+        o.solver = solver;
+        o.max_iterations = 20;
+        const radiosity::Solution sol = radiosity::solve(s, o);
+        REQUIRE_FALSE(sol.converged);
+        REQUIRE_FALSE(sol.residuals.empty());
+        REQUIRE(sol.residuals.back() == std::numeric_limits<double>::infinity());
+    }
 }
 
 TEST_CASE("radiosity: furnace box gives B = E/(1-rho) on every patch for every solver, energy balances", "[radiosity]") {
