@@ -179,7 +179,6 @@ std::string elements_csv(const radiosity::HierarchicalSolution &s) {
     return csv.str();
 }
 
-/// --solver hierarchical: no matrix; the leaves' solution, and its area averages per input patch.
 /// A number as %g prints it (std::to_string would print 1e-9 as 0.000000).
 std::string number(double x) {
     char text[32];
@@ -204,9 +203,10 @@ void fail_if_short(const std::string &shortfall) {
 }
 
 /// Before an iterative solve whose error falls as ρ_max^k: where the sweeps that --tol needs,
-/// ln(tol) / ln(ρ_max), exceed the iteration limit, say so and which solver solves it.
-void warn_if_slow(const Scene &scene, const radiosity::System &system, const radiosity::Options &ro, bool quiet) {
-    if (quiet || !(ro.solver == "jacobi" || ro.solver == "gauss-seidel" || ro.solver == "southwell") || system.rho.size() == 0) return;
+/// ln(tol) / ln(ρ_max), exceed the iteration limit, say so and which solver solves it (a warning:
+/// printed with --quiet too).
+void warn_if_slow(const Scene &scene, const radiosity::System &system, const radiosity::Options &ro) {
+    if (!(ro.solver == "jacobi" || ro.solver == "gauss-seidel" || ro.solver == "southwell") || system.rho.size() == 0) return;
     const double rho = system.rho.maxCoeff();
     if (!(rho > 0)) return;
     const double sweeps = std::log(ro.tol) / std::log(rho);
@@ -217,6 +217,7 @@ void warn_if_slow(const Scene &scene, const radiosity::System &system, const rad
                  scene.source.c_str(), rho, ro.solver.c_str(), sweeps, ro.tol, ro.max_iterations);
 }
 
+/// --solver hierarchical: no matrix; the leaves' solution, and its area averages per input patch.
 void run_hierarchical(const RadiosityOptions &o, const Scene &scene, const PatchMesh &mesh, const std::filesystem::path &dir, bool made_dir,
                       std::chrono::steady_clock::time_point start) {
     const auto quads = mesh.index_quads();
@@ -397,7 +398,7 @@ void run(const RadiosityOptions &o) {
     ro.max_iterations = o.solver.max_iterations;
     ro.max_shots = o.max_shots;
     ro.unshot_fraction = o.unshot_fraction;
-    warn_if_slow(scene, system, ro, o.common.quiet);
+    warn_if_slow(scene, system, ro);
     const radiosity::Solution solution = radiosity::solve(system, ro);
     const double m2 = scene.meters_per_unit * scene.meters_per_unit;
     const radiosity::EnergyBalance balance = radiosity::energy_balance(system, solution.B, m2);
