@@ -348,12 +348,8 @@ double total_area(const Scene &scene) {
     return a;
 }
 
-}  // namespace
-
-namespace {
-
 /// Before meshing: stops where the patches the flags ask for cannot be held (a --max-edge typo
-/// on a scene in mm asks for ~10¹¹), from A / h² per face (a lower estimate: quads of side h;
+/// on a scene in mm asks for 10¹¹ or more), from A / h² per face (a lower estimate: quads of side h;
 /// triangles are about twice as many).
 void check_patch_count(const Scene &scene, const MeshingOptions &options) {
     double patches = 0;
