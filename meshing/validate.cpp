@@ -171,7 +171,7 @@ void validate_material(const Material &m, const std::string &where) {
 namespace {
 
 /// A face's corners sorted, so that the same corners in any order or orientation compare equal.
-std::vector<std::array<double, 3>> corner_key(const Polygon &f) {
+std::vector<std::array<double, 3>> corner_key(const Polygon &f) {  // (and so either orientation)
     std::vector<std::array<double, 3>> key;
     key.reserve(f.outer.size());
     for (const Point3 &p : f.outer) key.push_back({p.x, p.y, p.z});
@@ -206,7 +206,10 @@ void warn_coincident_faces(const Scene &scene) {
     constexpr std::size_t kShown = 5;
     for (std::size_t a = 0; a < entries.size(); ++a)
         for (std::size_t b = a + 1; b < entries.size() && entries[b].hash == entries[a].hash; ++b) {
-            if (corner_key(face(entries[a])) != corner_key(face(entries[b]))) continue;
+            // The same corners facing the same way; back to back they are a contact (a box's foot
+            // on the floor) or a two-sided partition, not a duplicate.
+            const Polygon &fa = face(entries[a]), &fb = face(entries[b]);
+            if (corner_key(fa) != corner_key(fb) || glm::dot(vector_area(fa.outer), vector_area(fb.outer)) <= 0) continue;
             if (++found <= kShown)
                 std::fprintf(stderr, "%s: warning: %s and %s coincide (the same corners): F between them is 0 and rays meet either; remove one\n",
                              scene.source.c_str(), name(entries[a]).c_str(), name(entries[b]).c_str());

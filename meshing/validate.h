@@ -18,8 +18,8 @@ void validate_polygon(const Polygon &polygon, const std::string &where);
 void validate_material(const Material &material, const std::string &where);
 /// At least one surface with a face; unique surface names; every surface's power E · A / (1 − ρ)
 /// and the scene's sum of them at most 1e150. Warns on stderr (not an error) of faces that
-/// coincide: the same corners, in any order and either orientation (F is 0 between them, and
-/// the path tracer's rays meet either).
+/// coincide: the same corners, in any order, facing the same way (F is 0 between them, and the
+/// path tracer's rays meet either); back to back they are a contact, and no warning.
 void validate_scene(const Scene &scene);
 
 }  // namespace lambert

@@ -102,6 +102,37 @@ std::optional<Contact> contact(const RowPatch &i, std::span<const Point3> q, con
     return out;
 }
 
+std::vector<Plane> foot_sides(std::span<const Point3> foot, const Normal3 &n) {
+    std::vector<Plane> sides;
+    for (std::size_t k = 0, l = foot.size() - 1; k < foot.size(); l = k++) {
+        const Vector3 inward = glm::cross(n, foot[k] - foot[l]);
+        const double length = glm::length(inward);
+        if (!(length > 0)) continue;
+        const Vector3 u = inward / length;
+        sides.push_back({u, glm::dot(u, foot[l])});
+    }
+    return sides;
+}
+
+bool under(const Point3 &p, std::span<const Plane> sides, double eps) {
+    return std::all_of(sides.begin(), sides.end(), [&](const Plane &h) { return h.side(p) >= -eps; });
+}
+
+bool rests_on(const RowPatch &i, std::span<const Point3> polygon, const Normal3 &n) {
+    if (!(glm::dot(n, i.normal) < -kSameDirection)) return false;
+    if (!std::all_of(polygon.begin(), polygon.end(), [&](const Point3 &p) { return std::abs(i.plane.side(p)) <= i.scene_eps; })) return false;
+    // Patch i clipped to the foot's sides: what of it lies under the foot.
+    Polygon3 part, next;
+    part.n = static_cast<int>(i.polygon.size());
+    std::copy(i.polygon.begin(), i.polygon.end(), part.v.begin());
+    for (const Plane &h : foot_sides(polygon, n)) {
+        if (part.n < 3) return false;
+        clip(part.span(), h, 0.0, next);
+        part = next;
+    }
+    return part.n >= 3 && glm::length(vector_area(part.span())) > kRelEps * i.area();
+}
+
 std::vector<Region> regions_of(const RowPatch &i, std::vector<Polygon3> parts, std::span<const Plane> cuts) {
     std::vector<Polygon3> next;
     const double whole = i.area();

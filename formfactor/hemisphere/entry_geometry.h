@@ -69,6 +69,15 @@ struct Contact {
 };
 std::optional<Contact> contact(const RowPatch &i, std::span<const Point3> polygon_j, const Plane &plane_j);
 
+/// Feet: a convex polygon (normal n, counter-clockwise about it) lying in patch i's plane (within
+/// scene_eps) and facing the other way, that overlaps patch i by more than kRelEps of its area:
+/// the bottom face of a solid resting on patch i. The points of patch i under it touch it and
+/// see nothing. foot_sides() gives the planes across patch i through its edges (inside > 0),
+/// under() whether a point of patch i's plane lies under it.
+bool rests_on(const RowPatch &i, std::span<const Point3> polygon, const Normal3 &n);
+std::vector<Plane> foot_sides(std::span<const Point3> foot, const Normal3 &n);
+bool under(const Point3 &p, std::span<const Plane> sides, double eps);
+
 /// Convex parts of patch i cut along planes (both sides kept, parts of area at most kRelEps of
 /// the patch's dropped), as regions whose fractions are their areas over the patch's: triangles
 /// whole, quads cut across into nearly square ones, larger parts fanned.

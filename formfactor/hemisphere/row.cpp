@@ -34,6 +34,7 @@ RowIntegrator::RowIntegrator(const PatchMesh &mesh, const PatchGeometry &g, std:
       state_(mesh.radiating_patches, EntryState::absent), acc_(mesh.radiating_patches, 0.0), in_rule_(mesh.radiating_patches, 0) {}
 
 std::optional<std::vector<RowEntry>> RowIntegrator::integrate(double tolerance) {
+    find_feet();
     const bool partial = choose_views(tolerance);
     // The lumped entry is the rest of what each point sees: only where the views hold every blocker.
     if (partial || lumped(i_)) lumped_ = {0, 0};
@@ -41,7 +42,7 @@ std::optional<std::vector<RowEntry>> RowIntegrator::integrate(double tolerance) 
     find_afresh();
     if (!partial || viewed_ > 0) view_.emplace(mesh_, g_, i_, partial ? &include_ : nullptr, lumped_);
     whole_second_ = !partial;  // most of what patch i faces can block: its shadows are everywhere
-    return integrate_views(pieces(patch_i_, row_cuts_), tolerance);
+    return integrate_views(uncovered(pieces(patch_i_, row_cuts_)), tolerance);
 }
 
 std::vector<std::uint32_t> RowIntegrator::far_entries() const {
@@ -132,7 +133,7 @@ bool RowIntegrator::sharp_shadows(std::uint32_t j, std::span<const std::uint32_t
 /// the row's sum moves by at most the far entries' errors.
 bool RowIntegrator::integrate_far(const Clear &c, double tolerance) {
     const std::uint32_t j = c.j;
-    if (cuts_patch_i(j)) return false;
+    if (cuts_patch_i(j) || !feet_.empty()) return false;  // (its rule runs over all of patch i, feet included)
     if (!(separation(j) >= g_.diameter[i_])) return false;
     double q[2] = {0, 0};
     for (int order : {2, 3}) {
@@ -212,6 +213,30 @@ void RowIntegrator::find_row_cuts() {
         if (stands_on(patch_i_, g_.polygon(k), mesh_.patches[k].normal, plane) && !on_cut(patch_i_, *chord(patch_i_, plane), row_cuts_))
             row_cuts_.push_back(plane);
     }
+    // The feet's edges too (a foot whose solid's sides do not stand on patch i: a panel lying on
+    // it), so that every piece lies wholly under a foot or beside it.
+    for (const std::vector<Plane> &sides : feet_)
+        for (const Plane &h : sides)
+            if (const std::optional<Chord> c = chord(patch_i_, h); c && !on_cut(patch_i_, *c, row_cuts_)) row_cuts_.push_back(h);
+}
+
+/// feet_: the patches resting on patch i (rests_on: a solid's bottom face on the floor). Points
+/// under one touch it: whatever lies above them (the solid's inside, a table top that meets the
+/// solid's top in its plane) they do not see.
+void RowIntegrator::find_feet() {
+    feet_.clear();
+    for (std::uint32_t k = 0; k < mesh_.patches.size(); ++k)
+        if (k != i_ && rests_on(patch_i_, g_.polygon(k), mesh_.patches[k].normal)) feet_.push_back(foot_sides(g_.polygon(k), mesh_.patches[k].normal));
+}
+
+std::vector<Region> RowIntegrator::uncovered(std::vector<Region> regions) const {
+    if (feet_.empty()) return regions;
+    std::erase_if(regions, [&](const Region &r) {
+        Point3 centre(0.0);
+        for (const Point3 &p : r.corners.span()) centre += p / double(r.corners.n);
+        return std::any_of(feet_.begin(), feet_.end(), [&](const std::vector<Plane> &sides) { return under(centre, sides, patch_i_.scene_eps); });
+    });
+    return regions;
 }
 
 /// afresh_[j]: the views' rules cannot resolve f_j, however they agree, and entry j is

@@ -127,6 +127,9 @@ class RowIntegrator {
     bool cuts_patch_i(std::uint32_t j) const;
     bool kinked(std::uint32_t j) const { return hemisphere::kinked(patch_i_, plane_j(j), row_cuts_); }
     void find_row_cuts();
+    void find_feet();
+    /// The regions not under a foot (rests_on): those under one touch it and see nothing.
+    std::vector<Region> uncovered(std::vector<Region> regions) const;
     void find_afresh();
     const Contact *contact_of(std::uint32_t j) const;
     Receiver receiver_of(std::uint32_t j) const;
@@ -169,6 +172,7 @@ class RowIntegrator {
     std::vector<std::uint8_t> include_, in_views_;  // the patches the views hold, the entries they give
     // The entries' geometry:
     std::vector<Plane> row_cuts_;          // find_row_cuts()
+    std::vector<std::vector<Plane>> feet_;  // find_feet(): the sides of each foot resting on patch i
     std::vector<std::uint8_t> afresh_;     // find_afresh()
     std::vector<std::pair<std::uint32_t, Contact>> contacts_;  // find_afresh(): contact_of, increasing j
     // The views' levels:

@@ -172,7 +172,7 @@ void RowIntegrator::refine_entry(std::uint32_t j, const std::vector<std::size_t>
     std::vector<Polygon3> parts;
     const bool afresh = (touch && !touch->cuts.empty()) || (kinked(j) && !front_part(patch_i_.polygon, plane, parts));
     if (afresh) {
-        const std::vector<Region> roots = front_pieces(patch_i_, plane, row_cuts_, touch);
+        const std::vector<Region> roots = uncovered(front_pieces(patch_i_, plane, row_cuts_, touch));
         alone_.push_back({j, static_cast<int>(roots.size()), 0});
         for (const Region &root : roots)
             for (const Region &r : split(root)) count(new_cell(r, candidates, std::nullopt, false));

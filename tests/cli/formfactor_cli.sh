@@ -54,6 +54,34 @@ for k in a:
     assert abs(a[k] - b[k]) <= ea[k] + eb[k] + 1e-12, (k, a[k], b[k], ea[k], eb[k])
 PY
 
+# A floor face under a table leg (the leg a closed box whose bottom face lies on it, back to
+# back: a contact, no duplicate warning) sees nothing, though the leg's top meets the table's
+# underside in its plane: its row is empty. (`adaptive` still sees the underside from there: not
+# yet mended.)
+python3 - "$dir/leg.json" <<'PY'
+import json, sys
+xs = [0, 0.8, 1.0, 2]
+verts, faces = [], []
+def vid(p):
+    if p not in verts: verts.append(p)
+    return verts.index(p)
+for i in range(3):
+    for j in range(3):
+        faces.append([vid((xs[i], xs[j], 0)), vid((xs[i + 1], xs[j], 0)), vid((xs[i + 1], xs[j + 1], 0)), vid((xs[i], xs[j + 1], 0))])
+json.dump({"materials": {"w": {"rho": 0.5, "E": 1}, "g": {"rho": 0.4}}, "surfaces": [
+    {"name": "room", "material": "w", "type": "box", "min": [0, 0, 0], "max": [2, 2, 1], "normals": "inward", "omit": ["-z"]},
+    {"name": "floor", "material": "w", "type": "mesh", "vertices": [list(v) for v in verts], "faces": faces},
+    {"name": "leg", "material": "g", "type": "box", "min": [0.8, 0.8, 0], "max": [1.0, 1.0, 0.7]},
+    {"name": "top", "material": "g", "type": "box", "min": [0.5, 0.5, 0.7], "max": [1.5, 1.5, 0.75]}]}, open(sys.argv[1], "w"))
+PY
+for method in hemisphere; do
+  out=$("$lambert" formfactor "$dir/leg.json" --method $method -o "$dir/leg.mtx" --csv "$dir/leg.csv" 2>&1) || fail "leg run: $out"
+  echo "$out" | grep -q coincide && fail "a foot on the floor warned of as a duplicate: $out"
+  under=$(awk -F, '$2 == "floor" && $4 > 0.8 && $4 < 1 && $5 > 0.8 && $5 < 1 { print $1 + 1 }' "$dir/leg.csv")
+  [ -n "$under" ] || fail "no floor face under the leg in $(cat "$dir/leg.csv")"
+  awk -v i="$under" '$1 == i && $0 !~ /^%/' "$dir/leg.mtx" | grep -q . && fail "$method: the face under the leg sees $(awk -v i="$under" '$1 == i' "$dir/leg.mtx")"
+done
+
 # A surface that encloses all the rest (the sphere's inside) takes its entries from the other
 # surfaces' rows and its own from closure: none of its rows is computed, and F = 1 exactly.
 out=$("$lambert" formfactor sphere_interior --surfaces --stderr "$dir/SE.csv" -o "$dir/S.csv" 2>&1) || fail "sphere run: $out"
