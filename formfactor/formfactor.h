@@ -202,8 +202,10 @@ void write_matrix_market(const std::filesystem::path &path, const FormFactors &F
 /// Reads a Matrix Market coordinate real matrix (F.mtx); InputError naming the file and line.
 /// With form_factors, a negative entry is an error too.
 Eigen::SparseMatrix<double, Eigen::RowMajor> read_matrix_market(const std::filesystem::path &path, bool form_factors = false);
-/// Surface matrix as CSV (names as header row and first column), areas as `name,area`, and,
-/// where `errors_path` is not empty, the entries' errors as a CSV like the matrix's.
+/// Surface matrix as CSV (names as header row and first column, and a last column `sky`: 1 − the
+/// row's sum, what leaves the surface and meets none), areas as `name,area`, and, where
+/// `errors_path` is not empty, the entries' errors as a CSV like the matrix's (its sky column:
+/// the row's errors summed).
 void write_surface_csv(const std::filesystem::path &matrix_path, const std::filesystem::path &areas_path,
                        const SurfaceMatrix &S, const std::filesystem::path &errors_path = {});
 

@@ -94,21 +94,25 @@ Eigen::SparseMatrix<double, Eigen::RowMajor> read_matrix_market(const std::files
 
 void write_surface_csv(const std::filesystem::path &matrix_path, const std::filesystem::path &areas_path, const SurfaceMatrix &S,
                        const std::filesystem::path &errors_path) {
-    auto matrix_text = [&](const Eigen::MatrixXd &M) {
+    // The last column, sky: what leaves surface G and meets no surface, 1 − Σ_H F_GH (0 in a
+    // closed enclosure up to rounding); its error, Σ_H E_GH, bounds the row's (linear, as the
+    // exact methods' errors add; for the sampled methods' independent errors it is generous).
+    auto matrix_text = [&](const Eigen::MatrixXd &M, bool errors) {
         std::ostringstream os;
         os.precision(12);
         os << "surface";
         for (const std::string &name : S.names) os << "," << csv_field(name);
-        os << "\n";
+        os << ",sky\n";
         for (Eigen::Index g = 0; g < M.rows(); ++g) {
             os << csv_field(S.names[g]);
-            for (Eigen::Index h = 0; h < M.cols(); ++h) os << "," << M(g, h);
-            os << "\n";
+            double sum = 0;
+            for (Eigen::Index h = 0; h < M.cols(); ++h) os << "," << M(g, h), sum += M(g, h);
+            os << "," << (errors ? sum : 1 - sum) << "\n";
         }
         return os.str();
     };
-    write_text_file(matrix_path, matrix_text(S.F));
-    if (!errors_path.empty()) write_text_file(errors_path, matrix_text(S.E));
+    write_text_file(matrix_path, matrix_text(S.F, false));
+    if (!errors_path.empty()) write_text_file(errors_path, matrix_text(S.E, true));
     std::ostringstream os;
     os.precision(17);
     os << "surface,area\n";

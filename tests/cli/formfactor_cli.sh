@@ -10,10 +10,10 @@ fail() { echo "FAIL: $*"; exit 1; }
 # Surface matrix of the parallel squares: CSV with names, areas beside it, stderr beside it.
 out=$("$lambert" formfactor parallel_squares --max-edge 0.5 --surfaces --stderr "$dir/E.csv" -o "$dir/F.csv" 2>&1) || fail "surfaces run: $out"
 echo "$out" | grep -q "wrote $dir/F.csv, $dir/F_areas.csv and $dir/E.csv" || fail "the wrote line names the three files: $out"
-[ "$(head -1 "$dir/F.csv")" = "surface,bottom,top" ] || fail "header: $(head -1 "$dir/F.csv")"
+[ "$(head -1 "$dir/F.csv")" = "surface,bottom,top,sky" ] || fail "header: $(head -1 "$dir/F.csv")"
 awk -F, 'NR == 2 { d = $3 - 0.199824896; if (d < -1e-6 || d > 1e-6) exit 1 }' "$dir/F.csv" || fail "F(bottom, top) = $(sed -n 2p "$dir/F.csv")"
 [ "$(cat "$dir/F_areas.csv")" = $'surface,area\nbottom,1\ntop,1' ] || fail "areas: $(cat "$dir/F_areas.csv")"
-[ "$(head -1 "$dir/E.csv")" = "surface,bottom,top" ] || fail "E.csv (--stderr names it): $(head -1 "$dir/E.csv" 2>&1)"
+[ "$(head -1 "$dir/E.csv")" = "surface,bottom,top,sky" ] || fail "E.csv (--stderr names it): $(head -1 "$dir/E.csv" 2>&1)"
 [ ! -e "$dir/F_stderr.csv" ] || fail "F_stderr.csv written beside -o where --stderr named E.csv"
 
 # Without --max-edge the faces are the patches, and no warning asks for an emitter that form
@@ -82,13 +82,35 @@ for method in hemisphere; do
   awk -v i="$under" '$1 == i && $0 !~ /^%/' "$dir/leg.mtx" | grep -q . && fail "$method: the face under the leg sees $(awk -v i="$under" '$1 == i' "$dir/leg.mtx")"
 done
 
+# The sky column: a unit cube open at the top. The floor's sky is its factor to the opening,
+# the parallel unit squares' closed form 0.199824896; by reciprocity the walls' is
+# (1 − 0.199824896) / 4. Each within its own error column.
+cat > "$dir/open.json" <<'JSON'
+{ "surfaces": [
+  { "name": "floor", "material": { "rho": 0.5, "E": 1 }, "type": "rectangle", "corner": [0, 0, 0], "edge1": [1, 0, 0], "edge2": [0, 1, 0] },
+  { "name": "walls", "material": { "rho": 0.5 }, "type": "box", "min": [0, 0, 0], "max": [1, 1, 1], "normals": "inward", "omit": ["-z", "+z"] } ] }
+JSON
+"$lambert" formfactor "$dir/open.json" --max-edge 0.25 --method hemisphere --tolerance 1e-6 --surfaces --stderr "$dir/openE.csv" -o "$dir/open.csv" -q ||
+  fail "open box run"
+python3 - "$dir" <<'PY' || fail "sky column: $(cat "$dir/open.csv" "$dir/openE.csv")"
+import csv, sys
+d = sys.argv[1]
+F = {r[0]: dict(zip(csv.reader(open(f"{d}/open.csv")).__next__()[1:], map(float, r[1:]))) for r in list(csv.reader(open(f"{d}/open.csv")))[1:]}
+E = {r[0]: dict(zip(csv.reader(open(f"{d}/openE.csv")).__next__()[1:], map(float, r[1:]))) for r in list(csv.reader(open(f"{d}/openE.csv")))[1:]}
+exact = {"floor": 0.199824896, "walls": (1 - 0.199824896) / 4}
+for s, v in exact.items():
+    assert abs(F[s]["sky"] - v) <= E[s]["sky"] + 1e-9, (s, F[s]["sky"], v, E[s]["sky"])
+    assert E[s]["sky"] < 1e-3, (s, E[s]["sky"])
+PY
+
 # A surface that encloses all the rest (the sphere's inside) takes its entries from the other
 # surfaces' rows and its own from closure: none of its rows is computed, and F = 1 exactly.
 out=$("$lambert" formfactor sphere_interior --surfaces --stderr "$dir/SE.csv" -o "$dir/S.csv" 2>&1) || fail "sphere run: $out"
 echo "$out" | grep -q "sphere encloses the rest: its 1152 patches' rows were not computed" || fail "enclosure message: $out"
-[ "$(cat "$dir/S.csv")" = $'surface,sphere\nsphere,1' ] || fail "sphere F: $(cat "$dir/S.csv")"
+[ "$(cat "$dir/S.csv")" = $'surface,sphere,sky\nsphere,1,0' ] || fail "sphere F: $(cat "$dir/S.csv")"
 "$lambert" formfactor sphere_interior --surfaces --every-row --method rays --samples 64 -o "$dir/S2.csv" -q || fail "sphere --every-row"
-[ "$(cat "$dir/S2.csv")" = $'surface,sphere\nsphere,1' ] || fail "sphere F with every row (rays: every ray hits): $(cat "$dir/S2.csv")"
+[ "$(head -1 "$dir/S2.csv")" = "surface,sphere,sky" ] && awk -F, 'NR == 2 { if ($2 != 1 || $3 > 1e-12 || $3 < -1e-12) exit 1 }' "$dir/S2.csv" ||
+  fail "sphere F with every row (rays: every ray hits; the sky 0 up to the rows' rounding): $(cat "$dir/S2.csv")"
 err=$("$lambert" formfactor sphere_interior --every-row -o "$dir/S3.mtx" 2>&1 >/dev/null) && fail "--every-row without --surfaces accepted"
 [[ $err == *"--every-row requires --surfaces"* ]] || fail "message: $err"
 [ ! -e "$dir/S3.mtx" ] || fail "wrote S3.mtx"
