@@ -186,6 +186,27 @@ TEST_CASE("hemisphere parts: a panel standing across a patch gives a chord, a co
     REQUIRE(segment_polygon_distance(Point3(0.5, -1, 0), Point3(0.5, 2, 0), square, Normal3(0, 0, 1)) == 0);
 }
 
+TEST_CASE("hemisphere parts: a foot rests on the patch where it lies in its plane, faces away and overlaps it", "[formfactor][hemisphere]") {
+    const std::array<Point3, 4> square{Point3(0, 0, 0), Point3(1, 0, 0), Point3(1, 1, 0), Point3(0, 1, 0)};
+    const RowPatch i{square, Normal3(0, 0, 1), Plane{Vector3(0, 0, 1), 0}, std::sqrt(2.0), 1e-9};
+    // A leg's bottom face: counter-clockwise about −z.
+    auto foot = [](double x0, double x1, double z) {
+        return std::array<Point3, 4>{Point3(x0, x0, z), Point3(x0, x1, z), Point3(x1, x1, z), Point3(x1, x0, z)};
+    };
+    const Normal3 down(0, 0, -1);
+    REQUIRE(rests_on(i, foot(0.25, 0.75, 0), down));
+    REQUIRE(rests_on(i, foot(0.9, 1.4, 0), down));          // overlapping a corner
+    REQUIRE_FALSE(rests_on(i, foot(0.25, 0.75, 0.1), down));  // above the patch, not on it
+    REQUIRE_FALSE(rests_on(i, foot(2, 3, 0), down));          // beside it
+    const std::array<Point3, 4> up = foot(0.25, 0.75, 0);
+    REQUIRE_FALSE(rests_on(i, std::array<Point3, 4>{up[0], up[3], up[2], up[1]}, Normal3(0, 0, 1)));  // facing the same way
+    const std::vector<Plane> sides = foot_sides(foot(0.25, 0.75, 0), down);
+    REQUIRE(sides.size() == 4);
+    REQUIRE(under(Point3(0.5, 0.5, 0), sides, 1e-12));
+    REQUIRE(under(Point3(0.25, 0.5, 0), sides, 1e-12));  // on its edge
+    REQUIRE_FALSE(under(Point3(0.1, 0.5, 0), sides, 1e-12));
+}
+
 TEST_CASE("hemisphere parts: redistribution keeps the row's sum and takes no entry below zero", "[formfactor][hemisphere]") {
     const std::vector<std::pair<double, double>> entries{{0.3, 1e-3}, {0.2, 4e-3}, {1e-4, 5e-3}, {0.4999, 0}};
     auto total_share = [&](const Redistribution &r) {
