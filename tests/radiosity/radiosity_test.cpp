@@ -110,7 +110,8 @@ TEST_CASE("radiosity: a residual that is not finite reads infinite, and no solve
             if (saved) feenableexcept(saved);
         }
 #endif
-    } [[maybe_unused]] no_traps;
+    };
+    [[maybe_unused]] const NoTraps no_traps;
     const test::Furnace furnace(64);
     radiosity::System s = radiosity::make_system(furnace.mesh, furnace.F);
     s.E.setConstant(1e300);
