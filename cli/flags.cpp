@@ -161,7 +161,7 @@ std::string FormFactorFlags::correct(formfactor::FormFactors &F, const PatchMesh
 }
 
 void add_formfactor_flags(CLI::App &cmd, FormFactorFlags &f) {
-    cmd.add_option("--method", f.method, "hybrid (default): Gauss points, exact point-to-polygon factor, shadow rays; "
+    cmd.add_option("--method", f.method, "hybrid (default; formfactor with --surfaces or a .vs3 file: hemisphere): Gauss points, exact point-to-polygon factor, shadow rays; "
                                          "pairs: stratified point pairs; rays: cosine-weighted ray shooting; "
                                          "adaptive: exact visibility by clipping the occluders, adaptive to --tolerance (no random numbers); "
                                          "hemisphere: whole rows, exact hidden-surface removal from every Gauss point, adaptive to --tolerance")

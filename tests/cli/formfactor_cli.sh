@@ -41,6 +41,8 @@ printf '%s\nS 1 1 2 3 4 0 0 0.9 dart\nS 2 5 6 7 8 0 0 0.9 top\nEnd of data\n' "$
 printf '%s\nS 1 1 2 4 0 0 0 0.9 dart\nS 2 2 3 4 0 0 1 0.9 dart_b\nS 3 5 6 7 8 0 0 0.9 top\nEnd of data\n' "$vs3_head" > "$dir/dart2.vs3"
 "$lambert" formfactor "$dir/dart.vs3" --method adaptive --tolerance 1e-7 --surfaces --stderr "$dir/dE.csv" -o "$dir/d.csv" -q || fail "dart run"
 "$lambert" formfactor "$dir/dart2.vs3" --method adaptive --tolerance 1e-7 --surfaces --stderr "$dir/d2E.csv" -o "$dir/d2.csv" -q || fail "two-triangle dart run"
+out=$("$lambert" formfactor "$dir/dart.vs3" --surfaces -o "$dir/d0.csv" 2>&1) || fail "dart without --method: $out"
+echo "$out" | grep -q "method hemisphere, tolerance" || fail "a .vs3 surface matrix without --method is not by exact visibility: $out"
 python3 - "$dir" <<'PY' || fail "dart against its two triangles: $(cat "$dir/d.csv" "$dir/d2.csv")"
 import csv, sys
 d = sys.argv[1]
