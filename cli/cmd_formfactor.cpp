@@ -125,7 +125,25 @@ void run(const FormFactorOptions &o) {
         formfactor::write_matrix_market(o.output, F, false, comment.str());
         if (!o.stderr_path.empty()) formfactor::write_matrix_market(o.stderr_path, F, true, "standard errors of\n" + comment.str());
     }
-    if (!o.csv.empty()) write_patches_csv(o.csv, mesh);
+    if (!o.csv.empty()) {
+        // Each patch's sky, 1 − its row's sum, and that row's errors summed; empty for the rows
+        // not computed (an enclosure's, obstruction-only patches).
+        std::vector<std::uint8_t> computed(F.size(), F.partial ? 0 : 1);
+        for (std::uint32_t r : F.rows_done) computed[r] = 1;
+        if (run.enclosure >= 0) {
+            const PatchSurface &s = mesh.surfaces[static_cast<std::size_t>(run.enclosure)];
+            std::fill(computed.begin() + s.first_patch, computed.begin() + s.first_patch + s.patch_count, 0);
+        }
+        write_patches_csv(o.csv, mesh, ",sky,sky_error", [&](std::size_t i) -> std::string {
+            if (i >= F.size() || !computed[i]) return ",,";
+            double sum = 0, error = 0;
+            F.for_each_in_row(i, [&](std::size_t, double f, double e) { sum += f, error += e; });
+            std::ostringstream os;
+            os.precision(12);
+            os << "," << 1 - sum << "," << error;
+            return os.str();
+        });
+    }
     if (F.partial) {
         std::fprintf(stderr, "%s: interrupted: wrote the %zu of %zu rows computed (--keep-partial), marked lambert:partial in its header\n",
                      o.output.c_str(), F.rows_done.size(), F.size());

@@ -423,14 +423,15 @@ void write_patches_ply(const std::filesystem::path &path, const PatchMesh &mesh)
     out.commit();
 }
 
-void write_patches_csv(const std::filesystem::path &path, const PatchMesh &mesh) {
+void write_patches_csv(const std::filesystem::path &path, const PatchMesh &mesh, const std::string &columns,
+                       const std::function<std::string(std::size_t)> &values) {
     std::ostringstream os;
     os.precision(17);
-    os << "id,surface,area,cx,cy,cz,nx,ny,nz\n";
+    os << "id,surface,area,cx,cy,cz,nx,ny,nz" << columns << "\n";
     for (std::size_t i = 0; i < mesh.patches.size(); ++i) {
         const Patch &p = mesh.patches[i];
         os << i << "," << csv_field(mesh.surfaces[p.surface].name) << "," << p.area << "," << p.centroid.x << "," << p.centroid.y << ","
-           << p.centroid.z << "," << p.normal.x << "," << p.normal.y << "," << p.normal.z << "\n";
+           << p.centroid.z << "," << p.normal.x << "," << p.normal.y << "," << p.normal.z << (values ? values(i) : std::string()) << "\n";
     }
     write_text_file(path, os.str());
 }

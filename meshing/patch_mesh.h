@@ -11,6 +11,7 @@
 #include <array>
 #include <cstdint>
 #include <filesystem>
+#include <functional>
 #include <span>
 
 namespace lambert {
@@ -69,6 +70,9 @@ PatchMesh mesh_scene(const Scene &scene, const MeshingOptions &options);
 void write_patches_ply(const std::filesystem::path &path, const PatchMesh &mesh);
 /// CSV `id,surface,area,cx,cy,cz,nx,ny,nz`, one row per patch in patch-id order; `surface` is
 /// the surface's name. Written atomically.
-void write_patches_csv(const std::filesystem::path &path, const PatchMesh &mesh);
+/// With `columns` (",name,..." after the header's) and `values` (patch id → ",v,..." of as many
+/// fields), more columns at the end of each line.
+void write_patches_csv(const std::filesystem::path &path, const PatchMesh &mesh, const std::string &columns = {},
+                       const std::function<std::string(std::size_t)> &values = {});
 
 }  // namespace lambert

@@ -92,7 +92,8 @@ cat > "$dir/open.json" <<'JSON'
   { "name": "floor", "material": { "rho": 0.5, "E": 1 }, "type": "rectangle", "corner": [0, 0, 0], "edge1": [1, 0, 0], "edge2": [0, 1, 0] },
   { "name": "walls", "material": { "rho": 0.5 }, "type": "box", "min": [0, 0, 0], "max": [1, 1, 1], "normals": "inward", "omit": ["-z", "+z"] } ] }
 JSON
-"$lambert" formfactor "$dir/open.json" --max-edge 0.25 --method hemisphere --tolerance 1e-6 --surfaces --stderr "$dir/openE.csv" -o "$dir/open.csv" -q ||
+"$lambert" formfactor "$dir/open.json" --max-edge 0.25 --method hemisphere --tolerance 1e-6 --surfaces --stderr "$dir/openE.csv" -o "$dir/open.csv" \
+  --csv "$dir/openP.csv" -q ||
   fail "open box run"
 python3 - "$dir" <<'PY' || fail "sky column: $(cat "$dir/open.csv" "$dir/openE.csv")"
 import csv, sys
@@ -103,6 +104,13 @@ exact = {"floor": 0.199824896, "walls": (1 - 0.199824896) / 4}
 for s, v in exact.items():
     assert abs(F[s]["sky"] - v) <= E[s]["sky"] + 1e-9, (s, F[s]["sky"], v, E[s]["sky"])
     assert E[s]["sky"] < 1e-3, (s, E[s]["sky"])
+# Per patch (--csv): the floor's patches' skies, area-weighted, are the floor's, within their errors.
+rows = list(csv.DictReader(open(f"{d}/openP.csv")))
+floor = [r for r in rows if r["surface"] == "floor"]
+area = sum(float(r["area"]) for r in floor)
+sky = sum(float(r["area"]) * float(r["sky"]) for r in floor) / area
+error = sum(float(r["area"]) * float(r["sky_error"]) for r in floor) / area
+assert len(floor) == 16 and abs(sky - exact["floor"]) <= error + 1e-9, (len(floor), sky, error)
 PY
 
 # A surface that encloses all the rest (the sphere's inside) takes its entries from the other
