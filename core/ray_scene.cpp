@@ -1,11 +1,9 @@
 // The only translation unit that includes Embree.
 #include "core/ray_scene.h"
 
-#include <embree3/rtcore.h>
+#include "core/fp_traps.h"
 
-#if !defined(NDEBUG) && defined(__GLIBC__)
-#include <fenv.h>
-#endif
+#include <embree3/rtcore.h>
 
 #include <algorithm>
 #include <mutex>
@@ -16,28 +14,6 @@
 namespace lambert {
 
 namespace {
-// Debug test builds trap floating-point exceptions (tests/main.cpp); Embree computes with
-// infinities and NaNs on purpose (empty bounds, rays parallel to a slab), so every entry into
-// Embree masks the traps and restores them on the way out. Release builds have no traps.
-struct EmbreeFpGuard {
-#if !defined(NDEBUG) && defined(__GLIBC__)
-    int saved = fegetexcept();
-    EmbreeFpGuard() {
-        if (saved) fedisableexcept(saved);
-    }
-    ~EmbreeFpGuard() {
-        if (saved) {
-            feclearexcept(FE_ALL_EXCEPT);
-            feenableexcept(saved);
-        }
-    }
-#else
-    EmbreeFpGuard() = default;
-#endif
-    EmbreeFpGuard(const EmbreeFpGuard &) = delete;
-    EmbreeFpGuard &operator=(const EmbreeFpGuard &) = delete;
-};
-
 // Embree reports errors through one device callback. Exceptions must not unwind through
 // Embree's C frames, so the callback records the first message and the caller throws.
 struct DeviceErrors {
@@ -112,7 +88,7 @@ struct RayScene::Impl {
         if (!errors.first.empty()) throw std::runtime_error(errors.first);
     }
     ~Impl() {
-        [[maybe_unused]] const EmbreeFpGuard fp_guard;
+        [[maybe_unused]] const FpTrapsOff fp_guard;
         if (scene) rtcReleaseScene(scene);
         if (device) rtcReleaseDevice(device);
     }
@@ -131,7 +107,7 @@ float RayScene::embree_time(double seconds) const {
 
 RayScene::RayScene(std::span<const Point3> vertices, std::span<const std::array<std::uint32_t, 4>> patches, const Motion &motion)
     : impl_(std::make_unique<Impl>()), patch_count_(patches.size()) {
-    [[maybe_unused]] const EmbreeFpGuard fp_guard;
+    [[maybe_unused]] const FpTrapsOff fp_guard;
     const bool moving = motion.moving();
     if (moving && motion.vertex_velocity.size() != vertices.size())
         throw std::invalid_argument("RayScene: one velocity per vertex expected");
@@ -184,7 +160,7 @@ RayScene::~RayScene() = default;
 
 std::optional<Hit> RayScene::intersect(const Point3 &origin, const Vector3 &direction, double t_max,
                                        std::uint32_t ignore, double time) const {
-    [[maybe_unused]] const EmbreeFpGuard fp_guard;
+    [[maybe_unused]] const FpTrapsOff fp_guard;
     QueryContext query = make_context(ignore, kNoPatch);
     RTCRayHit rh;
     set_ray(rh.ray, origin, direction, ignore == kNoPatch ? static_cast<float>(epsilon_) : 0.f,  // see the header
@@ -199,7 +175,7 @@ std::optional<Hit> RayScene::intersect(const Point3 &origin, const Vector3 &dire
 
 bool RayScene::occluded(const Point3 &from, const Point3 &to, std::uint32_t from_patch, std::uint32_t to_patch,
                         double time) const {
-    [[maybe_unused]] const EmbreeFpGuard fp_guard;
+    [[maybe_unused]] const FpTrapsOff fp_guard;
     const Vector3 d = to - from;
     const double length = glm::length(d);
     if (length <= 2.0 * epsilon_) return false;
@@ -214,7 +190,7 @@ bool RayScene::occluded(const Point3 &from, const Point3 &to, std::uint32_t from
 // Batches go to Embree as streams of up to kStream rays, with the same conventions as the
 // single queries above.
 void RayScene::closest_hits(std::span<const Ray> rays, std::span<Hit> out) const {
-    [[maybe_unused]] const EmbreeFpGuard fp_guard;
+    [[maybe_unused]] const FpTrapsOff fp_guard;
     thread_local std::vector<RTCRayHit> stream;
     thread_local std::vector<std::uint32_t> ignore;
     stream.resize(kStream);
@@ -248,7 +224,7 @@ void RayScene::closest_hits(std::span<const Ray> rays, std::span<Hit> out) const
 }
 
 void RayScene::occluded(std::span<const Segment> segments, std::span<std::uint8_t> out) const {
-    [[maybe_unused]] const EmbreeFpGuard fp_guard;
+    [[maybe_unused]] const FpTrapsOff fp_guard;
     thread_local std::vector<RTCRay> stream;
     thread_local std::vector<std::uint32_t> ignore;
     thread_local std::vector<std::uint8_t> active;

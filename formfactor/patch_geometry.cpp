@@ -59,20 +59,21 @@ PatchGeometry::PatchGeometry(const PatchMesh &mesh) {
 void find_blockers(PatchGeometry &g, const PatchMesh &mesh) {
     const std::size_t n = g.corners.size();
     g.blocks.assign(n, 0);
+    g.scene_in_front.assign(n, 0);
     const double eps = 1e-9 * g.scene_diagonal;
     // Patches of one surface come one after another and mostly share its plane: the last plane's
     // answer is reused while the plane stays the same.
     Plane last{Vector3(0.0), 0.0};
-    bool last_blocks = false, have_last = false;
+    bool last_front = false, last_blocks = false, have_last = false;
     const PolygonBvh all(g.corners, g.count);  // whether a plane has corners on both sides, without a scan of all
     for (std::uint32_t k = 0; k < n; ++k) {
         const Plane h = plane_of(mesh.patches[k]);
-        if (have_last && glm::length(h.n - last.n) <= 1e-12 && std::abs(h.d - last.d) <= eps) {
-            g.blocks[k] = last_blocks;
-            continue;
+        if (!(have_last && glm::length(h.n - last.n) <= 1e-12 && std::abs(h.d - last.d) <= eps)) {
+            last_front = all.reaches_beyond(h, eps);
+            last = h, last_blocks = last_front && all.reaches_beyond({-h.n, -h.d}, eps), have_last = true;
         }
-        last = h, last_blocks = all.reaches_beyond(h, eps) && all.reaches_beyond({-h.n, -h.d}, eps), have_last = true;
         g.blocks[k] = last_blocks;
+        g.scene_in_front[k] = last_front;
     }
 }
 
@@ -163,10 +164,8 @@ bool is_enclosed(const PatchGeometry &g, const PatchMesh &mesh) {
     // normals in, and holds everything else (solids resting on it, which close their own edges,
     // included). The other patches that cannot block face away from the whole scene (a box's
     // foot on the floor, the roof of the tallest building) and see nothing.
-    const double eps = 1e-9 * g.scene_diagonal;
-    const PolygonBvh all(g.corners, g.count);
     std::vector<std::uint8_t> walls(g.blocks.size());
-    for (std::uint32_t k = 0; k < walls.size(); ++k) walls[k] = !g.blocks[k] && all.reaches_beyond(plane_of(mesh.patches[k]), eps);
+    for (std::size_t k = 0; k < walls.size(); ++k) walls[k] = !g.blocks[k] && g.scene_in_front[k];
     if (std::count(walls.begin(), walls.end(), 1) < 4) return false;
     std::vector<std::uint8_t> degenerate;
     const auto edges = edge_uses(g, &walls, degenerate);

@@ -36,6 +36,9 @@ struct PatchGeometry {
     // scene's convex hull (a room's wall) can only touch such a segment at an end or run along
     // it in its plane, which hides nothing that cosines do not already weigh 0.
     std::vector<std::uint8_t> blocks;
+    // scene_in_front[k]: scene corners lie more than 1e-9 of its size in front of patch k's plane
+    // (a wall that cannot block has the room in front; a box's foot on the floor, nothing).
+    std::vector<std::uint8_t> scene_in_front;
     PolygonBvh bvh;  // the patches that can block, obstruction-only ones included (shaft culling)
     // Closed shells: sets of patches that join edge to edge (corners welded within 1e-9 of the
     // scene's size), every edge shared by exactly two of them with opposite directions, so that
@@ -101,12 +104,12 @@ inline Point3 PatchGeometry::sample(std::uint32_t i, Point2 u) const {
 /// The plane a patch lies in, its normal pointing to the side it faces.
 inline Plane plane_of(const Patch &p) { return {p.normal, glm::dot(p.normal, p.centroid)}; }
 
-/// Fills g.blocks from g's corners and the patches' planes (PatchGeometry's constructor calls it).
+/// Fills g.blocks and g.scene_in_front from g's corners and the patches' planes (PatchGeometry's constructor calls it).
 void find_blockers(PatchGeometry &g, const PatchMesh &mesh);
 
 /// Fills g.shell, g.shell_outward and the shells' boxes from g's corners (PatchGeometry's constructor calls it).
 void find_shells(PatchGeometry &g);
-/// Whether the scene is enclosed (PatchGeometry::enclosed), from g's corners and g.blocks.
+/// Whether the scene is enclosed (PatchGeometry::enclosed), from g's corners, g.blocks and g.scene_in_front.
 bool is_enclosed(const PatchGeometry &g, const PatchMesh &mesh);
 /// Fills g.shell_planes, g.solid_corners and g.solid_corner_planes from the shells and the
 /// patches' planes (PatchGeometry's constructor calls it, after find_blockers).

@@ -341,10 +341,7 @@ class MeshBuilder {
 double total_area(const Scene &scene) {
     double a = 0;
     for (const Surface &s : scene.surfaces)
-        for (const Polygon &p : s.faces) {
-            a += glm::length(vector_area(p.outer));
-            for (const auto &h : p.holes) a -= glm::length(vector_area(h));
-        }
+        for (const Polygon &p : s.faces) a += p.area();
     return a;
 }
 
@@ -357,7 +354,7 @@ void check_patch_count(const Scene &scene, const MeshingOptions &options) {
     if (options.max_edge > 0 && std::isfinite(options.max_edge)) {
         const double h2 = options.max_edge * options.max_edge;
         for (const Surface &s : scene.surfaces)
-            for (const Polygon &p : s.faces) patches += std::max(1.0, glm::length(vector_area(p.outer)) / h2);
+            for (const Polygon &p : s.faces) patches += std::max(1.0, p.area() / h2);
         std::ostringstream os;
         os << "--max-edge " << options.max_edge << " (" << scene.length_unit << ")";
         asked = os.str();

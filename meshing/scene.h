@@ -30,6 +30,12 @@ struct Material {
 struct Polygon {
     std::vector<Point3> outer;
     std::vector<std::vector<Point3>> holes;
+    /// Its area: the outer loop's less the holes'.
+    double area() const {
+        double a = glm::length(vector_area(outer));
+        for (const auto &h : holes) a -= glm::length(vector_area(h));
+        return a;
+    }
 };
 
 struct Surface {

@@ -234,10 +234,7 @@ void validate_scene(const Scene &scene) {
         if (!names.insert(s.name).second)
             throw InputError(s.where, "duplicate surface name '" + s.name + "' (expected unique names)");
         double area = 0;
-        for (const Polygon &f : s.faces) {
-            area += glm::length(vector_area(f.outer));
-            for (const auto &hole : f.holes) area -= glm::length(vector_area(hole));
-        }
+        for (const Polygon &f : s.faces) area += f.area();
         for (int c = 0; c < 3; ++c) {
             const double power = s.material.E[c] * area / (1 - s.material.rho[c]);
             total += power;

@@ -1,6 +1,7 @@
 // Radiosity solvers against closed forms: the furnace, two- and three-surface enclosures with
 // closed-form F (solved by Cramer's rule), the energy balance, and agreement with `direct`
 // within the bound the tolerance implies.
+#include "core/fp_traps.h"
 #include "core/ray_scene.h"
 #include "formfactor/analytic.h"
 #include "formfactor/formfactor.h"
@@ -10,10 +11,6 @@
 #include <catch2/catch.hpp>
 
 #include <limits>
-
-#if !defined(NDEBUG) && defined(__GLIBC__)
-#include <fenv.h>
-#endif
 
 using namespace lambert;
 
@@ -97,21 +94,8 @@ TEST_CASE("radiosity: three-surface enclosure (floor, ceiling, walls of a cube) 
 TEST_CASE("radiosity: a residual that is not finite reads infinite, and no solver calls it converged", "[radiosity]") {
     // E whose squares overflow (the loaders refuse such scenes; the library must not report
     // them as solved): the residual's norm is not finite, so it is ∞, never NaN or 0.
-    // The overflow is the point here: the debug builds' floating-point traps (tests/main.cpp)
-    // are off for this test.
-    struct NoTraps {
-#if !defined(NDEBUG) && defined(__GLIBC__)
-        int saved = fegetexcept();
-        NoTraps() {
-            if (saved) fedisableexcept(saved);
-        }
-        ~NoTraps() {
-            feclearexcept(FE_ALL_EXCEPT);
-            if (saved) feenableexcept(saved);
-        }
-#endif
-    };
-    [[maybe_unused]] const NoTraps no_traps;
+    // The overflow is the point here: the debug builds' floating-point traps are off for it.
+    const FpTrapsOff no_traps;
     const test::Furnace furnace(64);
     radiosity::System s = radiosity::make_system(furnace.mesh, furnace.F);
     s.E.setConstant(1e300);
