@@ -86,11 +86,12 @@ struct EdgeUse {
     std::uint32_t patch;
     bool forward;
 };
-std::map<std::pair<std::uint32_t, std::uint32_t>, std::vector<EdgeUse>> edge_uses(const PatchGeometry &g, const std::vector<std::uint8_t> *in,
-                                                                                  std::vector<std::uint8_t> &degenerate) {
+using EdgeMap = std::map<std::pair<std::uint32_t, std::uint32_t>, std::vector<EdgeUse>>;
+EdgeMap edge_uses(const PatchGeometry &g, const std::vector<std::uint8_t> *in, std::vector<std::uint8_t> &degenerate,
+                  std::vector<Point3> *points = nullptr, std::vector<std::array<std::uint32_t, 4>> *ids = nullptr) {
     const std::size_t n = g.corners.size();
     degenerate.assign(n, 0);
-    std::map<std::pair<std::uint32_t, std::uint32_t>, std::vector<EdgeUse>> edges;
+    EdgeMap edges;
     if (n == 0) return edges;
     const double eps = 1e-9 * std::max(g.scene_diagonal, 1e-300);
     Point3 origin = g.corners[0][0];
@@ -98,16 +99,19 @@ std::map<std::pair<std::uint32_t, std::uint32_t>, std::vector<EdgeUse>> edge_use
         for (int m = 0; m < g.count[k]; ++m) origin = glm::min(origin, g.corners[k][m]);
     std::vector<Point3> welded;
     VertexWelder welder(welded, origin, eps);
+    if (ids) ids->assign(n, {});
     for (std::uint32_t k = 0; k < n; ++k) {
         if (in && !(*in)[k]) continue;
         std::array<std::uint32_t, 4> id;
         for (int m = 0; m < g.count[k]; ++m) id[m] = welder.add(g.corners[k][m]);
+        if (ids) (*ids)[k] = id;
         for (int m = 0; m < g.count[k]; ++m) {
             const std::uint32_t a = id[m], b = id[(m + 1) % g.count[k]];
             if (a == b) degenerate[k] = 1;
             else edges[{std::min(a, b), std::max(a, b)}].push_back({k, a < b});
         }
     }
+    if (points) *points = std::move(welded);
     return edges;
 }
 
@@ -116,15 +120,117 @@ bool matched(const std::vector<EdgeUse> &uses) {
     return uses.size() == 2 && uses[0].forward != uses[1].forward && uses[0].patch != uses[1].patch;
 }
 
+// A solid standing on the ground is modelled without its bottom (a building, a fin on its base
+// plate), and its walls often share their lower edges with the ground's patches. Such patches
+// are a closed shell once the open loops of their boundary are capped, where each cap is flat
+// and the whole scene lies on one side of its plane: a segment between two points of the scene
+// then cannot cross a cap, so the capped volume blocks exactly what the patches do, and a ray
+// from the scene that meets the back of one of them has crossed a front face first. The
+// patches are joined across edges where they fold convexly (each one's corners on or behind
+// the other's plane), so the ground is not part of the buildings standing on it.
+void find_capped_shells(PatchGeometry &g, const EdgeMap &edges, const std::vector<Point3> &points,
+                        const std::vector<std::array<std::uint32_t, 4>> &ids, const std::vector<std::uint8_t> &degenerate,
+                        std::vector<double> &volume) {
+    const std::size_t n = g.corners.size();
+    const double eps = 1e-9 * std::max(g.scene_diagonal, 1e-300);
+    auto plane_at = [&](std::uint32_t k) {
+        const Vector3 a = vector_area(g.polygon(k));
+        const Normal3 nk = glm::normalize(a);
+        return Plane{nk, glm::dot(nk, g.corners[k][0])};
+    };
+    auto behind = [&](std::uint32_t a, std::uint32_t b) {  // b's corners on or behind a's plane
+        const Plane h = plane_at(a);
+        const auto c = g.polygon(b);
+        return std::all_of(c.begin(), c.end(), [&](const Point3 &p) { return h.side(p) <= eps; });
+    };
+    UnionFind parts(n);
+    for (const auto &[edge, uses] : edges)
+        if (matched(uses) && g.shell[uses[0].patch] < 0 && g.shell[uses[1].patch] < 0 && !degenerate[uses[0].patch] &&
+            !degenerate[uses[1].patch] && behind(uses[0].patch, uses[1].patch) && behind(uses[1].patch, uses[0].patch))
+            parts.unite(uses[0].patch, uses[1].patch);
+    std::map<std::uint32_t, std::vector<std::uint32_t>> components;
+    for (std::uint32_t k = 0; k < n; ++k)
+        if (g.shell[k] < 0 && !degenerate[k]) components[static_cast<std::uint32_t>(parts.find(k))].push_back(k);
+    const PolygonBvh all(g.corners, g.count);
+    for (const auto &[root, members] : components) {
+        if (members.size() < 2) continue;
+        // The boundary: the members' directed edges whose reverse no member has.
+        std::set<std::pair<std::uint32_t, std::uint32_t>> directed;
+        bool orientable = true;
+        for (std::uint32_t k : members)
+            for (int m = 0; m < g.count[k]; ++m) orientable &= directed.insert({ids[k][m], ids[k][(m + 1) % g.count[k]]}).second;
+        if (!orientable) continue;
+        std::map<std::uint32_t, std::uint32_t> next;  // along each cap: the boundary edges reversed
+        bool simple = true;
+        for (const auto &[a, b] : directed)
+            if (!directed.count({b, a})) simple &= next.emplace(b, a).second;
+        if (!simple || next.empty()) continue;
+        std::vector<Plane> caps;
+        double cap_volume = 0;
+        const Point3 o = g.corners[root][0];
+        bool closable = true;
+        while (closable && !next.empty()) {
+            std::vector<std::uint32_t> loop{next.begin()->first};
+            for (auto it = next.find(loop.back()); it != next.end() && it->second != loop.front(); it = next.find(loop.back())) {
+                loop.push_back(it->second);
+                if (loop.size() > next.size()) break;
+            }
+            if (loop.size() < 3 || loop.size() > next.size() || next.at(loop.back()) != loop.front()) {
+                closable = false;
+                break;
+            }
+            for (std::uint32_t v : loop) next.erase(v);
+            std::vector<Point3> cap;
+            for (std::uint32_t v : loop) cap.push_back(points[v]);
+            const Vector3 area = vector_area(cap);
+            if (!(glm::length(area) > eps * eps)) {
+                closable = false;
+                break;
+            }
+            const Normal3 normal = glm::normalize(area);
+            const Plane h{normal, glm::dot(normal, cap[0])};
+            const bool flat = std::all_of(cap.begin(), cap.end(), [&](const Point3 &p) { return std::abs(h.side(p)) <= eps; });
+            const bool lies_in_member = std::any_of(members.begin(), members.end(), [&](std::uint32_t k) {
+                const auto c = g.polygon(k);
+                return std::all_of(c.begin(), c.end(), [&](const Point3 &p) { return std::abs(h.side(p)) <= eps; });
+            });
+            if (!flat || lies_in_member || (all.reaches_beyond(h, eps) && all.reaches_beyond({-h.n, -h.d}, eps))) {
+                closable = false;
+                break;
+            }
+            caps.push_back(h);
+            for (std::size_t m = 1; m + 1 < cap.size(); ++m) cap_volume += glm::dot(cap[0] - o, glm::cross(cap[m] - o, cap[m + 1] - o)) / 6;
+        }
+        if (!closable) continue;
+        double v = cap_volume;
+        for (std::uint32_t k : members) {
+            const auto &c = g.corners[k];
+            for (int m = 1; m + 1 < g.count[k]; ++m) v += glm::dot(c[0] - o, glm::cross(c[m] - o, c[m + 1] - o)) / 6;
+        }
+        if (!(std::abs(v) > eps * g.scene_diagonal * g.scene_diagonal)) continue;
+        const int s = static_cast<int>(volume.size());
+        volume.push_back(v);
+        g.shell_lo.push_back(g.corners[members[0]][0]), g.shell_hi.push_back(g.corners[members[0]][0]);
+        for (std::uint32_t k : members) {
+            g.shell[k] = s;
+            for (const Point3 &p : g.polygon(k)) g.shell_lo[s] = glm::min(g.shell_lo[s], p), g.shell_hi[s] = glm::max(g.shell_hi[s], p);
+        }
+        g.shell_caps.push_back(std::move(caps));
+    }
+}
+
 }  // namespace
 
 void find_shells(PatchGeometry &g) {
     const std::size_t n = g.corners.size();
     g.shell.assign(n, -1);
-    g.shell_outward.clear(), g.shell_lo.clear(), g.shell_hi.clear();
+    g.shell_outward.clear(), g.shell_lo.clear(), g.shell_hi.clear(), g.shell_caps.clear();
     if (n == 0) return;
     std::vector<std::uint8_t> open;  // a degenerate or unmatched edge: the patch is in no shell
-    const auto edges = edge_uses(g, nullptr, open);
+    std::vector<Point3> points;
+    std::vector<std::array<std::uint32_t, 4>> ids;
+    const auto edges = edge_uses(g, nullptr, open, &points, &ids);
+    const std::vector<std::uint8_t> degenerate = open;
     UnionFind parts(n);
     for (const auto &[edge, uses] : edges) {
         if (!matched(uses)) {
@@ -153,6 +259,8 @@ void find_shells(PatchGeometry &g) {
         const auto &c = g.corners[k];
         for (int m = 1; m + 1 < g.count[k]; ++m) volume[index[root]] += glm::dot(c[0] - o, glm::cross(c[m] - o, c[m + 1] - o)) / 6;
     }
+    g.shell_caps.resize(volume.size());
+    find_capped_shells(g, edges, points, ids, degenerate, volume);
     g.shell_outward.resize(volume.size());
     for (std::size_t s = 0; s < volume.size(); ++s) g.shell_outward[s] = volume[s] > 0;
 }
@@ -184,8 +292,10 @@ void find_convex_shells(PatchGeometry &g, const PatchMesh &mesh) {
     for (std::size_t s = 0; s < shells; ++s) {
         std::vector<Plane> planes;
         bool convex = true;
-        for (std::uint32_t k : members[s]) {
-            Plane h = plane_of(mesh.patches[k]);
+        std::vector<Plane> own;
+        for (std::uint32_t k : members[s]) own.push_back(plane_of(mesh.patches[k]));
+        own.insert(own.end(), g.shell_caps[s].begin(), g.shell_caps[s].end());
+        for (Plane h : own) {
             if (!g.shell_outward[s]) h = {-h.n, -h.d};
             const bool known = std::any_of(planes.begin(), planes.end(), [&](const Plane &q) {
                 return glm::length(q.n - h.n) <= 1e-9 && std::abs(q.d - h.d) <= eps;
@@ -241,7 +351,8 @@ void find_faces(PatchGeometry &g, const PatchMesh &mesh) {
     g.face_patches.clear(), g.face_polygon.clear();
     const double eps = 1e-9 * g.scene_diagonal;
     auto coplanar = [&](std::uint32_t a, std::uint32_t b) { return lies_in(g, mesh, plane_of(mesh.patches[a]), b, eps); };
-    // Patches that can block, of one surface, joined across shared edges where coplanar.
+    // Patches that can block, joined across shared edges where coplanar (of any surface: a
+    // View3D model gives every facet its own).
     std::map<std::pair<std::uint32_t, std::uint32_t>, std::vector<std::uint32_t>> edges;
     for (std::uint32_t k = 0; k < n; ++k) {
         if (!g.blocks[k]) continue;
@@ -253,7 +364,7 @@ void find_faces(PatchGeometry &g, const PatchMesh &mesh) {
     }
     UnionFind parts(n);
     for (const auto &[edge, patches] : edges)
-        if (patches.size() == 2 && mesh.patches[patches[0]].surface == mesh.patches[patches[1]].surface && coplanar(patches[0], patches[1]))
+        if (patches.size() == 2 && coplanar(patches[0], patches[1]))
             parts.unite(patches[0], patches[1]);
     std::map<std::uint32_t, std::vector<std::uint32_t>> components;
     for (std::uint32_t k = 0; k < n; ++k)
@@ -305,12 +416,12 @@ void find_tiles(PatchGeometry &g, const PatchMesh &mesh) {
     g.tile.assign(mesh.patches.size(), -1);
     g.tile_patches.clear(), g.tile_polygon.clear();
     const double eps = 1e-9 * g.scene_diagonal;
-    // Radiating patches by surface and plane (normal and offset rounded: coplanar patches that
-    // rounding puts apart only make smaller tiles), each checked against the group's first plane.
-    std::map<std::array<long long, 5>, std::vector<std::uint32_t>> groups;
+    // Radiating patches by plane, of any surface (normal and offset rounded: coplanar patches
+    // that rounding puts apart only make smaller tiles), each checked against the group's first plane.
+    std::map<std::array<long long, 4>, std::vector<std::uint32_t>> groups;
     for (std::uint32_t k = 0; k < mesh.radiating_patches; ++k) {
         const Plane h = plane_of(mesh.patches[k]);
-        groups[{mesh.patches[k].surface, std::llround(h.n.x * 1e6), std::llround(h.n.y * 1e6), std::llround(h.n.z * 1e6),
+        groups[{std::llround(h.n.x * 1e6), std::llround(h.n.y * 1e6), std::llround(h.n.z * 1e6),
                 std::llround(h.d / (1e3 * eps))}]
             .push_back(k);
     }

@@ -45,9 +45,15 @@ struct PatchGeometry {
     // they bound a volume. shell[k]: the shell patch k belongs to, −1 none. shell_outward[s]: the
     // normals point out of the volume (the unbounded side is the side they face); shell_lo,
     // shell_hi[s]: its bounding box.
+    // A shell may also be closed by caps: flat loops of its boundary, each with the whole scene
+    // on one side of its plane (a building without a bottom standing on the ground, a fin on
+    // its base plate), which no segment between two points of the scene can cross, so that the
+    // capped volume blocks what its patches do. shell_caps[s]: the caps' planes, normals the
+    // way the shell's patches' go (empty for a shell its patches close).
     std::vector<int> shell;
     std::vector<std::uint8_t> shell_outward;
     std::vector<Point3> shell_lo, shell_hi;
+    std::vector<std::vector<Plane>> shell_caps;
     // enclosed: every patch radiates, and the walls (the patches that cannot block and have the
     // scene in front of their planes) close up edge to edge by themselves: a convex room, with
     // solids resting on its floor or not. Together they bound a convex volume that holds
@@ -72,7 +78,7 @@ struct PatchGeometry {
     static constexpr std::size_t kMaxSolidCorners = 12;
     std::vector<std::vector<Point3>> solid_corners;
     std::vector<std::vector<std::uint64_t>> solid_corner_planes;
-    // Faces: sets of at least two patches that can block, of one surface and one plane, that
+    // Faces: sets of at least two patches that can block, of one plane (any surfaces), that
     // join edge to edge (shared vertex ids) into one convex polygon of at most kMaxFaceCorners
     // corners (a box's side meshed into a grid). face[k]: the face patch k belongs to, −1 none;
     // face_patches[f], its patches; face_polygon[f], its corners, counter-clockwise about the
@@ -81,7 +87,7 @@ struct PatchGeometry {
     std::vector<int> face;
     std::vector<std::vector<std::uint32_t>> face_patches;
     std::vector<std::vector<Point3>> face_polygon;
-    // Tiles: radiating patches of one surface and one plane gathered by their centroids into
+    // Tiles: radiating patches of one plane (any surfaces) gathered by their centroids into
     // squares about three patch diameters wide (a wall's grid in blocks of about 3 × 3), for the
     // hemisphere rows' shafts: a shaft to a tile's polygon (the patches' bounding rectangle in
     // their plane, 1e-9 of the scene larger, counter-clockwise about their normal) holds the

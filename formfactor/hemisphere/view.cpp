@@ -488,6 +488,14 @@ void View::add_member_parts(int m, const Polygon2 &projected, std::span<const st
         const Point2 &a = corners.v[e], &b = corners.v[e + 1 == member.count ? 0 : e + 1];
         if (a != b) edges[cutting++] = counter_clockwise ? line_through(a, b) : line_through(b, a);
     }
+    // The member's box cuts first where a leaf reaches beyond it, at the box's own tolerance: a
+    // cell can reach the horizon (corners ~1e8 out), where a split's tolerance, relative to the
+    // polygon's reach, is ~1e-4, and corners that near a cutting line snap onto it (a wall's
+    // patch seen from the ground came out 0.4 % short, another 1 %).
+    const std::array<Line, 4> box_sides{line_through(box.lo, {box.hi.x, box.lo.y}), line_through({box.hi.x, box.lo.y}, box.hi),
+                                        line_through(box.hi, {box.lo.x, box.hi.y}), line_through({box.lo.x, box.hi.y}, box.lo)};
+    const double box_eps = kRelEps * std::max({1.0, std::abs(box.lo.x) + std::abs(box.lo.y), std::abs(box.hi.x) + std::abs(box.hi.y),
+                                               std::abs(box.lo.x) + std::abs(box.hi.y), std::abs(box.hi.x) + std::abs(box.lo.y)});
     for (const auto &[label, leaf] : leaves) {
         const VisibilityBsp::Node &node = tree_.node(leaf);
         if (tree_.extent(leaf).misses(box)) continue;
@@ -499,6 +507,17 @@ void View::add_member_parts(int m, const Polygon2 &projected, std::span<const st
         // As in the tree's descent: the box passes most lines at once, and most parts are surely no slivers.
         bool empty = false;
         VisibilityBsp::Shape shape = VisibilityBsp::measure(part);
+        const Extent reach = extent_of(part.v.data(), part.n);
+        if (reach.lo.x < box.lo.x || reach.lo.y < box.lo.y || reach.hi.x > box.hi.x || reach.hi.y > box.hi.y)
+            for (const Line &side : box_sides) {
+                int clear = shape.box.side(side, box_eps);
+                if (clear == 0) clear = split(part, box_eps, side, -1, in, behind);
+                if (clear < 0) {
+                    empty = true;
+                    break;
+                }
+                if (clear == 0) copy(in, part), shape = VisibilityBsp::measure(part);
+            }
         for (int e = 0; e < cutting && !empty; ++e) {
             const int clear = shape.box.side(edges[e], shape.eps);
             if (clear != 0) {

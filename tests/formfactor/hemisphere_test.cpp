@@ -733,15 +733,158 @@ TEST_CASE("hemisphere: closed shells are found by their edges, and which way the
         REQUIRE(g.shell[k] >= 0);
         REQUIRE(g.shell_outward[static_cast<std::size_t>(g.shell[k])] == !room);
     }
-    // Open surfaces: two squares, and a box with a face left out.
+    // Open surfaces: two squares, and a box with a face left out that a square beyond it sees
+    // into (its opening cannot be capped: the scene lies on both sides of the opening's plane).
     const PatchMesh squares = mesh_scene(squares_with(0, 1, 0, 1, 0.5), {.max_edge = 0.5});
     REQUIRE(formfactor::PatchGeometry(squares).shell_outward.empty());
     const Scene open_box = parse_scene_json(R"({"name": "open", "surfaces": [{"name": "box", "material": {"rho": 0.5}, "type": "box",
-        "min": [0,0,0], "max": [1,1,1], "omit": ["+y"]}]})",
+        "min": [0,0,0], "max": [1,1,1], "omit": ["+y"]},
+        {"name": "beyond", "material": {"rho": 0.5}, "type": "rectangle", "corner": [0, 2, 0], "edge1": [1, 0, 0], "edge2": [0, 0, 1]}]})",
                                             "open", ".");
     const formfactor::PatchGeometry open(mesh_scene(open_box, {.max_edge = 0.5}));
     REQUIRE(open.shell_outward.empty());
     REQUIRE(std::all_of(open.shell.begin(), open.shell.end(), [](int s) { return s < 0; }));
+}
+
+namespace {
+
+/// Buildings without bottoms on a ground meshed around their footprints, every edge shared: a
+/// 6 × 6 ground, a 2 × 2 × 3 tower and a 1 × 2 × 1 shed; with `bottoms`, the
+/// buildings' bottoms too (closed boxes); `floating`: a box without a bottom in the air too.
+/// With `unit_ground` the ground is unit squares, whose corners on the walls' lower edges make
+/// the mesher triangulate the walls (T-junctions).
+Scene buildings_on_ground(bool bottoms, bool floating, bool unit_ground = false) {
+    std::ostringstream s;
+    s << R"({"name": "block", "materials": {"m": {"rho": 0.5}}, "surfaces": [)";
+    // Each face a rectangle of its own (meshed into a grid of quads, its edges matching its
+    // neighbours' by position), normals out.
+    auto rectangle = [&](const std::string &name, Point3 corner, Vector3 e1, Vector3 e2) {
+        s << R"({"name": ")" << name << R"(", "material": "m", "type": "rectangle", "corner": [)" << corner.x << "," << corner.y << ","
+          << corner.z << R"(], "edge1": [)" << e1.x << "," << e1.y << "," << e1.z << R"(], "edge2": [)" << e2.x << "," << e2.y << "," << e2.z
+          << "]},";
+    };
+    auto building = [&](const std::string &name, double x0, double y0, double x1, double y1, double h) {
+        const double dx = x1 - x0, dy = y1 - y0;
+        rectangle(name + "_south", {x0, y0, 0}, {dx, 0, 0}, {0, 0, h});
+        rectangle(name + "_east", {x1, y0, 0}, {0, dy, 0}, {0, 0, h});
+        rectangle(name + "_north", {x1, y1, 0}, {-dx, 0, 0}, {0, 0, h});
+        rectangle(name + "_west", {x0, y1, 0}, {0, -dy, 0}, {0, 0, h});
+        rectangle(name + "_roof", {x0, y0, h}, {dx, 0, 0}, {0, dy, 0});
+        if (bottoms) rectangle(name + "_bottom", {x0, y0, 0}, {0, dy, 0}, {dx, 0, 0});
+    };
+    building("tower", 1, 1, 3, 3, 3);
+    building("shed", 4, 2, 5, 4, 1);
+    if (floating) {  // a box without a bottom in the air
+        rectangle("kite_south", {4, 4.5, 2}, {1, 0, 0}, {0, 0, 0.5});
+        rectangle("kite_east", {5, 4.5, 2}, {0, 1, 0}, {0, 0, 0.5});
+        rectangle("kite_north", {5, 5.5, 2}, {-1, 0, 0}, {0, 0, 0.5});
+        rectangle("kite_west", {4, 5.5, 2}, {0, -1, 0}, {0, 0, 0.5});
+        rectangle("kite_roof", {4, 4.5, 2.5}, {1, 0, 0}, {0, 1, 0});
+    }
+    // The ground: rectangles on the lines through the footprints' corners, so that no ground
+    // corner lies inside a wall's lower edge (the mesher would then triangulate the wall).
+    const std::vector<double> xs = unit_ground ? std::vector<double>{0, 1, 2, 3, 4, 5, 6} : std::vector<double>{0, 1, 3, 4, 5, 6},
+                              ys = unit_ground ? std::vector<double>{0, 1, 2, 3, 4, 5, 6} : std::vector<double>{0, 1, 2, 3, 4, 6};
+    s << R"({"name": "ground", "material": "m", "type": "mesh", "vertices": [)";
+    for (std::size_t y = 0; y < ys.size(); ++y)
+        for (std::size_t x = 0; x < xs.size(); ++x) s << (x + y ? "," : "") << "[" << xs[x] << "," << ys[y] << ",0]";
+    s << R"(], "faces": [)";
+    bool first = true;
+    for (std::size_t x = 0; x + 1 < xs.size(); ++x)
+        for (std::size_t y = 0; y + 1 < ys.size(); ++y) {
+            const double cx = (xs[x] + xs[x + 1]) / 2, cy = (ys[y] + ys[y + 1]) / 2;
+            const bool tower = cx > 1 && cx < 3 && cy > 1 && cy < 3, shed = cx > 4 && cx < 5 && cy > 2 && cy < 4;
+            if (tower || shed) continue;
+            const std::size_t v = xs.size() * y + x;
+            s << (first ? "" : ",") << "[" << v << "," << v + 1 << "," << v + 1 + xs.size() << "," << v + xs.size() << "]";
+            first = false;
+        }
+    s << "]}]}";
+    return parse_scene_json(s.str(), "block", ".");
+}
+
+}  // namespace
+
+TEST_CASE("hemisphere: a building without a bottom on the ground is a closed convex solid, capped", "[formfactor][hemisphere]") {
+    const PatchMesh mesh = mesh_scene(buildings_on_ground(false, true), {.max_edge = 0.5});
+    const formfactor::PatchGeometry g(mesh);
+    auto surface_of = [&](std::uint32_t k) { return mesh.surfaces[mesh.patches[k].surface].name; };
+    // The walls share their lower edges with the ground's patches, but fold concavely there:
+    // the tower and the shed are shells of their own, each closed by one cap in the ground's
+    // plane (normal down, out of the solid); the ground is in none (its cap would lie in its
+    // own plane), and neither is the kite (the ground lies below its opening's plane).
+    REQUIRE(g.shell_outward.size() == 2);
+    std::vector<int> shells;
+    for (std::uint32_t k = 0; k < mesh.patches.size(); ++k) {
+        INFO("patch " << k << " of " << surface_of(k));
+        const std::string name = surface_of(k);
+        if (name == "ground" || name.starts_with("kite")) {
+            REQUIRE(g.shell[k] < 0);
+            continue;
+        }
+        REQUIRE(g.shell[k] >= 0);
+        const auto s = static_cast<std::size_t>(g.shell[k]);
+        REQUIRE(g.shell_outward[s]);
+        REQUIRE(g.shell_caps[s].size() == 1);
+        REQUIRE(g.shell_caps[s][0].n.z == Approx(-1).margin(1e-12));
+        REQUIRE(g.shell_caps[s][0].d == Approx(0).margin(1e-12));
+        REQUIRE(g.shell_planes[s].size() == 6);  // the cap's plane among them
+        REQUIRE(g.solid_corners[s].size() == 8);
+        if (std::find(shells.begin(), shells.end(), g.shell[k]) == shells.end()) shells.push_back(g.shell[k]);
+    }
+    REQUIRE(shells.size() == 2);
+}
+
+TEST_CASE("hemisphere: a view with capped solids sees what the patches one by one let through", "[formfactor][hemisphere]") {
+    // The capped buildings go in the views as outlines with their backs left out; Receiver with
+    // every patch clipped one by one (the same geometry, its solids forgotten) knows nothing of
+    // caps. From random points on every 4th patch to every patch, the two must agree. On the
+    // unit-square ground the walls are triangles, and some leaves that hold them reach the
+    // horizon: before their members' boxes cut them first, 1 to 47 entries at a point came out
+    // up to 7% off.
+    const bool unit_ground = GENERATE(false, true);
+    INFO((unit_ground ? "unit-square ground (walls triangulated)" : "ground around the footprints"));
+    const PatchMesh mesh = mesh_scene(buildings_on_ground(false, false, unit_ground), {.max_edge = 0.5});
+    const formfactor::PatchGeometry g(mesh);
+    REQUIRE(g.shell_outward.size() == 2);
+    formfactor::PatchGeometry patches = g;
+    for (auto &corners : patches.solid_corners) corners.clear();
+    Rng rng(13, 0);
+    std::vector<std::pair<std::uint32_t, double>> seen;
+    int nonzero = 0, beyond = 0;
+    double worst = 0;
+    for (std::uint32_t i = 0; i < mesh.radiating_patches; i += 4) {
+        formfactor::hemisphere::View view(mesh, g, i);
+        const Patch &pi = mesh.patches[i];
+        const formfactor::Plane plane_i{pi.normal, glm::dot(pi.normal, pi.centroid)};
+        for (int p = 0; p < 2; ++p) {
+            const Point3 x = g.sample(i, {rng.uniform(), rng.uniform()});
+            view.view(x, seen);
+            std::vector<double> f(mesh.radiating_patches, 0.0);
+            for (const auto &[j, v] : seen) f[j] = v;
+            for (std::uint32_t j = 0; j < mesh.radiating_patches; ++j) {
+                if (j == i) continue;
+                formfactor::Receiver receiver(g.polygon(j), mesh.patches[j].normal, plane_i);
+                if (receiver.empty()) {
+                    REQUIRE(f[j] == 0);
+                    continue;
+                }
+                const formfactor::Plane plane_j{mesh.patches[j].normal, glm::dot(mesh.patches[j].normal, mesh.patches[j].centroid)};
+                std::vector<std::uint32_t> others, occluders;
+                for (std::uint32_t k = 0; k < mesh.patches.size(); ++k)
+                    if (k != i && k != j) others.push_back(k);
+                formfactor::shaft_occluders(patches, g.polygon(i), plane_j, receiver.polygon(), others, occluders);
+                const double r = receiver.visible_factor(x, pi.normal, occluders, patches);
+                INFO("from patch " << i << " at (" << x.x << ", " << x.y << ", " << x.z << ") to " << j << ": view " << f[j] << ", one by one " << r);
+                REQUIRE(std::abs(f[j] - r) < 1e-6);
+                worst = std::max(worst, std::abs(f[j] - r));
+                nonzero += r > 0, beyond += std::abs(f[j] - r) > 1e-9;
+            }
+        }
+    }
+    INFO(nonzero << " seen entries, " << beyond << " differ by more than 1e-9, worst by " << worst);
+    REQUIRE(nonzero > 10000);
+    REQUIRE(beyond <= nonzero / 10000);
 }
 
 TEST_CASE("hemisphere: convex solids by their planes, and faces of patches that go in the trees whole", "[formfactor][hemisphere]") {
