@@ -21,6 +21,7 @@
 
 #include <algorithm>
 #include <array>
+#include <map>
 #include <bit>
 #include <sstream>
 
@@ -996,5 +997,51 @@ TEST_CASE("hemisphere: no random numbers: the same bits for any thread count, de
         const formfactor::Estimate e = formfactor::estimate_pair(one.mesh, i, j, rays, o);
         REQUIRE(e.value == one.F.value(i, j));
         REQUIRE(e.std_error == one.F.std_error(i, j));
+    }
+}
+
+namespace {
+
+/// A street canyon: a floor W × L (z = 0, x ∈ [0, W]) between walls of height H at x = 0 and
+/// x = W facing in; `walls` 1 keeps the west wall only (a strip of ground beside a long wall).
+/// Open at the top and the ends: the sky takes the rest.
+Scene street_canyon(double w, double h, double l, int walls) {
+    std::ostringstream s;
+    s << R"({"name": "canyon", "materials": {"m": {"rho": 0.5}}, "surfaces": [)"
+      << R"({"name": "floor", "material": "m", "type": "rectangle", "corner": [0,0,0], "edge1": [)" << w << R"(,0,0], "edge2": [0,)" << l
+      << R"(,0]}, {"name": "west", "material": "m", "type": "rectangle", "corner": [0,0,0], "edge1": [0,)" << l << R"(,0], "edge2": [0,0,)" << h
+      << "]}";
+    if (walls == 2)
+        s << R"(, {"name": "east", "material": "m", "type": "rectangle", "corner": [)" << w << R"(,0,0], "edge1": [0,0,)" << h
+          << R"(], "edge2": [0,)" << l << ",0]}";
+    s << "]}";
+    return parse_scene_json(s.str(), "canyon", ".");
+}
+
+}  // namespace
+
+TEST_CASE("hemisphere: sky view factors of street canyons and of a ground strip beside a wall against Howell's closed forms", "[formfactor][hemisphere]") {
+    // Floor to wall: C-14 (perpendicular rectangles sharing the edge L); wall to wall: C-11
+    // (parallel, directly opposed); wall to floor by reciprocity. Each surface's sky, 1 − its
+    // row, must be the closed form within the surface's error estimate (summed over its
+    // entries), and that estimate within the tolerance's reach.
+    struct Case {
+        double w, h, l;
+        int walls;
+    };
+    for (const Case c : {Case{1, 0.5, 10, 2}, Case{1, 1, 10, 2}, Case{1, 2, 10, 2}, Case{2, 1, 8, 1}}) {
+        const double max_edge = c.w / 4, tolerance = 1e-5;
+        const auto r = test::run_method(street_canyon(c.w, c.h, c.l, c.walls), formfactor::Method::hemisphere, max_edge, tolerance);
+        const double floor_wall = analytic::perpendicular_rectangles(c.h, c.w, c.l);
+        const double wall_floor = c.w / c.h * floor_wall, wall_wall = c.walls == 2 ? analytic::parallel_rectangles(c.h, c.l, c.w) : 0.0;
+        const std::map<std::string, double> sky{{"floor", 1 - c.walls * floor_wall}, {"west", 1 - wall_floor - wall_wall}, {"east", 1 - wall_floor - wall_wall}};
+        for (std::size_t g = 0; g < r.S.names.size(); ++g) {
+            double sum = 0, error = 0;
+            for (std::size_t k = 0; k < r.S.names.size(); ++k) sum += r.S.F(g, k), error += r.S.E(g, k);
+            INFO("W " << c.w << ", H " << c.h << ", L " << c.l << ", " << c.walls << " walls: " << r.S.names[g] << "'s sky off by "
+                      << (1 - sum) - sky.at(r.S.names[g]) << " ± " << error << " from " << sky.at(r.S.names[g]));
+            REQUIRE(std::abs((1 - sum) - sky.at(r.S.names[g])) <= error + 1e-12);
+            REQUIRE(error < 50 * tolerance);
+        }
     }
 }
