@@ -118,6 +118,25 @@ bool under(const Point3 &p, std::span<const Plane> sides, double eps) {
     return std::all_of(sides.begin(), sides.end(), [&](const Plane &h) { return h.side(p) >= -eps; });
 }
 
+bool meets_solid(const Point3 &a, const Point3 &b, std::span<const Plane> planes, double eps) {
+    double lo = 0, hi = 1;  // the part of a + t (b − a) within eps of the inside of every plane
+    for (const Plane &h : planes) {
+        const double sa = h.side(a) - eps, sb = h.side(b) - eps;
+        if (sa > 0 && sb > 0) return false;
+        if (sa > 0) lo = std::max(lo, sa / (sa - sb));
+        else if (sb > 0) hi = std::min(hi, sa / (sa - sb));
+        if (lo > hi) return false;
+    }
+    return true;
+}
+
+bool hides_all(std::span<const Point3> p, std::span<const Point3> q, std::span<const Plane> planes, double eps) {
+    for (const Point3 &a : p)
+        for (const Point3 &b : q)
+            if (!meets_solid(a, b, planes, eps)) return false;
+    return true;
+}
+
 bool rests_on(const RowPatch &i, std::span<const Point3> polygon, const Normal3 &n) {
     if (!(glm::dot(n, i.normal) < -kSameDirection)) return false;
     if (!std::all_of(polygon.begin(), polygon.end(), [&](const Point3 &p) { return std::abs(i.plane.side(p)) <= i.scene_eps; })) return false;

@@ -18,6 +18,18 @@
 
 namespace lambert::formfactor::hemisphere {
 
+/// Whether the segment a → b meets the convex solid bounded by `planes` (normals out), grown by
+/// eps (every plane moved out by eps).
+bool meets_solid(const Point3 &a, const Point3 &b, std::span<const Plane> planes, double eps);
+/// Whether one convex solid hides all of polygon `q` from all of polygon `p`: every segment
+/// from a corner of p to a corner of q meets it. For a convex solid S and a point b, the points
+/// a whose segment to b meets S make a convex set, {b + λ(s − b) : s ∈ S, λ ≥ 1}, so the
+/// corners decide for every pair of points. A segment that meets S without entering it lies in
+/// a plane that touches S, which a set of pairs of positive measure can do only where p and q
+/// lie in one such plane, and then they do not see each other anyway; the growth by eps
+/// counts pairs that pass within eps of S as hidden, a measure of order eps.
+bool hides_all(std::span<const Point3> p, std::span<const Point3> q, std::span<const Plane> planes, double eps);
+
 /// Patch i, the row's emitter, as the entries' geometry needs it.
 struct RowPatch {
     std::span<const Point3> polygon;  // convex, counter-clockwise about `normal`

@@ -1,5 +1,6 @@
 #include "formfactor/hemisphere/view.h"
 
+#include "formfactor/hemisphere/entry_geometry.h"
 #include "formfactor/hemisphere/tolerances.h"
 #include "formfactor/shaft.h"
 
@@ -59,6 +60,7 @@ View::View(const PatchMesh &mesh, const PatchGeometry &g, std::uint32_t i, const
     std::vector<std::vector<Source>> face_members(g.face_patches.size());
     std::vector<std::uint8_t> face_in(g.face_patches.size(), 0);
     std::vector<std::vector<Source>> solid_members(g.shell_outward.size());
+    const std::vector<int> hiders = nearest_solids(g, i, include);
     for (std::uint32_t k = 0; k < mesh.patches.size(); ++k) {
         if (k == i || (include && !(*include)[k])) continue;
         if (k >= lumped.first && k < lumped.second) {
@@ -70,6 +72,7 @@ View::View(const PatchMesh &mesh, const PatchGeometry &g, std::uint32_t i, const
         s.shell = g.shell[k];
         if (!clip_above(g.polygon(k), mesh.patches[k].normal, s)) continue;
         ++patches_;
+        if (hidden_from_row(g, i, k, hiders)) continue;
         if (s.shell >= 0 && s.shell != g.shell[i] && !g.solid_corners[s.shell].empty()) solid_members[s.shell].push_back(s);
         const int f = g.blocks[k] ? g.face[k] : -1;
         if (f >= 0) {
@@ -99,6 +102,50 @@ View::View(const PatchMesh &mesh, const PatchGeometry &g, std::uint32_t i, const
     sum_.assign(mesh.radiating_patches, 0.0);
     counted_.assign(mesh.radiating_patches, 0);
     prepare_shells(g, i);
+}
+
+// A patch that one convex solid hides from all of patch i (hides_all) is seen from no point of
+// the row and hides only what that solid hides: it is left out of the views (a fin behind the
+// next fin of a heat sink, a wall behind the building across the street). The candidates are
+// the few solids nearest patch i that reach in front of its plane (with `include`, of those
+// with a patch in the view, which then goes in as the solid's outline), and a patch is tried
+// against one only where the segment between the two centroids meets it. The candidates'
+// own patches are never left out, so that each candidate is in the view to do the hiding.
+std::vector<int> View::nearest_solids(const PatchGeometry &g, std::uint32_t i, const std::vector<std::uint8_t> *include) const {
+    constexpr std::size_t kHiders = 4;
+    const double eps = kSceneEps * g.scene_diagonal;
+    const Plane plane_i{n_, glm::dot(n_, Vector3(origin_))};
+    std::vector<std::uint8_t> in_view;
+    if (include) {
+        in_view.assign(g.shell_planes.size(), 0);
+        for (std::size_t k = 0; k < include->size(); ++k)
+            if ((*include)[k] && g.shell[k] >= 0) in_view[static_cast<std::size_t>(g.shell[k])] = 1;
+    }
+    std::vector<std::pair<double, int>> near;
+    for (std::size_t s = 0; s < g.shell_planes.size(); ++s) {
+        if (g.shell_planes[s].empty() || !g.shell_outward[s] || static_cast<int>(s) == g.shell[i] || (include && !in_view[s])) continue;
+        const Point3 &lo = g.shell_lo[s], &hi = g.shell_hi[s];
+        bool in_front = false;
+        for (int c = 0; c < 8 && !in_front; ++c) in_front = plane_i.side({c & 1 ? hi.x : lo.x, c & 2 ? hi.y : lo.y, c & 4 ? hi.z : lo.z}) > eps;
+        if (!in_front) continue;
+        near.push_back({glm::length(glm::max(glm::max(lo - origin_, origin_ - hi), Vector3(0.0))), static_cast<int>(s)});
+    }
+    const std::size_t keep = std::min(kHiders, near.size());
+    std::partial_sort(near.begin(), near.begin() + static_cast<std::ptrdiff_t>(keep), near.end());
+    std::vector<int> out;
+    for (std::size_t k = 0; k < keep; ++k) out.push_back(near[k].second);
+    return out;
+}
+
+bool View::hidden_from_row(const PatchGeometry &g, std::uint32_t i, std::uint32_t k, std::span<const int> hiders) const {
+    const double eps = kSceneEps * g.scene_diagonal;
+    if (std::find(hiders.begin(), hiders.end(), g.shell[k]) != hiders.end()) return false;
+    for (const int s : hiders) {
+        const std::vector<Plane> &planes = g.shell_planes[static_cast<std::size_t>(s)];
+        if (!meets_solid(origin_, mesh_.patches[k].centroid, planes, eps)) continue;
+        if (hides_all(g.polygon(i), g.polygon(k), planes, eps)) return true;
+    }
+    return false;
 }
 
 void View::add_faces(const PatchGeometry &g, const std::vector<std::uint8_t> &face_in) {

@@ -30,6 +30,7 @@
 
 #include <array>
 #include <cstdint>
+#include <span>
 #include <utility>
 #include <vector>
 
@@ -69,6 +70,8 @@ class View {
     const VisibilityBsp &tree() const { return tree_; }
 
   private:
+    std::vector<int> nearest_solids(const PatchGeometry &g, std::uint32_t i, const std::vector<std::uint8_t> *include) const;
+    bool hidden_from_row(const PatchGeometry &g, std::uint32_t i, std::uint32_t k, std::span<const int> hiders) const;
     // A face of PatchGeometry::kMaxFaceCorners clipped once; a solid of kMaxSolidCorners, and
     // its outline from a point.
     static constexpr int kSourceCorners = 12;

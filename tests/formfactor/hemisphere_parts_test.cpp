@@ -2,6 +2,7 @@
 // hand-checked configurations: projected polygons and their cuts, the visibility tree with a
 // depth oracle of its own, the entries' geometry, the redistribution of corrections, and the
 // worst-first refinement loop that `adaptive` shares.
+#include "core/rng.h"
 #include "formfactor/hemisphere/bsp.h"
 #include "formfactor/hemisphere/entry_geometry.h"
 #include "formfactor/hemisphere/polygon2.h"
@@ -205,6 +206,42 @@ TEST_CASE("hemisphere parts: a foot rests on the patch where it lies in its plan
     REQUIRE(under(Point3(0.5, 0.5, 0), sides, 1e-12));
     REQUIRE(under(Point3(0.25, 0.5, 0), sides, 1e-12));  // on its edge
     REQUIRE_FALSE(under(Point3(0.1, 0.5, 0), sides, 1e-12));
+}
+
+TEST_CASE("hemisphere parts: a convex solid hides a polygon from all of another by their corners", "[formfactor][hemisphere]") {
+    // The unit cube between squares in the planes x = -1 (facing +x) and x = 2; the far square
+    // small, then as tall as the cube (its top edge and the near square's graze the cube's top:
+    // hidden, up to a set of pairs of measure zero), then larger than the cube's shadow.
+    const std::vector<Plane> cube{{{1, 0, 0}, 1}, {{-1, 0, 0}, 0}, {{0, 1, 0}, 1}, {{0, -1, 0}, 0}, {{0, 0, 1}, 1}, {{0, 0, -1}, 0}};
+    auto square = [](double x, double lo, double hi) {
+        return std::vector<Point3>{{x, lo, lo}, {x, hi, lo}, {x, hi, hi}, {x, lo, hi}};
+    };
+    const double eps = 1e-12;
+    const auto near = square(-1, 0.25, 0.75);
+    REQUIRE(hides_all(near, square(2, 0.3, 0.7), cube, eps));
+    REQUIRE(hides_all(square(-1, 0, 1), square(2, 0, 1), cube, eps));
+    // The near square's common shadow on x = 2: from (-1, a, a) the cube's face x = 0 throws
+    // [-2a, 3 - 2a], so for a in [0.25, 0.75] it is [-0.5, 1.5] in y and z.
+    REQUIRE(hides_all(near, square(2, -0.5, 1.5), cube, eps));
+    REQUIRE_FALSE(hides_all(near, square(2, -0.51, 1.5), cube, eps));
+    REQUIRE_FALSE(hides_all(near, square(-0.5, 0.25, 0.75), cube, eps));  // in front of the cube
+    REQUIRE(meets_solid({-1, 0.5, 0.5}, {2, 0.5, 0.5}, cube, eps));
+    REQUIRE(meets_solid({-1, 1, 1}, {2, 1, 1}, cube, eps));  // along an edge: touching counts
+    REQUIRE_FALSE(meets_solid({-1, 1.001, 0.5}, {2, 1.001, 0.5}, cube, eps));
+    REQUIRE_FALSE(meets_solid({-1, 0.5, 0.5}, {-0.5, 0.5, 0.5}, cube, eps));  // stops short
+    // The corners decide: where they say hidden, random segments between the squares meet the
+    // cube; where they do not, some corner pair misses it.
+    Rng rng(3, 0);
+    for (int trial = 0; trial < 200; ++trial) {
+        const double lo = -0.7 + rng.uniform(), hi = lo + 0.05 + 2 * rng.uniform();
+        const auto far = square(2, lo, hi);
+        const bool hidden = hides_all(near, far, cube, eps);
+        for (int k = 0; k < 50; ++k) {
+            const Point3 a{-1, 0.25 + 0.5 * rng.uniform(), 0.25 + 0.5 * rng.uniform()}, b{2, lo + (hi - lo) * rng.uniform(), lo + (hi - lo) * rng.uniform()};
+            if (hidden) REQUIRE(meets_solid(a, b, cube, eps));
+        }
+        REQUIRE(hidden == (lo >= -0.5 && hi <= 1.5));
+    }
 }
 
 TEST_CASE("hemisphere parts: redistribution keeps the row's sum and takes no entry below zero", "[formfactor][hemisphere]") {
