@@ -519,6 +519,30 @@ void View::add_members(Want &&want) {
     }
 }
 
+View::Where View::place(const Polygon2 &p, std::span<const Point2> cell) {
+    const int n = static_cast<int>(cell.size());
+    double area = 0;  // the cell's orientation, fanned from its first corner
+    for (int k = 1; k + 1 < n; ++k) {
+        const Vector2 u = cell[k] - cell[0], w = cell[k + 1] - cell[0];
+        area += u.x * w.y - u.y * w.x;
+    }
+    bool inside = true;
+    for (int k = 0; k < n; ++k) {
+        const Point2 &a = cell[k], &b = cell[k + 1 == n ? 0 : k + 1];
+        if (a == b) continue;
+        const Line line = area > 0 ? line_through(a, b) : line_through(b, a);
+        const double margin = 16 * kRelEps * (1 + std::abs(a.x) + std::abs(a.y) + std::abs(b.x) + std::abs(b.y));
+        int in = 0, out = 0;
+        for (int c = 0; c < p.n; ++c) {
+            const double side = line.side(p.v[c]);
+            in += side > margin, out += side < -margin;
+        }
+        if (out == p.n) return Where::outside;
+        inside &= in == p.n;
+    }
+    return inside ? Where::inside : Where::across;
+}
+
 void View::add_member_parts(int m, const Polygon2 &projected, std::span<const std::pair<int, int>> leaves) {
     const Source &member = members_[m];
     const Extent box = extent_of(projected.v.data(), projected.n);
@@ -546,8 +570,17 @@ void View::add_member_parts(int m, const Polygon2 &projected, std::span<const st
     for (const auto &[label, leaf] : leaves) {
         const VisibilityBsp::Node &node = tree_.node(leaf);
         if (tree_.extent(leaf).misses(box)) continue;
-        Polygon2 part, in, behind;
         const std::span<const Point2> cell = tree_.cell(node);
+        // All or nothing without a cut where the member's corners lie clear of every edge of the
+        // cell (by the precision of a line through the edge's ends): the leaves tile the plane,
+        // so a member wholly inside one has no part in the others.
+        const Where where = place(projected, cell);
+        if (where == Where::outside) continue;
+        if (where == Where::inside) {
+            add(member.patch, contour(projected.v.data(), static_cast<std::size_t>(projected.n)));
+            break;
+        }
+        Polygon2 part, in, behind;
         part.n = static_cast<int>(cell.size());
         std::copy(cell.begin(), cell.end(), part.v.begin());
         std::fill(part.tag.begin(), part.tag.begin() + part.n, -1);
@@ -555,7 +588,7 @@ void View::add_member_parts(int m, const Polygon2 &projected, std::span<const st
         bool empty = false;
         VisibilityBsp::Shape shape = VisibilityBsp::measure(part);
         const Extent reach = extent_of(part.v.data(), part.n);
-        if (reach.lo.x < box.lo.x || reach.lo.y < box.lo.y || reach.hi.x > box.hi.x || reach.hi.y > box.hi.y)
+        if (shape.eps > 16 * box_eps && (reach.lo.x < box.lo.x || reach.lo.y < box.lo.y || reach.hi.x > box.hi.x || reach.hi.y > box.hi.y))
             for (const Line &side : box_sides) {
                 int clear = shape.box.side(side, box_eps);
                 if (clear == 0) clear = split(part, box_eps, side, -1, in, behind);

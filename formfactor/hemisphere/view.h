@@ -70,6 +70,10 @@ class View {
     const VisibilityBsp &tree() const { return tree_; }
 
   private:
+    enum class Where { inside, outside, across };
+    /// Where the convex polygon p lies against a leaf's convex cell, clear of every edge's line
+    /// by more than the line's precision: wholly inside, wholly outside one edge, or neither.
+    static Where place(const Polygon2 &p, std::span<const Point2> cell);
     std::vector<int> nearest_solids(const PatchGeometry &g, std::uint32_t i, const std::vector<std::uint8_t> *include) const;
     bool hidden_from_row(const PatchGeometry &g, std::uint32_t i, std::uint32_t k, std::span<const int> hiders) const;
     // A face of PatchGeometry::kMaxFaceCorners clipped once; a solid of kMaxSolidCorners, and
