@@ -49,10 +49,10 @@ PatchGeometry::PatchGeometry(const PatchMesh &mesh) {
     }
     find_blockers(*this, mesh);
     bvh = PolygonBvh(corners, count, blocks);
+    find_faces(*this, mesh);  // (find_shells caps open loops that a face covers)
     find_shells(*this);
     enclosed = is_enclosed(*this, mesh);
     find_convex_shells(*this, mesh);
-    find_faces(*this, mesh);
     find_tiles(*this, mesh);
 }
 
@@ -128,6 +128,29 @@ bool matched(const std::vector<EdgeUse> &uses) {
 // from the scene that meets the back of one of them has crossed a front face first. The
 // patches are joined across edges where they fold convexly (each one's corners on or behind
 // the other's plane), so the ground is not part of the buildings standing on it.
+/// Whether a blocking face (PatchGeometry::face_polygon) or patch in plane h (either way
+/// round) holds every corner of `cap`: a segment that crosses the cap crosses it too (a table
+/// leg's open top under the table's underside).
+bool covered(const PatchGeometry &g, const Plane &h, const std::vector<Point3> &cap, double eps) {
+    auto holds = [&](std::span<const Point3> polygon) {
+        if (polygon.size() < 3 || std::any_of(polygon.begin(), polygon.end(), [&](const Point3 &p) { return std::abs(h.side(p)) > eps; }))
+            return false;
+        const Vector3 area = vector_area(polygon);
+        for (std::size_t k = 0; k < polygon.size(); ++k) {
+            const Point3 &a = polygon[k], &b = polygon[(k + 1) % polygon.size()];
+            const double length = glm::length(b - a);
+            for (const Point3 &p : cap)
+                if (glm::dot(glm::cross(b - a, p - a), area) < -eps * length * glm::length(area)) return false;
+        }
+        return true;
+    };
+    for (const std::vector<Point3> &face : g.face_polygon)
+        if (holds(face)) return true;
+    for (std::uint32_t k = 0; k < g.corners.size(); ++k)
+        if (g.blocks[k] && g.face[k] < 0 && holds(g.polygon(k))) return true;
+    return false;
+}
+
 void find_capped_shells(PatchGeometry &g, const EdgeMap &edges, const std::vector<Point3> &points,
                         const std::vector<std::array<std::uint32_t, 4>> &ids, const std::vector<std::uint8_t> &degenerate,
                         std::vector<double> &volume) {
@@ -194,7 +217,7 @@ void find_capped_shells(PatchGeometry &g, const EdgeMap &edges, const std::vecto
                 const auto c = g.polygon(k);
                 return std::all_of(c.begin(), c.end(), [&](const Point3 &p) { return std::abs(h.side(p)) <= eps; });
             });
-            if (!flat || lies_in_member || (all.reaches_beyond(h, eps) && all.reaches_beyond({-h.n, -h.d}, eps))) {
+            if (!flat || lies_in_member || (all.reaches_beyond(h, eps) && all.reaches_beyond({-h.n, -h.d}, eps) && !covered(g, h, cap, eps))) {
                 closable = false;
                 break;
             }

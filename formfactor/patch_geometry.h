@@ -47,8 +47,9 @@ struct PatchGeometry {
     // shell_hi[s]: its bounding box.
     // A shell may also be closed by caps: flat loops of its boundary, each with the whole scene
     // on one side of its plane (a building without a bottom standing on the ground, a fin on
-    // its base plate), which no segment between two points of the scene can cross, so that the
-    // capped volume blocks what its patches do. shell_caps[s]: the caps' planes, normals the
+    // its base plate), which no segment between two points of the scene can cross, or held by
+    // a blocking face in its plane (a table leg's top under the table), which blocks every
+    // segment that crosses the cap, so that the capped volume blocks what its patches do. shell_caps[s]: the caps' planes, normals the
     // way the shell's patches' go (empty for a shell its patches close).
     std::vector<int> shell;
     std::vector<std::uint8_t> shell_outward;
@@ -113,14 +114,14 @@ inline Plane plane_of(const Patch &p) { return {p.normal, glm::dot(p.normal, p.c
 /// Fills g.blocks and g.scene_in_front from g's corners and the patches' planes (PatchGeometry's constructor calls it).
 void find_blockers(PatchGeometry &g, const PatchMesh &mesh);
 
-/// Fills g.shell, g.shell_outward and the shells' boxes from g's corners (PatchGeometry's constructor calls it).
+/// Fills g.shell, g.shell_outward, g.shell_caps and the shells' boxes from g's corners (PatchGeometry's constructor calls it, after find_faces).
 void find_shells(PatchGeometry &g);
 /// Whether the scene is enclosed (PatchGeometry::enclosed), from g's corners, g.blocks and g.scene_in_front.
 bool is_enclosed(const PatchGeometry &g, const PatchMesh &mesh);
 /// Fills g.shell_planes, g.solid_corners and g.solid_corner_planes from the shells and the
 /// patches' planes (PatchGeometry's constructor calls it, after find_blockers).
 void find_convex_shells(PatchGeometry &g, const PatchMesh &mesh);
-/// Fills g.face, g.face_patches and g.face_polygon (PatchGeometry's constructor calls it, after find_blockers).
+/// Fills g.face, g.face_patches and g.face_polygon (PatchGeometry's constructor calls it, after find_blockers, before find_shells).
 void find_faces(PatchGeometry &g, const PatchMesh &mesh);
 /// Fills g.tile, g.tile_patches and g.tile_polygon (PatchGeometry's constructor calls it).
 void find_tiles(PatchGeometry &g, const PatchMesh &mesh);

@@ -1045,3 +1045,33 @@ TEST_CASE("hemisphere: sky view factors of street canyons and of a ground strip 
         }
     }
 }
+
+TEST_CASE("hemisphere: a table leg open at both ends is capped by the floor's side and by the table above it", "[formfactor][hemisphere]") {
+    // The leg's lower loop has the whole scene above its plane; its upper one lies under the
+    // table's underside (a blocking face that holds it). A second leg stops short of the table:
+    // its upper loop has the scene on both sides and nothing holds it, so it stays open.
+    const Scene scene = parse_scene_json(R"({"name": "table", "materials": {"m": {"rho": 0.5}}, "surfaces": [
+      {"name": "floor", "material": "m", "type": "rectangle", "corner": [-1, -1, 0], "edge1": [3, 0, 0], "edge2": [0, 3, 0]},
+      {"name": "top", "material": "m", "type": "box", "min": [0, 0, 0.7], "max": [1, 1, 0.75]},
+      {"name": "leg", "material": "m", "type": "box", "min": [0.1, 0.1, 0], "max": [0.15, 0.15, 0.7], "omit": ["-z", "+z"]},
+      {"name": "short", "material": "m", "type": "box", "min": [0.8, 0.8, 0], "max": [0.85, 0.85, 0.6], "omit": ["-z", "+z"]}]})",
+                                         "table", ".");
+    const PatchMesh mesh = mesh_scene(scene, {.max_edge = 0.25});
+    const formfactor::PatchGeometry g(mesh);
+    for (std::uint32_t k = 0; k < mesh.patches.size(); ++k) {
+        const std::string name = mesh.surfaces[mesh.patches[k].surface].name;
+        INFO("patch " << k << " of " << name);
+        if (name == "short" || name == "floor") {
+            REQUIRE(g.shell[k] < 0);
+            continue;
+        }
+        REQUIRE(g.shell[k] >= 0);
+        const auto s = static_cast<std::size_t>(g.shell[k]);
+        REQUIRE(g.solid_corners[s].size() == 8);
+        if (name == "leg") {
+            REQUIRE(g.shell_caps[s].size() == 2);
+            for (const formfactor::Plane &h : g.shell_caps[s])
+                REQUIRE(((h.n.z == Approx(-1) && h.d == Approx(0).margin(1e-12)) || (h.n.z == Approx(1) && h.d == Approx(0.7))));
+        }
+    }
+}
