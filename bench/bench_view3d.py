@@ -36,7 +36,7 @@ import view_factor_scenes as family  # noqa: E402
 FAMILY = ["box-in-box", "room", "urban", "fins", "louvres"]
 
 
-def run(cmd, log):
+def run(cmd, log, cwd=None):
     """Runs cmd; returns (wall seconds, peak resident MB, or None without GNU time). Its output
     goes to log. (The peak comes from /usr/bin/time: a rusage of the forked child would count
     this script's own pages.)"""
@@ -45,7 +45,7 @@ def run(cmd, log):
     full = ["/usr/bin/time", "-f", "%M", "-o", peak] + cmd if timed else cmd
     t0 = time.perf_counter()
     with open(log, "w") as out:
-        status = subprocess.call(full, stdout=out, stderr=subprocess.STDOUT)
+        status = subprocess.call(full, stdout=out, stderr=subprocess.STDOUT, cwd=cwd)
     seconds = time.perf_counter() - t0
     if status != 0:
         sys.exit(f"bench_view3d: {' '.join(cmd)} failed (status {status}); see {log}")
@@ -132,12 +132,7 @@ def scene(name, size, work, args, with_view3d):
     if with_view3d:
         out = os.path.join(work, f"{name}-{size}.view3d.txt")
         # View3D writes View3D.log into its working directory: run it in the work directory
-        cwd = os.getcwd()
-        os.chdir(work)
-        try:
-            sec, mb = run([args.view3d, os.path.basename(path), os.path.basename(out)], out + ".log")
-        finally:
-            os.chdir(cwd)
+        sec, mb = run([args.view3d, os.path.basename(path), os.path.basename(out)], out + ".log", cwd=work)
         rec["view3d_s"], rec["view3d_mb"] = round(sec, 2), mb and round(mb, 1)
         one = rec.get("lambert_1t_s")
         if one:
@@ -173,12 +168,15 @@ def main():
     p.add_argument("--work", help="keep the scenes and outputs here (default: a temporary directory)")
     args = p.parse_args()
     args.threads = sorted({int(t) for t in args.threads.split(",")})
+    args.lambert = os.path.abspath(args.lambert)
+    if args.view3d:
+        args.view3d = os.path.abspath(args.view3d)
     if args.view3d and not os.access(args.view3d, os.X_OK):
         sys.exit(f"bench_view3d: error: --view3d {args.view3d} is not an executable")
     if not os.access(args.lambert, os.X_OK):
         sys.exit(f"bench_view3d: error: {args.lambert} is not built (scripts/build.sh)")
 
-    work = args.work or tempfile.mkdtemp(prefix="lambert-view3d-")
+    work = os.path.abspath(args.work or tempfile.mkdtemp(prefix="lambert-view3d-"))
     os.makedirs(work, exist_ok=True)
     head = f"{'scene':>10} {'n':>3} {'facets':>6}  " + "  ".join(f"{'lambert ' + str(t) + ' thr':>20}" for t in args.threads)
     if args.view3d:
