@@ -18,6 +18,8 @@
 // bound of an adaptive rule; it is deterministic, not a standard error.
 #include "formfactor/analytic.h"
 #include "formfactor/estimators.h"
+#include "formfactor/hemisphere/entry_geometry.h"
+#include "formfactor/hemisphere/tolerances.h"
 #include "formfactor/quadrature.h"
 #include "formfactor/receiver.h"
 #include "formfactor/refinement.h"
@@ -160,7 +162,28 @@ SymmetricEstimate adaptive_pair(const PatchMesh &mesh, const PatchGeometry &g, s
     const bool whole = front_part(g.polygon(s), plane_of(pl), parts, &front);
     std::vector<Region> roots;
     const double whole_area = polygon_area(g.polygon(s));
-    for (const Polygon3 &part : parts) roots.push_back({part, whole ? 1.0 : polygon_area(part.span()) / whole_area});
+    if (g.feet[s].empty())
+        for (const Polygon3 &part : parts) roots.push_back({part, whole ? 1.0 : polygon_area(part.span()) / whole_area});
+    else {
+        // Points under a foot (a patch lying on the outer one, facing it: a leg's bottom on the
+        // floor, its top under the table) touch its solid and see nothing; where the foot's
+        // plane ties with the receiver's (the leg's top and the underside), the receiver would
+        // be seen through it. The front part is cut along the feet's sides and what lies under
+        // a foot is left out.
+        const hemisphere::RowPatch outer{g.polygon(s), ps.normal, plane_of(ps), g.diameter[s], hemisphere::kSceneEps * g.scene_diagonal};
+        std::vector<std::vector<Plane>> feet;
+        std::vector<Plane> cuts;
+        for (const std::uint32_t k : g.feet[s]) {
+            feet.push_back(hemisphere::foot_sides(g.polygon(k), mesh.patches[k].normal));
+            cuts.insert(cuts.end(), feet.back().begin(), feet.back().end());
+        }
+        roots = hemisphere::regions_of(outer, parts, cuts);
+        std::erase_if(roots, [&](const Region &r) {
+            Point3 centre(0.0);
+            for (const Point3 &p : r.corners.span()) centre += p / double(r.corners.n);
+            return std::any_of(feet.begin(), feet.end(), [&](const std::vector<Plane> &sides) { return hemisphere::under(centre, sides, outer.scene_eps); });
+        });
+    }
     if (roots.empty()) return {};
     // Candidates: the patches in the shaft of the front part and the receiver.
     std::vector<std::uint32_t> candidates;

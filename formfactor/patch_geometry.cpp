@@ -3,6 +3,7 @@
 
 #include "core/frame.h"
 #include "core/weld.h"
+#include "formfactor/hemisphere/entry_geometry.h"
 
 #include <algorithm>
 #include <bit>
@@ -53,6 +54,7 @@ PatchGeometry::PatchGeometry(const PatchMesh &mesh) {
     find_shells(*this);
     enclosed = is_enclosed(*this, mesh);
     find_convex_shells(*this, mesh);
+    find_feet(*this, mesh);
     find_tiles(*this, mesh);
 }
 
@@ -433,6 +435,31 @@ void find_faces(PatchGeometry &g, const PatchMesh &mesh) {
         g.face_patches.push_back(members);
         g.face_polygon.push_back(std::move(corners));
     }
+}
+
+void find_feet(PatchGeometry &g, const PatchMesh &mesh) {
+    const std::size_t n = mesh.patches.size();
+    g.feet.assign(n, {});
+    const double eps = 1e-9 * g.scene_diagonal;
+    // By plane, either way round (the normal turned so that its largest component is positive),
+    // the patches facing each way apart: a foot faces the other way.
+    std::map<std::array<long long, 4>, std::array<std::vector<std::uint32_t>, 2>> planes;
+    for (std::uint32_t k = 0; k < n; ++k) {
+        Normal3 m = mesh.patches[k].normal;
+        const int axis = std::abs(m.x) >= std::abs(m.y) && std::abs(m.x) >= std::abs(m.z) ? 0 : (std::abs(m.y) >= std::abs(m.z) ? 1 : 2);
+        const int way = m[axis] < 0;
+        if (way) m = -m;
+        planes[{std::llround(m.x * 1e6), std::llround(m.y * 1e6), std::llround(m.z * 1e6), std::llround(glm::dot(m, mesh.patches[k].centroid) / (1e3 * eps))}]
+              [way]
+                  .push_back(k);
+    }
+    for (const auto &[key, ways] : planes)
+        for (int way = 0; way < 2; ++way)
+            for (std::uint32_t a : ways[way]) {
+                const hemisphere::RowPatch patch{g.polygon(a), mesh.patches[a].normal, plane_of(mesh.patches[a]), g.diameter[a], eps};
+                for (std::uint32_t b : ways[1 - way])
+                    if (hemisphere::rests_on(patch, g.polygon(b), mesh.patches[b].normal)) g.feet[a].push_back(b);
+            }
 }
 
 void find_tiles(PatchGeometry &g, const PatchMesh &mesh) {

@@ -58,8 +58,8 @@ PY
 
 # A floor face under a table leg (the leg a closed box whose bottom face lies on it, back to
 # back: a contact, no duplicate warning) sees nothing, though the leg's top meets the table's
-# underside in its plane: its row is empty. (`adaptive` still sees the underside from there: not
-# yet mended.)
+# underside in its plane: its row is empty, by `hemisphere` and by `adaptive` (whose pairs leave
+# out the part of the outer patch under a foot).
 python3 - "$dir/leg.json" <<'PY'
 import json, sys
 xs = [0, 0.8, 1.0, 2]
@@ -76,7 +76,7 @@ json.dump({"materials": {"w": {"rho": 0.5, "E": 1}, "g": {"rho": 0.4}}, "surface
     {"name": "leg", "material": "g", "type": "box", "min": [0.8, 0.8, 0], "max": [1.0, 1.0, 0.7]},
     {"name": "top", "material": "g", "type": "box", "min": [0.5, 0.5, 0.7], "max": [1.5, 1.5, 0.75]}]}, open(sys.argv[1], "w"))
 PY
-for method in hemisphere; do
+for method in hemisphere adaptive; do
   out=$("$lambert" formfactor "$dir/leg.json" --method $method -o "$dir/leg.mtx" --csv "$dir/leg.csv" 2>&1) || fail "leg run: $out"
   echo "$out" | grep -q coincide && fail "a foot on the floor warned of as a duplicate: $out"
   under=$(awk -F, '$2 == "floor" && $4 > 0.8 && $4 < 1 && $5 > 0.8 && $5 < 1 { print $1 + 1 }' "$dir/leg.csv")
