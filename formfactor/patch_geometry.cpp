@@ -453,12 +453,31 @@ void find_feet(PatchGeometry &g, const PatchMesh &mesh) {
               [way]
                   .push_back(k);
     }
+    // A foot closes a solid: it is a shell's patch, or lies on the cap of a capped shell (a leg
+    // whose bottom is a patch of its own, apart from the shell because the floor shares its
+    // edges). A lone panel back to back with patch a is none: a's front sees past it.
+    auto thick = [&](std::size_t s) {  // not two panels back to back, a shell with nothing inside
+        const Vector3 e = g.shell_hi[s] - g.shell_lo[s];
+        return std::min({e.x, e.y, e.z}) > eps;
+    };
+    auto closes_solid = [&](std::uint32_t b) {
+        if (g.shell[b] >= 0) return thick(static_cast<std::size_t>(g.shell[b]));
+        const auto c = g.polygon(b);
+        for (std::size_t s = 0; s < g.shell_caps.size(); ++s)
+            for (const Plane &h : thick(s) ? g.shell_caps[s] : std::vector<Plane>{})
+                if (std::all_of(c.begin(), c.end(), [&](const Point3 &p) {
+                        return std::abs(h.side(p)) <= eps && glm::all(glm::greaterThanEqual(p, g.shell_lo[s] - eps)) &&
+                               glm::all(glm::lessThanEqual(p, g.shell_hi[s] + eps));
+                    }))
+                    return true;
+        return false;
+    };
     for (const auto &[key, ways] : planes)
         for (int way = 0; way < 2; ++way)
             for (std::uint32_t a : ways[way]) {
                 const hemisphere::RowPatch patch{g.polygon(a), mesh.patches[a].normal, plane_of(mesh.patches[a]), g.diameter[a], eps};
                 for (std::uint32_t b : ways[1 - way])
-                    if (hemisphere::rests_on(patch, g.polygon(b), mesh.patches[b].normal)) g.feet[a].push_back(b);
+                    if (hemisphere::rests_on(patch, g.polygon(b), mesh.patches[b].normal) && closes_solid(b)) g.feet[a].push_back(b);
             }
 }
 

@@ -89,8 +89,10 @@ struct PatchGeometry {
     std::vector<std::vector<std::uint32_t>> face_patches;
     std::vector<std::vector<Point3>> face_polygon;
     // Feet: feet[k], the patches that lie in patch k's plane facing it and overlap it
-    // (hemisphere::rests_on: a solid's bottom on the floor, a leg's top under the table), found
-    // among the patches of its plane. Points of k under one touch its solid and see nothing.
+    // (hemisphere::rests_on: a solid's bottom on the floor, a leg's top under the table) and
+    // close a solid (a shell's patch, or one on a capped shell's cap; not a lone panel back to
+    // back with k), found among the patches of its plane. Points of k under one touch its
+    // solid and see nothing.
     std::vector<std::vector<std::uint32_t>> feet;
     // Tiles: radiating patches of one plane (any surfaces) gathered by their centroids into
     // squares about three patch diameters wide (a wall's grid in blocks of about 3 × 3), for the
@@ -127,7 +129,7 @@ bool is_enclosed(const PatchGeometry &g, const PatchMesh &mesh);
 void find_convex_shells(PatchGeometry &g, const PatchMesh &mesh);
 /// Fills g.face, g.face_patches and g.face_polygon (PatchGeometry's constructor calls it, after find_blockers, before find_shells).
 void find_faces(PatchGeometry &g, const PatchMesh &mesh);
-/// Fills g.feet (PatchGeometry's constructor calls it).
+/// Fills g.feet (PatchGeometry's constructor calls it, after find_shells).
 void find_feet(PatchGeometry &g, const PatchMesh &mesh);
 /// Fills g.tile, g.tile_patches and g.tile_polygon (PatchGeometry's constructor calls it).
 void find_tiles(PatchGeometry &g, const PatchMesh &mesh);

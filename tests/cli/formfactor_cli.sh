@@ -83,6 +83,15 @@ for method in hemisphere adaptive; do
   [ -n "$under" ] || fail "no floor face under the leg in $(cat "$dir/leg.csv")"
   awk -v i="$under" '$1 == i && $0 !~ /^%/' "$dir/leg.mtx" | grep -q . && fail "$method: the face under the leg sees $(awk -v i="$under" '$1 == i' "$dir/leg.mtx")"
 done
+# Two panels back to back are no foot of each other: A's front sees C above it (C-11, 0.199825).
+cat > "$dir/b2b.json" <<'JSON'
+{"name": "b2b", "materials": {"m": {"rho": 0.5}}, "surfaces": [
+  {"name": "A", "material": "m", "type": "rectangle", "corner": [0,0,0], "edge1": [1,0,0], "edge2": [0,1,0]},
+  {"name": "B", "material": "m", "type": "rectangle", "corner": [0,0,0], "edge1": [0,1,0], "edge2": [1,0,0]},
+  {"name": "C", "material": "m", "type": "rectangle", "corner": [0,0,1], "edge1": [0,1,0], "edge2": [1,0,0]}]}
+JSON
+"$lambert" formfactor "$dir/b2b.json" --method adaptive --surfaces -o "$dir/b2b.csv" -q || fail "b2b run"
+awk -F, '$1 == "A" { if ($4 < 0.1998 || $4 > 0.1999) exit 1 }' "$dir/b2b.csv" || fail "adaptive: back-to-back panels: $(cat "$dir/b2b.csv")"
 
 # The sky column: a unit cube open at the top. The floor's sky is its factor to the opening,
 # the parallel unit squares' closed form 0.199824896; by reciprocity the walls' is
