@@ -117,6 +117,14 @@ EdgeMap edge_uses(const PatchGeometry &g, const std::vector<std::uint8_t> *in, s
     return edges;
 }
 
+/// The signed volume of the cone from o over a polygon (fanned from its first corner): summed
+/// over a closed surface, the volume it bounds, positive where the normals point out.
+double cone_volume(std::span<const Point3> c, const Point3 &o) {
+    double v = 0;
+    for (std::size_t m = 1; m + 1 < c.size(); ++m) v += glm::dot(c[0] - o, glm::cross(c[m] - o, c[m + 1] - o)) / 6;
+    return v;
+}
+
 /// Whether an edge joins exactly two patches that go along it in opposite directions.
 bool matched(const std::vector<EdgeUse> &uses) {
     return uses.size() == 2 && uses[0].forward != uses[1].forward && uses[0].patch != uses[1].patch;
@@ -224,14 +232,11 @@ void find_capped_shells(PatchGeometry &g, const EdgeMap &edges, const std::vecto
                 break;
             }
             caps.push_back(h);
-            for (std::size_t m = 1; m + 1 < cap.size(); ++m) cap_volume += glm::dot(cap[0] - o, glm::cross(cap[m] - o, cap[m + 1] - o)) / 6;
+            cap_volume += cone_volume(cap, o);
         }
         if (!closable) continue;
         double v = cap_volume;
-        for (std::uint32_t k : members) {
-            const auto &c = g.corners[k];
-            for (int m = 1; m + 1 < g.count[k]; ++m) v += glm::dot(c[0] - o, glm::cross(c[m] - o, c[m + 1] - o)) / 6;
-        }
+        for (std::uint32_t k : members) v += cone_volume(g.polygon(k), o);
         if (!(std::abs(v) > eps * g.scene_diagonal * g.scene_diagonal)) continue;
         const int s = static_cast<int>(volume.size());
         volume.push_back(v);
@@ -281,8 +286,7 @@ void find_shells(PatchGeometry &g) {
         for (const Point3 &p : g.polygon(k)) g.shell_lo[index[root]] = glm::min(g.shell_lo[index[root]], p), g.shell_hi[index[root]] = glm::max(g.shell_hi[index[root]], p);
         // Signed volume by the divergence theorem, relative to the shell's first corner.
         const Point3 o = g.corners[root][0];
-        const auto &c = g.corners[k];
-        for (int m = 1; m + 1 < g.count[k]; ++m) volume[index[root]] += glm::dot(c[0] - o, glm::cross(c[m] - o, c[m + 1] - o)) / 6;
+        volume[index[root]] += cone_volume(g.polygon(k), o);
     }
     g.shell_caps.resize(volume.size());
     find_capped_shells(g, edges, points, ids, degenerate, volume);
