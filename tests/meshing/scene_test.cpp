@@ -175,6 +175,86 @@ TEST_CASE("View3D .vs3: S and O surfaces, names, subsurfaces as holes, combined 
     REQUIRE_THROWS_WITH(load_scene((dir / "bad.vs3").string()), Catch::EndsWith("bad.vs3:4: error: vertex 3 is not defined (expected a V record before it)"));
 }
 
+// The L-shaped room of Pinney & Bean's test 4, in both of View3D's geometry formats.
+static const char *kLRoomFormat3 =
+    "T L-shaped room\nC encl=1 list=2 eps=1.e-5\nF 3\n"
+    "V 1 0 3 3\nV 2 1 3 3\nV 3 0 3 0\nV 4 1 3 0\nV 5 0 1 0\nV 6 1 1 0\nV 7 3 1 0\nV 8 0 0 0\n"
+    "V 9 1 0 0\nV 10 3 0 0\nV 11 0 0 3\nV 12 1 0 3\nV 13 3 0 3\nV 14 0 1 3\nV 15 1 1 3\nV 16 3 1 3\n"
+    "S 1 11 13 10 8 0 0 0.9 srf-1\nS 2 10 13 16 7 0 0 0.9 srf-2\nS 3 6 7 16 15 0 0 0.9 srf-3\n"
+    "S 4 4 6 15 2 0 0 0.9 srf-4\nS 5 3 4 2 1 0 0 0.9 srf-5\nS 6 8 3 1 11 0 0 0.9 srf-6\n"
+    "S 7 11 14 15 12 0 0 0.9 srf-7\nS 8 8 9 6 5 0 0 0.9 srf-8\nS 9 1 2 15 14 0 7 0.9 srf-7b\n"
+    "S 10 15 16 13 12 0 7 0.9 srf-7c\nS 11 5 6 4 3 0 8 0.9 srf-8b\nS 12 9 10 7 6 0 8 0.9 srf-8c\nEnd of data\n";
+static const char *kLRoomFormat3a =
+    "T L-shaped room\nC encl=1 list=2 eps=1.e-5\nF 3a\n"
+    "S 1 R 0 0 0.90 srf-1\n 3. 0. 0. 0 90 3. 3.\nS 2 R 0 0 0.90 srf-2\n 3. 1. 0. 270 90 1. 3.\n"
+    "S 3 r 0 0 0.90 srf-3\n 1. 1. 0. 180 90 2. 3.\nS 4 R 0 0 0.90 srf-4\n 1. 3. 0. 270 90 2. 3.\n"
+    "S 5 R 0 0 0.90 srf-5\n 0. 3. 0. 180 90 1. 3.\nS 6 R 0 0 0.90 srf-6\n 0. 0. 0. 90 90 3. 3.\n"
+    "S 7 Q 0 0 0.90 srf-7\n 3. 0. 3. 0 180\n 2. 0. 3. 0. 3. 1. 2. 1.\n"
+    "S 8 Q 0 0 0.90 srf-8 ! the data may run over lines\n 0. 0. 0. 180 0\n 0. 0. 1. 0.\n 1. 1. 0. 1.\n"
+    "S 9 Q 0 7 0.90 srf-7b\n 3. 0. 3. 0 180 2. 1. 3. 1. 3. 3. 2. 3.\n"
+    "S 10 Q 0 7 0.90 srf-7c\n 3. 0. 3. 0 180\n 0. 0. 2. 0. 2. 1. 0. 1.\n"
+    "S 11 Q 0 8 0.90 srf-8b\n 0. 0. 0. 180. 0.\n 0. 1. 1. 1. 1. 3. 0. 3.\n"
+    "S 12 q 0 8 0.90 srf-8c\n 0. 0. 0. 180. 0.\n 1. 0. 3. 0. 3. 1. 1. 1.\nEnd of data\n";
+
+TEST_CASE("View3D .vs3 format 3a: shape records give the same surfaces as format 3", "[scene][vs3]") {
+    test::TempDir dir;
+    write(dir / "l3.vs3", kLRoomFormat3);
+    write(dir / "l3a.vs3", kLRoomFormat3a);
+    const Scene a = load_scene((dir / "l3.vs3").string()), b = load_scene((dir / "l3a.vs3").string());
+    REQUIRE(a.surfaces.size() == 8);
+    REQUIRE(b.surfaces.size() == 8);
+    for (std::size_t i = 0; i < a.surfaces.size(); ++i) {
+        INFO("surface " << a.surfaces[i].name);
+        REQUIRE(b.surfaces[i].name == a.surfaces[i].name);
+        REQUIRE(b.surfaces[i].faces.size() == a.surfaces[i].faces.size());
+        for (std::size_t f = 0; f < a.surfaces[i].faces.size(); ++f) {
+            // The same loop, exactly, from some vertex on: same corners, same front side.
+            const auto &p = a.surfaces[i].faces[f].outer, &q = b.surfaces[i].faces[f].outer;
+            REQUIRE(p.size() == q.size());
+            const auto start = std::find(q.begin(), q.end(), p[0]);
+            REQUIRE(start != q.end());
+            for (std::size_t k = 0; k < p.size(); ++k) REQUIRE(q[(start - q.begin() + k) % q.size()] == p[k]);
+        }
+    }
+
+    // Off the axes: a 2 × 1 rectangle at azimuth 30° (east of north), tilt 60°, and a triangle.
+    write(dir / "tilted.vs3", "F 3a\nS 1 R 0 0 0.5 panel\n1 2 3 30 60 2 1\nS 2 T 0 0 0.5 tri\n0 0 0 90 90 0 0 1 0 0 1\nE\n");
+    const Scene t = load_scene((dir / "tilted.vs3").string());
+    const Polygon &panel = t.surfaces[0].faces[0];
+    const double a30 = kPi / 6, t60 = kPi / 3;
+    const Vector3 n(std::sin(t60) * std::sin(a30), std::sin(t60) * std::cos(a30), std::cos(t60));
+    REQUIRE(panel.outer[0] == Point3(1, 2, 3));  // the origin is the lower-left corner
+    REQUIRE(panel.area() == Approx(2.0));
+    REQUIRE(glm::length(glm::normalize(vector_area(panel.outer)) - n) < 1e-12);
+    REQUIRE(panel.outer[3].z - panel.outer[0].z == Approx(std::sin(t60)));  // "up" rises by sin(tilt)
+    const Polygon &tri = t.surfaces[1].faces[0];  // a wall facing east (+x): u runs to +y, v up
+    REQUIRE(tri.outer[1] == Point3(0, 1, 0));
+    REQUIRE(tri.outer[2] == Point3(0, 0, 1));
+    REQUIRE(glm::normalize(vector_area(tri.outer)) == Vector3(1, 0, 0));
+
+    auto error_of = [&](const std::string &text) {
+        write(dir / "bad.vs3", text);
+        try {
+            load_scene((dir / "bad.vs3").string());
+        } catch (const InputError &e) {
+            return std::string(e.what());
+        }
+        return std::string("no error");
+    };
+    CHECK_THAT(error_of("F 3a\nS 1 R 0 0 0.5 a\n0 0 0 0 90 1 1 7\nE\n"), Catch::Contains("bad.vs3:3: error: '7' after the geometry of surface 1"));
+    CHECK_THAT(error_of("F 3a\nS 1 R 0 0 0.5 a\n0 0 0 0 90 1\n"), Catch::Contains("bad.vs3:2: error: the file ends before the geometry of surface 1"));
+    CHECK_THAT(error_of("F 3a\nS 1 R 0 0 0.5 a\n0 0 x 0 90 1 1\n"), Catch::Contains("bad.vs3:3: error: 'x' where a finite number belongs"));
+    CHECK_THAT(error_of("F 3a\nS 1 X 0 0 0.5 a\n0 0 0 0 90 1 1\n"), Catch::Contains("bad.vs3:2: error: shape 'X' (expected R, Q or T)"));
+    CHECK_THAT(error_of("F 3a\nS 2 R 0 0 0.5 a\n0 0 0 0 90 1 1\n"), Catch::Contains("bad.vs3:2: error: surface 2 out of sequence (expected 1"));
+    CHECK_THAT(error_of("F 3a\nS 1 R 0 0 0.5 a\n0 0 0 0 90 -1 1\n"), Catch::Contains("bad.vs3:2: error: rectangle -1"));
+    CHECK_THAT(error_of("F 3a\nS 1 R 0 0 0.5 a\n1e308 0 0 180 90 1e308 1\n"), Catch::Contains("bad.vs3:2: error: vertex 2 of surface 1 overflows"));
+    CHECK_THAT(error_of("F 3a\nV 1 0 0 0\n"), Catch::Contains("bad.vs3:2: error: a V record in format 3a"));
+    CHECK_THAT(error_of("S 1 1 2 3 0 0 0 0.9 x\nF 3\n"), Catch::Contains("bad.vs3:1: error: a surface before the F line"));
+    // A dart (not convex) is taken, as in format 3, and meshed as its triangles.
+    write(dir / "dart.vs3", "F 3a\nS 1 Q 0 0 0.5 a\n0 0 0 0 0 0 0 2 0 0.5 0.5 0 2\n");
+    REQUIRE(load_scene((dir / "dart.vs3").string()).surfaces[0].faces[0].area() == Approx(1.0));
+}
+
 TEST_CASE("mesh files: OFF and PLY are one surface", "[scene][mesh]") {
     test::TempDir dir;
     write(dir / "quad.off", "OFF\n5 2 0\n0 0 0\n1 0 0\n1 1 0\n0 1 0\n0.5 2 0\n4 0 1 2 3\n3 3 2 4\n");
