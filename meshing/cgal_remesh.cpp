@@ -56,6 +56,23 @@ void mark_domains(CDT &cdt) {
         if (n->info().nesting_level == -1) flood(n, e.first->info().nesting_level + 1);
     }
 }
+// Whether two of the points lie farther apart than `length`: by their bounding box where that
+// decides it (diameter ≤ box diagonal ≤ √2 · diameter), by pairs only in between (all pairs
+// took seconds for a disk of 10⁵ segments).
+bool wider_than(const std::vector<Point2> &points, double length) {
+    Point2 lo = points[0], hi = points[0];
+    for (const Point2 &p : points) {
+        lo = glm::min(lo, p);
+        hi = glm::max(hi, p);
+    }
+    const double box = glm::length(hi - lo);
+    if (box <= length) return false;
+    if (box > std::sqrt(2.0) * length) return true;
+    for (const Point2 &a : points)
+        for (const Point2 &b : points)
+            if (glm::dot(a - b, a - b) > length * length) return true;
+    return false;
+}
 }  // namespace
 
 PlanarTriangulation triangulate_planar_domain(const std::vector<std::vector<Point2>> &loops, double max_edge) {
@@ -93,10 +110,7 @@ PlanarTriangulation triangulate_planar_domain(const std::vector<std::vector<Poin
     // edge allowed, then split whatever is still longer (interior edges only: the boundary
     // edges are no longer than that already). A domain smaller than max_edge keeps its
     // constrained Delaunay triangulation.
-    double diameter2 = 0;
-    for (const Point2 &a : boundary)
-        for (const Point2 &b : boundary) diameter2 = std::max(diameter2, glm::dot(a - b, a - b));
-    if (max_edge * max_edge < diameter2) {
+    if (wider_than(boundary, max_edge)) {
         namespace PMP = CGAL::Polygon_mesh_processing;
         PMP::isotropic_remeshing(faces(mesh), 0.75 * max_edge, mesh,
                                  PMP::parameters::number_of_iterations(3).protect_constraints(true));

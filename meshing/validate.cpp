@@ -11,6 +11,7 @@
 #include <cmath>
 #include <set>
 #include <sstream>
+#include <tuple>
 
 namespace lambert {
 
@@ -23,11 +24,15 @@ std::string fmt(double x) {
     return os.str();
 }
 
+// The loop's size, for tolerances: its bounding box's diagonal (between its diameter and √3
+// times it; linear in the vertices, where the diameter is quadratic).
 double diameter(const std::vector<Point3> &loop) {
-    double d = 0;
-    for (std::size_t a = 0; a < loop.size(); ++a)
-        for (std::size_t b = a + 1; b < loop.size(); ++b) d = std::max(d, glm::length(loop[a] - loop[b]));
-    return d;
+    Point3 lo = loop[0], hi = loop[0];
+    for (const Point3 &p : loop) {
+        lo = glm::min(lo, p);
+        hi = glm::max(hi, p);
+    }
+    return glm::length(hi - lo);
 }
 
 // Orientation of (a, b, c) in 2D: > 0 counter-clockwise.
@@ -109,21 +114,43 @@ std::vector<Point2> project(const std::vector<Point3> &loop, const Frame &frame,
     return out;
 }
 
+// No two edges of the loops meet but neighbours at their shared vertex. A sweep in x: an edge is
+// tested only against those whose x-range reaches its own (a disk of 10⁵ segments in well under a
+// second, where all pairs took minutes).
 void check_simple(const std::vector<std::vector<Point2>> &loops, const std::string &where, double eps) {
-    for (std::size_t la = 0; la < loops.size(); ++la)
-        for (std::size_t lb = la; lb < loops.size(); ++lb) {
-            const auto &A = loops[la], &B = loops[lb];
-            for (std::size_t i = 0; i < A.size(); ++i)
-                for (std::size_t j = (la == lb ? i + 1 : 0); j < B.size(); ++j) {
-                    if (la == lb && (j == i + 1 || (i == 0 && j == A.size() - 1))) continue;  // neighbours
-                    if (segments_intersect(A[i], A[(i + 1) % A.size()], B[j], B[(j + 1) % B.size()], eps)) {
-                        const std::string edge_a = (la ? "hole " + std::to_string(la - 1) + " " : "") + "edge " + std::to_string(i);
-                        const std::string edge_b = (lb ? "hole " + std::to_string(lb - 1) + " " : "") + "edge " + std::to_string(j);
-                        throw InputError(where, "self-intersecting polygon: " + edge_a + " meets " + edge_b +
-                                                    " (expected a simple polygon)");
-                    }
-                }
+    struct Edge {
+        std::size_t loop, index;
+        double lo, hi;  // x-range
+    };
+    std::vector<Edge> edges;
+    for (std::size_t l = 0; l < loops.size(); ++l)
+        for (std::size_t i = 0; i < loops[l].size(); ++i) {
+            const Point2 a = loops[l][i], b = loops[l][(i + 1) % loops[l].size()];
+            edges.push_back({l, i, std::min(a.x, b.x), std::max(a.x, b.x)});
         }
+    std::stable_sort(edges.begin(), edges.end(), [](const Edge &a, const Edge &b) { return a.lo < b.lo; });
+    auto ends = [&](const Edge &e) {
+        const auto &L = loops[e.loop];
+        return std::pair{L[e.index], L[(e.index + 1) % L.size()]};
+    };
+    std::vector<Edge> active;
+    for (const Edge &e : edges) {
+        std::erase_if(active, [&](const Edge &o) { return o.hi < e.lo; });
+        const auto [a, b] = ends(e);
+        for (const Edge &o : active) {
+            if (o.loop == e.loop) {  // neighbours share a vertex
+                const std::size_t n = loops[e.loop].size(), d = (e.index + n - o.index) % n;
+                if (d == 1 || d == n - 1) continue;
+            }
+            const auto [c, d] = ends(o);
+            if (segments_intersect(c, d, a, b, eps)) {
+                const Edge &first = std::tie(o.loop, o.index) < std::tie(e.loop, e.index) ? o : e, &second = &first == &o ? e : o;
+                auto name = [](const Edge &x) { return (x.loop ? "hole " + std::to_string(x.loop - 1) + " " : "") + "edge " + std::to_string(x.index); };
+                throw InputError(where, "self-intersecting polygon: " + name(first) + " meets " + name(second) + " (expected a simple polygon)");
+            }
+        }
+        active.push_back(e);
+    }
 }
 
 }  // namespace
