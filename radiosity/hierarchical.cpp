@@ -465,9 +465,31 @@ HierarchicalSolution solve_hierarchical(const PatchMesh &mesh, const lambert::Vi
         }
         return false;
     };
+    // Row sums: every source at B = 1. A leaf's true row sum is at most 1, and 1 in a closed
+    // scene; the links' approximations keep neither by themselves (the furnace's coarse links
+    // sum to 0.90 … 1.14 per leaf), and a sum above 1/ρ makes the sweeps diverge. With the
+    // closure, each leaf's gathered light is scaled by 1 / its row sum where the probe rays say
+    // the scene is closed, and by min(1, 1 / its row sum) elsewhere: before every solve, the
+    // refinement passes' loose ones too.
+    const bool closed = o.closure && probed.closed;
+    std::vector<std::uint32_t> leaves;
+    std::vector<double> row_sum, scale;
+    auto rescale = [&] {
+        leaves.clear();
+        for (std::uint32_t p = 0; p < h.patch_count(); ++p) collect_leaves(h, p, leaves);
+        sweeper.sweep(true);
+        row_sum.assign(h.elements.size(), 1.0);
+        scale.assign(h.elements.size(), 1.0);
+        for (const std::uint32_t k : leaves) row_sum[k] = sweeper.leaf_H(k).x;
+        if (!o.closure) return;
+        for (const std::uint32_t k : leaves)
+            if (row_sum[k] > 0 && (closed || row_sum[k] > 1)) scale[k] = 1.0 / row_sum[k];
+    };
+
     // Refine with B as it is, solve loosely, refine again with the new B, until a pass refines
     // no link (or the pass limit); then solve to the tolerance.
     const double loose = std::max(o.tol, 1e-3);
+    bool stalled = false;
     for (int pass = 1; pass <= o.max_passes; ++pass) {
         const auto t = Clock::now();
         Refiner refiner(h, builder, threshold);
@@ -486,37 +508,31 @@ HierarchicalSolution solve_hierarchical(const PatchMesh &mesh, const lambert::Vi
         // `settled` of the links: what the rest would change is below what the links err by.
         const bool last = (pass > 1 && double(refiner.refined.load()) <= o.settled * double(links)) || pass == o.max_passes;
         const int before = record.iterations;
-        if (!last) solve(loose, nullptr);
+        // A loose solve that runs out of sweeps says the final one would too (the same rate, a
+        // tighter tolerance): stop refining on a B that has not settled.
+        if (!last) {
+            rescale();
+            stalled = !solve(loose, &scale);
+        }
         if (say)
             std::fprintf(stderr, "hierarchical: pass %d: %zu links (%zu refined), %zu elements, %zu clusters, %d sweeps to %.3g, peak %s, %.1f s\n",
                          pass, links, refiner.refined.load(), h.elements.size(), h.clusters.size(), record.iterations - before,
                          record.residuals.empty() ? 0.0 : record.residuals.back(), format_bytes(double(peak_resident_bytes())).c_str(),
                          std::chrono::duration<double>(Clock::now() - t).count());
-        if (last) break;
+        if (last || stalled) break;
     }
 
-    // Row sums: every source at B = 1. In a closed scene they are 1 for every leaf; where the
-    // probe rays say the scene is closed, each leaf's gathered light is scaled by 1 / its row
-    // sum (the closure that the links' approximations do not keep by themselves).
-    std::vector<std::uint32_t> leaves;
-    for (std::uint32_t p = 0; p < h.patch_count(); ++p) collect_leaves(h, p, leaves);
-    sweeper.sweep(true);
-    std::vector<double> row_sum(h.elements.size(), 1.0), scale(h.elements.size(), 1.0);
+    rescale();
     double lo_sum = 1e300, hi_sum = -1e300;
-    for (const std::uint32_t k : leaves) {
-        row_sum[k] = sweeper.leaf_H(k).x;
-        lo_sum = std::min(lo_sum, row_sum[k]), hi_sum = std::max(hi_sum, row_sum[k]);
-    }
+    for (const std::uint32_t k : leaves) lo_sum = std::min(lo_sum, row_sum[k]), hi_sum = std::max(hi_sum, row_sum[k]);
     out.stats.row_sum_min = lo_sum, out.stats.row_sum_max = hi_sum;
-    out.stats.closure_scaled = o.closure && probed.closed;
-    if (out.stats.closure_scaled) {
-        for (const std::uint32_t k : leaves)
-            if (row_sum[k] > 0) scale[k] = 1.0 / row_sum[k], row_sum[k] = 1;
-        if (say)
-            std::fprintf(stderr, "hierarchical: closed scene (every probe ray hit the front of a patch): the links' row sums, %.6f to %.6f, scaled to 1\n",
-                         lo_sum, hi_sum);
-    }
-    record.converged = solve(o.tol, out.stats.closure_scaled ? &scale : nullptr);
+    out.stats.closure_scaled = closed;
+    for (const std::uint32_t k : leaves) row_sum[k] *= scale[k];  // the sums as the solve uses them
+    if (say && o.closure)
+        std::fprintf(stderr, "hierarchical: %s: the links' row sums, %.6f to %.6f, scaled to %s\n",
+                     closed ? "closed scene (every probe ray hit the front of a patch)" : "open scene", lo_sum, hi_sum,
+                     closed ? "1" : "at most 1");
+    record.converged = !stalled && solve(o.tol, &scale);
 
     // The solution on the leaves, in input-patch order, and per input patch; H as the last
     // sweep gathered it (scaled as B used it).

@@ -39,7 +39,7 @@ struct HierarchicalOptions {
     double settled = 1e-3;    // refinement ends at a pass that refines at most this share of the links (0: none)
     int element_rays = 16;    // shadow rays per link between two elements
     int cluster_rays = 8;     // per link with a cluster end
-    bool closure = true;      // in a closed scene, scale each leaf's gathered light so its links' factors sum to 1
+    bool closure = true;      // scale each leaf's gathered light so its links' factors sum to 1 in a closed scene, to at most 1 in an open one
     std::uint64_t seed = 0;
     int threads = 0;          // 0: all cores
     bool progress = true;     // a line per pass and solve on stderr

@@ -70,6 +70,15 @@ std::span<const SolverInfo> solvers();
 /// is no such solver. The solve_* functions below leave those two fields to it.
 Solution solve(const System &system, const Options &options);
 
+/// The largest reflectance of any channel of any radiating patch.
+double max_reflectance(const PatchMesh &mesh);
+/// Before a solve on `patches` patches: where ρ_max is so close to 1 that `solver` would stop at
+/// its limit short of its own rule, what it would need and a solver that does not (jacobi,
+/// gauss-seidel, southwell and the hierarchy's sweeps reduce the error as ρ_max^k:
+/// ln(tol) / ln(ρ_max) sweeps against max_iterations; the stochastic solvers as
+/// stochastic_shortfall says), as a message for a warning; empty where it would not.
+std::string slow_solver_warning(const std::string &solver, double rho_max, double tol, int max_iterations, std::size_t patches);
+
 Solution solve_direct(const System &, const Options &);
 Solution solve_jacobi(const System &, const Options &);
 Solution solve_gauss_seidel(const System &, const Options &);

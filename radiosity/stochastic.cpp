@@ -608,6 +608,19 @@ class Solver {
 
 }  // namespace
 
+std::string stochastic_shortfall(const std::string &method, double rho_max) {
+    if (!(rho_max > 0 && rho_max < 1)) return "";
+    // Both leave ρ_max^k of the power after k iterations or bounces: k = ln(10⁻⁶) / ln ρ_max
+    // reaches the stopping share.
+    const double needed = std::log(kUnshotStop) / std::log(rho_max);
+    const bool walk = method == "random-walk";
+    const int limit = walk ? kMaxBounces : kMaxIncremental;
+    if (needed <= limit) return "";
+    char text[160];
+    std::snprintf(text, sizeof text, "about %.3g %s, more than its %d", needed, walk ? "bounces per particle" : "incremental iterations", limit);
+    return text;
+}
+
 StochasticSolution solve_stochastic(const PatchMesh &mesh, const Visibility &visibility, const StochasticOptions &options) {
     if (!is_stochastic(options.method))
         throw InputError("--solver", "unknown stochastic solver '" + options.method + "' (expected stochastic-jacobi or random-walk)");

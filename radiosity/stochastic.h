@@ -78,6 +78,12 @@ struct StochasticSolution {
 /// The stochastic solvers' names, for --solver.
 bool is_stochastic(const std::string &solver);
 
+/// Where ρ_max is so close to 1 that `method` would stop short of its own rule (stochastic
+/// Jacobi's incremental iterations until 10⁻⁶ of the power is unshot, a random walk's particles
+/// until absorbed), what it would need against its limit, as "N incremental iterations, more than
+/// its M"; empty where it does not.
+std::string stochastic_shortfall(const std::string &method, double rho_max);
+
 /// Solves the scene's radiosity by the method in `options` on the radiating patches of `mesh`;
 /// `visibility` is the ray scene of the whole mesh (obstruction-only patches block).
 StochasticSolution solve_stochastic(const PatchMesh &mesh, const Visibility &visibility, const StochasticOptions &options);

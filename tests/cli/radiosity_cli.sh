@@ -106,6 +106,29 @@ err=$("$lambert" radiosity "$dir/grey.json" --max-edge 0.5 --solver jacobi --max
 "$lambert" radiosity "$dir/grey.json" --max-edge 0.5 --solver jacobi --max-iterations 50 --keep-partial -o "$dir/grey" -q 2>/dev/null &&
   fail "--keep-partial made a short run exit 0"
 grep -q '"converged": false' "$dir/grey/solution.json" || fail "--keep-partial: no solution marked converged: false"
+# The matrix-free solvers are told before they start too: the stochastic ones' walks and
+# iterations (ρ^k of the power left after k) and the hierarchy's sweeps; the hierarchy stops
+# refining once a loose solve runs out of sweeps, so the error comes in seconds.
+for s in random-walk stochastic-jacobi hierarchical; do
+  err=$("$lambert" radiosity "$dir/grey.json" --max-edge 0.5 --solver $s -o "$dir/grey_$s" 2>&1) && fail "$s at rho 0.999999 converged"
+  case $s in
+    random-walk) need="needs about 1.38e+07 bounces per particle, more than its 100000" ;;
+    stochastic-jacobi) need="needs about 1.38e+07 incremental iterations, more than its 10000" ;;
+    hierarchical) need="needs about 1.38e+07 sweeps to reach --tol 1e-06" ;;
+  esac
+  [[ $err == *"warning: rho up to 0.999999: solver $s $need"*"--solver direct"* ]] || fail "no warning before $s: $err"
+  [[ $err == *"error: solver $s"*"nothing written"* ]] || fail "$s's shortfall: $err"
+  [ ! -e "$dir/grey_$s" ] || fail "$s's short run left $dir/grey_$s"
+done
+# The hierarchy at rho 0.99 converges (its first pass's links sum to more than 1/rho per leaf:
+# unscaled, the sweeps diverged) to B = E / (1 - rho) = 100.
+sed 's/0.999999/0.99/' "$dir/grey.json" > "$dir/grey99.json"
+"$lambert" radiosity "$dir/grey99.json" --max-edge 0.5 --solver hierarchical -o "$dir/grey99" -q || fail "hierarchical at rho 0.99"
+python3 - "$dir/grey99/patches.csv" <<'PY' || fail "hierarchical at rho 0.99: B is not 100"
+import csv, sys
+B = [float(r["B_r"]) for r in csv.DictReader(open(sys.argv[1]))]
+assert B and all(abs(b / 100 - 1) < 1e-5 for b in B), (min(B), max(B))
+PY
 mkdir "$dir/kept"
 "$lambert" radiosity "$dir/grey.json" --max-edge 0.5 --solver hierarchical --max-iterations 2 -o "$dir/kept" -q 2>/dev/null && fail "hierarchical in 2 sweeps"
 [ -d "$dir/kept" ] || fail "a directory that existed before the run was removed"

@@ -47,6 +47,25 @@ TEST_CASE("hierarchical: furnace box, B = E/(1-rho) on every leaf, energy balanc
     }
 }
 
+TEST_CASE("hierarchical: a furnace of rho 0.9 and 0.99 converges to E/(1-rho), though the coarse links' row sums exceed 1/rho",
+          "[hierarchical]") {
+    // The first pass's links sum to up to 1.14 per leaf: unscaled, its sweeps grew as
+    // (ρ · 1.14)^k and diverged (to 1e15 at ρ = 0.99) before the closure was applied.
+    for (const double rho : {0.9, 0.99}) {
+        INFO("rho " << rho);
+        Scene scene = load_scene("furnace_box");
+        for (Surface &s : scene.surfaces) s.material.rho = RGB(rho);
+        const Meshed m(std::move(scene), 0.5);
+        radiosity::HierarchicalOptions o = options(3e-2);
+        o.max_iterations = 100000;
+        const radiosity::HierarchicalSolution s = radiosity::solve_hierarchical(m.mesh, m.rays, o);
+        REQUIRE(s.record.converged);
+        // Each sweep's change is below tol ‖E‖ (tol 1e-8, ‖E‖ = √6) and the error at most that
+        // over 1 − ρ: far below 1e-6 of B.
+        for (Eigen::Index k = 0; k < s.B.rows(); ++k) REQUIRE(std::abs(s.B(k, 0) * (1 - rho) - 1.0) < 1e-6);
+    }
+}
+
 TEST_CASE("hierarchical: without the closure, each leaf's row sum misses 1 by no more than its error bound says", "[hierarchical]") {
     // In the furnace every source has B = 2 and every receiver ρ = ½, so a leaf's reflected
     // exitance is off by ρ · 2 · |1 − Σ factors|, which the oracle's bounds summed over the

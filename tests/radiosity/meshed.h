@@ -5,6 +5,7 @@
 #include "meshing/patch_mesh.h"
 
 #include <string>
+#include <utility>
 
 namespace lambert::test {
 
@@ -13,8 +14,9 @@ struct Meshed {
     PatchMesh mesh;
     std::vector<std::array<std::uint32_t, 4>> quads;
     RayScene rays;
-    Meshed(const std::string &name, double h)
-        : scene(load_scene(name)), mesh(mesh_scene(scene, {.max_edge = h})), quads(mesh.index_quads()), rays(mesh.vertices, quads) {}
+    Meshed(const std::string &name, double h) : Meshed(load_scene(name), h) {}
+    Meshed(Scene s, double h)
+        : scene(std::move(s)), mesh(mesh_scene(scene, {.max_edge = h})), quads(mesh.index_quads()), rays(mesh.vertices, quads) {}
 };
 
 }  // namespace lambert::test
