@@ -6,6 +6,7 @@
 #include "core/error.h"
 
 #include <cmath>
+#include <filesystem>
 #include <cstdio>
 
 namespace lambert::cli {
@@ -58,7 +59,16 @@ void run(const CompareFlags &f) {
     o.threads = f.ff.threads;
     o.progress = !f.common.quiet;
     o.report = !f.no_report;
-    compare::run(scene, o, f.output, f.common.quiet ? nullptr : stderr);
+    // Nothing written on an error: the outputs are written last, each to a temporary name, and
+    // an output directory the run made is removed again if it stayed empty.
+    std::error_code ec;
+    const bool made_dir = !std::filesystem::exists(f.output, ec);
+    try {
+        compare::run(scene, o, f.output, f.common.quiet ? nullptr : stderr);
+    } catch (...) {
+        if (made_dir && std::filesystem::is_empty(f.output, ec)) std::filesystem::remove(f.output, ec);
+        throw;
+    }
     if (!f.common.quiet)
         std::fprintf(stderr, "wrote %s/{report.html, metrics.json, radiosity.exr/png, pathtrace.exr/png, patches.csv, *.npy}\n",
                      f.output.c_str());
@@ -73,8 +83,8 @@ void add_compare_flags(CLI::App &cmd, CompareFlags &f) {
     cmd.add_option("--batches", f.batches, "Batches, for the per-pixel variance (default 32)")->check(in_range(2, 1 << 20));
     cmd.add_option("--resolution", f.resolution, "Image size W H (default: the camera's)")->expected(2)->check(positive());
     cmd.add_option("--filter", f.filter, "Reconstruction filter box (default) or gaussian")->check(CLI::IsMember({"box", "gaussian"}));
-    cmd.add_option("--filter-radius", f.filter_radius, "Filter radius in pixels")->check(positive());
-    cmd.add_option("--filter-sigma", f.filter_sigma, "Gaussian filter σ in pixels")->check(positive());
+    cmd.add_option("--filter-radius", f.filter_radius, "Filter radius in pixels")->check(filter_width());
+    cmd.add_option("--filter-sigma", f.filter_sigma, "Gaussian filter σ in pixels")->check(filter_width());
     cmd.add_option("--shading", f.shading, "Radiosity image: flat or smooth (default " + f.shading + ")")->check(CLI::IsMember({"flat", "smooth"}));
     cmd.add_option("--patch-samples", f.patch_samples, "Path-traced samples per patch (default 256)")->check(positive());
     cmd.add_option("--levels", f.levels, "Mesh refinement levels h, h/2, ... (default 3)")->check(in_range(1, 6));

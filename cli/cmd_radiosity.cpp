@@ -202,19 +202,12 @@ void fail_if_short(const std::string &shortfall) {
     if (!shortfall.empty()) throw ResourceError(shortfall + "; wrote the result marked \"converged\": false (--keep-partial)");
 }
 
-/// Before an iterative solve whose error falls as ρ_max^k: where the sweeps that --tol needs,
-/// ln(tol) / ln(ρ_max), exceed the iteration limit, say so and which solver solves it (a warning:
-/// printed with --quiet too).
-void warn_if_slow(const Scene &scene, const radiosity::System &system, const radiosity::Options &ro) {
-    if (!(ro.solver == "jacobi" || ro.solver == "gauss-seidel" || ro.solver == "southwell") || system.rho.size() == 0) return;
-    const double rho = system.rho.maxCoeff();
-    if (!(rho > 0)) return;
-    const double sweeps = std::log(ro.tol) / std::log(rho);
-    if (sweeps <= ro.max_iterations) return;
-    std::fprintf(stderr,
-                 "%s: warning: rho up to %.9g: solver %s needs about %.3g sweeps to reach --tol %g (its error falls as rho^k), more than "
-                 "--max-iterations %d; --solver direct (or bicgstab) solves it in one go\n",
-                 scene.source.c_str(), rho, ro.solver.c_str(), sweeps, ro.tol, ro.max_iterations);
+/// Before any work: where ρ is so close to 1 that the solver would stop short, say so and which
+/// solver does not (a warning: printed with --quiet too).
+void warn_if_slow(const Scene &scene, const PatchMesh &mesh, const RadiosityOptions &o) {
+    const std::string w = radiosity::slow_solver_warning(o.solver.solver, radiosity::max_reflectance(mesh), o.solver.tol, o.solver.max_iterations,
+                                                         mesh.radiating_patches);
+    if (!w.empty()) std::fprintf(stderr, "%s: warning: %s\n", scene.source.c_str(), w.c_str());
 }
 
 /// --solver hierarchical: no matrix; the leaves' solution, and its area averages per input patch.
@@ -346,6 +339,7 @@ void run(const RadiosityOptions &o) {
     const std::filesystem::path dir(o.output);
     std::error_code ec;
     const bool made_dir = !std::filesystem::exists(dir, ec);
+    warn_if_slow(scene, mesh, chosen);
     if (chosen.solver.solver == "hierarchical") {
         make_output_directory(dir);
         return run_hierarchical(chosen, scene, mesh, dir, made_dir, start);
@@ -398,7 +392,6 @@ void run(const RadiosityOptions &o) {
     ro.max_iterations = o.solver.max_iterations;
     ro.max_shots = o.max_shots;
     ro.unshot_fraction = o.unshot_fraction;
-    warn_if_slow(scene, system, ro);
     const radiosity::Solution solution = radiosity::solve(system, ro);
     const double m2 = scene.meters_per_unit * scene.meters_per_unit;
     const radiosity::EnergyBalance balance = radiosity::energy_balance(system, solution.B, m2);
@@ -462,8 +455,8 @@ void register_radiosity(CLI::App &app) {
     cmd->add_option("--spp", o->spp, "Image: samples per pixel, stratified (default 16)")->check(positive());
     cmd->add_option("--filter", o->filter, "Image: reconstruction filter box (1 px, default) or gaussian")
         ->check(CLI::IsMember({"box", "gaussian"}));
-    cmd->add_option("--filter-radius", o->filter_radius, "Filter radius in pixels (box 0.5, gaussian 1.5)")->check(positive());
-    cmd->add_option("--filter-sigma", o->filter_sigma, "Gaussian filter σ in pixels (0.5)")->check(positive());
+    cmd->add_option("--filter-radius", o->filter_radius, "Filter radius in pixels (box 0.5, gaussian 1.5)")->check(filter_width());
+    cmd->add_option("--filter-sigma", o->filter_sigma, "Gaussian filter σ in pixels (0.5)")->check(filter_width());
     cmd->add_option("--shading", o->shading, "Image: flat (each patch's B, default) or smooth (interpolated vertex radiosity)")
         ->check(CLI::IsMember({"flat", "smooth"}));
     cmd->add_option("-o,--output", o->output, "Output directory (created if missing)")->required();

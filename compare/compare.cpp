@@ -237,6 +237,10 @@ std::string run(const Scene &scene, const Options &o, const std::filesystem::pat
         L.mesh = mesh_scene(scene, m);
         const std::string solver = o.solver.solver == "auto" ? radiosity::auto_solver(L.mesh.radiating_patches, "direct") : o.solver.solver;
         say("level %zu: %zu patches (h = %g), solver %s\n", l, L.mesh.patches.size(), L.h, solver.c_str());
+        if (const std::string w = radiosity::slow_solver_warning(solver, radiosity::max_reflectance(L.mesh), o.solver.tol, o.solver.max_iterations,
+                                                                 L.mesh.radiating_patches);
+            !w.empty())
+            std::fprintf(stderr, "%s: warning: level %zu: %s\n", scene.source.c_str(), l, w.c_str());
         const auto quads = L.mesh.index_quads();
         const RayScene rays(L.mesh.vertices, quads);
         if (solver == "hierarchical") {
@@ -261,8 +265,14 @@ std::string run(const Scene &scene, const Options &o, const std::filesystem::pat
             so.solver = solver;
             L.solution = radiosity::solve(radiosity::make_system(L.mesh, F), so);
         }
-        if (!L.solution.converged)
-            throw ResourceError("solver " + L.solution.solver + " did not converge at level " + std::to_string(l) + " (raise --max-iterations)");
+        if (!L.solution.converged) {
+            char tol[32];
+            std::snprintf(tol, sizeof tol, "%g", o.solver.tol);
+            throw ResourceError("solver " + L.solution.solver + " did not converge at level " + std::to_string(l) +
+                                (radiosity::is_stochastic(solver) ? std::string(" (--target-error missed, or ρ too close to 1)")
+                                                                  : std::string(" (--tol ") + tol + " not reached in --max-iterations)") +
+                                "; nothing written");
+        }
         const pathtrace::TraceScene trace(L.mesh, camera.shutter_open, camera.shutter_close);
         pathtrace::PatchEstimateOptions po;
         po.integrator = o.integrator;

@@ -52,6 +52,19 @@ PY
   exit 0
 fi
 
+# A solve that misses --tol is an error here too, warned about before it starts, and leaves
+# nothing (not even the output directory the run made): rho 0.999999 and 50 Jacobi sweeps.
+cat > "$dir/grey.json" <<'JSON'
+{ "surfaces": [ { "name": "box", "material": { "rho": 0.999999, "E": 1 }, "type": "box", "min": [0, 0, 0], "max": [1, 1, 1], "normals": "inward" } ],
+  "camera": { "position": [0.5, 0.1, 0.5], "look_at": [0.5, 1, 0.5], "up": [0, 0, 1], "fov_y_deg": 90, "resolution": [16, 16] } }
+JSON
+err=$("$lambert" compare "$dir/grey.json" --max-edge 0.5 --solver jacobi --max-iterations 50 --levels 1 -o "$dir/grey" -q 2>&1) &&
+  fail "compare at rho 0.999999 with 50 sweeps exited 0"
+[[ $err == *"warning: level 0: rho up to 0.999999: solver jacobi needs about 1.38e+07 sweeps"*"--solver direct"* ]] || fail "compare: no warning: $err"
+[[ $err == *"error: solver jacobi did not converge at level 0 (--tol 1e-06 not reached in --max-iterations); nothing written"* ]] ||
+  fail "compare's shortfall: $err"
+[ ! -e "$dir/grey" ] || fail "compare's short run left $dir/grey"
+
 # Furnace: 64 batches of 8 samples, so that the batch σ is itself accurate (t with 63 degrees of
 # freedom leaves 0.4% outside 3σ).
 "$lambert" compare furnace_box --max-edge 0.5 --method rays --resolution 64 64 --spp 512 --batches 64 --levels 1 --steps 3 \
