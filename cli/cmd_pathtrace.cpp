@@ -156,14 +156,14 @@ void register_pathtrace(CLI::App &app) {
         ->check(positive());
     cmd->add_option("--max-depth", o->max_depth, "At most this many bounces (biased; default: until absorbed)")->check(non_negative());
     cmd->add_option("--filter", o->filter, "Reconstruction filter box (1 px, default) or gaussian")->check(CLI::IsMember({"box", "gaussian"}));
-    cmd->add_option("--filter-radius", o->filter_radius, "Filter radius in pixels (box 0.5, gaussian 1.5)")->check(positive());
-    cmd->add_option("--filter-sigma", o->filter_sigma, "Gaussian filter σ in pixels (0.5)")->check(positive());
+    cmd->add_option("--filter-radius", o->filter_radius, "Filter radius in pixels (box 0.5, gaussian 1.5)")->check(filter_width());
+    cmd->add_option("--filter-sigma", o->filter_sigma, "Gaussian filter σ in pixels (0.5)")->check(filter_width());
     cmd->add_option("--max-memory", o->max_memory_gb, "Memory budget in GB (default: 80% of what is available)")->check(positive());
     cmd->add_flag("--keep-partial", o->keep_partial,
                   "On Ctrl-C or SIGTERM, write the batches done (marked partial) instead of nothing; the exit status is still 130");
     cmd->add_flag("--independent", o->independent, "Independent uniform pixel samples instead of stratified ones (for comparison)");
     cmd->add_option("--seed", o->seed, "Random seed (default 0)")->check(non_negative());
-    cmd->add_option("--threads", o->threads, "Threads (default: all cores)")->check(non_negative());
+    cmd->add_option("--threads", o->threads, "Threads (default: all cores)")->transform(thread_count());
     cmd->add_option("--resolution", o->resolution, "Image size W H (default: the camera's)")->expected(2)->check(positive());
     cmd->add_option("--debug-pixel", o->debug_pixel, "Replay the samples of pixel x,y and print them (no files written)")
         ->expected(2)->delimiter(',')->check(non_negative());

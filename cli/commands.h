@@ -32,6 +32,8 @@ void add_common(CLI::App &command, CommonOptions &options);
 /// (CLI11's PositiveNumber and Range let NaN through and print the range of a double).
 CLI::Validator positive();                      // a finite number > 0
 CLI::Validator non_negative();                  // a finite number ≥ 0
+CLI::Validator thread_count();                  // --threads: a whole number >= 0; beyond the cores, the cores (with a warning)
+CLI::Validator filter_width();                  // a filter radius or σ in pixels: (0, 64]
 CLI::Validator in_range(double lo, double hi);  // a finite number in [lo, hi]
 
 struct MeshFlags {

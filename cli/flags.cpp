@@ -2,11 +2,13 @@
 #include "cli/commands.h"
 #include "core/csv.h"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <limits>
 #include <sstream>
+#include <thread>
 
 namespace lambert::cli {
 
@@ -28,6 +30,26 @@ CLI::Validator number_check(std::string expected, std::function<bool(double)> ok
 
 CLI::Validator positive() { return number_check("a finite number > 0", [](double x) { return x > 0; }); }
 CLI::Validator non_negative() { return number_check("a finite number >= 0", [](double x) { return x >= 0; }); }
+CLI::Validator thread_count() {
+    return CLI::Validator(
+        [](std::string &text) -> std::string {
+            char *end = nullptr;
+            const long n = std::strtol(text.c_str(), &end, 10);
+            if (text.empty() || *end != '\0' || n < 0) return "'" + text + "' is not a whole number >= 0 (0: all cores)";
+            // More threads than the machine runs at once change nothing (the bits are the same
+            // for any count) but TBB's own complaint: use what there is, and say so.
+            const long cores = std::max(1u, std::thread::hardware_concurrency());
+            if (n > cores) {
+                std::fprintf(stderr, "warning: --threads %ld: this machine runs %ld at once; using %ld\n", n, cores, cores);
+                text = std::to_string(cores);
+            }
+            return {};
+        },
+        "a whole number >= 0");
+}
+CLI::Validator filter_width() {
+    return number_check("a finite number in (0, 64] pixels (each sample reaches (2r + 1)^2 pixels)", [](double x) { return x > 0 && x <= 64; });
+}
 CLI::Validator in_range(double lo, double hi) {
     std::ostringstream os;
     os << "a finite number in [" << lo << ", " << hi << "]";
@@ -173,7 +195,7 @@ void add_formfactor_flags(CLI::App &cmd, FormFactorFlags &f) {
                                            "rays: rays per patch (4096)")
         ->check(positive());
     cmd.add_option("--seed", f.seed, "Random seed (default 0)")->check(non_negative());
-    cmd.add_option("--threads", f.threads, "Threads (default: all cores)")->check(non_negative());
+    cmd.add_option("--threads", f.threads, "Threads (default: all cores)")->transform(thread_count());
     cmd.add_option("--reciprocity", f.reciprocity, "none (default) or average: A_i F_ij = A_j F_ji by averaging")
         ->check(CLI::IsMember({"none", "average"}));
     cmd.add_option("--closure", f.closure, "none (default) or scale: closed enclosures, rows sum to 1 keeping reciprocity")

@@ -36,7 +36,14 @@ int main(int argc, char **argv) {
     try {
         app.parse(argc, argv);
     } catch (const CLI::ParseError &e) {
-        return app.exit(e);
+        if (e.get_exit_code() == 0) return app.exit(e);  // --help, --version
+        // A flag or argument that cannot be used is bad input: one line naming it, exit status 1.
+        std::string what = e.what();
+        const auto colon = what.find(": ");
+        if (what.rfind("-", 0) == 0 && colon != std::string::npos) what.insert(colon + 2, "error: ");
+        else what = "lambert: error: " + what;
+        std::fprintf(stderr, "%s (--help lists the options)\n", what.c_str());
+        return 1;
     } catch (const lambert::InputError &e) {
         std::fprintf(stderr, "%s\n", e.what());
         return 1;

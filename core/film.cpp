@@ -169,8 +169,9 @@ FilmResult render_film(const FilmOptions &o, const SampleFn &sample_fn) {
     // statistics, the output images, and the splat buffers.
     {
         const double pixels = static_cast<double>(W) * H;
-        const double rows_per_band = static_cast<double>(kBandRows + 2 * halo) / kBandRows;
-        const double bytes = pixels * (rows_per_band * sizeof(Accumulator) + 6 * sizeof(double) + 6 * sizeof(float)) +
+        double band_rows = 0;  // Σ over the bands of the rows each accumulates
+        for (int b = 0; b < bands; ++b) band_rows += band_last(b) - band_first(b);
+        const double bytes = band_rows * W * sizeof(Accumulator) + pixels * (6 * sizeof(double) + 6 * sizeof(float)) +
                              (o.splats ? std::min(bands, 16) * pixels * 3 * sizeof(double) : 0.0);
         check_allocation(static_cast<std::size_t>(bytes), memory_budget(o.max_memory),
                          "a " + std::to_string(W) + " × " + std::to_string(H) + " film",

@@ -276,10 +276,21 @@ err=$("$lambert" formfactor cornell --patches 200 --storage dense --max-memory 0
 for flag in "--max-edge nan" "--max-edge inf" "--tolerance nan --method adaptive" "--samples -5" "--threads -1" "--seed -1"; do
   # shellcheck disable=SC2086
   err=$("$lambert" formfactor parallel_squares $flag -o "$dir/N.mtx" 2>&1 >/dev/null) && fail "$flag accepted"
-  [[ $err == *"is not a finite number"* || $err == *"not in"* ]] || fail "message for $flag: $err"
+  [[ $err == "--"*": error: '"*"' is not a "* && $(echo "$err" | wc -l) -eq 1 ]] || fail "message for $flag: $err"
   [[ $err == *"1797693134862315"* ]] && fail "message for $flag prints a double's range: $err"
   [ ! -e "$dir/N.mtx" ] || fail "output after $flag"
 done
+# A flag that is not one, and a film filter reaching a million pixels a sample: one line, exit 1.
+err=$("$lambert" formfactor parallel_squares --bogus -o "$dir/N.mtx" 2>&1 >/dev/null); status=$?
+[[ $status -eq 1 && $err == "lambert: error: The following argument was not expected: --bogus"* && $(echo "$err" | wc -l) -eq 1 ]] ||
+  fail "unknown flag: status $status, $err"
+err=$("$lambert" pathtrace cornell --filter-radius 1e9 -o "$dir/N.exr" 2>&1 >/dev/null); status=$?
+[[ $status -eq 1 && $err == "--filter-radius: error: '1e9' is not a finite number in (0, 64] pixels"* ]] || fail "--filter-radius 1e9: status $status, $err"
+# More threads than cores: the cores, said once (not TBB's own warning), and the same bytes.
+err=$("$lambert" formfactor parallel_squares --threads 100000 -o "$dir/T1.mtx" -q 2>&1) || fail "--threads 100000: $err"
+[[ $err == "warning: --threads 100000: this machine runs "*" at once; using "* && $err != *TBB* ]] || fail "--threads 100000: $err"
+"$lambert" formfactor parallel_squares --threads 1 -o "$dir/T2.mtx" -q || fail "--threads 1"
+cmp -s "$dir/T1.mtx" "$dir/T2.mtx" || fail "--threads 100000 changed the matrix"
 # Progress where stderr is not a terminal (a log file): whole lines, no carriage returns.
 "$lambert" formfactor cornell --max-edge 100 --method rays --samples 40000 -o "$dir/R.mtx" 2> "$dir/log.txt" || fail "progress run"
 grep -q $'\r' "$dir/log.txt" && fail "carriage returns in a log: $(od -c "$dir/log.txt" | head)"
