@@ -26,7 +26,8 @@ BruteForceVisibility::BruteForceVisibility(std::span<const Point3> vertices,
     : vertices_(vertices.begin(), vertices.end()), patches_(patches.begin(), patches.end()) {
     Point3 lo(std::numeric_limits<double>::infinity()), hi(-std::numeric_limits<double>::infinity());
     for (const Point3 &v : vertices_) lo = glm::min(lo, v), hi = glm::max(hi, v);
-    epsilon_ = vertices_.empty() ? 1e-9 : std::max(1e-5 * glm::length(hi - lo), 1e-30);
+    const double diagonal = vertices_.empty() ? 0.0 : glm::length(hi - lo);
+    epsilon_ = diagonal > 0 ? 1e-5 * diagonal : 1e-9;
 }
 
 double BruteForceVisibility::closest(const Point3 &o, const Vector3 &d, double t_min, double t_max,

@@ -27,13 +27,17 @@ inline bool all_finite(const glm::dvec3 &v) {
     return std::isfinite(v.x) && std::isfinite(v.y) && std::isfinite(v.z);
 }
 
-/// Vector area of a closed polygon, ½ Σ p_k × p_{k+1}: its length is the area of a planar
-/// polygon and its direction the normal by the right-hand rule. Additive under subdivision.
+/// Vector area of a closed polygon, ½ Σ (p_k − p_0) × (p_{k+1} − p_0): its length is the area of
+/// a planar polygon and its direction the normal by the right-hand rule. Additive under
+/// subdivision. Taken about the first vertex, so that a polygon far from the origin keeps its
+/// digits (about the origin, a unit square 10⁸ out summed terms of 10¹⁶ to 0).
 template <class Range>
 Vector3 vector_area(const Range &points) {
     Vector3 sum(0.0);
     const auto n = std::size(points);
-    for (std::size_t k = 0; k < n; ++k) sum += glm::cross(points[k], points[(k + 1) % n]);
+    if (n == 0) return sum;
+    const Vector3 o = points[0];
+    for (std::size_t k = 1; k + 1 < n; ++k) sum += glm::cross(points[k] - o, points[k + 1] - o);
     return 0.5 * sum;
 }
 

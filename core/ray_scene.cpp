@@ -119,7 +119,9 @@ RayScene::RayScene(std::span<const Point3> vertices, std::span<const std::array<
             lo = glm::min(lo, v), hi = glm::max(hi, v);
         }
     if (moving) open_ = motion.open, inverse_duration_ = 1.0 / (motion.close - motion.open);
-    epsilon_ = vertices.empty() ? 1e-9 : std::max(1e-5 * glm::length(hi - lo), 1e-30);
+    const double diagonal = vertices.empty() ? 0.0 : glm::length(hi - lo);
+    epsilon_ = diagonal > 0 ? 1e-5 * diagonal : 1e-9;
+    if (diagonal > 0) center_ = 0.5 * (lo + hi), scale_ = 1.0 / diagonal;
 
     impl_->device = rtcNewDevice(nullptr);
     if (!impl_->device) throw std::runtime_error("Embree: cannot create device");
@@ -138,7 +140,7 @@ RayScene::RayScene(std::span<const Point3> vertices, std::span<const std::array<
         impl_->throw_if_error();
         const double t = moving ? (step == 0 ? motion.open : motion.close) : 0.0;
         for (std::size_t i = 0; i < vertices.size(); ++i) {
-            const Point3 v = position(i, t);
+            const Point3 v = (position(i, t) - center_) * scale_;
             vb[3 * i + 0] = static_cast<float>(v.x);
             vb[3 * i + 1] = static_cast<float>(v.y);
             vb[3 * i + 2] = static_cast<float>(v.z);
@@ -163,13 +165,13 @@ std::optional<Hit> RayScene::intersect(const Point3 &origin, const Vector3 &dire
     [[maybe_unused]] const FpTrapsOff fp_guard;
     QueryContext query = make_context(ignore, kNoPatch);
     RTCRayHit rh;
-    set_ray(rh.ray, origin, direction, ignore == kNoPatch ? static_cast<float>(epsilon_) : 0.f,  // see the header
-            static_cast<float>(t_max), 0, embree_time(time));
+    set_ray(rh.ray, (origin - center_) * scale_, direction, ignore == kNoPatch ? static_cast<float>(epsilon_ * scale_) : 0.f,  // see the header
+            static_cast<float>(t_max * scale_), 0, embree_time(time));
     rh.hit.geomID = RTC_INVALID_GEOMETRY_ID;
     rh.hit.instID[0] = RTC_INVALID_GEOMETRY_ID;
     rtcIntersect1(impl_->scene, &query.context, &rh);
     if (rh.hit.geomID == RTC_INVALID_GEOMETRY_ID) return std::nullopt;
-    const double t = rh.ray.tfar;
+    const double t = rh.ray.tfar / scale_;
     return Hit{rh.hit.primID, t, origin + t * direction};
 }
 
@@ -181,8 +183,8 @@ bool RayScene::occluded(const Point3 &from, const Point3 &to, std::uint32_t from
     if (length <= 2.0 * epsilon_) return false;
     QueryContext query = make_context(from_patch, to_patch);
     RTCRay ray;
-    set_ray(ray, from, d / length, from_patch == kNoPatch ? static_cast<float>(epsilon_) : 0.f,  // see the header
-            static_cast<float>(to_patch == kNoPatch ? length - epsilon_ : length), 0, embree_time(time));
+    set_ray(ray, (from - center_) * scale_, d / length, from_patch == kNoPatch ? static_cast<float>(epsilon_ * scale_) : 0.f,  // see the header
+            static_cast<float>((to_patch == kNoPatch ? length - epsilon_ : length) * scale_), 0, embree_time(time));
     rtcOccluded1(impl_->scene, &query.context, &ray);
     return ray.tfar < 0.f;  // Embree sets tfar to −∞ on a hit
 }
@@ -200,7 +202,7 @@ void RayScene::closest_hits(std::span<const Ray> rays, std::span<Hit> out) const
         bool named = false;
         for (std::size_t k = 0; k < n; ++k) {
             const Ray &r = rays[base + k];
-            set_ray(stream[k].ray, r.origin, r.direction, r.from_patch == kNoPatch ? static_cast<float>(epsilon_) : 0.f,
+            set_ray(stream[k].ray, (r.origin - center_) * scale_, r.direction, r.from_patch == kNoPatch ? static_cast<float>(epsilon_ * scale_) : 0.f,
                     std::numeric_limits<float>::infinity(), static_cast<unsigned>(k), embree_time(r.time));
             stream[k].hit.geomID = RTC_INVALID_GEOMETRY_ID;
             stream[k].hit.instID[0] = RTC_INVALID_GEOMETRY_ID;
@@ -216,7 +218,7 @@ void RayScene::closest_hits(std::span<const Ray> rays, std::span<Hit> out) const
             if (h.hit.geomID == RTC_INVALID_GEOMETRY_ID) {
                 out[base + k] = Hit{};
             } else {
-                const double t = h.ray.tfar;
+                const double t = h.ray.tfar / scale_;
                 out[base + k] = Hit{h.hit.primID, t, rays[base + k].origin + t * rays[base + k].direction};
             }
         }
@@ -240,9 +242,9 @@ void RayScene::occluded(std::span<const Segment> segments, std::span<std::uint8_
             const double length = glm::length(d);
             active[k] = length > 2.0 * epsilon_;
             const Vector3 dir = active[k] ? d / length : Vector3(0, 0, 1);
-            const float tnear = s.from_patch == kNoPatch ? static_cast<float>(epsilon_) : 0.f;
-            const float tfar = active[k] ? static_cast<float>(s.to_patch == kNoPatch ? length - epsilon_ : length) : -1.f;
-            set_ray(stream[k], s.from, dir, tnear, tfar, static_cast<unsigned>(k), embree_time(s.time));
+            const float tnear = s.from_patch == kNoPatch ? static_cast<float>(epsilon_ * scale_) : 0.f;
+            const float tfar = active[k] ? static_cast<float>((s.to_patch == kNoPatch ? length - epsilon_ : length) * scale_) : -1.f;
+            set_ray(stream[k], (s.from - center_) * scale_, dir, tnear, tfar, static_cast<unsigned>(k), embree_time(s.time));
             ignore[2 * k] = s.from_patch;
             ignore[2 * k + 1] = s.to_patch;
             named |= s.from_patch != kNoPatch || s.to_patch != kNoPatch;

@@ -111,6 +111,12 @@ class RayScene final : public Visibility {
     struct Impl;
     std::unique_ptr<Impl> impl_;
     float embree_time(double seconds) const;
+    /// Embree's single-precision coordinates: (p − center_) · scale_, the scene's bounding box
+    /// centred on the origin with a unit diagonal, so that neither its place nor its size costs
+    /// precision (a block in UTM coordinates, 5·10⁶ m out, would have 0.5 m float steps) or range
+    /// (a scene 10¹⁹ across squares past float's largest, 10⁻²⁰ across below its smallest).
+    Point3 center_{0.0};
+    double scale_ = 1;
     double epsilon_ = 0;
     std::size_t patch_count_ = 0;
     double open_ = 0, inverse_duration_ = 0;  // time → Embree's [0, 1]

@@ -64,9 +64,10 @@ void check_loop(const std::vector<Point3> &loop, const std::string &where, const
     if (loop.size() < 3)
         throw InputError(where, std::string(what) + " has " + std::to_string(loop.size()) +
                                     " vertices (expected at least 3)");
-    // Lengths, areas and planarity square the coordinates: beyond 1e150 the squares overflow,
-    // and every later test would see infinities (a face "degenerate" for the wrong reason).
-    constexpr double kMaxCoordinate = 1e150;
+    // Areas are lengths squared and their tests square them again (a vector area's length): beyond
+    // 1e75 that overflows, below 1e-75 it underflows, and every later test would see infinities
+    // or zeros (a face "degenerate" or "zero-area" for the wrong reason).
+    constexpr double kMaxCoordinate = 1e75, kMinSize = 1e-75;
     for (std::size_t k = 0; k < loop.size(); ++k) {
         if (!all_finite(loop[k]))
             throw InputError(where, std::string(what) + " vertex " + std::to_string(k) +
@@ -74,8 +75,12 @@ void check_loop(const std::vector<Point3> &loop, const std::string &where, const
         const double size = std::max({std::abs(loop[k].x), std::abs(loop[k].y), std::abs(loop[k].z)});
         if (size > kMaxCoordinate)
             throw InputError(where, std::string(what) + " vertex " + std::to_string(k) + " has a coordinate of " + fmt(size) +
-                                        ", whose square overflows (expected coordinates below 1e150 in magnitude)");
+                                        " (expected coordinates below 1e75 in magnitude: the squares of areas overflow beyond; rescale the "
+                                        "coordinates)");
     }
+    if (const double d = diameter(loop); d < kMinSize)
+        throw InputError(where, std::string(what) + " spans " + fmt(d) +
+                                    " (expected at least 1e-75 across: the squares of its area underflow below; rescale the coordinates)");
     const double diam = diameter(loop);
     for (std::size_t k = 0; k < loop.size(); ++k)
         if (glm::length(loop[(k + 1) % loop.size()] - loop[k]) <= 1e-12 * diam)
@@ -206,6 +211,21 @@ std::vector<std::array<double, 3>> corner_key(const Polygon &f) {  // (and so ei
     return key;
 }
 
+// Coordinates far out for the scene's size (a site in UTM coordinates, millions of metres out)
+// keep fewer digits of its geometry: at 10⁸ times its size, 8 of double's 16.
+void warn_far_from_origin(const Scene &scene) {
+    Point3 lo(HUGE_VAL), hi(-HUGE_VAL);
+    for (const Surface &s : scene.surfaces)
+        for (const Polygon &f : s.faces)
+            for (const Point3 &p : f.outer) lo = glm::min(lo, p), hi = glm::max(hi, p);
+    const double size = glm::length(hi - lo), out = std::max(max_component(glm::abs(lo)), max_component(glm::abs(hi)));
+    if (size > 0 && out > 1e8 * size)
+        std::fprintf(stderr,
+                     "%s: warning: the scene lies %s from the origin, %s times its size (%s): its coordinates keep about %.0f of their 16 "
+                     "digits for its geometry; move it near the origin\n",
+                     scene.source.c_str(), fmt(out).c_str(), fmt(out / size).c_str(), fmt(size).c_str(), std::max(0.0, 16 - std::log10(out / size)));
+}
+
 void warn_coincident_faces(const Scene &scene) {
     struct Entry {
         std::uint64_t hash;
@@ -274,6 +294,7 @@ void validate_scene(const Scene &scene) {
     }
     if (faces == 0) throw InputError(scene.source, "scene has no surfaces (expected at least one face)");
     warn_coincident_faces(scene);
+    warn_far_from_origin(scene);
 }
 
 }  // namespace lambert

@@ -280,6 +280,44 @@ for flag in "--max-edge nan" "--max-edge inf" "--tolerance nan --method adaptive
   [[ $err == *"1797693134862315"* ]] && fail "message for $flag prints a double's range: $err"
   [ ! -e "$dir/N.mtx" ] || fail "output after $flag"
 done
+# Scenes at the edges of double's range, and far from the origin: opposed unit squares scaled by
+# 1e-60 and 1e60 and moved 1e9 out give F = 0.199825 (Howell C-11) within the estimates, by
+# exact visibility and by rays (Embree's single precision sees the scene centred and scaled to a
+# unit diagonal: before, F was 0 from 1e19 on and at 1e-20); beyond 1e75 and below 1e-75 the
+# squares of areas leave the range, which is an error naming the face.
+for place in "1e-60 0" "1e60 0" "1 1e9"; do
+  read -r scale offset <<< "$place"
+  python3 - "$scale" "$offset" "$dir/far.json" <<'PY'
+import json, sys
+s, o = float(sys.argv[1]), float(sys.argv[2])
+json.dump({"surfaces": [
+    {"name": "a", "material": {"rho": 0.5, "E": 1e-150 if s > 1 else 1}, "type": "rectangle", "corner": [o, o, 0], "edge1": [s, 0, 0], "edge2": [0, s, 0]},
+    {"name": "b", "material": {"rho": 0.5}, "type": "rectangle", "corner": [o, o, s], "edge1": [0, s, 0], "edge2": [s, 0, 0]}]}, open(sys.argv[3], "w"))
+PY
+  for method in hemisphere rays; do
+    "$lambert" formfactor "$dir/far.json" --method $method --surfaces --stderr "$dir/farE.csv" -o "$dir/far.csv" -q || fail "$method at $place"
+    python3 - "$dir" "$method" <<'PY' || fail "$method, scale and offset $place: $(cat "$dir/far.csv" "$dir/farE.csv")"
+import csv, sys
+d, method = sys.argv[1], sys.argv[2]
+F = float(list(csv.DictReader(open(f"{d}/far.csv")))[0]["b"])
+E = float(list(csv.DictReader(open(f"{d}/farE.csv")))[0]["b"])
+k = 1 if method == "hemisphere" else 5  # an error bound; a standard error
+assert abs(F - 0.199824896) <= k * E + 1e-9, (F, E)
+PY
+  done
+done
+for size in 1e-100 1e100; do
+  sed -e "s/\"edge1\": \[[^]]*\]/\"edge1\": [$size, 0, 0]/" -e "s/\"edge2\": \[[^]]*\]/\"edge2\": [0, $size, 0]/" "$dir/far.json" > "$dir/bad_far.json"
+  err=$("$lambert" formfactor "$dir/bad_far.json" -o "$dir/bf.mtx" 2>&1) && fail "a face $size across accepted"
+  [[ $err == *"/surfaces/0: error: face "*"1e-75"* || $err == *"/surfaces/0: error: face vertex "*"expected coordinates below 1e75"* ]] || fail "size $size: $err"
+done
+sed 's/1000000000.0/10000000.0/g' "$dir/far.json" > "$dir/near.json"
+err=$("$lambert" formfactor "$dir/near.json" --surfaces -o "$dir/far.csv" -q 2>&1)
+[[ $err != *"warning"* ]] || fail "a warning 1e7 out (6e6 times its size): $err"
+sed 's/1000000000.0/1000000000000.0/g' "$dir/far.json" > "$dir/farther.json"
+err=$("$lambert" formfactor "$dir/farther.json" --surfaces -o "$dir/far.csv" -q 2>&1) || fail "1e12 out: $err"
+[[ $err == *"warning: the scene lies 1e+12 from the origin"*"keep about 4 of their 16 digits"* ]] || fail "no warning 1e12 out: $err"
+
 # A flag that is not one, and a film filter reaching a million pixels a sample: one line, exit 1.
 err=$("$lambert" formfactor parallel_squares --bogus -o "$dir/N.mtx" 2>&1 >/dev/null); status=$?
 [[ $status -eq 1 && $err == "lambert: error: The following argument was not expected: --bogus"* && $(echo "$err" | wc -l) -eq 1 ]] ||

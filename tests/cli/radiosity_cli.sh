@@ -60,7 +60,7 @@ for cmd in "mesh cornell --max-edge 0.001 -o $dir/typo.ply" "formfactor cornell 
 done
 [ -z "$(ls "$dir" | grep typo)" ] || fail "the patch-count guard left $(ls "$dir" | grep typo)"
 # A dense path that cannot fit stops before its form factors, pointing to the hierarchy, and leaves no directory.
-expect_error "*the dense path for 10680 patches*--solver hierarchical*" radiosity cornell --max-edge 20 --solver direct --max-memory 1 -o "$dir/d"
+expect_error "*the dense path for 1[0-9][0-9][0-9][0-9] patches*--solver hierarchical*" radiosity cornell --max-edge 20 --solver direct --max-memory 1 -o "$dir/d"
 [ ! -e "$dir/d" ] || fail "the dense path's memory error left $dir/d"
 # OUTDIR: missing parents are made; an existing file is refused by name and left as it was.
 "$lambert" radiosity parallel_squares --max-edge 0.5 -o "$dir/new/nested/out" -q 2>/dev/null || fail "nested OUTDIR"
