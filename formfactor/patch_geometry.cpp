@@ -476,12 +476,14 @@ void find_feet(PatchGeometry &g, const PatchMesh &mesh) {
                     return true;
         return false;
     };
+    g.closes_solid.assign(n, 0);
+    for (std::uint32_t k = 0; k < n; ++k) g.closes_solid[k] = closes_solid(k);
     for (const auto &[key, ways] : planes)
         for (int way = 0; way < 2; ++way)
             for (std::uint32_t a : ways[way]) {
                 const hemisphere::RowPatch patch{g.polygon(a), mesh.patches[a].normal, plane_of(mesh.patches[a]), g.diameter[a], eps};
                 for (std::uint32_t b : ways[1 - way])
-                    if (hemisphere::rests_on(patch, g.polygon(b), mesh.patches[b].normal) && closes_solid(b)) g.feet[a].push_back(b);
+                    if (g.closes_solid[b] && hemisphere::rests_on(patch, g.polygon(b), mesh.patches[b].normal)) g.feet[a].push_back(b);
             }
 }
 

@@ -94,6 +94,7 @@ struct PatchGeometry {
     // back with k), found among the patches of its plane. Points of k under one touch its
     // solid and see nothing.
     std::vector<std::vector<std::uint32_t>> feet;
+    std::vector<std::uint8_t> closes_solid;  // per patch: a foot's condition above (a thick shell's patch, or on a capped shell's cap)
     // Tiles: radiating patches of one plane (any surfaces) gathered by their centroids into
     // squares about three patch diameters wide (a wall's grid in blocks of about 3 × 3), for the
     // hemisphere rows' shafts: a shaft to a tile's polygon (the patches' bounding rectangle in

@@ -213,20 +213,22 @@ void RowIntegrator::find_row_cuts() {
         if (stands_on(patch_i_, g_.polygon(k), mesh_.patches[k].normal, plane) && !on_cut(patch_i_, *chord(patch_i_, plane), row_cuts_))
             row_cuts_.push_back(plane);
     }
-    // The feet's edges too (a foot whose solid's sides do not stand on patch i: a panel lying on
-    // it), so that every piece lies wholly under a foot or beside it.
+    // The feet's edges too (a foot whose solid's sides do not stand on patch i: a patch on a
+    // capped shell's cap lying on it), so that every piece lies wholly under a foot or beside it.
     for (const std::vector<Plane> &sides : feet_)
         for (const Plane &h : sides)
             if (const std::optional<Chord> c = chord(patch_i_, h); c && !on_cut(patch_i_, *c, row_cuts_)) row_cuts_.push_back(h);
 }
 
-/// feet_: the patches resting on patch i (rests_on: a solid's bottom face on the floor). Points
-/// under one touch it: whatever lies above them (the solid's inside, a table top that meets the
-/// solid's top in its plane) they do not see.
+/// feet_: the patches resting on patch i (rests_on: a solid's bottom face on the floor) that close
+/// a solid (PatchGeometry::closes_solid; a lone panel back to back with patch i is none, and i's
+/// front sees past it). Points under one touch the solid: whatever lies above them (its inside,
+/// a table top that meets its top in its plane) they do not see.
 void RowIntegrator::find_feet() {
     feet_.clear();
     for (std::uint32_t k = 0; k < mesh_.patches.size(); ++k)
-        if (k != i_ && rests_on(patch_i_, g_.polygon(k), mesh_.patches[k].normal)) feet_.push_back(foot_sides(g_.polygon(k), mesh_.patches[k].normal));
+        if (k != i_ && g_.closes_solid[k] && rests_on(patch_i_, g_.polygon(k), mesh_.patches[k].normal))
+            feet_.push_back(foot_sides(g_.polygon(k), mesh_.patches[k].normal));
 }
 
 std::vector<Region> RowIntegrator::uncovered(std::vector<Region> regions) const {

@@ -182,8 +182,10 @@ cat > "$dir/b2b.json" <<'JSON'
   {"name": "B", "material": "m", "type": "rectangle", "corner": [0,0,0], "edge1": [0,1,0], "edge2": [1,0,0]},
   {"name": "C", "material": "m", "type": "rectangle", "corner": [0,0,1], "edge1": [0,1,0], "edge2": [1,0,0]}]}
 JSON
-"$lambert" formfactor "$dir/b2b.json" --method adaptive --surfaces -o "$dir/b2b.csv" -q || fail "b2b run"
-awk -F, '$1 == "A" { if ($4 < 0.1998 || $4 > 0.1999) exit 1 }' "$dir/b2b.csv" || fail "adaptive: back-to-back panels: $(cat "$dir/b2b.csv")"
+for method in adaptive hemisphere; do
+  "$lambert" formfactor "$dir/b2b.json" --method $method --surfaces -o "$dir/b2b.csv" -q || fail "b2b run ($method)"
+  awk -F, '$1 == "A" { if ($4 < 0.1998 || $4 > 0.1999) exit 1 }' "$dir/b2b.csv" || fail "$method: back-to-back panels: $(cat "$dir/b2b.csv")"
+done
 
 # The sky column: a unit cube open at the top. The floor's sky is its factor to the opening,
 # the parallel unit squares' closed form 0.199824896; by reciprocity the walls' is
