@@ -466,8 +466,9 @@ HierarchicalSolution solve_hierarchical(const PatchMesh &mesh, const lambert::Vi
         return false;
     };
     // Row sums: every source at B = 1. A leaf's true row sum is at most 1, and 1 in a closed
-    // scene; the links' approximations keep neither by themselves (the furnace's coarse links
-    // sum to 0.90 … 1.14 per leaf), and a sum above 1/ρ makes the sweeps diverge. With the
+    // scene; the links' approximations keep neither by themselves (the furnace's first-pass
+    // links sum to 0.84 … 1.34 per leaf at --max-edge 0.25), and a sum above 1/ρ makes the
+    // sweeps diverge. With the
     // closure, each leaf's gathered light is scaled by 1 / its row sum where the probe rays say
     // the scene is closed, and by min(1, 1 / its row sum) elsewhere: before every solve, the
     // refinement passes' loose ones too.
