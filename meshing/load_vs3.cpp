@@ -74,6 +74,9 @@ Polygon read_shape_3a(TextRecords &records, char shape, const std::string &where
             double value;
             if (x.size() == count) throw InputError(records.where(), "'" + token + "' after " + expected);
             if (!parse_number(token, value) || !std::isfinite(value)) throw InputError(records.where(), "'" + token + "' where a finite number belongs (expected " + expected + ")");
+            // Checked before the mapping adds them up, so that it cannot overflow: a vertex's
+            // coordinates must stay below 1e75 anyway (validate_polygon).
+            if (std::abs(value) > 1e75) throw InputError(records.where(), "'" + token + "' is too large (expected numbers below 1e75 in magnitude)");
             x.push_back(value);
         } while (records.rest() >> token);
     }
@@ -92,11 +95,7 @@ Polygon read_shape_3a(TextRecords &records, char shape, const std::string &where
     const Point3 origin(x[0], x[1], x[2]);
     const Vector3 u(-ca, sa, 0.0), v(-ct * sa, -ct * ca, st);
     Polygon polygon;
-    for (const auto &[a, b] : uv) {
-        polygon.outer.push_back(origin + a * u + b * v);
-        if (!all_finite(polygon.outer.back()))
-            throw InputError(where, "vertex " + std::to_string(polygon.outer.size()) + " of surface " + std::to_string(id) + " overflows (expected coordinates within the range of a double)");
-    }
+    for (const auto &[a, b] : uv) polygon.outer.push_back(origin + a * u + b * v);
     return polygon;
 }
 

@@ -247,7 +247,7 @@ TEST_CASE("View3D .vs3 format 3a: shape records give the same surfaces as format
     CHECK_THAT(error_of("F 3a\nS 1 X 0 0 0.5 a\n0 0 0 0 90 1 1\n"), Catch::Contains("bad.vs3:2: error: shape 'X' (expected R, Q or T)"));
     CHECK_THAT(error_of("F 3a\nS 2 R 0 0 0.5 a\n0 0 0 0 90 1 1\n"), Catch::Contains("bad.vs3:2: error: surface 2 out of sequence (expected 1"));
     CHECK_THAT(error_of("F 3a\nS 1 R 0 0 0.5 a\n0 0 0 0 90 -1 1\n"), Catch::Contains("bad.vs3:2: error: rectangle -1"));
-    CHECK_THAT(error_of("F 3a\nS 1 R 0 0 0.5 a\n1e308 0 0 180 90 1e308 1\n"), Catch::Contains("bad.vs3:2: error: vertex 2 of surface 1 overflows"));
+    CHECK_THAT(error_of("F 3a\nS 1 R 0 0 0.5 a\n1e308 0 0 180 90 1e308 1\n"), Catch::Contains("bad.vs3:3: error: '1e308' is too large (expected numbers below 1e75"));
     CHECK_THAT(error_of("F 3a\nV 1 0 0 0\n"), Catch::Contains("bad.vs3:2: error: a V record in format 3a"));
     CHECK_THAT(error_of("S 1 1 2 3 0 0 0 0.9 x\nF 3\n"), Catch::Contains("bad.vs3:1: error: a surface before the F line"));
     // A dart (not convex) is taken, as in format 3, and meshed as its triangles.
