@@ -39,6 +39,11 @@ int main(int argc, char **argv) {
         if (e.get_exit_code() == 0) return app.exit(e);  // --help, --version
         // A flag or argument that cannot be used is bad input: one line naming it, exit status 1.
         std::string what = e.what();
+        if (argc > 1 && argv[1][0] != '-' && app.get_subcommands().empty()) {  // `lambert nosuch`
+            std::string names;
+            for (const CLI::App *sub : app.get_subcommands({})) names += std::string(names.empty() ? "" : ", ") + sub->get_name();
+            what = std::string("unknown command '") + argv[1] + "' (expected one of " + names + ")";
+        }
         const auto colon = what.find(": ");
         if (what.rfind("-", 0) == 0 && colon != std::string::npos) what.insert(colon + 2, "error: ");
         else what = "lambert: error: " + what;

@@ -324,6 +324,8 @@ err=$("$lambert" formfactor "$dir/farther.json" --surfaces -o "$dir/far.csv" -q 
 err=$("$lambert" formfactor parallel_squares --bogus -o "$dir/N.mtx" 2>&1 >/dev/null); status=$?
 [[ $status -eq 1 && $err == "lambert: error: The following argument was not expected: --bogus"* && $(echo "$err" | wc -l) -eq 1 ]] ||
   fail "unknown flag: status $status, $err"
+err=$("$lambert" nosuch 2>&1 >/dev/null); status=$?
+[[ $status -eq 1 && $err == "lambert: error: unknown command 'nosuch' (expected one of scenes, mesh, formfactor,"* ]] || fail "unknown command: status $status, $err"
 err=$("$lambert" pathtrace cornell --filter-radius 1e9 -o "$dir/N.exr" 2>&1 >/dev/null); status=$?
 [[ $status -eq 1 && $err == "--filter-radius: error: '1e9' is not a finite number in (0, 64] pixels"* ]] || fail "--filter-radius 1e9: status $status, $err"
 # More threads than cores: the cores, said once (not TBB's own warning), and the same bytes.
