@@ -5,6 +5,7 @@
 #include "core/error.h"
 #include "meshing/patch_mesh.h"
 
+#include <algorithm>
 #include <chrono>
 #include <cstdio>
 
@@ -34,9 +35,15 @@ void run_mesh(const MeshOptions &o) {
         std::fprintf(stderr, "%s: %zu surfaces, %zu patches (%zu quads, %zu triangles), %zu vertices, max edge %g %s, %.2f s\n",
                      scene.source.c_str(), mesh.surfaces.size(), mesh.patches.size(), quads, mesh.patches.size() - quads,
                      mesh.vertices.size(), mesh.max_edge, scene.length_unit.c_str(), seconds);
-        for (const PatchSurface &s : mesh.surfaces)
+        // Surface by surface, up to a screenful (a model of 10⁵ named surfaces printed 10⁵ lines).
+        constexpr std::size_t kListed = 40;
+        for (std::size_t k = 0; k < std::min(kListed, mesh.surfaces.size()); ++k) {
+            const PatchSurface &s = mesh.surfaces[k];
             std::fprintf(stderr, "  %-20s %6u patches  area %.9g %s²%s\n", s.name.c_str(), s.patch_count, s.area,
                          scene.length_unit.c_str(), s.obstruction_only ? "  (obstruction only)" : "");
+        }
+        if (mesh.surfaces.size() > kListed)
+            std::fprintf(stderr, "  ... and %zu more surfaces (--csv lists every patch with its surface)\n", mesh.surfaces.size() - kListed);
     }
 }
 }  // namespace

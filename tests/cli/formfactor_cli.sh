@@ -24,6 +24,13 @@ echo "$out" | grep -q "2 patches" || fail "parallel squares without --max-edge: 
 echo "$out" | grep -qi "warning" && fail "a warning where form factors need no emitter: $out"
 "$lambert" mesh parallel_squares -o "$dir/P.ply" --csv "$dir/P.csv" -q || fail "mesh without --max-edge"
 [ "$(wc -l < "$dir/P.csv")" -eq 3 ] || fail "mesh without --max-edge: $(cat "$dir/P.csv")"
+# A model of many surfaces: mesh lists the first 40 and counts the rest (not 10^5 lines).
+python3 -c "
+import json, sys
+json.dump({'surfaces': [{'name': f's{i}', 'material': {'rho': 0.5}, 'type': 'rectangle', 'corner': [2.0 * i, 0, 0],
+                         'edge1': [1, 0, 0], 'edge2': [0, 1, 0]} for i in range(100)]}, open(sys.argv[1], 'w'))" "$dir/many.json"
+out=$("$lambert" mesh "$dir/many.json" -o "$dir/many.ply" 2>&1) || fail "mesh of 100 surfaces: $out"
+[[ $(echo "$out" | grep -vc warning) -eq 42 && $out == *"  ... and 60 more surfaces"* ]] || fail "mesh's surface list: $out"
 cat > "$dir/t.json" <<'JSON'
 { "surfaces": [
   { "name": "floor", "material": { "rho": 0.5, "E": 1 }, "type": "rectangle", "corner": [0, 0, 0], "edge1": [1, 0, 0], "edge2": [0, 1, 0] },
