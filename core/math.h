@@ -27,6 +27,21 @@ inline bool all_finite(const glm::dvec3 &v) {
     return std::isfinite(v.x) && std::isfinite(v.y) && std::isfinite(v.z);
 }
 
+/// atan2(s, d) / s for s > 0: the angle between two vectors over the length of their cross
+/// product, as the contour formula weighs each edge. Where the angle is small (t = s / d below
+/// 1/8, as for most edges seen from afar) by atan's series to t¹⁴, whose remainder t¹⁶/17 is
+/// below 2⁻⁴⁸/17 ≈ 2·10⁻¹⁶ of the result; libm's atan2 was a quarter of the time of
+/// `hemisphere` on the louvres.
+inline double angle_over_sine(double s, double d) {
+    if (d > 8 * s) {
+        const double t = s / d, t2 = t * t;
+        const double series =
+            1 + t2 * (-1.0 / 3 + t2 * (1.0 / 5 + t2 * (-1.0 / 7 + t2 * (1.0 / 9 + t2 * (-1.0 / 11 + t2 * (1.0 / 13 + t2 * (-1.0 / 15)))))));
+        return series / d;
+    }
+    return std::atan2(s, d) / s;
+}
+
 /// Vector area of a closed polygon, ½ Σ (p_k − p_0) × (p_{k+1} − p_0): its length is the area of
 /// a planar polygon and its direction the normal by the right-hand rule. Additive under
 /// subdivision. Taken about the first vertex, so that a polygon far from the origin keeps its

@@ -38,7 +38,7 @@ double contour(std::size_t m, const Normal3 &n, Corner a) {
         const Vector3 v = a(k);
         const Vector3 c = glm::cross(u, v);
         const double sin_len = glm::length(c);
-        if (sin_len > 0) sum += std::atan2(sin_len, glm::dot(u, v)) * glm::dot(n, c) / sin_len;  // else collinear with x: no angle
+        if (sin_len > 0) sum += angle_over_sine(sin_len, glm::dot(u, v)) * glm::dot(n, c);  // else collinear with x: no angle
         u = v;
     }
     return -sum / (2.0 * kPi);

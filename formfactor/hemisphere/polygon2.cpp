@@ -119,7 +119,7 @@ double contour(const Point2 *p, std::size_t n) {
         const Vector3 c = glm::cross(a, b);
         const double s = glm::length(c);
         if (s <= 0) continue;
-        sum += std::atan2(s, glm::dot(a, b)) * c.z / s;
+        sum += angle_over_sine(s, glm::dot(a, b)) * c.z;
     }
     return sum / (2 * std::numbers::pi);
 }
