@@ -178,11 +178,7 @@ SymmetricEstimate adaptive_pair(const PatchMesh &mesh, const PatchGeometry &g, s
             cuts.insert(cuts.end(), feet.back().begin(), feet.back().end());
         }
         roots = hemisphere::regions_of(outer, parts, cuts);
-        std::erase_if(roots, [&](const Region &r) {
-            Point3 centre(0.0);
-            for (const Point3 &p : r.corners.span()) centre += p / double(r.corners.n);
-            return std::any_of(feet.begin(), feet.end(), [&](const std::vector<Plane> &sides) { return hemisphere::under(centre, sides, outer.scene_eps); });
-        });
+        hemisphere::drop_under_feet(roots, feet, outer.scene_eps);
     }
     if (roots.empty()) return {};
     // Candidates: the patches in the shaft of the front part and the receiver.

@@ -78,10 +78,10 @@ void check_loop(const std::vector<Point3> &loop, const std::string &where, const
                                         " (expected coordinates below 1e75 in magnitude: the squares of areas overflow beyond; rescale the "
                                         "coordinates)");
     }
-    if (const double d = diameter(loop); d < kMinSize)
-        throw InputError(where, std::string(what) + " spans " + fmt(d) +
-                                    " (expected at least 1e-75 across: the squares of its area underflow below; rescale the coordinates)");
     const double diam = diameter(loop);
+    if (diam < kMinSize)
+        throw InputError(where, std::string(what) + " spans " + fmt(diam) +
+                                    " (expected at least 1e-75 across: the squares of its area underflow below; rescale the coordinates)");
     for (std::size_t k = 0; k < loop.size(); ++k)
         if (glm::length(loop[(k + 1) % loop.size()] - loop[k]) <= 1e-12 * diam)
             throw InputError(where, std::string(what) + " is degenerate: vertices " + std::to_string(k) + " and " +

@@ -118,6 +118,15 @@ bool under(const Point3 &p, std::span<const Plane> sides, double eps) {
     return std::all_of(sides.begin(), sides.end(), [&](const Plane &h) { return h.side(p) >= -eps; });
 }
 
+void drop_under_feet(std::vector<Region> &regions, std::span<const std::vector<Plane>> feet, double eps) {
+    if (feet.empty()) return;
+    std::erase_if(regions, [&](const Region &r) {
+        Point3 centre(0.0);
+        for (const Point3 &p : r.corners.span()) centre += p / double(r.corners.n);
+        return std::any_of(feet.begin(), feet.end(), [&](const std::vector<Plane> &sides) { return under(centre, sides, eps); });
+    });
+}
+
 bool meets_solid(const Point3 &a, const Point3 &b, std::span<const Plane> planes, double eps) {
     double lo = 0, hi = 1;  // the part of a + t (b − a) within eps of the inside of every plane
     for (const Plane &h : planes) {

@@ -89,6 +89,9 @@ std::optional<Contact> contact(const RowPatch &i, std::span<const Point3> polygo
 bool rests_on(const RowPatch &i, std::span<const Point3> polygon, const Normal3 &n);
 std::vector<Plane> foot_sides(std::span<const Point3> foot, const Normal3 &n);
 bool under(const Point3 &p, std::span<const Plane> sides, double eps);
+/// Leaves out the regions whose centre lies under one of the feet (each given by its sides): the
+/// regions are cut along the feet's sides first, so each lies wholly under a foot or beside it.
+void drop_under_feet(std::vector<Region> &regions, std::span<const std::vector<Plane>> feet, double eps);
 
 /// Convex parts of patch i cut along planes (both sides kept, parts of area at most kRelEps of
 /// the patch's dropped), as regions whose fractions are their areas over the patch's: triangles

@@ -232,12 +232,7 @@ void RowIntegrator::find_feet() {
 }
 
 std::vector<Region> RowIntegrator::uncovered(std::vector<Region> regions) const {
-    if (feet_.empty()) return regions;
-    std::erase_if(regions, [&](const Region &r) {
-        Point3 centre(0.0);
-        for (const Point3 &p : r.corners.span()) centre += p / double(r.corners.n);
-        return std::any_of(feet_.begin(), feet_.end(), [&](const std::vector<Plane> &sides) { return under(centre, sides, patch_i_.scene_eps); });
-    });
+    drop_under_feet(regions, feet_, patch_i_.scene_eps);
     return regions;
 }
 
