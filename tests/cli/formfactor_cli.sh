@@ -3,6 +3,7 @@
 # surface CSVs, --debug-pair, determinism across thread counts, and errors.
 set -u
 lambert=$1
+data=$(cd "$(dirname "$0")/../data" && pwd)  # tests/data
 dir=$(mktemp -d)
 trap 'rm -rf "$dir"' EXIT
 fail() { echo "FAIL: $*"; exit 1; }
@@ -64,78 +65,10 @@ for k in a:
 PY
 
 # View3D's format 3a (shape records R, Q, T by origin, azimuth and tilt): Pinney & Bean's
-# L-shaped room written both ways gives the same surface matrix within the error columns, and the
-# room is closed: every row sums to 1 within its errors.
-cat > "$dir/l3.vs3" <<'VS3'
-T L-shaped room, format 3
-F 3
-V 1 0 3 3
-V 2 1 3 3
-V 3 0 3 0
-V 4 1 3 0
-V 5 0 1 0
-V 6 1 1 0
-V 7 3 1 0
-V 8 0 0 0
-V 9 1 0 0
-V 10 3 0 0
-V 11 0 0 3
-V 12 1 0 3
-V 13 3 0 3
-V 14 0 1 3
-V 15 1 1 3
-V 16 3 1 3
-S 1 11 13 10 8 0 0 0.9 srf-1
-S 2 10 13 16 7 0 0 0.9 srf-2
-S 3 6 7 16 15 0 0 0.9 srf-3
-S 4 4 6 15 2 0 0 0.9 srf-4
-S 5 3 4 2 1 0 0 0.9 srf-5
-S 6 8 3 1 11 0 0 0.9 srf-6
-S 7 11 14 15 12 0 0 0.9 srf-7
-S 8 8 9 6 5 0 0 0.9 srf-8
-S 9 1 2 15 14 0 7 0.9 srf-7b
-S 10 15 16 13 12 0 7 0.9 srf-7c
-S 11 5 6 4 3 0 8 0.9 srf-8b
-S 12 9 10 7 6 0 8 0.9 srf-8c
-End of data
-VS3
-cat > "$dir/l3a.vs3" <<'VS3'
-T L-shaped room, format 3a
-F 3a
-S 1 R 0 0 0.9 srf-1
-  3 0 0  0 90  3 3
-S 2 R 0 0 0.9 srf-2
-  3 1 0  270 90  1 3
-S 3 R 0 0 0.9 srf-3
-  1 1 0  180 90  2 3
-S 4 R 0 0 0.9 srf-4
-  1 3 0  270 90  2 3
-S 5 R 0 0 0.9 srf-5
-  0 3 0  180 90  1 3
-S 6 R 0 0 0.9 srf-6
-  0 0 0  90 90  3 3
-S 7 Q 0 0 0.9 srf-7
-  3 0 3  0 180
-  2 0  3 0  3 1  2 1
-S 8 Q 0 0 0.9 srf-8
-  0 0 0  180 0
-  0 0  1 0  1 1  0 1
-S 9 Q 0 7 0.9 srf-7b
-  3 0 3  0 180
-  2 1  3 1  3 3  2 3
-S 10 Q 0 7 0.9 srf-7c
-  3 0 3  0 180
-  0 0  2 0  2 1  0 1
-S 11 Q 0 8 0.9 srf-8b
-  0 0 0  180 0
-  0 1  1 1  1 3  0 3
-S 12 Q 0 8 0.9 srf-8c
-  0 0 0  180 0
-  1 0  3 0  3 1  1 1
-End of data
-VS3
+# L-shaped room written both ways (tests/data/l_room_f3*.vs3) gives the same surface matrix within
+# the error columns, and the room is closed: every row sums to 1 within its errors.
 for f in l3 l3a; do
-  "$lambert" formfactor "$dir/$f.vs3" --method adaptive --tolerance 1e-6 --surfaces --stderr "$dir/${f}E.csv" -o "$dir/$f.csv" -q ||
+  "$lambert" formfactor "$data/l_room_f${f#l}.vs3" --method adaptive --tolerance 1e-6 --surfaces --stderr "$dir/${f}E.csv" -o "$dir/$f.csv" -q ||
       fail "L room run ($f)"
 done
 python3 - "$dir" <<'PY' || fail "the L room in formats 3 and 3a: $(cat "$dir/l3.csv" "$dir/l3a.csv")"

@@ -175,32 +175,11 @@ TEST_CASE("View3D .vs3: S and O surfaces, names, subsurfaces as holes, combined 
     REQUIRE_THROWS_WITH(load_scene((dir / "bad.vs3").string()), Catch::EndsWith("bad.vs3:4: error: vertex 3 is not defined (expected a V record before it)"));
 }
 
-// The L-shaped room of Pinney & Bean's test 4, in both of View3D's geometry formats.
-static const char *kLRoomFormat3 =
-    "T L-shaped room\nC encl=1 list=2 eps=1.e-5\nF 3\n"
-    "V 1 0 3 3\nV 2 1 3 3\nV 3 0 3 0\nV 4 1 3 0\nV 5 0 1 0\nV 6 1 1 0\nV 7 3 1 0\nV 8 0 0 0\n"
-    "V 9 1 0 0\nV 10 3 0 0\nV 11 0 0 3\nV 12 1 0 3\nV 13 3 0 3\nV 14 0 1 3\nV 15 1 1 3\nV 16 3 1 3\n"
-    "S 1 11 13 10 8 0 0 0.9 srf-1\nS 2 10 13 16 7 0 0 0.9 srf-2\nS 3 6 7 16 15 0 0 0.9 srf-3\n"
-    "S 4 4 6 15 2 0 0 0.9 srf-4\nS 5 3 4 2 1 0 0 0.9 srf-5\nS 6 8 3 1 11 0 0 0.9 srf-6\n"
-    "S 7 11 14 15 12 0 0 0.9 srf-7\nS 8 8 9 6 5 0 0 0.9 srf-8\nS 9 1 2 15 14 0 7 0.9 srf-7b\n"
-    "S 10 15 16 13 12 0 7 0.9 srf-7c\nS 11 5 6 4 3 0 8 0.9 srf-8b\nS 12 9 10 7 6 0 8 0.9 srf-8c\nEnd of data\n";
-static const char *kLRoomFormat3a =
-    "T L-shaped room\nC encl=1 list=2 eps=1.e-5\nF 3a\n"
-    "S 1 R 0 0 0.90 srf-1\n 3. 0. 0. 0 90 3. 3.\nS 2 R 0 0 0.90 srf-2\n 3. 1. 0. 270 90 1. 3.\n"
-    "S 3 r 0 0 0.90 srf-3\n 1. 1. 0. 180 90 2. 3.\nS 4 R 0 0 0.90 srf-4\n 1. 3. 0. 270 90 2. 3.\n"
-    "S 5 R 0 0 0.90 srf-5\n 0. 3. 0. 180 90 1. 3.\nS 6 R 0 0 0.90 srf-6\n 0. 0. 0. 90 90 3. 3.\n"
-    "S 7 Q 0 0 0.90 srf-7\n 3. 0. 3. 0 180\n 2. 0. 3. 0. 3. 1. 2. 1.\n"
-    "S 8 Q 0 0 0.90 srf-8 ! the data may run over lines\n 0. 0. 0. 180 0\n 0. 0. 1. 0.\n 1. 1. 0. 1.\n"
-    "S 9 Q 0 7 0.90 srf-7b\n 3. 0. 3. 0 180 2. 1. 3. 1. 3. 3. 2. 3.\n"
-    "S 10 Q 0 7 0.90 srf-7c\n 3. 0. 3. 0 180\n 0. 0. 2. 0. 2. 1. 0. 1.\n"
-    "S 11 Q 0 8 0.90 srf-8b\n 0. 0. 0. 180. 0.\n 0. 1. 1. 1. 1. 3. 0. 3.\n"
-    "S 12 q 0 8 0.90 srf-8c\n 0. 0. 0. 180. 0.\n 1. 0. 3. 0. 3. 1. 1. 1.\nEnd of data\n";
-
 TEST_CASE("View3D .vs3 format 3a: shape records give the same surfaces as format 3", "[scene][vs3]") {
+    // Pinney & Bean's L-shaped room, in both of View3D's geometry formats.
+    const std::string data = std::string(LAMBERT_SOURCE_DIR) + "/tests/data/";
+    const Scene a = load_scene(data + "l_room_f3.vs3"), b = load_scene(data + "l_room_f3a.vs3");
     test::TempDir dir;
-    write(dir / "l3.vs3", kLRoomFormat3);
-    write(dir / "l3a.vs3", kLRoomFormat3a);
-    const Scene a = load_scene((dir / "l3.vs3").string()), b = load_scene((dir / "l3a.vs3").string());
     REQUIRE(a.surfaces.size() == 8);
     REQUIRE(b.surfaces.size() == 8);
     for (std::size_t i = 0; i < a.surfaces.size(); ++i) {
