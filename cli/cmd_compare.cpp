@@ -5,7 +5,6 @@
 #include "compare/compare.h"
 #include "core/error.h"
 
-#include <cmath>
 #include <filesystem>
 #include <cstdio>
 
@@ -31,14 +30,7 @@ void run(const CompareFlags &f) {
     const Scene scene = load_scene(f.scene);
     compare::Options o;
     o.mesh = f.mesh.meshing();
-    if (!f.mesh.given()) {
-        // h = 1/16 of the scene's bounding-box diagonal.
-        Point3 lo(HUGE_VAL), hi(-HUGE_VAL);
-        for (const Surface &s : scene.surfaces)
-            for (const Polygon &p : s.faces)
-                for (const Point3 &v : p.outer) lo = glm::min(lo, v), hi = glm::max(hi, v);
-        o.mesh.max_edge = glm::length(hi - lo) / 16;
-    }
+    if (!f.mesh.given()) o.mesh.max_edge = compare::default_max_edge(scene);
     o.levels = f.levels;
     o.ff = f.ff.options(!f.common.quiet);
     o.solver.solver = f.solver.solver;

@@ -189,13 +189,10 @@ void register_formfactor(CLI::App &app) {
     cmd->add_option("--debug-pair", o->debug_pair, "Recompute one entry i,j and print how it was computed");
     add_common(*cmd, o->common);
     cmd->callback([o, cmd] {
-        // What a heat-transfer user asks for (a View3D file, a surface matrix) gets exact
-        // visibility unless a method is named: hybrid's sampled shadows leave a surface entry a
-        // few percent off where exact methods are within 1e-6 (the obstructed squares: 0.1544
-        // ± 0.0055 against 0.1498687).
-        if (cmd->get_option("--method")->count() == 0 && (o->surfaces || std::filesystem::path(o->scene).extension() == ".vs3")) {
-            o->ff.method = "hemisphere";
-            if (!o->common.quiet)
+        if (cmd->get_option("--method")->count() == 0) {
+            const formfactor::Method m = formfactor::default_method(o->surfaces, o->scene);
+            o->ff.method = formfactor::method_name(m);
+            if (m != formfactor::Method::hybrid && !o->common.quiet)
                 std::fprintf(stderr, "%s: --method hemisphere (exact visibility: the default for %s; --method hybrid samples shadows)\n",
                              o->scene.c_str(), o->surfaces ? "--surfaces" : ".vs3 files");
         }

@@ -46,22 +46,7 @@ struct RadiosityOptions {
 
 /// F from a Matrix Market file, checked against the scene: size, no negative entry, rows ≤ 1.
 formfactor::FormFactors load_ff(const std::string &path, std::size_t n, double row_tolerance) {
-    formfactor::FormFactors F;
-    F.sparse_F_ = formfactor::read_matrix_market(path, /*form_factors=*/true);
-    if (F.sparse_F_.rows() != static_cast<Eigen::Index>(n) || F.sparse_F_.cols() != static_cast<Eigen::Index>(n))
-        throw InputError(path, std::to_string(F.sparse_F_.rows()) + " × " + std::to_string(F.sparse_F_.cols()) +
-                                   " matrix, but the scene has " + std::to_string(n) +
-                                   " radiating patches (expected the --max-edge or --patches F was computed with)");
-    for (Eigen::Index i = 0; i < F.sparse_F_.rows(); ++i) {
-        const double sum = F.sparse_F_.row(i).sum();
-        if (sum > 1 + row_tolerance)
-            throw InputError(path, "row " + std::to_string(i + 1) + " sums to " + std::to_string(sum) + " (expected at most 1 + " +
-                                       std::to_string(row_tolerance) + ": a patch cannot send out more than it emits; see --ff-row-tolerance)");
-    }
-    F.sparse_E_ = F.sparse_F_;
-    for (Eigen::Index k = 0; k < F.sparse_E_.nonZeros(); ++k) F.sparse_E_.valuePtr()[k] = 0;
-    F.n_ = n;
-    return F;
+    return formfactor::from_matrix(formfactor::read_matrix_market(path, /*form_factors=*/true), n, path, row_tolerance);
 }
 
 void write_baked_ply(const std::filesystem::path &path, const PatchMesh &mesh, const radiosity::Radiosity &B) {

@@ -165,20 +165,9 @@ radiosity::StochasticOptions SolverFlags::stochastic(const FormFactorFlags &ff, 
 }
 
 std::string FormFactorFlags::correct(formfactor::FormFactors &F, const PatchMesh &mesh) const {
-    std::string done;
-    if (reciprocity == "average") {
-        formfactor::average_reciprocity(F, mesh);
-        done += " reciprocity averaged;";
-    }
-    if (closure == "scale") {
-        const formfactor::Diagnostics d = formfactor::diagnose(F, mesh);
-        const double spread = std::max(std::abs(d.row_sum_max - 1), std::abs(d.row_sum_min - 1));
-        if (spread > 0.05)
-            std::fprintf(stderr, "warning: row sums range over [%.4f, %.4f]: is the scene a closed enclosure? scaling anyway\n",
-                         d.row_sum_min, d.row_sum_max);
-        const int iterations = formfactor::scale_closure(F, mesh);
-        done += " closure scaled (" + std::to_string(iterations) + " iterations);";
-    }
+    std::string warning;
+    const std::string done = formfactor::correct(F, mesh, reciprocity == "average", closure == "scale", warning);
+    if (!warning.empty()) std::fprintf(stderr, "warning: %s\n", warning.c_str());
     return done;
 }
 
@@ -216,20 +205,19 @@ std::string partial_rows_comment(const formfactor::FormFactors &F, const std::st
 std::string patch_table_csv(const PatchMesh &mesh, const std::function<RGB(std::size_t)> &B,
                             const std::function<RGB(std::size_t)> &stderr_of) {
     std::ostringstream csv;
-    csv.precision(12);
     csv << "id,surface,area,B_r,B_g,B_b,E_r,E_g,E_b,rho_r,rho_g,rho_b" << (stderr_of ? ",stderr_r,stderr_g,stderr_b" : "") << "\n";
+    // Every number in its shortest exact form: the file reads back as the same doubles.
+    auto put = [&csv](const RGB &v) {
+        for (int c = 0; c < 3; ++c) csv << "," << csv_number(v[c]);
+    };
     for (std::size_t i = 0; i < mesh.radiating_patches; ++i) {
         const Patch &p = mesh.patches[i];
         const Material &m = mesh.surfaces[p.surface].material;
-        const RGB b = B(i);
-        csv << i << "," << csv_field(mesh.surfaces[p.surface].name) << "," << p.area;
-        for (int c = 0; c < 3; ++c) csv << "," << b[c];
-        for (int c = 0; c < 3; ++c) csv << "," << m.E[c];
-        for (int c = 0; c < 3; ++c) csv << "," << m.rho[c];
-        if (stderr_of) {
-            const RGB e = stderr_of(i);
-            for (int c = 0; c < 3; ++c) csv << "," << e[c];
-        }
+        csv << i << "," << csv_field(mesh.surfaces[p.surface].name) << "," << csv_number(p.area);
+        put(B(i));
+        put(m.E);
+        put(m.rho);
+        if (stderr_of) put(stderr_of(i));
         csv << "\n";
     }
     return csv.str();

@@ -214,6 +214,14 @@ void write_npy(const std::filesystem::path &path, const std::vector<float> &data
     out.commit();
 }
 
+double default_max_edge(const Scene &scene) {
+    Point3 lo(HUGE_VAL), hi(-HUGE_VAL);
+    for (const Surface &s : scene.surfaces)
+        for (const Polygon &p : s.faces)
+            for (const Point3 &v : p.outer) lo = glm::min(lo, v), hi = glm::max(hi, v);
+    return glm::length(hi - lo) / 16;
+}
+
 std::string run(const Scene &scene, const Options &o, const std::filesystem::path &dir, std::FILE *log) {
     const auto start = Clock::now();
     if (!scene.camera) throw InputError(scene.source, "the scene has no camera (expected a \"camera\" object): compare renders both images through it");

@@ -47,6 +47,9 @@ struct Options {
     bool report = true;          // run compare/report.py for report.html
 };
 
+/// The default level-0 mesh size: 1/16 of the scene's bounding-box diagonal.
+double default_max_edge(const Scene &scene);
+
 /// Writes OUTDIR's files (see the header comment) and returns metrics.json's content as text.
 /// `log` gets a short summary (nullptr: none).
 std::string run(const Scene &scene, const Options &options, const std::filesystem::path &outdir, std::FILE *log);

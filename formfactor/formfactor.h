@@ -49,6 +49,11 @@ struct Options {
     double tolerance = 0;       // 0: the method's default (default_tolerance). adaptive: relative error target of each
                                 // entry; hemisphere: absolute target of each entry's error estimate
 };
+/// The method when none is named: `hemisphere` (exact visibility) for what a heat-transfer user
+/// asks for, a surface matrix or a View3D file (`scene_source` ends in .vs3), where `hybrid`'s
+/// sampled shadows leave a surface entry a few percent off (the obstructed squares: 0.1544
+/// ± 0.0055 against 0.1498687); `hybrid` otherwise. The CLI and the Python module both ask here.
+Method default_method(bool surface_matrix, const std::string &scene_source);
 int default_samples(Method m);
 double default_tolerance(Method m);  // adaptive 1e-5, hemisphere 3e-4, 0 for the others
 /// options.tolerance, or the method's default when it is 0.
@@ -163,6 +168,12 @@ void average_reciprocity(FormFactors &F, const PatchMesh &mesh);
 /// Returns the number of iterations; throws InputError if a row has no entries.
 int scale_closure(FormFactors &F, const PatchMesh &mesh, double tolerance = 1e-12);
 
+/// `--reciprocity average` (when `average`), then `--closure scale` (when `scale`): what was done,
+/// as " reciprocity averaged; closure scaled (N iterations);". Where the row sums stray more
+/// than 5 % from 1 before scaling, `warning` gets the sentence that asks whether the scene is a
+/// closed enclosure (it is scaled anyway).
+std::string correct(FormFactors &F, const PatchMesh &mesh, bool average, bool scale, std::string &warning);
+
 /// Surface-to-surface matrix over the radiating surfaces: F_GH = Σ_{i∈G, j∈H} A_i F_ij / A_G,
 /// and its error: for standard errors (FormFactors::errors), assuming independent entries (an
 /// upper bound for `rays`, whose entries in a row are negatively correlated); for error
@@ -195,6 +206,12 @@ struct SurfaceRun {
     SurfaceMatrix S;
 };
 SurfaceRun compute_surfaces(const PatchMesh &mesh, const Visibility &visibility, const Options &options, bool every_row = false);
+
+/// A matrix given by the user (a Matrix Market file, a SciPy matrix) as FormFactors of the n
+/// radiating patches, with errors 0: InputError naming `where` unless it is n × n, finite, without
+/// negative entries, and every row sums to at most 1 + row_tolerance (a patch cannot send out
+/// more than it emits; Monte Carlo rows may overshoot by their noise).
+FormFactors from_matrix(Eigen::SparseMatrix<double, Eigen::RowMajor> F, std::size_t n, const std::string &where, double row_tolerance);
 
 /// Matrix Market "coordinate real general", 1-based, 17 significant digits, written atomically.
 void write_matrix_market(const std::filesystem::path &path, const FormFactors &F, bool std_errors,

@@ -12,7 +12,9 @@
 #include "core/interrupt.h"
 #include <tbb/task_arena.h>
 
+#include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <mutex>
 #include <stdexcept>
 
@@ -33,6 +35,56 @@ std::optional<Method> parse_method(const std::string &name) {
     for (Method m : {Method::hybrid, Method::pairs, Method::rays, Method::adaptive, Method::hemisphere})
         if (name == method_name(m)) return m;
     return std::nullopt;
+}
+
+Method default_method(bool surface_matrix, const std::string &scene_source) {
+    const std::string vs3 = ".vs3";
+    const bool view3d = scene_source.size() >= vs3.size() && scene_source.compare(scene_source.size() - vs3.size(), vs3.size(), vs3) == 0;
+    return surface_matrix || view3d ? Method::hemisphere : Method::hybrid;
+}
+
+FormFactors from_matrix(Eigen::SparseMatrix<double, Eigen::RowMajor> M, std::size_t n, const std::string &where, double row_tolerance) {
+    if (M.rows() != static_cast<Eigen::Index>(n) || M.cols() != static_cast<Eigen::Index>(n))
+        throw InputError(where, std::to_string(M.rows()) + " × " + std::to_string(M.cols()) + " matrix, but the scene has " +
+                                    std::to_string(n) + " radiating patches (expected the --max-edge or --patches F was computed with)");
+    M.makeCompressed();
+    for (Eigen::Index i = 0; i < M.rows(); ++i) {
+        double sum = 0;
+        for (Eigen::SparseMatrix<double, Eigen::RowMajor>::InnerIterator it(M, i); it; ++it) {
+            if (!std::isfinite(it.value()) || it.value() < 0)
+                throw InputError(where, "entry (" + std::to_string(i + 1) + ", " + std::to_string(it.col() + 1) + ") is " +
+                                            std::to_string(it.value()) + " (expected a form factor: finite and >= 0)");
+            sum += it.value();
+        }
+        if (sum > 1 + row_tolerance)
+            throw InputError(where, "row " + std::to_string(i + 1) + " sums to " + std::to_string(sum) + " (expected at most 1 + " +
+                                        std::to_string(row_tolerance) + ": a patch cannot send out more than it emits; see --ff-row-tolerance)");
+    }
+    FormFactors F;
+    F.sparse_E_ = M;
+    for (Eigen::Index k = 0; k < F.sparse_E_.nonZeros(); ++k) F.sparse_E_.valuePtr()[k] = 0;
+    F.sparse_F_ = std::move(M);
+    F.n_ = n;
+    return F;
+}
+
+std::string correct(FormFactors &F, const PatchMesh &mesh, bool average, bool scale, std::string &warning) {
+    std::string done;
+    if (average) {
+        average_reciprocity(F, mesh);
+        done += " reciprocity averaged;";
+    }
+    if (scale) {
+        const Diagnostics d = diagnose(F, mesh);
+        if (std::max(std::abs(d.row_sum_max - 1), std::abs(d.row_sum_min - 1)) > 0.05) {
+            char text[160];
+            std::snprintf(text, sizeof text, "row sums range over [%.4f, %.4f]: is the scene a closed enclosure? scaling anyway",
+                          d.row_sum_min, d.row_sum_max);
+            warning = text;
+        }
+        done += " closure scaled (" + std::to_string(scale_closure(F, mesh)) + " iterations);";
+    }
+    return done;
 }
 
 int default_samples(Method m) {

@@ -98,16 +98,16 @@ void write_surface_csv(const std::filesystem::path &matrix_path, const std::file
     // closed enclosure up to rounding); its error, Σ_H E_GH, bounds the row's (linear, as the
     // exact methods' errors add; for the sampled methods' independent errors it is generous).
     auto matrix_text = [&](const Eigen::MatrixXd &M, bool errors) {
+        // Each number in its shortest exact form (csv_number): the file reads back as the same doubles.
         std::ostringstream os;
-        os.precision(12);
         os << "surface";
         for (const std::string &name : S.names) os << "," << csv_field(name);
         os << ",sky\n";
         for (Eigen::Index g = 0; g < M.rows(); ++g) {
             os << csv_field(S.names[g]);
             double sum = 0;
-            for (Eigen::Index h = 0; h < M.cols(); ++h) os << "," << M(g, h), sum += M(g, h);
-            os << "," << (errors ? sum : 1 - sum) << "\n";
+            for (Eigen::Index h = 0; h < M.cols(); ++h) os << "," << csv_number(M(g, h)), sum += M(g, h);
+            os << "," << csv_number(errors ? sum : 1 - sum) << "\n";
         }
         return os.str();
     };

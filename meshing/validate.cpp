@@ -297,4 +297,21 @@ void validate_scene(const Scene &scene) {
     warn_far_from_origin(scene);
 }
 
+void validate_camera(const Camera &c, const std::string &where) {
+    const auto finite = [](const Vector3 &v) { return std::isfinite(v.x) && std::isfinite(v.y) && std::isfinite(v.z); };
+    if (!finite(c.position)) throw InputError(where + ".position", "expected three finite numbers");
+    if (!finite(c.look_at)) throw InputError(where + ".look_at", "expected three finite numbers");
+    if (!finite(c.up)) throw InputError(where + ".up", "expected three finite numbers");
+    if (glm::length(c.look_at - c.position) == 0) throw InputError(where + ".look_at", "expected a point different from the position");
+    if (glm::length(glm::cross(c.look_at - c.position, c.up)) == 0)
+        throw InputError(where + ".up", "expected an up vector not parallel to the view direction");
+    if (!(c.fov_y_deg > 0 && c.fov_y_deg < 180)) throw InputError(where + ".fov_y_deg", "expected a field of view in (0, 180) degrees");
+    if (c.width < 1 || c.width > (1 << 16) || c.height < 1 || c.height > (1 << 16))
+        throw InputError(where + ".resolution", "expected a width and height in [1, 65536] pixels");
+    if (!(c.aperture_radius >= 0) || !std::isfinite(c.aperture_radius)) throw InputError(where + ".aperture_radius", "expected a finite number >= 0");
+    if (!(c.focus_distance >= 0) || !std::isfinite(c.focus_distance)) throw InputError(where + ".focus_distance", "expected a finite number >= 0");
+    if (!std::isfinite(c.shutter_open) || !std::isfinite(c.shutter_close) || c.shutter_close < c.shutter_open)
+        throw InputError(where + ".shutter", "expected finite open <= close, in seconds");
+}
+
 }  // namespace lambert

@@ -21,5 +21,9 @@ void validate_material(const Material &material, const std::string &where);
 /// coincide: the same corners, in any order, facing the same way (F is 0 between them, and the
 /// path tracer's rays meet either); back to back they are a contact, and no warning.
 void validate_scene(const Scene &scene);
+/// A camera built in code (the Python module's): finite position, look_at and up, look_at not
+/// the position, up not along the view, fov_y_deg in (0, 180), width and height in [1, 65536],
+/// aperture and focus distance ≥ 0, shutter open ≤ close. `where` names the camera.
+void validate_camera(const Camera &camera, const std::string &where);
 
 }  // namespace lambert

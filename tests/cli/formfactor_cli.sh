@@ -162,7 +162,7 @@ out=$("$lambert" formfactor sphere_interior --surfaces --stderr "$dir/SE.csv" -o
 echo "$out" | grep -q "sphere encloses the rest: its 1152 patches' rows were not computed" || fail "enclosure message: $out"
 [ "$(cat "$dir/S.csv")" = $'surface,sphere,sky\nsphere,1,0' ] || fail "sphere F: $(cat "$dir/S.csv")"
 "$lambert" formfactor sphere_interior --surfaces --every-row --method rays --samples 64 -o "$dir/S2.csv" -q || fail "sphere --every-row"
-[ "$(head -1 "$dir/S2.csv")" = "surface,sphere,sky" ] && awk -F, 'NR == 2 { if ($2 != 1 || $3 > 1e-12 || $3 < -1e-12) exit 1 }' "$dir/S2.csv" ||
+[ "$(head -1 "$dir/S2.csv")" = "surface,sphere,sky" ] && awk -F, 'NR == 2 { if ($2 - 1 > 1e-12 || 1 - $2 > 1e-12 || $3 > 1e-12 || $3 < -1e-12) exit 1 }' "$dir/S2.csv" ||
   fail "sphere F with every row (rays: every ray hits; the sky 0 up to the rows' rounding): $(cat "$dir/S2.csv")"
 err=$("$lambert" formfactor sphere_interior --every-row -o "$dir/S3.mtx" 2>&1 >/dev/null) && fail "--every-row without --surfaces accepted"
 [[ $err == *"--every-row requires --surfaces"* ]] || fail "message: $err"
