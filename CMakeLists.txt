@@ -16,6 +16,27 @@ option(LAMBERT_WERROR      "Treat warnings as errors"      OFF)
 option(LAMBERT_SANITIZE    "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 
 option(LAMBERT_FUZZ        "Build the libFuzzer targets in fuzz/ (clang)" OFF)
+option(LAMBERT_PYTHON      "Build the Python module (pybind11) into build/python/lambert" ${PROJECT_IS_TOP_LEVEL})
+if(LAMBERT_PYTHON AND (LAMBERT_SANITIZE OR LAMBERT_FUZZ))
+  # A sanitized extension cannot be loaded into an unsanitized python3.
+  message(STATUS "LAMBERT_PYTHON is off in sanitizer and fuzz builds")
+  set(LAMBERT_PYTHON OFF)
+endif()
+if(LAMBERT_PYTHON)
+  # The static libraries go into a shared module. Without semantic interposition, -fPIC code
+  # still inlines and calls directly the library's own global functions (no symbol of ours is
+  # meant to be replaced at load time).
+  set(CMAKE_POSITION_INDEPENDENT_CODE ON)
+  add_compile_options(-fno-semantic-interposition)
+  # Debian's interpreter, whose python3-numpy, -scipy and -pybind11 the module is for (a python3
+  # earlier on PATH, pyenv's say, has none of them); -DPython_EXECUTABLE=... for another.
+  if(NOT DEFINED Python_EXECUTABLE AND EXISTS /usr/bin/python3)
+    set(Python_EXECUTABLE /usr/bin/python3 CACHE FILEPATH "The Python the module is built for")
+  endif()
+  find_package(Python 3.9 REQUIRED COMPONENTS Interpreter Development.Module)
+  set(PYBIND11_FINDPYTHON ON)
+  find_package(pybind11 2.6 CONFIG REQUIRED)
+endif()
 if(LAMBERT_FUZZ)
   if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
     message(FATAL_ERROR "LAMBERT_FUZZ needs clang (CXX=clang++)")
@@ -70,6 +91,9 @@ add_subdirectory(compare)
 add_subdirectory(cli)
 if(LAMBERT_BUILD_EXAMPLES)
   add_subdirectory(examples)
+endif()
+if(LAMBERT_PYTHON)
+  add_subdirectory(python)
 endif()
 
 if(LAMBERT_BUILD_TESTS)

@@ -21,6 +21,8 @@ packages=(
   libboost-dev           # Boost.Math: χ² distribution in the statistical tests (also used by CGAL)
   python3                # scenes/tools scripts
   python3-numpy python3-matplotlib  # compare/report.py: the report's plots and false-colour maps
+  python3-dev pybind11-dev python3-pybind11  # the Python module (python/)
+  python3-scipy python3-pytest  # the Python package's sparse matrices, and its tests
   chromium               # the test that opens the report in a headless browser
   clang libclang-rt-14-dev  # libFuzzer and the fuzz targets (scripts/fuzz.sh)
 )

@@ -42,3 +42,14 @@ if(TARGET minimal)
   add_test(NAME "example: minimal.cpp agrees with lambert radiosity"
            COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/examples/minimal.sh $<TARGET_FILE:minimal> $<TARGET_FILE:lambert>)
 endif()
+
+# The Python package (build/python/lambert): pytest, one CTest per file, run with the interpreter
+# the module was built for; LAMBERT_EXE is the executable its outputs are compared with.
+if(LAMBERT_PYTHON)
+  foreach(name scene formfactor radiosity pathtrace compare interrupt example)
+    add_test(NAME "python: ${name}"
+             COMMAND ${Python_EXECUTABLE} -m pytest -q -p no:cacheprovider ${CMAKE_CURRENT_SOURCE_DIR}/python/test_${name}.py)
+    set_tests_properties("python: ${name}" PROPERTIES
+      ENVIRONMENT "PYTHONPATH=${PROJECT_BINARY_DIR}/python;LAMBERT_EXE=$<TARGET_FILE:lambert>;LAMBERT_SOURCE_DIR=${PROJECT_SOURCE_DIR}")
+  endforeach()
+endif()
