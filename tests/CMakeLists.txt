@@ -50,6 +50,6 @@ if(LAMBERT_PYTHON)
     add_test(NAME "python: ${name}"
              COMMAND ${Python_EXECUTABLE} -m pytest -q -p no:cacheprovider ${CMAKE_CURRENT_SOURCE_DIR}/python/test_${name}.py)
     set_tests_properties("python: ${name}" PROPERTIES
-      ENVIRONMENT "PYTHONPATH=${PROJECT_BINARY_DIR}/python;LAMBERT_EXE=$<TARGET_FILE:lambert>;LAMBERT_SOURCE_DIR=${PROJECT_SOURCE_DIR}")
+      ENVIRONMENT "PYTHONDONTWRITEBYTECODE=1;PYTHONPATH=${PROJECT_BINARY_DIR}/python;LAMBERT_EXE=$<TARGET_FILE:lambert>;LAMBERT_SOURCE_DIR=${PROJECT_SOURCE_DIR}")
   endforeach()
 endif()
