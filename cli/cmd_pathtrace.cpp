@@ -21,7 +21,7 @@ namespace {
 struct PathtraceOptions {
     std::string scene;
     MeshFlags mesh;
-    std::string integrator = "path";
+    std::string integrator = "path-mis";
     int spp = 64, batches = 8, max_depth = 0;
     double time_limit = 0;
     std::string filter = "box";
@@ -81,11 +81,18 @@ void run(const PathtraceOptions &o) {
         return;
     }
 
+    // Where the integrator's error bars cannot hold on this scene (`path` where emitters touch
+    // receivers), a warning (printed with --quiet too), and the outputs say so.
+    const std::string unreliable = pathtrace::variance_warning(ro.integrator.integrator, mesh);
+    if (!unreliable.empty()) std::fprintf(stderr, "%s: warning: %s\n", scene.source.c_str(), unreliable.c_str());
+
     // Timings go to their own file (image.timings.json): everything else is the same bytes for
     // any thread count.
     nlohmann::json j, timings;
     j["scene"] = scene.source;
     j["integrator"] = o.integrator;
+    j["error_bars_reliable"] = unreliable.empty();
+    if (!unreliable.empty()) j["error_bars_note"] = unreliable;
     j["seed"] = o.seed;
     j["max_depth"] = o.max_depth;
     if (scene.camera) {
@@ -94,6 +101,7 @@ void run(const PathtraceOptions &o) {
         Image out = with_variance_channels(r.film);
         const std::string partial = "interrupted: " + std::to_string(r.film.batches) + " of " + std::to_string(film.batches) + " batches";
         if (r.film.partial) out.attributes.emplace_back("lambert:partial", partial);
+        if (!unreliable.empty()) out.attributes.emplace_back("lambert:variance", "unreliable: " + unreliable);
         write_image(image_path, out);
         write_image(beside(image_path, ".png"), r.film.image);
         const double samples = static_cast<double>(r.film.spp) * film.width * film.height;
@@ -146,8 +154,9 @@ void register_pathtrace(CLI::App &app) {
     auto *cmd = app.add_subcommand("pathtrace", "Path-trace the scene through its camera (image with per-pixel variance; per-patch estimates)");
     cmd->add_option("scene", o->scene, "Built-in scene name or scene file")->required();
     cmd->add_option("--integrator", o->integrator,
-                    "path (default): the lecture's, one light sample per bounce, Russian roulette; path-mis: light and BRDF "
-                    "sampling by MIS; naive: no light sampling; bdpt: bidirectional with MIS")
+                    "path-mis (default): light and BRDF sampling by MIS; path: the lecture's, one light sample per bounce, "
+                    "Russian roulette (its error bars fail where emitters touch receivers: it warns); naive: no light sampling; "
+                    "bdpt: bidirectional with MIS")
         ->check(CLI::IsMember(pathtrace::integrator_names()));
     auto *spp = cmd->add_option("--spp", o->spp, "Samples per pixel (default 64), stratified within each batch")->check(positive());
     auto *time = cmd->add_option("--time", o->time_limit, "Render batches until this many seconds have passed")->check(positive());

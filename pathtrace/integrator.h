@@ -9,6 +9,8 @@
 //             light sampler, for cross-checks.
 //   bdpt      bidirectional path tracing with MIS (Veach & Guibas 1995) over every strategy,
 //             light tracing (light subpaths joined to the camera, splatted) included.
+// path-mis is the default: `path`'s light sample has infinite variance where an emitter touches
+// a receiver that faces it, so its error bars cannot hold there (variance.cpp finds such places).
 #pragma once
 
 #include "core/film.h"
@@ -28,7 +30,7 @@ std::string integrator_name(Integrator integrator);
 std::vector<std::string> integrator_names();
 
 struct IntegratorOptions {
-    Integrator integrator = Integrator::path;
+    Integrator integrator = Integrator::path_mis;  // the default of pathtrace and compare: its error bars hold (variance.cpp)
     int max_depth = 0;  // > 0: at most this many bounces (biased); 0: until absorbed
 };
 
@@ -73,6 +75,20 @@ struct DirectSample {
     RGB Le_G_over_pdf{0.0};  // Le · cos θ_light · cos θ_point / (r² · pdf_area)
     double pdf_solid_angle = 0;  // of the light sample, as seen from the point
 };
+/// A surface that emits (`emitter`) and one that reflects (`receiver`, indices into
+/// mesh.surfaces; the same surface where it is curved) whose patches touch while facing each
+/// other: there the light sample's Le cosθ cosθ' / (r² pdf) has infinite variance.
+struct TouchingPair {
+    std::uint32_t emitter = 0, receiver = 0;
+};
+/// Every such pair of the radiating patches, in surface order (a grid of the patches' boxes,
+/// then exact distances between the convex patches within 10⁻⁹ of the scene's diagonal).
+std::vector<TouchingPair> touching_emitters(const PatchMesh &mesh);
+/// For an integrator whose error bars cannot hold on this mesh (`path`, where emitters touch
+/// receivers that face them), the warning that says where and which integrator to use; empty
+/// where they hold.
+std::string variance_warning(Integrator integrator, const PatchMesh &mesh);
+
 bool sample_direct(const TraceScene &scene, const SurfacePoint &x, double time, Point2 u, double u_select, DirectSample &out);
 
 }  // namespace lambert::pathtrace

@@ -352,6 +352,7 @@ py::dict path_trace(const PyPatches &p, const py::dict &o) {
         return done;
     });
     py::dict out;
+    out["warning"] = pathtrace::variance_warning(*integrator, *p.mesh);
     if (r.render) {
         const py::tuple images = image_arrays(r.render->film);
         out["image"] = images[0];

@@ -246,7 +246,7 @@ def _film_options(spp, batches, filter, filter_radius, filter_sigma, resolution,
                 max_memory=_memory(max_memory), progress=bool(progress))
 
 
-def path_trace(scene_or_patches, spp: int = 64, integrator: str = "path", batches: int = 8, max_depth: int = 0,
+def path_trace(scene_or_patches, spp: int = 64, integrator: str = "path-mis", batches: int = 8, max_depth: int = 0,
                time: float | None = None, filter: str = "box", filter_radius: float | None = None, filter_sigma: float | None = None,
                resolution=None, seed: int = 0, threads: int = 0, independent: bool = False, patch_estimates: bool = False,
                patch_samples: int = 256, max_memory: float | None = None, progress: bool = False):
@@ -254,8 +254,9 @@ def path_trace(scene_or_patches, spp: int = 64, integrator: str = "path", batche
 
     Returns ``(image, variance)``: (H, W, 3) float32 linear radiance in W/(m²·sr) and the
     per-pixel variance of that mean from the ``batches`` independent batches (None with one
-    batch), the arrays the CLI writes to image.exr. ``integrator``: ``path`` (the lecture's),
-    ``path-mis``, ``naive`` or ``bdpt``. With ``patch_estimates=True``: ``(image, variance, B,
+    batch), the arrays the CLI writes to image.exr. ``integrator``: ``path-mis`` (light and BRDF
+    samples weighed by MIS), ``path`` (the lecture's: light samples alone; where emitters touch
+    receivers its error bars fail, and it warns), ``naive`` or ``bdpt``. With ``patch_estimates=True``: ``(image, variance, B,
     stderr)``, B and stderr (#R, 3) per radiating patch of the patches given (of the scene's
     faces where a Scene is given), as ``--patch-estimates`` writes patches.csv; image and variance
     are None where the scene has no camera."""
@@ -266,6 +267,8 @@ def path_trace(scene_or_patches, spp: int = 64, integrator: str = "path", batche
     o.update(integrator=integrator, max_depth=int(max_depth), time=float(time or 0), independent=bool(independent),
              patch_estimates=bool(patch_estimates), patch_samples=int(patch_samples))
     r = _lambert._path_trace(p, o)
+    if r["warning"]:
+        _warnings.warn(r["warning"], stacklevel=2)
     if patch_estimates:
         return r["image"], r["variance"], r["patch_B"], r["patch_stderr"]
     return r["image"], r["variance"]

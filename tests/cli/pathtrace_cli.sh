@@ -30,6 +30,18 @@ mkdir -p "$dir/pe"
   || fail "patches.csv header: $(head -1 "$dir/pe/patches.csv")"
 [ "$(wc -l < "$dir/pe/patches.csv")" = 25 ] || fail "patches.csv: expected 24 patches"
 
+# The default integrator is path-mis; path, where emitters touch receivers (every edge of the
+# furnace), warns (with -q too) and marks its error bars unreliable in image.json and the EXR.
+"$lambert" pathtrace furnace_box --spp 4 --resolution 8 8 -q -o "$dir/mis.exr" 2>"$dir/mis.err" || fail "default integrator"
+grep -q '"integrator": "path-mis"' "$dir/mis.json" && grep -q '"error_bars_reliable": true' "$dir/mis.json" || fail "default: $(cat "$dir/mis.json")"
+[ ! -s "$dir/mis.err" ] || fail "path-mis warned: $(cat "$dir/mis.err")"
+"$lambert" pathtrace furnace_box --integrator path --spp 4 --resolution 8 8 -q -o "$dir/lecture.exr" 2>"$dir/lecture.err" || fail "path"
+grep -q "warning: integrator path: emitting surfaces touch surfaces that face them (y0 with x0, .*integrator path-mis" "$dir/lecture.err" \
+  || fail "path's warning: $(cat "$dir/lecture.err")"
+grep -q '"error_bars_reliable": false' "$dir/lecture.json" && grep -q '"error_bars_note": "integrator path: ' "$dir/lecture.json" \
+  || fail "path's image.json: $(cat "$dir/lecture.json")"
+iinfo -v "$dir/lecture.exr" | grep -q "lambert:variance.*unreliable" || fail "path's EXR: $(iinfo -v "$dir/lecture.exr")"
+
 # --debug-pixel prints the samples and writes nothing.
 out=$("$lambert" pathtrace cornell --spp 4 --resolution 32 32 --debug-pixel 5,7) || fail "--debug-pixel"
 [[ $out == *"pixel (5, 7)"* && $out == *"mean of the pixel's own samples"* ]] || fail "--debug-pixel output: $out"

@@ -1,5 +1,7 @@
 """lambert.path_trace against the CLI's image.exr and patches.csv, and the furnace's closed form."""
 
+import warnings
+
 import numpy as np
 import pytest
 
@@ -57,3 +59,13 @@ def test_a_scene_without_a_camera_gives_patch_estimates_only():
     assert image is None and variance is None and B.shape == (6, 3)
     with pytest.raises(lambert.InputError, match="integrator"):
         lambert.path_trace(box, integrator="whitted", patch_estimates=True)
+
+
+def test_path_warns_where_emitters_touch_receivers():
+    furnace = lambert.load_scene("furnace_box")
+    with pytest.warns(UserWarning, match="integrator path: emitting surfaces touch .* path-mis"):
+        lambert.path_trace(furnace, integrator="path", spp=4, resolution=(8, 8))
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        lambert.path_trace(furnace, spp=4, resolution=(8, 8))  # the default, path-mis: no warning
+        lambert.path_trace(lambert.load_scene("cornell"), integrator="path", spp=4, resolution=(8, 8))  # nothing touches the light
