@@ -11,6 +11,9 @@
 
 #include <nlohmann/json.hpp>
 
+#include <boost/math/distributions/normal.hpp>
+#include <boost/math/distributions/students_t.hpp>
+
 #include <chrono>
 #include <cmath>
 #include <cstring>
@@ -66,8 +69,17 @@ double difference_stderr(const Level &L, std::size_t i, int c) {
     return std::hypot(pt, L.stderr_B(static_cast<Eigen::Index>(i), c));
 }
 
+/// P(|T| ≤ 3) for Student's t with `dof` degrees of freedom (the normal's 0.9973 as dof → ∞):
+/// the share of z-scores within 3σ that the noise alone gives when σ² is estimated from dof + 1
+/// independent samples or batches.
+double within_3sigma_expected(double dof) {
+    if (!(dof > 0)) return 0;
+    if (dof > 1e6) return 1 - 2 * boost::math::cdf(boost::math::complement(boost::math::normal_distribution<double>(), 3.0));
+    return 1 - 2 * boost::math::cdf(boost::math::complement(boost::math::students_t_distribution<double>(dof), 3.0));
+}
+
 /// Per-patch comparison of one level: B_rad against the estimates ± the standard errors.
-nlohmann::json patch_metrics(const Level &L, int worst_count) {
+nlohmann::json patch_metrics(const Level &L, int worst_count, double expected_within) {
     double num = 0, noise = 0, den = 0, within = 0, z2 = 0;
     std::size_t count = 0;
     struct Worst {
@@ -100,6 +112,7 @@ nlohmann::json patch_metrics(const Level &L, int worst_count) {
     j["relative_rms_noise"] = std::sqrt(noise / den);
     j["relative_discretisation_error"] = std::sqrt(std::max(0.0, num - noise) / den);
     j["within_3sigma"] = within / static_cast<double>(count);
+    j["within_3sigma_expected"] = expected_within;
     j["rms_z"] = std::sqrt(z2 / static_cast<double>(count));
     for (int k = 0; k < std::min<int>(worst_count, static_cast<int>(worst.size())); ++k) {
         const std::uint32_t i = worst[k].id;
@@ -139,6 +152,9 @@ void write_patches_csv(const std::filesystem::path &path, const Level &L) {
 /// RMSE, relative MSE, mean signed difference with its 95% interval, share within 3σ, and the
 /// maps for the report.
 nlohmann::json image_metrics(const FilmResult &rad, const FilmResult &pt, const std::filesystem::path &dir) {
+    // Each pixel's σ² comes from the batches: with noise alone its z follows Student's t with
+    // batches − 1 degrees of freedom (the radiosity image's own variance, from as many batches,
+    // can only add degrees of freedom: Welch's count is at least this).
     const int W = pt.image.width, H = pt.image.height;
     const std::size_t N = static_cast<std::size_t>(W) * H;
     double se[3] = {0, 0, 0}, sum_d[3] = {0, 0, 0}, var_sum[3] = {0, 0, 0}, ref2 = 0, d2_all = 0;
@@ -188,8 +204,10 @@ nlohmann::json image_metrics(const FilmResult &rad, const FilmResult &pt, const 
     j["mean_signed_difference"] = rgb(mean);
     j["mean_signed_difference_ci95"] = rgb(ci);
     j["within_3sigma"] = static_cast<double>(within) / (3.0 * N);
+    j["within_3sigma_expected"] = within_3sigma_expected(pt.batches - 1.0);
     j["note"] = "radiosity minus path tracer, radiance in W/(m²·sr); σ² = the path tracer's per-pixel variance plus the radiosity "
-                "image's (pixel sampling only); within_3sigma counts pixel channels";
+                "image's (pixel sampling only); within_3sigma counts pixel channels; within_3sigma_expected is what noise alone "
+                "gives: P(|t| <= 3) for Student's t with batches - 1 degrees of freedom (discretisation error and bias lower the share)";
     return j;
 }
 }  // namespace
@@ -327,16 +345,30 @@ std::string run(const Scene &scene, const Options &o, const std::filesystem::pat
     j["files"] = {{"radiosity", "radiosity.png"}, {"pathtrace", "pathtrace.png"}, {"difference", "difference.npy"},
                   {"relative_error", "relative_error.npy"}, {"zscore", "zscore.npy"}, {"patches", "patches.csv"}};
     j["image"] = image_metrics(rad, pt.film, dir);
+    // Where the integrator's error bars cannot hold (`path` with emitters touching receivers),
+    // the z-scores and shares within 3σ cannot be read as a test: say so there and on stderr.
+    if (const std::string w = pathtrace::variance_warning(o.integrator.integrator, shown.mesh); !w.empty()) {
+        std::fprintf(stderr, "%s: warning: %s\n", scene.source.c_str(), w.c_str());
+        j["error_bars_reliable"] = false;
+        j["error_bars_note"] = w;
+    } else {
+        j["error_bars_reliable"] = true;
+    }
     // Timings go to timings.json: everything else is the same bytes for any thread count.
     nlohmann::json timings;
     timings["render"] = {{"radiosity", rad.seconds}, {"pathtrace", pt.film.seconds}};
     for (const Level &L : levels)
         timings["levels"].push_back({{"form_factors", L.ff_seconds}, {"solve", L.solution.seconds}, {"patch_estimates", L.pt_seconds}});
-    j["patches"] = patch_metrics(shown, 10);
+    // A patch's σ² comes from its samples (and a stochastic solver's from its batches, fewer).
+    auto patch_expected = [&](const Level &L) {
+        const double dof = L.stderr_B.rows() ? std::min<double>(o.patch_samples, o.stochastic.batches) - 1 : o.patch_samples - 1.0;
+        return within_3sigma_expected(dof);
+    };
+    j["patches"] = patch_metrics(shown, 10, patch_expected(shown));
     j["patches"]["level"] = levels.size() - 1;
     std::vector<double> hs, errs;
     for (const Level &L : levels) {
-        nlohmann::json m = patch_metrics(L, 0);
+        nlohmann::json m = patch_metrics(L, 0, patch_expected(L));
         m.erase("worst");
         m["solver"] = L.solution.solver;
         if (!L.hierarchical.is_null()) m["hierarchical"] = L.hierarchical;
@@ -397,9 +429,11 @@ std::string run(const Scene &scene, const Options &o, const std::filesystem::pat
     const std::string text = j.dump(2) + "\n";
     write_text_file(dir / "metrics.json", text);
     write_text_file(dir / "timings.json", nlohmann::json{{"seconds", timings}}.dump(2) + "\n");
-    say("images: RMSE %.4g, relative MSE %.3g, %.1f%% of pixel values within 3 sigma; patches: %.1f%% within 3 sigma\n",
+    say("images: RMSE %.4g, relative MSE %.3g, %.1f%% of pixel values within 3 sigma (noise alone: %.2f%%); patches: %.1f%% within 3 "
+        "sigma (noise alone: %.2f%%)\n",
         j["image"]["rmse_all"].get<double>(), j["image"]["relative_mse"].get<double>(), 100 * j["image"]["within_3sigma"].get<double>(),
-        100 * j["patches"]["within_3sigma"].get<double>());
+        100 * j["image"]["within_3sigma_expected"].get<double>(), 100 * j["patches"]["within_3sigma"].get<double>(),
+        100 * j["patches"]["within_3sigma_expected"].get<double>());
     for (const auto &m : j["refinement"]["levels"])
         say("  h = %g, %d patches: relative RMS difference %.4f (noise %.4f, discretisation %.4f)\n", m["h"].get<double>(),
             m["patches"].get<int>(), m["relative_rms_difference"].get<double>(), m["relative_rms_noise"].get<double>(),

@@ -34,7 +34,7 @@ struct Options {
     radiosity::HierarchicalOptions hierarchical;
     radiosity::StochasticOptions stochastic;  // for solver.solver stochastic-jacobi or random-walk (its method is set from it)
     bool smooth = false;     // radiosity image shading
-    pathtrace::IntegratorOptions integrator{pathtrace::Integrator::path_mis};
+    pathtrace::IntegratorOptions integrator;  // path-mis
     int spp = 128, batches = 32;  // both images
     int width = 0, height = 0;   // 0: the camera's
     Filter filter;

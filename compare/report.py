@@ -144,6 +144,9 @@ def main():
 
     img = m["image"]
     s = m["settings"]
+    warning = "" if m.get("error_bars_reliable", True) else \
+        f'<p class="note" style="color: #a00"><b>The error bars cannot be trusted here:</b> {html.escape(m["error_bars_note"])}.</p>\n'
+
     diff_uri = map_figure(diff_y, "Signed difference, luminance", "radiosity − path tracer (W m⁻² sr⁻¹)", "coolwarm", True)
     rel_uri = map_figure(rel, "Relative error |ΔY| / Y", "relative error (grey: black pixels)", "viridis", False)
     conv_uri, conv_slope = convergence_figure(m["pathtracer_convergence"])
@@ -156,13 +159,14 @@ def main():
         ["relative MSE Σ(R−P)² / ΣP²", fmt(img["relative_mse"])],
         ["mean signed difference (R / G / B)", fmt(img["mean_signed_difference"])],
         ["± 95% confidence (R / G / B)", fmt(img["mean_signed_difference_ci95"])],
-        ["pixel values within 3σ", f"{100 * img['within_3sigma']:.2f} %"],
+        ["pixel values within 3σ (noise alone would give)",
+         f"{100 * img['within_3sigma']:.2f} % ({100 * img['within_3sigma_expected']:.2f} %: Student's t, {s['batches'] - 1} degrees of freedom)"],
         ["pixels", fmt(img["pixels"])],
     ]
     p = m["patches"]
     patch_rows = [
         ["patches", fmt(p["patches"])],
-        ["patch values within 3σ", f"{100 * p['within_3sigma']:.2f} %"],
+        ["patch values within 3σ (noise alone would give)", f"{100 * p['within_3sigma']:.2f} % ({100 * p['within_3sigma_expected']:.2f} %)"],
         ["RMS z-score", fmt(p["rms_z"])],
         ["relative RMS difference", fmt(p["relative_rms_difference"])],
         ["relative RMS noise of the estimates", fmt(p["relative_rms_noise"])],
@@ -201,7 +205,7 @@ th {{ background: #f4f4f4; }} td:first-child {{ text-align: left; }}
 integrator {html.escape(s['integrator'])}; form factors {html.escape(s['form_factor_method'])}, solver {html.escape(s['solver'])},
 {html.escape(s['shading'])} shading; {s['patch_samples']} path-traced samples per patch; seed {s['seed']}. Same camera, film, filter and units
 (radiance in W m⁻² sr⁻¹). Timings are in timings.json beside this page.</p>
-
+{warning}
 <h2>The two renders</h2>
 <div class="row">
 <figure><img class="render" alt="radiosity render" src="{file_uri(os.path.join(d, files['radiosity']))}"><figcaption>Radiosity ({html.escape(shown_caption)})</figcaption></figure>

@@ -20,12 +20,14 @@ cmake --build build-sanitize -j"$(nproc)" >> build-sanitize.log 2>&1 || { grep -
 # takes 6.5 minutes under ASan, and the comparison at 10^5 patches would take longer; their code
 # runs in the other form-factor and compare tests. The stochastic solvers' two statistical
 # studies (the furnace over 40 seeds, the dense solves at two ray counts) would take minutes
-# each; both solvers run here in the thread-count test and the CLI tests.
+# each; both solvers run here in the thread-count test and the CLI tests. The path tracer's
+# calibration studies (16-32 seeds of every integrator on three scenes) would take minutes too;
+# the same integrators run here in the other path tracer tests.
 # The interruption test's one-second limit is for the release build; here the code runs 5-20× slower.
 # So does the setup before the first row (meshing, the patch BVH and shells): the signal waits
 # longer too (DELAY), or --keep-partial can be stopped before it has a row to keep.
 (cd build-sanitize && ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 LAMBERT_STOP_MS=4000 DELAY=4 \
-  ctest --output-on-failure -j"$(nproc)" -E "pairs and rays are within 5|compare at 1e5 patches|stochastic: furnace box|stochastic: against the dense")
+  ctest --output-on-failure -j"$(nproc)" -E "pairs and rays are within 5|compare at 1e5 patches|stochastic: furnace box|stochastic: against the dense|calibration: over seeds|calibration: z-scores")
 
 echo "== fuzz smoke =="
 scripts/fuzz.sh "${LAMBERT_FUZZ_SECONDS:-15}"

@@ -14,7 +14,7 @@ lambert_add_test(radiosity
   DEPS lambert::radiosity lambert::formfactor lambert::meshing lambert::core)
 
 lambert_add_test(pathtrace
-  SOURCES pathtrace/brdf_test.cpp pathtrace/pathtrace_test.cpp
+  SOURCES pathtrace/brdf_test.cpp pathtrace/pathtrace_test.cpp pathtrace/calibration_test.cpp
   DEPS lambert::pathtrace lambert::meshing lambert::core)
 
 # Bad-input corpus: one CTest per file, run through the lambert executable (exit status, the
