@@ -17,6 +17,15 @@ option(LAMBERT_SANITIZE    "Build with AddressSanitizer and UndefinedBehaviorSan
 
 option(LAMBERT_FUZZ        "Build the libFuzzer targets in fuzz/ (clang)" OFF)
 option(LAMBERT_PYTHON      "Build the Python module (pybind11) into build/python/lambert" ${PROJECT_IS_TOP_LEVEL})
+option(LAMBERT_MPI         "Let lambert formfactor share its rows across MPI ranks (Open MPI)" ON)
+if(LAMBERT_MPI AND (LAMBERT_SANITIZE OR LAMBERT_FUZZ))
+  # Open MPI's own allocations are reported as leaks; the sanitized build tests one process.
+  message(STATUS "LAMBERT_MPI is off in sanitizer and fuzz builds")
+  set(LAMBERT_MPI OFF)
+endif()
+if(LAMBERT_MPI)
+  find_package(MPI REQUIRED COMPONENTS CXX)    # target: MPI::MPI_CXX
+endif()
 if(LAMBERT_PYTHON AND (LAMBERT_SANITIZE OR LAMBERT_FUZZ))
   # A sanitized extension cannot be loaded into an unsanitized python3.
   message(STATUS "LAMBERT_PYTHON is off in sanitizer and fuzz builds")

@@ -3,12 +3,14 @@
 //   [--reciprocity average] [--closure scale] [--storage auto|dense|sparse] [--max-memory GB]
 //   [--debug-pair i,j]`
 #include "cli/commands.h"
+#include "cli/distributed.h"
 #include "core/error.h"
 #include "core/interrupt.h"
 #include "core/ray_scene.h"
 #include "formfactor/formfactor.h"
 
 #include <chrono>
+#include <optional>
 #include <cstdio>
 #include <sstream>
 
@@ -41,7 +43,17 @@ void run(const FormFactorOptions &o) {
     const auto quads = mesh.index_quads();
     const RayScene rays(mesh.vertices, quads);
 
-    const formfactor::Options options = o.ff.options(!o.common.quiet);
+    formfactor::Options options = o.ff.options(!o.common.quiet);
+    // Under mpirun: each rank computes its block of rows, rank 0 gathers them and writes.
+    std::optional<MpiRows> share;
+    if (Ranks::distributed() && o.debug_pair.empty()) {
+        if (o.ff.keep_partial) throw InputError("--keep-partial", "not under mpirun (a partial matrix is not gathered from the ranks)");
+        share.emplace(mesh, options.method);
+        options.distribution = &*share;
+        if (!o.common.quiet)
+            std::fprintf(stderr, "%s: %d MPI ranks, rows dealt by estimated cost; rank 0 computes %zu of %u rows (%.1f%% of the cost)\n",
+                         scene.source.c_str(), Ranks::size(), share->rows_here(), mesh.radiating_patches, 100 * share->cost_share_here());
+    }
     const int samples = options.samples > 0 ? options.samples : formfactor::default_samples(options.method);
     std::ostringstream accuracy_text;
     const bool deterministic = options.method == formfactor::Method::adaptive || options.method == formfactor::Method::hemisphere;
@@ -50,6 +62,7 @@ void run(const FormFactorOptions &o) {
     const std::string accuracy = accuracy_text.str();
 
     if (!o.debug_pair.empty()) {
+        if (Ranks::rank() != 0) return;  // one rank prints it
         const auto [i, j] = parse_pair(o.debug_pair);
         if (i >= mesh.radiating_patches || j >= mesh.radiating_patches)
             throw InputError("--debug-pair", "patch ids must be below " + std::to_string(mesh.radiating_patches));
@@ -93,6 +106,7 @@ void run(const FormFactorOptions &o) {
     if (o.surfaces && !corrections_asked) run = formfactor::compute_surfaces(mesh, rays, options, o.every_row);
     else run.F = formfactor::compute(mesh, rays, options);
     formfactor::FormFactors &F = run.F;
+    if (!F.assembled) return;  // a rank that sent its rows to rank 0
     if (F.partial) hold_interrupt_watchdog();  // writing what --keep-partial keeps
     const formfactor::Diagnostics d = formfactor::diagnose(F, mesh, run.enclosure);
     if (F.partial && o.surfaces) {

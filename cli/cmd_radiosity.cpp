@@ -2,6 +2,7 @@
 //   [form-factor flags] -o OUTDIR`: solves (I − ρF) B = E and writes OUTDIR/patches.csv,
 //   OUTDIR/solution.json, OUTDIR/baked.ply and, with a camera, OUTDIR/image.exr and image.png.
 #include "cli/commands.h"
+#include "cli/distributed.h"
 #include "core/csv.h"
 #include "core/error.h"
 #include "core/memory.h"
@@ -22,6 +23,7 @@
 #include <cstdio>
 #include <fstream>
 #include <map>
+#include <optional>
 #include <sstream>
 #include <tuple>
 
@@ -324,7 +326,15 @@ void run(const RadiosityOptions &o) {
     const std::filesystem::path dir(o.output);
     std::error_code ec;
     const bool made_dir = !std::filesystem::exists(dir, ec);
-    warn_if_slow(scene, mesh, chosen);
+    if (Ranks::distributed()) {
+        // Under mpirun the form factors' rows are shared; the matrix-free solvers do not share
+        // their work yet, and a partial result is not gathered.
+        if (chosen.solver.solver == "hierarchical" || radiosity::is_stochastic(chosen.solver.solver))
+            throw InputError("--solver", "solver " + chosen.solver.solver + " runs on one process (mpirun -np 1); under mpirun the "
+                                         "matrix solvers share the form factors' rows across ranks");
+        if (o.ff.keep_partial) throw InputError("--keep-partial", "not under mpirun (a partial matrix is not gathered from the ranks)");
+    }
+    if (Ranks::rank() == 0) warn_if_slow(scene, mesh, chosen);
     if (chosen.solver.solver == "hierarchical") {
         make_output_directory(dir);
         return run_hierarchical(chosen, scene, mesh, dir, made_dir, start);
@@ -343,6 +353,22 @@ void run(const RadiosityOptions &o) {
                                 (chosen.solver.solver == "direct" ? ", the LU" : "") + ") needs " + format_bytes(bytes) + ", more than the " +
                                 format_bytes(double(budget)) + " budget; use --solver hierarchical (no matrix), fewer patches, or --max-memory");
     }
+    // Under mpirun every rank computes its block of F's rows and rank 0, which gathers them,
+    // solves and writes: the solution is the same bits as one process's.
+    formfactor::Options ff_options = o.ff.options(!o.common.quiet);
+    std::optional<MpiRows> share;
+    if (Ranks::distributed() && o.ff_file.empty()) {
+        share.emplace(mesh, ff_options.method);
+        ff_options.distribution = &*share;
+    }
+    if (Ranks::rank() != 0) {
+        if (share) {
+            const auto quads = mesh.index_quads();
+            const RayScene rays(mesh.vertices, quads);
+            formfactor::compute(mesh, rays, ff_options);
+        }
+        return;
+    }
     make_output_directory(dir);
 
     formfactor::FormFactors F;
@@ -353,7 +379,7 @@ void run(const RadiosityOptions &o) {
     } else {
         const auto quads = mesh.index_quads();
         const RayScene rays(mesh.vertices, quads);
-        F = formfactor::compute(mesh, rays, o.ff.options(!o.common.quiet));
+        F = formfactor::compute(mesh, rays, ff_options);
         if (F.partial) {
             // --keep-partial, interrupted in the form factors: what is done is the rows computed.
             hold_interrupt_watchdog();

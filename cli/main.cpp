@@ -2,12 +2,14 @@
 // subcommand, and maps exceptions to one line on stderr and an exit status:
 //   0 success · 1 bad input (InputError: "where: error: what was expected") · 2 internal error
 #include "cli/commands.h"
+#include "cli/distributed.h"
 #include "core/error.h"
 #include "core/film.h"
 #include "core/interrupt.h"
 #include "core/progress.h"
 
 #include <cstdio>
+#include <cstring>
 
 #ifndef LAMBERT_VERSION
 #define LAMBERT_VERSION "unknown"
@@ -20,7 +22,26 @@ void add_common(CLI::App &command, CommonOptions &options) {
 }
 }  // namespace lambert::cli
 
+namespace {
+/// Under mpirun, rank 0 prints an error that every rank meets (bad input is the same on all);
+/// another rank prints only what is its own (and the launcher then ends the job).
+void report(const char *fmt, const std::string &what, bool same_on_every_rank = false) {
+    using lambert::cli::Ranks;
+    if (Ranks::rank() == 0) std::fprintf(stderr, fmt, what.c_str());
+    else if (!same_on_every_rank) std::fprintf(Ranks::error_stream(), fmt, ("rank " + std::to_string(Ranks::rank()) + ": " + what).c_str());
+}
+}  // namespace
+
 int main(int argc, char **argv) {
+    using lambert::cli::Ranks;
+    Ranks::init(argc, argv);
+    if (Ranks::distributed() && argc > 1 && std::strcmp(argv[1], "formfactor") != 0 && std::strcmp(argv[1], "radiosity") != 0 &&
+        argv[1][0] != '-') {
+        // The other commands do not share their work yet: K copies would write the same files.
+        report("%s\n", std::string(argv[1]) + ": error: runs on one process (under mpirun, formfactor and radiosity share the form "
+                                                "factors' rows across ranks; run this command without mpirun, or with -np 1)", true);
+        return 1;
+    }
     CLI::App app{"Lambert: form-factor matrices, radiosity, and path-traced validation of diffuse scenes.\n"
                  "SCENE is a built-in scene (see `lambert scenes`) or a .json, .obj, .vs3, .ply, .off or .stl file."};
     app.set_version_flag("--version", std::string("lambert ") + LAMBERT_VERSION);
@@ -47,23 +68,25 @@ int main(int argc, char **argv) {
         const auto colon = what.find(": ");
         if (what.rfind("-", 0) == 0 && colon != std::string::npos) what.insert(colon + 2, "error: ");
         else what = "lambert: error: " + what;
-        std::fprintf(stderr, "%s (--help lists the options)\n", what.c_str());
+        report("%s (--help lists the options)\n", what, true);
         return 1;
     } catch (const lambert::InputError &e) {
-        std::fprintf(stderr, "%s\n", e.what());
+        report("%s\n", e.what(), true);
         return 1;
     } catch (const lambert::Interrupted &) {
-        std::fprintf(stderr, "\nlambert: interrupted\n");
+        report("\nlambert: %s\n", "interrupted", true);
         return 130;
     } catch (const lambert::NumericError &e) {
-        std::fprintf(stderr, "lambert: numerical error: %s\n", e.what());
+        report("lambert: numerical error: %s\n", e.what());
         return 2;
     } catch (const lambert::ResourceError &e) {
-        std::fprintf(stderr, "lambert: error: %s\n", e.what());
+        // An error every rank agreed on (MpiRows::gather) names the rank it came from: printed once.
+        report("lambert: error: %s\n", e.what(), std::strncmp(e.what(), "rank ", 5) == 0);
         return 1;
     } catch (const std::exception &e) {
-        std::fprintf(stderr, "lambert: internal error: %s\n", e.what());
+        report("lambert: internal error: %s\n", e.what());
         return 2;
     }
+    Ranks::finalize();
     return 0;
 }

@@ -37,6 +37,33 @@ std::optional<Method> parse_method(const std::string &name);
 
 enum class Storage { automatic, dense, sparse };
 
+struct RowEntry;  // one entry of a computed row (estimators.h)
+
+/// How a run on several processes (MPI ranks: cli/distributed.cpp) shares the rows of F: which
+/// rows this process computes, and the exchange that brings every process's rows to the one that
+/// assembles F. Each row is computed by one process exactly as it would be alone (its random
+/// numbers are seeded by the pair), and the assembling process builds F from the rows as compute()
+/// does, so the matrix is the same bits for any number of processes.
+class RowDistribution {
+  public:
+    virtual ~RowDistribution() = default;
+    /// Whether this process computes row i.
+    virtual bool mine(std::size_t row) const = 0;
+    /// Called by every process when its rows are done (`failure`: the error that stopped them,
+    /// empty if none). Throws, on every process, the first process's error if any failed; else
+    /// moves the other processes' rows (and `done` flags) into the assembling process's, and
+    /// returns whether this process is the one that assembles F.
+    virtual bool gather(std::vector<std::vector<RowEntry>> &rows, std::vector<std::uint8_t> &done, const std::string &failure) const = 0;
+};
+
+/// An estimate of the relative cost of each row of `method` (for dealing rows to processes): the
+/// share of the patches in front of patch i (the rest are culled), from a fixed sample of them;
+/// for adaptive, whose row i holds the pairs j ≥ i, times the patches from i on.
+std::vector<double> row_costs(const PatchMesh &mesh, Method method);
+/// Deals the rows to `processes` processes in contiguous blocks of about equal total cost:
+/// owner[i] for each row. Deterministic.
+std::vector<std::uint32_t> deal_rows(const std::vector<double> &costs, std::uint32_t processes);
+
 struct Options {
     Method method = Method::hybrid;
     int samples = 0;            // 0: the method's default (hybrid 16 shadow rays per Gauss point, at most 16 points' worth; pairs 256; rays 4096)
@@ -48,6 +75,7 @@ struct Options {
     bool keep_partial = false;  // on a signal, return the rows done (FormFactors::rows_done) instead of throwing Interrupted
     double tolerance = 0;       // 0: the method's default (default_tolerance). adaptive: relative error target of each
                                 // entry; hemisphere: absolute target of each entry's error estimate
+    const RowDistribution *distribution = nullptr;  // a run on several processes: this one's rows (keep_partial unsupported)
 };
 /// The method when none is named: `hemisphere` (exact visibility) for what a heat-transfer user
 /// asks for, a surface matrix or a View3D file (`scene_source` ends in .vs3), where `hybrid`'s
@@ -100,6 +128,9 @@ class FormFactors {
     /// After an interrupted compute() with keep_partial: the rows computed (the others are empty).
     std::vector<std::uint32_t> rows_done;
     bool partial = false;
+    /// false on a process of a distributed run that only computed rows (Options::distribution):
+    /// the matrix is on the assembling process.
+    bool assembled = true;
     Storage storage() const { return dense_F_.size() ? Storage::dense : Storage::sparse; }
     double value(std::size_t i, std::size_t j) const;
     double std_error(std::size_t i, std::size_t j) const;

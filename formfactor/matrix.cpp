@@ -87,6 +87,35 @@ std::string correct(FormFactors &F, const PatchMesh &mesh, bool average, bool sc
     return done;
 }
 
+std::vector<double> row_costs(const PatchMesh &mesh, Method method) {
+    const std::size_t n = mesh.radiating_patches;
+    const std::size_t stride = std::max<std::size_t>(1, n / 256);
+    std::vector<double> cost(n);
+    for (std::size_t i = 0; i < n; ++i) {
+        const Patch &p = mesh.patches[i];
+        std::size_t front = 0, sampled = 0;
+        for (std::size_t j = i % stride; j < n; j += stride, ++sampled)
+            front += glm::dot(mesh.patches[j].centroid - p.centroid, p.normal) > 0;
+        cost[i] = (1.0 + static_cast<double>(front)) / (1.0 + static_cast<double>(sampled));
+        if (method == Method::adaptive) cost[i] *= static_cast<double>(n - i);
+    }
+    return cost;
+}
+
+std::vector<std::uint32_t> deal_rows(const std::vector<double> &costs, std::uint32_t processes) {
+    double total = 0;
+    for (double c : costs) total += c;
+    std::vector<std::uint32_t> owner(costs.size());
+    double before = 0;
+    for (std::size_t i = 0; i < costs.size(); ++i) {
+        // The row goes to the block its cost's midpoint falls in.
+        const double mid = total > 0 ? (before + 0.5 * costs[i]) / total : (i + 0.5) / costs.size();
+        owner[i] = std::min(processes - 1, static_cast<std::uint32_t>(mid * processes));
+        before += costs[i];
+    }
+    return owner;
+}
+
 int default_samples(Method m) {
     switch (m) {
         case Method::hybrid: return 16;
@@ -163,16 +192,23 @@ FormFactors compute_rows(const PatchMesh &mesh, const PatchGeometry &geometry, c
         F.dense_F_.setZero(static_cast<Eigen::Index>(n), static_cast<Eigen::Index>(n));
         F.dense_E_.setZero(static_cast<Eigen::Index>(n), static_cast<Eigen::Index>(n));
     }
-    std::vector<std::vector<RowEntry>> rows(dense ? 0 : n);
+    // A distributed run collects its rows first and assembles them after the exchange, on one process.
+    const RowDistribution *distribution = options.distribution;
+    const bool collect = !dense || distribution;
+    std::vector<std::vector<RowEntry>> rows(collect ? n : 0);
     const bool symmetric = options.method == Method::adaptive;
     if (symmetric && rows_to_do < n) throw std::logic_error("compute_rows: adaptive's rows cannot be left out");
+    auto mine = [&](std::size_t i) { return !of_surface(mesh, i, left_out) && (!distribution || distribution->mine(i)); };
+    std::size_t my_work = 0;
+    for (std::size_t i = 0; i < n; ++i)
+        if (mine(i)) my_work += symmetric ? n - i : 1;
     // A symmetric row i holds the pairs (i, j ≥ i): progress counts pairs, so that the early
     // (longer) rows do not make the estimate of the time left run short.
-    Progress progress(std::string("form factors (") + method_name(options.method) + (symmetric ? ", pairs i <= j)" : ", rows)"),
-                      symmetric ? n * (n + 1) / 2 : rows_to_do, options.progress);
+    Progress progress(std::string("form factors (") + method_name(options.method) + (symmetric ? ", pairs i <= j)" : ", rows)"), my_work,
+                      options.progress);
     std::vector<std::uint8_t> done(n, 0);
     auto work = [&](std::size_t i) {
-        if (of_surface(mesh, i, left_out)) return;
+        if (!mine(i)) return;
         std::vector<RowEntry> row;
         try {
             check_interrupt();
@@ -189,7 +225,7 @@ FormFactors compute_rows(const PatchMesh &mesh, const PatchGeometry &geometry, c
             LAMBERT_CHECK(std::isfinite(row[k].F) && std::isfinite(row[k].E) && std::isfinite(row[k].F_T) && std::isfinite(row[k].E_T));
         }
         done[i] = 1;
-        if (dense) {
+        if (!collect) {
             // adaptive rows hold j > i and the mirrored entry: slot (j, i) is this row's alone.
             for (const RowEntry &e : row) {
                 F.dense_F_(static_cast<Eigen::Index>(i), e.j) = e.F;
@@ -205,7 +241,38 @@ FormFactors compute_rows(const PatchMesh &mesh, const PatchGeometry &geometry, c
         progress.advance(symmetric ? n - i : 1);
     };
     tbb::task_arena arena(options.threads > 0 ? options.threads : tbb::task_arena::automatic);
-    arena.execute([&] { tbb::parallel_for(std::size_t{0}, n, work); });
+    if (!distribution) {
+        arena.execute([&] { tbb::parallel_for(std::size_t{0}, n, work); });
+    } else {
+        // Every process reaches the exchange, a failed one with its error, so that none waits for
+        // rows that will not come (a signal is every process's: they all stop).
+        std::string failure;
+        try {
+            arena.execute([&] { tbb::parallel_for(std::size_t{0}, n, work); });
+        } catch (const Interrupted &) {
+            throw;
+        } catch (const std::exception &e) {
+            failure = e.what();
+        }
+        progress.finish();
+        if (!distribution->gather(rows, done, failure)) {
+            F.assembled = false;
+            return F;
+        }
+        if (dense) {
+            for (std::size_t i = 0; i < n; ++i) {
+                for (const RowEntry &e : rows[i]) {
+                    F.dense_F_(static_cast<Eigen::Index>(i), e.j) = e.F;
+                    F.dense_E_(static_cast<Eigen::Index>(i), e.j) = e.E;
+                    if (symmetric) {
+                        F.dense_F_(e.j, static_cast<Eigen::Index>(i)) = e.F_T;
+                        F.dense_E_(e.j, static_cast<Eigen::Index>(i)) = e.E_T;
+                    }
+                }
+                std::vector<RowEntry>().swap(rows[i]);
+            }
+        }
+    }
     progress.finish();
     if (options.keep_partial && interrupt_requested()) {
         F.partial = true;
@@ -277,7 +344,7 @@ SurfaceRun compute_surfaces(const PatchMesh &mesh, const Visibility &visibility,
         run.enclosure = e.surface, run.enclosure_row_sum = e.row_sum;
     }
     run.F = compute_rows(mesh, geometry, visibility, options, run.enclosure);
-    if (!run.F.partial) run.S = aggregate_surfaces(run.F, mesh, run.enclosure, run.enclosure_row_sum);
+    if (!run.F.partial && run.F.assembled) run.S = aggregate_surfaces(run.F, mesh, run.enclosure, run.enclosure_row_sum);
     return run;
 }
 

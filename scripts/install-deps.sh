@@ -23,6 +23,7 @@ packages=(
   python3-numpy python3-matplotlib  # compare/report.py: the report's plots and false-colour maps
   python3-dev pybind11-dev python3-pybind11  # the Python module (python/)
   python3-scipy python3-pytest  # the Python package's sparse matrices, and its tests
+  libopenmpi-dev openmpi-bin  # MPI: lambert formfactor across ranks (mpirun)
   chromium               # the test that opens the report in a headless browser
   clang libclang-rt-14-dev  # libFuzzer and the fuzz targets (scripts/fuzz.sh)
 )

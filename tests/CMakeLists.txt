@@ -37,6 +37,11 @@ add_test(NAME "cli: compare at 1e5 patches, hierarchical" COMMAND bash ${CMAKE_C
 add_test(NAME "cli: interruption (SIGINT, SIGTERM)" COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/interrupt.sh $<TARGET_FILE:lambert>)
 add_test(NAME "cli: same bytes for 1 and 2 threads" COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/determinism.sh $<TARGET_FILE:lambert>)
 
+# Under mpirun (2 and 3 ranks on the one machine): the same bytes as one process.
+if(LAMBERT_MPI)
+  add_test(NAME "cli: formfactor under mpirun, 2 and 3 ranks" COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/mpi.sh $<TARGET_FILE:lambert>)
+endif()
+
 # The example program, checked against the lambert executable on the same scene.
 if(TARGET minimal)
   add_test(NAME "example: minimal.cpp agrees with lambert radiosity"

@@ -12,6 +12,9 @@
 #include "test_util.h"
 
 #include <catch2/catch.hpp>
+
+#include <algorithm>
+#include <numeric>
 #include <unsupported/Eigen/SparseExtra>
 
 #include <fstream>
@@ -497,4 +500,69 @@ TEST_CASE("formfactor: dense storage that does not fit stops with the flag that 
     REQUIRE_THROWS_WITH(formfactor::compute(mesh, scene, o), Catch::Contains("--storage sparse"));
     o.storage = formfactor::Storage::automatic;  // falls back to sparse
     REQUIRE(formfactor::compute(mesh, scene, o).storage() == formfactor::Storage::sparse);
+}
+
+namespace {
+/// One process of a distributed run without MPI: computes the rows `owner` gives it; gather()
+/// hands them over to a shared pool, and the last of `processes` to call it assembles.
+struct PoolProcess final : formfactor::RowDistribution {
+    const std::vector<std::uint32_t> *owner = nullptr;
+    std::uint32_t me = 0;
+    bool assembles = false;
+    std::vector<std::vector<formfactor::RowEntry>> *pool_rows = nullptr;
+    std::vector<std::uint8_t> *pool_done = nullptr;
+    bool mine(std::size_t i) const override { return (*owner)[i] == me; }
+    bool gather(std::vector<std::vector<formfactor::RowEntry>> &rows, std::vector<std::uint8_t> &done, const std::string &failure) const override {
+        if (!failure.empty()) throw ResourceError(failure);
+        for (std::size_t i = 0; i < rows.size(); ++i)
+            if (done[i]) (*pool_rows)[i] = rows[i], (*pool_done)[i] = 1;
+        if (!assembles) return false;
+        rows = *pool_rows, done = *pool_done;
+        return true;
+    }
+};
+}  // namespace
+
+TEST_CASE("formfactor: rows dealt to processes in cost-balanced blocks give the same matrix, bit for bit", "[formfactor]") {
+    const Scene scene = load_scene("cornell");
+    const PatchMesh mesh = mesh_scene(scene, {.max_edge = 150});
+    const RayScene rays(mesh.vertices, mesh.index_quads());
+    for (const formfactor::Method method : {formfactor::Method::hybrid, formfactor::Method::adaptive}) {
+        formfactor::Options o;
+        o.method = method;
+        o.samples = 4;
+        o.tolerance = 1e-3;
+        o.progress = false;
+        const formfactor::FormFactors one = formfactor::compute(mesh, rays, o);
+        const std::vector<double> costs = formfactor::row_costs(mesh, method);
+        for (const std::uint32_t processes : {2u, 3u, 7u}) {
+            const std::vector<std::uint32_t> owner = formfactor::deal_rows(costs, processes);
+            // Contiguous blocks, in rank order, every rank a share within the largest row of an even one.
+            std::vector<double> share(processes, 0);
+            for (std::size_t i = 0; i < owner.size(); ++i) {
+                if (i > 0) REQUIRE(owner[i] >= owner[i - 1]);
+                share[owner[i]] += costs[i];
+            }
+            const double total = std::accumulate(costs.begin(), costs.end(), 0.0), largest = *std::max_element(costs.begin(), costs.end());
+            for (double s : share) CHECK(std::abs(s - total / processes) <= largest);
+            // Every process computes its rows; the last assembles: the matrix one process computes.
+            std::vector<std::vector<formfactor::RowEntry>> pool_rows(mesh.radiating_patches);
+            std::vector<std::uint8_t> pool_done(mesh.radiating_patches, 0);
+            formfactor::FormFactors assembled;
+            for (std::uint32_t p = 0; p < processes; ++p) {
+                PoolProcess process;
+                process.owner = &owner, process.me = p, process.assembles = p + 1 == processes;
+                process.pool_rows = &pool_rows, process.pool_done = &pool_done;
+                formfactor::Options po = o;
+                po.distribution = &process;
+                formfactor::FormFactors F = formfactor::compute(mesh, rays, po);
+                CHECK(F.assembled == process.assembles);
+                if (F.assembled) assembled = std::move(F);
+            }
+            INFO(formfactor::method_name(method) << ", " << processes << " processes");
+            REQUIRE(assembled.storage() == one.storage());
+            CHECK(assembled.dense_F_ == one.dense_F_);
+            CHECK(assembled.dense_E_ == one.dense_E_);
+        }
+    }
 }

@@ -1,0 +1,135 @@
+#include "cli/distributed.h"
+
+#include "core/error.h"
+#include "formfactor/estimators.h"
+
+#include <cstdlib>
+#include <cstring>
+#include <type_traits>
+#include <unistd.h>
+
+#ifdef LAMBERT_MPI
+#include <mpi.h>
+#endif
+
+namespace lambert::cli {
+
+namespace {
+int g_rank = 0, g_size = 1;
+bool g_mpi = false;
+std::FILE *g_errors = stderr;
+
+bool launched() {
+    for (const char *v : {"OMPI_COMM_WORLD_SIZE", "PMI_SIZE", "PMIX_RANK"})
+        if (std::getenv(v)) return true;
+    return false;
+}
+}  // namespace
+
+void Ranks::init(int &argc, char **&argv) {
+#ifdef LAMBERT_MPI
+    if (!launched()) return;
+    int provided = 0;
+    // Only the main thread calls MPI; TBB's threads compute.
+    MPI_Init_thread(&argc, &argv, MPI_THREAD_FUNNELED, &provided);
+    g_mpi = true;
+    MPI_Comm_rank(MPI_COMM_WORLD, &g_rank);
+    MPI_Comm_size(MPI_COMM_WORLD, &g_size);
+    if (g_rank != 0) {
+        // Progress, notes and warnings once, from rank 0; a rank's own error still gets out.
+        g_errors = fdopen(dup(STDERR_FILENO), "w");
+        if (!std::freopen("/dev/null", "w", stderr)) g_errors = stderr;
+    }
+#else
+    (void)argc, (void)argv;
+#endif
+}
+
+void Ranks::finalize() {
+#ifdef LAMBERT_MPI
+    if (g_mpi) MPI_Finalize();
+#endif
+}
+
+int Ranks::rank() { return g_rank; }
+int Ranks::size() { return g_size; }
+std::FILE *Ranks::error_stream() { return g_errors; }
+
+MpiRows::MpiRows(const PatchMesh &mesh, formfactor::Method method)
+    : owner_(formfactor::deal_rows(formfactor::row_costs(mesh, method), static_cast<std::uint32_t>(Ranks::size()))) {
+    const std::vector<double> costs = formfactor::row_costs(mesh, method);
+    double total = 0, here = 0;
+    for (std::size_t i = 0; i < costs.size(); ++i) total += costs[i], here += mine(i) ? costs[i] : 0;
+    share_ = total > 0 ? here / total : 1;
+}
+
+std::size_t MpiRows::rows_here() const {
+    std::size_t n = 0;
+    for (std::size_t i = 0; i < owner_.size(); ++i) n += mine(i);
+    return n;
+}
+
+bool MpiRows::gather(std::vector<std::vector<formfactor::RowEntry>> &rows, std::vector<std::uint8_t> &done, const std::string &failure) const {
+#ifdef LAMBERT_MPI
+    static_assert(std::is_trivially_copyable_v<formfactor::RowEntry>);
+    // Did every rank finish? If not, every rank throws the first failed rank's error.
+    int failed_rank = failure.empty() ? g_size : g_rank, first = g_size;
+    MPI_Allreduce(&failed_rank, &first, 1, MPI_INT, MPI_MIN, MPI_COMM_WORLD);
+    if (first < g_size) {
+        std::string message = failure;
+        int length = static_cast<int>(message.size());
+        MPI_Bcast(&length, 1, MPI_INT, first, MPI_COMM_WORLD);
+        message.resize(static_cast<std::size_t>(length));
+        MPI_Bcast(message.data(), length, MPI_CHAR, first, MPI_COMM_WORLD);
+        throw ResourceError("rank " + std::to_string(first) + ": " + message);
+    }
+    // This rank's rows as (row, count, entries...) records.
+    std::vector<char> mine_bytes;
+    auto put = [&mine_bytes](const void *p, std::size_t n) {
+        const char *c = static_cast<const char *>(p);
+        mine_bytes.insert(mine_bytes.end(), c, c + n);
+    };
+    for (std::size_t i = 0; i < rows.size(); ++i) {
+        if (!mine(i) || !done[i]) continue;
+        const std::uint64_t header[2] = {i, rows[i].size()};
+        put(header, sizeof header);
+        put(rows[i].data(), rows[i].size() * sizeof(formfactor::RowEntry));
+        if (g_rank != 0) std::vector<formfactor::RowEntry>().swap(rows[i]);
+    }
+    if (mine_bytes.size() > static_cast<std::size_t>(INT32_MAX))
+        throw ResourceError("rank " + std::to_string(g_rank) + ": its rows take " + std::to_string(mine_bytes.size()) +
+                            " bytes, more than one MPI message carries (2 GB): use more ranks");
+    int bytes = static_cast<int>(mine_bytes.size());
+    std::vector<int> counts(g_rank == 0 ? g_size : 0), offsets(g_rank == 0 ? g_size : 0);
+    MPI_Gather(&bytes, 1, MPI_INT, counts.data(), 1, MPI_INT, 0, MPI_COMM_WORLD);
+    std::vector<char> all;
+    if (g_rank == 0) {
+        long long total = 0;
+        for (int r = 0; r < g_size; ++r) offsets[r] = static_cast<int>(total), total += counts[r];
+        if (total > INT32_MAX) throw ResourceError("the rows gathered to rank 0 take more than 2 GB: not yet streamed");
+        all.resize(static_cast<std::size_t>(total));
+    }
+    MPI_Gatherv(mine_bytes.data(), bytes, MPI_BYTE, all.data(), counts.data(), offsets.data(), MPI_BYTE, 0, MPI_COMM_WORLD);
+    if (g_rank != 0) return false;
+    for (int r = 1; r < g_size; ++r) {
+        const char *p = all.data() + offsets[r], *end = p + counts[r];
+        while (p < end) {
+            std::uint64_t header[2];
+            std::memcpy(header, p, sizeof header);
+            p += sizeof header;
+            std::vector<formfactor::RowEntry> &row = rows[header[0]];
+            row.resize(header[1]);
+            std::memcpy(row.data(), p, header[1] * sizeof(formfactor::RowEntry));
+            p += header[1] * sizeof(formfactor::RowEntry);
+            done[header[0]] = 1;
+        }
+    }
+    return true;
+#else
+    (void)rows, (void)done;
+    if (!failure.empty()) throw ResourceError(failure);
+    return true;
+#endif
+}
+
+}  // namespace lambert::cli

@@ -1,0 +1,47 @@
+// Runs on several processes: MPI ranks when `lambert` is launched by mpirun or srun (and built
+// with LAMBERT_MPI, the default where Open MPI is installed). MPI is known to this file's .cpp
+// alone. Rank 0 reads, prints and writes; the others compute their share and stay silent (their
+// stderr goes to /dev/null, but for an error of their own).
+#pragma once
+
+#include "formfactor/formfactor.h"
+
+#include <cstdio>
+#include <string>
+#include <vector>
+
+namespace lambert::cli {
+
+class Ranks {
+  public:
+    /// MPI_Init where a launcher started this process (OMPI_COMM_WORLD_SIZE, PMI_SIZE or
+    /// PMIX_RANK in the environment); one process otherwise, and without LAMBERT_MPI.
+    static void init(int &argc, char **&argv);
+    /// MPI_Finalize after a run that ended normally (an error exits without it: the launcher
+    /// then ends every rank).
+    static void finalize();
+    static int rank();
+    static int size();
+    static bool distributed() { return size() > 1; }
+    /// Where a rank other than 0 prints its own error (its stderr is /dev/null).
+    static std::FILE *error_stream();
+};
+
+/// The rows of F dealt to the ranks in contiguous blocks of about equal estimated cost
+/// (formfactor::deal_rows on row_costs), gathered to rank 0, which assembles F.
+class MpiRows final : public formfactor::RowDistribution {
+  public:
+    MpiRows(const PatchMesh &mesh, formfactor::Method method);
+    bool mine(std::size_t row) const override { return owner_[row] == static_cast<std::uint32_t>(Ranks::rank()); }
+    bool gather(std::vector<std::vector<formfactor::RowEntry>> &rows, std::vector<std::uint8_t> &done,
+                const std::string &failure) const override;
+    /// This rank's rows and their share of the estimated cost.
+    std::size_t rows_here() const;
+    double cost_share_here() const { return share_; }
+
+  private:
+    std::vector<std::uint32_t> owner_;
+    double share_ = 1;
+};
+
+}  // namespace lambert::cli

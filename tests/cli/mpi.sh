@@ -1,0 +1,68 @@
+#!/usr/bin/env bash
+# lambert formfactor and radiosity under mpirun: the same bytes as one process for 2 and 3 ranks (3
+# oversubscribed on two cores), for a sampled method, the symmetric adaptive one, the exact
+# hemisphere one and surface matrices (with an enclosure whose rows come from the others);
+# errors printed once with exit status 1; a signal leaves nothing written.
+set -uo pipefail
+lambert=$1
+dir=$(mktemp -d)
+trap 'rm -rf "$dir"' EXIT
+fail() { echo "FAIL: $*"; exit 1; }
+mpi=(mpirun --allow-run-as-root --oversubscribe)
+
+same_bytes() {  # same_bytes NAME FORMFACTOR-ARGS... (with -o and --stderr named by the test)
+  local name=$1; shift
+  "$lambert" formfactor "$@" -o "$dir/$name-1.mtx" --stderr "$dir/$name-1e.mtx" -q || fail "$name: one process"
+  for k in 2 3; do
+    "${mpi[@]}" -np $k "$lambert" formfactor "$@" -o "$dir/$name-$k.mtx" --stderr "$dir/$name-${k}e.mtx" -q 2>"$dir/err" || fail "$name: $k ranks: $(cat "$dir/err")"
+    cmp -s "$dir/$name-1.mtx" "$dir/$name-$k.mtx" || fail "$name: F differs between 1 process and $k ranks"
+    cmp -s "$dir/$name-1e.mtx" "$dir/$name-${k}e.mtx" || fail "$name: E differs between 1 process and $k ranks"
+  done
+}
+same_bytes parallel parallel_squares --max-edge 0.25 --method pairs --samples 64 --seed 3
+same_bytes cornell cornell --max-edge 150 --samples 8 --seed 5
+same_bytes adaptive furnace_box --max-edge 0.25 --method adaptive --tolerance 1e-4
+same_bytes obstructed obstructed_squares --max-edge 0.25 --method hemisphere --tolerance 1e-4
+
+for scene in obstructed_squares sphere_interior; do
+  "$lambert" formfactor $scene --surfaces -o "$dir/s1.csv" --stderr "$dir/s1e.csv" -q || fail "$scene --surfaces"
+  "${mpi[@]}" -np 3 "$lambert" formfactor $scene --surfaces -o "$dir/s3.csv" --stderr "$dir/s3e.csv" -q || fail "$scene --surfaces, 3 ranks"
+  cmp -s "$dir/s1.csv" "$dir/s3.csv" && cmp -s "$dir/s1e.csv" "$dir/s3e.csv" && cmp -s "$dir/s1_areas.csv" "$dir/s3_areas.csv" \
+    || fail "$scene: surface matrix differs between 1 process and 3 ranks"
+done
+
+# Rank 0 says how the rows were dealt; the progress and notes come once.
+"${mpi[@]}" -np 2 "$lambert" formfactor cornell --max-edge 150 --samples 8 -o "$dir/p.mtx" 2>"$dir/err" >/dev/null || fail "2 ranks, not quiet"
+grep -q "2 MPI ranks, rows dealt by estimated cost; rank 0 computes [0-9]* of 219 rows" "$dir/err" || fail "no dealing line: $(cat "$dir/err")"
+[ "$(grep -c "219 patches, method hybrid" "$dir/err")" = 1 ] || fail "the summary is not printed once: $(cat "$dir/err")"
+
+# Bad input: one line from rank 0, exit status 1, nothing written.
+"${mpi[@]}" -np 2 "$lambert" formfactor "$dir/nosuch.json" -o "$dir/x.mtx" 2>"$dir/err" && fail "a missing scene was accepted"
+[ "$(grep -c "nosuch.json: error: no such file" "$dir/err")" = 1 ] || fail "bad input not reported once: $(cat "$dir/err")"
+[ ! -e "$dir/x.mtx" ] || fail "bad input left an output"
+# radiosity: the ranks share F's rows, rank 0 solves and writes: the same files.
+"$lambert" radiosity cornell --max-edge 150 --samples 8 --solver gauss-seidel -o "$dir/r1" -q || fail "radiosity, one process"
+"${mpi[@]}" -np 3 "$lambert" radiosity cornell --max-edge 150 --samples 8 --solver gauss-seidel -o "$dir/r3" -q || fail "radiosity, 3 ranks"
+for f in patches.csv solution.json image.exr baked.ply; do
+  cmp -s "$dir/r1/$f" "$dir/r3/$f" || fail "radiosity: $f differs between 1 process and 3 ranks"
+done
+# What does not share its work refuses to run K copies of itself.
+"${mpi[@]}" -np 2 "$lambert" radiosity furnace_box --solver hierarchical -o "$dir/out" 2>"$dir/err" && fail "hierarchical ran under mpirun"
+[ "$(grep -c "solver hierarchical runs on one process" "$dir/err")" = 1 ] || fail "hierarchical refusal: $(cat "$dir/err")"
+"${mpi[@]}" -np 2 "$lambert" pathtrace cornell -o "$dir/out/pt.exr" 2>"$dir/err" && fail "pathtrace ran under mpirun -np 2"
+[ "$(grep -c "pathtrace: error: runs on one process" "$dir/err")" = 1 ] || fail "pathtrace refusal: $(cat "$dir/err")"
+[ ! -e "$dir/out" ] || fail "a refused command wrote under mpirun"
+
+# SIGINT and SIGTERM to mpirun: every rank stops, nothing is written.
+for sig in INT TERM; do
+  "${mpi[@]}" -np 2 "$lambert" formfactor furnace_box --max-edge 0.05 --samples 1024 -o "$dir/big.mtx" -q 2>"$dir/err" &
+  pid=$!
+  sleep "${DELAY:-1.5}"
+  kill -$sig $pid
+  start=$(date +%s%N)
+  wait $pid && fail "SIG$sig: mpirun exited 0"
+  elapsed=$(( ($(date +%s%N) - start) / 1000000 ))
+  [ $elapsed -lt 3000 ] || fail "SIG$sig: the ranks took $elapsed ms to stop"
+  ls "$dir" | grep -q "big" && fail "SIG$sig left $(ls "$dir" | grep big)"
+done
+echo "ok mpi"
