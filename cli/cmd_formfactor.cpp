@@ -180,6 +180,9 @@ void run(const FormFactorOptions &o) {
                          mesh.surfaces[static_cast<std::size_t>(run.enclosure)].name.c_str(), left_out,
                          left_out < F.size() ? "; the figures above leave them out" : "");
         if (!corrections.empty()) std::fprintf(stderr, "  corrections:%s\n", corrections.c_str());
+        if (share)
+            std::fprintf(stderr, "  %d ranks: rank 0 waited %.3f s for the slowest, then gathered %.3g MB of rows in %.3f s\n", Ranks::size(),
+                         share->wait_seconds(), share->bytes_moved() * 1e-6, share->transfer_seconds());
     }
 }
 }  // namespace

@@ -73,8 +73,11 @@ bool MpiRows::gather(std::vector<std::vector<formfactor::RowEntry>> &rows, std::
 #ifdef LAMBERT_MPI
     static_assert(std::is_trivially_copyable_v<formfactor::RowEntry>);
     // Did every rank finish? If not, every rank throws the first failed rank's error.
+    const double entered = MPI_Wtime();
     int failed_rank = failure.empty() ? g_size : g_rank, first = g_size;
     MPI_Allreduce(&failed_rank, &first, 1, MPI_INT, MPI_MIN, MPI_COMM_WORLD);
+    const double agreed = MPI_Wtime();
+    wait_ = agreed - entered;
     if (first < g_size) {
         std::string message = failure;
         int length = static_cast<int>(message.size());
@@ -110,6 +113,8 @@ bool MpiRows::gather(std::vector<std::vector<formfactor::RowEntry>> &rows, std::
         all.resize(static_cast<std::size_t>(total));
     }
     MPI_Gatherv(mine_bytes.data(), bytes, MPI_BYTE, all.data(), counts.data(), offsets.data(), MPI_BYTE, 0, MPI_COMM_WORLD);
+    transfer_ = MPI_Wtime() - agreed;
+    bytes_ = static_cast<double>(all.size());
     if (g_rank != 0) return false;
     for (int r = 1; r < g_size; ++r) {
         const char *p = all.data() + offsets[r], *end = p + counts[r];

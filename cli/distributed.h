@@ -27,8 +27,8 @@ class Ranks {
     static std::FILE *error_stream();
 };
 
-/// The rows of F dealt to the ranks in contiguous blocks of about equal estimated cost
-/// (formfactor::deal_rows on row_costs), gathered to rank 0, which assembles F.
+/// The rows of F dealt to the ranks in blocks of about equal estimated cost (formfactor::deal_rows
+/// on row_costs), gathered to rank 0, which assembles F.
 class MpiRows final : public formfactor::RowDistribution {
   public:
     MpiRows(const PatchMesh &mesh, formfactor::Method method);
@@ -38,10 +38,16 @@ class MpiRows final : public formfactor::RowDistribution {
     /// This rank's rows and their share of the estimated cost.
     std::size_t rows_here() const;
     double cost_share_here() const { return share_; }
+    /// After gather(): seconds spent waiting for the slowest rank (imbalance), then moving the
+    /// rows (communication), and the bytes moved to rank 0.
+    double wait_seconds() const { return wait_; }
+    double transfer_seconds() const { return transfer_; }
+    double bytes_moved() const { return bytes_; }
 
   private:
     std::vector<std::uint32_t> owner_;
     double share_ = 1;
+    mutable double wait_ = 0, transfer_ = 0, bytes_ = 0;
 };
 
 }  // namespace lambert::cli

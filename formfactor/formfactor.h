@@ -60,8 +60,8 @@ class RowDistribution {
 /// share of the patches in front of patch i (the rest are culled), from a fixed sample of them;
 /// for adaptive, whose row i holds the pairs j ≥ i, times the patches from i on.
 std::vector<double> row_costs(const PatchMesh &mesh, Method method);
-/// Deals the rows to `processes` processes in contiguous blocks of about equal total cost:
-/// owner[i] for each row. Deterministic.
+/// Deals the rows to `processes` processes: contiguous blocks of about equal estimated cost, 16
+/// per process, dealt round-robin; owner[i] for each row. Deterministic.
 std::vector<std::uint32_t> deal_rows(const std::vector<double> &costs, std::uint32_t processes);
 
 struct Options {

@@ -103,6 +103,9 @@ std::vector<double> row_costs(const PatchMesh &mesh, Method method) {
 }
 
 std::vector<std::uint32_t> deal_rows(const std::vector<double> &costs, std::uint32_t processes) {
+    // 16 blocks per process of about equal estimated cost, dealt round-robin: an estimate that is
+    // off for one part of the scene (rows of a surface whose shadows cost more) is shared out.
+    const std::size_t blocks = std::max<std::size_t>(1, std::min<std::size_t>(costs.size(), 16 * std::size_t{processes}));
     double total = 0;
     for (double c : costs) total += c;
     std::vector<std::uint32_t> owner(costs.size());
@@ -110,7 +113,8 @@ std::vector<std::uint32_t> deal_rows(const std::vector<double> &costs, std::uint
     for (std::size_t i = 0; i < costs.size(); ++i) {
         // The row goes to the block its cost's midpoint falls in.
         const double mid = total > 0 ? (before + 0.5 * costs[i]) / total : (i + 0.5) / costs.size();
-        owner[i] = std::min(processes - 1, static_cast<std::uint32_t>(mid * processes));
+        const std::size_t block = std::min(blocks - 1, static_cast<std::size_t>(mid * blocks));
+        owner[i] = static_cast<std::uint32_t>(block % processes);
         before += costs[i];
     }
     return owner;

@@ -537,14 +537,18 @@ TEST_CASE("formfactor: rows dealt to processes in cost-balanced blocks give the 
         const std::vector<double> costs = formfactor::row_costs(mesh, method);
         for (const std::uint32_t processes : {2u, 3u, 7u}) {
             const std::vector<std::uint32_t> owner = formfactor::deal_rows(costs, processes);
-            // Contiguous blocks, in rank order, every rank a share within the largest row of an even one.
+            // At most 16 contiguous blocks per process: every process has a share within 16 of
+            // the largest rows of an even one (one per block edge).
             std::vector<double> share(processes, 0);
+            std::size_t changes = 0;
             for (std::size_t i = 0; i < owner.size(); ++i) {
-                if (i > 0) REQUIRE(owner[i] >= owner[i - 1]);
+                REQUIRE(owner[i] < processes);
+                changes += i > 0 && owner[i] != owner[i - 1];
                 share[owner[i]] += costs[i];
             }
+            CHECK(changes < 16 * processes);
             const double total = std::accumulate(costs.begin(), costs.end(), 0.0), largest = *std::max_element(costs.begin(), costs.end());
-            for (double s : share) CHECK(std::abs(s - total / processes) <= largest);
+            for (double s : share) CHECK(std::abs(s - total / processes) <= 16 * largest);
             // Every process computes its rows; the last assembles: the matrix one process computes.
             std::vector<std::vector<formfactor::RowEntry>> pool_rows(mesh.radiating_patches);
             std::vector<std::uint8_t> pool_done(mesh.radiating_patches, 0);

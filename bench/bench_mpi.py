@@ -1,0 +1,121 @@
+#!/usr/bin/env python3
+"""Strong scaling of `lambert formfactor` across MPI ranks on this machine, and a model for a cluster.
+
+    python3 bench/bench_mpi.py [--lambert build/cli/lambert] [--scene cornell --max-edge 50] [--json bench_mpi.json]
+
+Runs, on the same scene and seed: one process with 1 and with all threads, and mpirun -np K with
+one thread per rank for K = 1, 2 (oversubscribed beyond the cores). Prints the wall times, the
+speed-ups, the share of the run rank 0 spent waiting for the slowest rank and moving rows, and
+checks that every run wrote the same bytes. Then a model, stated as one:
+
+    T(K) = (per-row cost x rows) / (K x cores per node) + gathered bytes / bandwidth
+
+with the per-row cost measured here (one thread) and scaled to a scene of N surfaces as the
+rows' cost grows with what each row sees (measured here from two mesh sizes), for the sizes and
+the bandwidth given (--model-rows, --model-nodes, --model-cores, --model-bandwidth).
+"""
+
+import argparse
+import filecmp
+import json
+import math
+import os
+import re
+import subprocess
+import sys
+import tempfile
+import time
+
+
+def run(cmd):
+    start = time.monotonic()
+    r = subprocess.run(cmd, capture_output=True, text=True)
+    seconds = time.monotonic() - start
+    if r.returncode != 0:
+        sys.exit(f"failed: {' '.join(cmd)}\n{r.stderr}")
+    return seconds, r.stderr
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--lambert", default="build/cli/lambert")
+    ap.add_argument("--scene", default="cornell")
+    ap.add_argument("--max-edge", type=float, default=50)
+    ap.add_argument("--small-max-edge", type=float, default=100, help="a coarser mesh, for how the per-row cost grows with rows")
+    ap.add_argument("--method", default="hybrid")
+    ap.add_argument("--ranks", default="1,2")
+    ap.add_argument("--model-rows", type=float, default=1e5)
+    ap.add_argument("--model-nodes", type=int, default=64)
+    ap.add_argument("--model-cores", type=int, default=32, help="cores per node")
+    ap.add_argument("--model-bandwidth", type=float, default=10e9, help="bytes/s into rank 0 (InfiniBand EDR is about 12e9)")
+    ap.add_argument("--json")
+    args = ap.parse_args()
+    cores = os.cpu_count() or 1
+    mpirun = ["mpirun", "--allow-run-as-root", "--oversubscribe"]
+    work = tempfile.mkdtemp(prefix="bench-mpi-")
+    base = [args.lambert, "formfactor", args.scene, "--max-edge", str(args.max_edge), "--method", args.method]
+    results = {"scene": args.scene, "max_edge": args.max_edge, "method": args.method, "cores": cores, "runs": []}
+
+    def record(name, seconds, stderr, out):
+        m = re.search(r"(\d+) patches, method", stderr)
+        entry = {"run": name, "seconds": seconds, "patches": int(m.group(1)) if m else None, "output": out}
+        w = re.search(r"waited ([\d.]+) s for the slowest, then gathered ([\d.e+]+) MB of rows in ([\d.]+) s", stderr)
+        if w:
+            entry.update(wait_seconds=float(w.group(1)), gathered_mb=float(w.group(2)), transfer_seconds=float(w.group(3)))
+        results["runs"].append(entry)
+        return entry
+
+    one = record("1 process, 1 thread", *run(base + ["--threads", "1", "-o", f"{work}/t1.mtx"]), f"{work}/t1.mtx")
+    record(f"1 process, {cores} threads", *run(base + ["--threads", str(cores), "-o", f"{work}/t{cores}.mtx"]), f"{work}/t{cores}.mtx")
+    for k in [int(x) for x in args.ranks.split(",")]:
+        record(f"mpirun -np {k}, 1 thread each", *run(mpirun + ["-np", str(k)] + base + ["--threads", "1", "-o", f"{work}/r{k}.mtx"]),
+               f"{work}/r{k}.mtx")
+    same = all(filecmp.cmp(one["output"], r["output"], shallow=False) for r in results["runs"])
+    results["same_bytes"] = same
+
+    print(f"{args.scene} --max-edge {args.max_edge}, method {args.method}, {one['patches']} patches, {cores} cores")
+    print(f"{'run':32} {'seconds':>8} {'speed-up':>9} {'waited':>8} {'moved':>9} {'in':>7}")
+    for r in results["runs"]:
+        r["speedup"] = one["seconds"] / r["seconds"]
+        extra = ""
+        if "wait_seconds" in r:
+            r["communication_share"] = r["transfer_seconds"] / r["seconds"]
+            r["imbalance_share"] = r["wait_seconds"] / r["seconds"]
+            extra = f" {r['wait_seconds']:7.3f}s {r['gathered_mb']:7.1f}MB {r['transfer_seconds']:6.3f}s"
+        print(f"{r['run']:32} {r['seconds']:8.2f} {r['speedup']:8.2f}x{extra}")
+    print(f"every run wrote the same bytes: {same}")
+
+    # The model. Per-row cost at one thread, here, at two sizes: cost(n) ~ n^alpha.
+    small = run(base[:3] + ["--max-edge", str(args.small_max_edge), "--method", args.method, "--threads", "1", "-o", f"{work}/s.mtx"])
+    m = re.search(r"(\d+) patches, method", small[1])
+    n_small, t_small = int(m.group(1)), small[0]
+    n_big, t_big = one["patches"], one["seconds"]
+    per_row_small, per_row_big = t_small / n_small, t_big / n_big
+    alpha = math.log(per_row_big / per_row_small) / math.log(n_big / n_small)
+    N = args.model_rows
+    per_row_N = per_row_big * (N / n_big) ** alpha
+    ranks = args.model_nodes
+    compute = per_row_N * N / (ranks * args.model_cores)
+    # Bytes per row gathered, as measured here (40 bytes per stored entry), scaled by the entries a row keeps.
+    gathered = max((r.get("gathered_mb", 0) for r in results["runs"]), default=0) * 1e6
+    bytes_per_entry_row = gathered / n_big if gathered else 40 * n_big
+    volume = bytes_per_entry_row * (N / n_big) * N  # rows x (entries per row grow as the rows)
+    transfer = volume / args.model_bandwidth
+    results["model"] = {"rows": N, "nodes": ranks, "cores_per_node": args.model_cores, "bandwidth": args.model_bandwidth,
+                        "per_row_seconds_measured": {str(n_small): per_row_small, str(n_big): per_row_big}, "alpha": alpha,
+                        "per_row_seconds_model": per_row_N, "compute_seconds": compute, "gathered_bytes": volume,
+                        "transfer_seconds": transfer, "total_seconds": compute + transfer}
+    print(f"\nmodel (not a measurement): {N:.0f} surfaces on {ranks} nodes x {args.model_cores} cores, {args.model_bandwidth / 1e9:g} GB/s into rank 0")
+    print(f"  per-row cost, 1 thread: {per_row_small * 1e3:.2f} ms at {n_small} rows, {per_row_big * 1e3:.2f} ms at {n_big}: grows as rows^{alpha:.2f}")
+    print(f"  -> {per_row_N:.3g} s per row at {N:.0f}; compute {compute:.3g} s; rows gathered to rank 0: {volume / 1e9:.3g} GB in {transfer:.3g} s;"
+          f" total {compute + transfer:.3g} s ({(compute + transfer) / 3600:.2g} h)")
+    print("  (a dense matrix of that size does not fit one node: its rows would have to stay on the ranks and be streamed out)"
+          if volume > 256e9 else "")
+    if args.json:
+        with open(args.json, "w") as f:
+            json.dump(results, f, indent=2)
+        print(f"wrote {args.json}")
+
+
+if __name__ == "__main__":
+    main()
