@@ -55,9 +55,9 @@ int Ranks::rank() { return g_rank; }
 int Ranks::size() { return g_size; }
 std::FILE *Ranks::error_stream() { return g_errors; }
 
-MpiRows::MpiRows(const PatchMesh &mesh, formfactor::Method method)
-    : owner_(formfactor::deal_rows(formfactor::row_costs(mesh, method), static_cast<std::uint32_t>(Ranks::size()))) {
+MpiRows::MpiRows(const PatchMesh &mesh, formfactor::Method method) {
     const std::vector<double> costs = formfactor::row_costs(mesh, method);
+    owner_ = formfactor::deal_rows(costs, static_cast<std::uint32_t>(Ranks::size()));
     double total = 0, here = 0;
     for (std::size_t i = 0; i < costs.size(); ++i) total += costs[i], here += mine(i) ? costs[i] : 0;
     share_ = total > 0 ? here / total : 1;

@@ -4,6 +4,7 @@
 
 #include <glm/glm.hpp>
 
+#include <algorithm>
 #include <cmath>
 #include <iterator>
 #include <numbers>
@@ -40,6 +41,14 @@ inline double angle_over_sine(double s, double d) {
         return series / d;
     }
     return std::atan2(s, d) / s;
+}
+
+/// The distance from p to the segment [a, b].
+inline double segment_distance(const Point3 &p, const Point3 &a, const Point3 &b) {
+    const Vector3 d = b - a;
+    const double dd = glm::dot(d, d);
+    const double t = dd > 0 ? std::clamp(glm::dot(p - a, d) / dd, 0.0, 1.0) : 0.0;
+    return glm::length(p - (a + t * d));
 }
 
 /// Vector area of a closed polygon, ½ Σ (p_k − p_0) × (p_{k+1} − p_0): its length is the area of

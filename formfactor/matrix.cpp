@@ -211,6 +211,17 @@ FormFactors compute_rows(const PatchMesh &mesh, const PatchGeometry &geometry, c
     Progress progress(std::string("form factors (") + method_name(options.method) + (symmetric ? ", pairs i <= j)" : ", rows)"), my_work,
                       options.progress);
     std::vector<std::uint8_t> done(n, 0);
+    // adaptive rows hold j > i and the mirrored entry: slot (j, i) is this row's alone.
+    auto put_dense = [&](std::size_t i, const std::vector<RowEntry> &row) {
+        for (const RowEntry &e : row) {
+            F.dense_F_(static_cast<Eigen::Index>(i), e.j) = e.F;
+            F.dense_E_(static_cast<Eigen::Index>(i), e.j) = e.E;
+            if (symmetric) {
+                F.dense_F_(e.j, static_cast<Eigen::Index>(i)) = e.F_T;
+                F.dense_E_(e.j, static_cast<Eigen::Index>(i)) = e.E_T;
+            }
+        }
+    };
     auto work = [&](std::size_t i) {
         if (!mine(i)) return;
         std::vector<RowEntry> row;
@@ -229,19 +240,8 @@ FormFactors compute_rows(const PatchMesh &mesh, const PatchGeometry &geometry, c
             LAMBERT_CHECK(std::isfinite(row[k].F) && std::isfinite(row[k].E) && std::isfinite(row[k].F_T) && std::isfinite(row[k].E_T));
         }
         done[i] = 1;
-        if (!collect) {
-            // adaptive rows hold j > i and the mirrored entry: slot (j, i) is this row's alone.
-            for (const RowEntry &e : row) {
-                F.dense_F_(static_cast<Eigen::Index>(i), e.j) = e.F;
-                F.dense_E_(static_cast<Eigen::Index>(i), e.j) = e.E;
-                if (symmetric) {
-                    F.dense_F_(e.j, static_cast<Eigen::Index>(i)) = e.F_T;
-                    F.dense_E_(e.j, static_cast<Eigen::Index>(i)) = e.E_T;
-                }
-            }
-        } else {
-            rows[i] = std::move(row);
-        }
+        if (!collect) put_dense(i, row);
+        else rows[i] = std::move(row);
         progress.advance(symmetric ? n - i : 1);
     };
     tbb::task_arena arena(options.threads > 0 ? options.threads : tbb::task_arena::automatic);
@@ -263,19 +263,11 @@ FormFactors compute_rows(const PatchMesh &mesh, const PatchGeometry &geometry, c
             F.assembled = false;
             return F;
         }
-        if (dense) {
+        if (dense)
             for (std::size_t i = 0; i < n; ++i) {
-                for (const RowEntry &e : rows[i]) {
-                    F.dense_F_(static_cast<Eigen::Index>(i), e.j) = e.F;
-                    F.dense_E_(static_cast<Eigen::Index>(i), e.j) = e.E;
-                    if (symmetric) {
-                        F.dense_F_(e.j, static_cast<Eigen::Index>(i)) = e.F_T;
-                        F.dense_E_(e.j, static_cast<Eigen::Index>(i)) = e.E_T;
-                    }
-                }
+                put_dense(i, rows[i]);
                 std::vector<RowEntry>().swap(rows[i]);
             }
-        }
     }
     progress.finish();
     if (options.keep_partial && interrupt_requested()) {

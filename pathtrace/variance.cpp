@@ -20,14 +20,6 @@ struct Box {
     Point3 lo{HUGE_VAL}, hi{-HUGE_VAL};
 };
 
-/// Distance from p to segment ab.
-double segment_distance(const Point3 &p, const Point3 &a, const Point3 &b) {
-    const Vector3 ab = b - a;
-    const double l2 = glm::dot(ab, ab);
-    const double t = l2 > 0 ? std::clamp(glm::dot(p - a, ab) / l2, 0.0, 1.0) : 0.0;
-    return glm::length(p - (a + t * ab));
-}
-
 /// Distance between segments ab and cd (closest points by the clamped parameters).
 double segments_distance(const Point3 &a, const Point3 &b, const Point3 &c, const Point3 &d) {
     const Vector3 u = b - a, v = d - c, w = a - c;

@@ -29,11 +29,11 @@ T get(const py::dict &o, const char *key) {
     return o[key].cast<T>();
 }
 
-formfactor::Options ff_options(const py::dict &o, const PyPatches &p, bool surfaces) {
+formfactor::Options ff_options(const py::dict &o, const std::string &scene_source, bool surfaces) {
     formfactor::Options f;
     const auto method = get<std::string>(o, "method");
     if (method.empty()) {
-        f.method = formfactor::default_method(surfaces, p.scene->source);
+        f.method = formfactor::default_method(surfaces, scene_source);
     } else {
         const auto m = formfactor::parse_method(method);
         if (!m) throw InputError("method", "'" + method + "' is not one of hybrid, pairs, rays, adaptive, hemisphere");
@@ -96,7 +96,7 @@ py::dict diagnostics_dict(const formfactor::Diagnostics &d) {
 /// lambert formfactor: the patch matrix, or with `surfaces` the surface matrix.
 py::dict form_factors(const PyPatches &p, const py::dict &o) {
     const bool surfaces = get<bool>(o, "surfaces"), every_row = get<bool>(o, "every_row");
-    const formfactor::Options options = ff_options(o, p, surfaces);
+    const formfactor::Options options = ff_options(o, p.scene->source, surfaces);
     const auto reciprocity = get<std::string>(o, "reciprocity"), closure = get<std::string>(o, "closure");
     if (reciprocity != "none" && reciprocity != "average") throw InputError("reciprocity", "expected 'none' or 'average'");
     if (closure != "none" && closure != "scale") throw InputError("closure", "expected 'none' or 'scale'");
@@ -237,7 +237,7 @@ py::dict solve_radiosity(const PyPatches &p, const py::object &given, const py::
     if (!known) throw InputError("solver", "'" + solver + "' is not a solver (see lambert.solvers())");
     std::optional<formfactor::FormFactors> F;
     if (!given.is_none()) F = given_matrix(p, given.cast<py::dict>(), get<double>(o, "ff_row_tolerance"));
-    const formfactor::Options ff = ff_options(o, p, false);
+    const formfactor::Options ff = ff_options(o, p.scene->source, false);
     if (!F) {
         const double bytes = (solver == "direct" ? 3.0 : 2.0) * double(n) * double(n) * sizeof(double);
         const std::size_t budget = memory_budget(ff.max_memory);
@@ -408,9 +408,7 @@ std::string compare_run(const PyScene &s, const std::string &outdir, const py::d
     c.mesh.target_patches = get<int>(o, "patches");
     if (max_edge <= 0 && c.mesh.target_patches <= 0) c.mesh.max_edge = compare::default_max_edge(scene);
     c.levels = get<int>(o, "levels");
-    PyPatches none;
-    none.scene = s.scene;
-    c.ff = ff_options(o, none, false);
+    c.ff = ff_options(o, scene.source, false);
     c.solver.solver = get<std::string>(o, "solver");
     c.solver.tol = get<double>(o, "tol");
     c.solver.max_iterations = get<int>(o, "max_iterations");

@@ -18,13 +18,6 @@ bool cuts(const Plane &h, std::span<const Point3> polygon, double eps) {
     return ahead && behind;
 }
 
-double segment_distance(const Point3 &p, const Point3 &a, const Point3 &b) {
-    const Vector3 d = b - a;
-    const double dd = glm::dot(d, d);
-    const double t = dd > 0 ? std::clamp(glm::dot(p - a, d) / dd, 0.0, 1.0) : 0.0;
-    return glm::length(p - (a + t * d));
-}
-
 double segment_polygon_distance(const Point3 &a, const Point3 &b, std::span<const Point3> polygon, const Normal3 &n) {
     double t0 = 0, t1 = 1;
     for (std::size_t k = 0, l = polygon.size() - 1; k < polygon.size(); l = k++) {

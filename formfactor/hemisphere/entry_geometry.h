@@ -46,9 +46,6 @@ struct RowPatch {
 /// Whether the plane has corners of the polygon more than eps on both sides.
 bool cuts(const Plane &h, std::span<const Point3> polygon, double eps);
 
-/// The distance from p to the segment [a, b].
-double segment_distance(const Point3 &p, const Point3 &a, const Point3 &b);
-
 /// The distance between segment [a, b] and a convex polygon in the same plane (normal n, corners
 /// counter-clockwise about it): 0 where they meet (the segment clipped to the polygon's edges,
 /// Cyrus–Beck), else the least corner-to-segment distance.
