@@ -314,11 +314,15 @@ void run(const RadiosityOptions &o) {
     // seconds, the hierarchy beyond; a matrix given with --ff is solved as it is.
     RadiosityOptions chosen = o;
     const std::size_t n = mesh.radiating_patches;
+    // Under mpirun the hierarchy runs on one process: beyond the dense limit auto takes jacobi,
+    // which solves on the ranks' rows of F.
+    const bool mpi_jacobi = Ranks::distributed() && o.ff_file.empty() && n > radiosity::kAutoDenseLimit;
     if (o.solver.solver == "auto") {
-        chosen.solver.solver = !o.ff_file.empty() ? "direct" : o.solver.choose(n);
-        if (!o.common.quiet)
+        chosen.solver.solver = !o.ff_file.empty() ? "direct" : mpi_jacobi ? "jacobi" : o.solver.choose(n);
+        if (!o.common.quiet && Ranks::rank() == 0)
             std::fprintf(stderr, "%s: %zu patches: --solver auto chose %s (%s)\n", scene.source.c_str(), n, chosen.solver.solver.c_str(),
                          !o.ff_file.empty() ? "the matrix given with --ff"
+                         : mpi_jacobi       ? "under mpirun beyond 3000 patches: F's rows stay on the ranks, which share B each sweep"
                          : n <= radiosity::kAutoDenseLimit
                              ? "up to 3000 patches the dense matrix and its LU take seconds; --solver hierarchical for the hierarchy"
                              : "beyond 3000 patches the dense path grows as n^2 in form factors and n^3 in the LU; --solver direct to force it");
@@ -344,24 +348,40 @@ void run(const RadiosityOptions &o) {
         make_output_directory(dir);
         return run_stochastic(chosen, scene, mesh, dir, made_dir, start);
     }
-    if (o.ff_file.empty()) {
-        // F and its errors, and for direct the LU besides: stop before computing n² entries that cannot be held.
-        const double bytes = (chosen.solver.solver == "direct" ? 3.0 : 2.0) * double(n) * double(n) * sizeof(double);
-        const std::size_t budget = memory_budget(static_cast<std::size_t>(o.ff.max_memory_gb * 1e9));
-        if (bytes > double(budget))
-            throw ResourceError("the dense path for " + std::to_string(n) + " patches (F, its errors" +
-                                (chosen.solver.solver == "direct" ? ", the LU" : "") + ") needs " + format_bytes(bytes) + ", more than the " +
-                                format_bytes(double(budget)) + " budget; use --solver hierarchical (no matrix), fewer patches, or --max-memory");
-    }
-    // Under mpirun every rank computes its block of F's rows and rank 0, which gathers them,
-    // solves and writes: the solution is the same bits as one process's.
+    // Under mpirun every rank computes its block of F's rows. A solver that runs on distributed
+    // rows (jacobi) solves on them, the ranks sharing B each sweep, so F is never gathered; for
+    // the others rank 0 gathers F and solves. Rank 0 writes: the same bits as one process's.
     formfactor::Options ff_options = o.ff.options(!o.common.quiet);
+    const bool corrections_asked = o.ff.reciprocity != "none" || o.ff.closure != "none";
+    bool solver_shares = false;
+    for (const radiosity::SolverInfo &info : radiosity::solvers()) solver_shares = solver_shares || (info.name == chosen.solver.solver && info.distributed);
+    // adaptive's row i gives entries of other rows, and the corrections need the whole matrix.
+    const bool on_ranks = Ranks::distributed() && o.ff_file.empty() && solver_shares && ff_options.method != formfactor::Method::adaptive &&
+                          !corrections_asked;
     std::optional<MpiRows> share;
     if (Ranks::distributed() && o.ff_file.empty()) {
-        share.emplace(mesh, ff_options.method);
+        share.emplace(mesh, ff_options.method, on_ranks);
         ff_options.distribution = &*share;
+        if (on_ranks) ff_options.storage = share->storage(n, ff_options);
     }
-    if (Ranks::rank() != 0) {
+    if (o.ff_file.empty()) {
+        // F and its errors, and for direct the LU besides: stop before computing n² entries that
+        // cannot be held (on the ranks: this rank's rows, where they are stored dense).
+        const std::size_t budget = memory_budget(static_cast<std::size_t>(o.ff.max_memory_gb * 1e9));
+        const double rows_here = on_ranks ? double(share->rows_here()) : double(n);
+        const double bytes = (chosen.solver.solver == "direct" ? 3.0 : 2.0) * rows_here * double(n) * sizeof(double);
+        if (bytes > double(budget) && !(on_ranks && ff_options.storage == formfactor::Storage::sparse))
+            throw ResourceError("the dense path for " + std::to_string(n) + " patches (F, its errors" +
+                                (chosen.solver.solver == "direct" ? ", the LU" : "") + ") needs " + format_bytes(bytes) +
+                                (on_ranks ? " on each rank" : "") + ", more than the " + format_bytes(double(budget)) +
+                                " budget; use --solver hierarchical (no matrix), fewer patches, --max-memory" +
+                                (Ranks::distributed() ? ", or more ranks with --solver jacobi" : ""));
+    }
+    if (share && !o.common.quiet && Ranks::rank() == 0)
+        std::fprintf(stderr, "%s: %d MPI ranks, rows dealt by estimated cost; rank 0 computes %zu of %zu rows (%.1f%% of the cost); %s\n",
+                     scene.source.c_str(), Ranks::size(), share->rows_here(), n, 100 * share->cost_share_here(),
+                     on_ranks ? "solver jacobi on the ranks' rows, sharing B each sweep" : "rank 0 gathers F and solves");
+    if (Ranks::rank() != 0 && !on_ranks) {
         if (share) {
             const auto quads = mesh.index_quads();
             const RayScene rays(mesh.vertices, quads);
@@ -369,7 +389,7 @@ void run(const RadiosityOptions &o) {
         }
         return;
     }
-    make_output_directory(dir);
+    if (Ranks::rank() == 0) make_output_directory(dir);
 
     formfactor::FormFactors F;
     double ff_seconds = 0;
@@ -396,7 +416,8 @@ void run(const RadiosityOptions &o) {
     }
     ff_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - ff_start).count();
 
-    const radiosity::System system = radiosity::make_system(mesh, F);
+    radiosity::System system = radiosity::make_system(mesh, F);
+    if (on_ranks) system.exchange = &*share;
     radiosity::Options ro;
     ro.solver = chosen.solver.solver;
     ro.tol = o.solver.tol;
@@ -406,6 +427,7 @@ void run(const RadiosityOptions &o) {
     const radiosity::Solution solution = radiosity::solve(system, ro);
     const double m2 = scene.meters_per_unit * scene.meters_per_unit;
     const radiosity::EnergyBalance balance = radiosity::energy_balance(system, solution.B, m2);
+    if (Ranks::rank() != 0) return;  // every rank has B; rank 0 writes it
     const std::string shortfall = solution.converged ? ""
                                   : "solver " + solution.solver + " did not reach --tol " + number(o.solver.tol) +
                                         " in its iteration limit (raise --max-iterations)";

@@ -55,12 +55,72 @@ int Ranks::rank() { return g_rank; }
 int Ranks::size() { return g_size; }
 std::FILE *Ranks::error_stream() { return g_errors; }
 
-MpiRows::MpiRows(const PatchMesh &mesh, formfactor::Method method) {
+MpiRows::MpiRows(const PatchMesh &mesh, formfactor::Method method, bool keep) : keep_(keep) {
     const std::vector<double> costs = formfactor::row_costs(mesh, method);
     owner_ = formfactor::deal_rows(costs, static_cast<std::uint32_t>(Ranks::size()));
+    rows_of_.resize(static_cast<std::size_t>(Ranks::size()));
     double total = 0, here = 0;
-    for (std::size_t i = 0; i < costs.size(); ++i) total += costs[i], here += mine(i) ? costs[i] : 0;
+    for (std::size_t i = 0; i < costs.size(); ++i) {
+        total += costs[i], here += mine(i) ? costs[i] : 0;
+        rows_of_[owner_[i]].push_back(static_cast<std::uint32_t>(i));
+    }
     share_ = total > 0 ? here / total : 1;
+}
+
+formfactor::Storage MpiRows::storage(std::size_t n, const formfactor::Options &options) const {
+    const formfactor::Storage here = formfactor::storage_for(n, options);
+#ifdef LAMBERT_MPI
+    int dense = here == formfactor::Storage::dense, everywhere = 0;
+    MPI_Allreduce(&dense, &everywhere, 1, MPI_INT, MPI_MIN, MPI_COMM_WORLD);
+    return everywhere ? formfactor::Storage::dense : formfactor::Storage::sparse;
+#else
+    return here;
+#endif
+}
+
+void MpiRows::agree(const std::string &failure) const {
+#ifdef LAMBERT_MPI
+    // Did every rank finish? If not, every rank throws the first failed rank's error.
+    const double entered = MPI_Wtime();
+    int failed_rank = failure.empty() ? g_size : g_rank, first = g_size;
+    MPI_Allreduce(&failed_rank, &first, 1, MPI_INT, MPI_MIN, MPI_COMM_WORLD);
+    wait_ = MPI_Wtime() - entered;
+    if (first < g_size) {
+        std::string message = failure;
+        int length = static_cast<int>(message.size());
+        MPI_Bcast(&length, 1, MPI_INT, first, MPI_COMM_WORLD);
+        message.resize(static_cast<std::size_t>(length));
+        MPI_Bcast(message.data(), length, MPI_CHAR, first, MPI_COMM_WORLD);
+        throw ResourceError("rank " + std::to_string(first) + ": " + message);
+    }
+#else
+    if (!failure.empty()) throw ResourceError(failure);
+#endif
+}
+
+void MpiRows::share(radiosity::Radiosity &M) const {
+#ifdef LAMBERT_MPI
+    // Each rank's rows, in increasing order, 3 values each: one MPI_Allgatherv.
+    std::vector<int> counts(static_cast<std::size_t>(g_size)), offsets(static_cast<std::size_t>(g_size));
+    int total = 0;
+    for (int r = 0; r < g_size; ++r) {
+        counts[r] = 3 * static_cast<int>(rows_of_[r].size());
+        offsets[r] = total;
+        total += counts[r];
+    }
+    std::vector<double> mine_values, all(static_cast<std::size_t>(total));
+    mine_values.reserve(static_cast<std::size_t>(counts[g_rank]));
+    for (std::uint32_t i : rows_of_[g_rank])
+        for (int c = 0; c < 3; ++c) mine_values.push_back(M(i, c));
+    MPI_Allgatherv(mine_values.data(), counts[g_rank], MPI_DOUBLE, all.data(), counts.data(), offsets.data(), MPI_DOUBLE, MPI_COMM_WORLD);
+    for (int r = 0; r < g_size; ++r) {
+        const double *p = all.data() + offsets[r];
+        for (std::uint32_t i : rows_of_[r])
+            for (int c = 0; c < 3; ++c) M(i, c) = *p++;
+    }
+#else
+    (void)M;
+#endif
 }
 
 std::size_t MpiRows::rows_here() const {
@@ -72,20 +132,8 @@ std::size_t MpiRows::rows_here() const {
 bool MpiRows::gather(std::vector<std::vector<formfactor::RowEntry>> &rows, std::vector<std::uint8_t> &done, const std::string &failure) const {
 #ifdef LAMBERT_MPI
     static_assert(std::is_trivially_copyable_v<formfactor::RowEntry>);
-    // Did every rank finish? If not, every rank throws the first failed rank's error.
-    const double entered = MPI_Wtime();
-    int failed_rank = failure.empty() ? g_size : g_rank, first = g_size;
-    MPI_Allreduce(&failed_rank, &first, 1, MPI_INT, MPI_MIN, MPI_COMM_WORLD);
+    agree(failure);
     const double agreed = MPI_Wtime();
-    wait_ = agreed - entered;
-    if (first < g_size) {
-        std::string message = failure;
-        int length = static_cast<int>(message.size());
-        MPI_Bcast(&length, 1, MPI_INT, first, MPI_COMM_WORLD);
-        message.resize(static_cast<std::size_t>(length));
-        MPI_Bcast(message.data(), length, MPI_CHAR, first, MPI_COMM_WORLD);
-        throw ResourceError("rank " + std::to_string(first) + ": " + message);
-    }
     // This rank's rows as (row, count, entries...) records.
     std::vector<char> mine_bytes;
     auto put = [&mine_bytes](const void *p, std::size_t n) {
@@ -132,7 +180,7 @@ bool MpiRows::gather(std::vector<std::vector<formfactor::RowEntry>> &rows, std::
     return true;
 #else
     (void)rows, (void)done;
-    if (!failure.empty()) throw ResourceError(failure);
+    agree(failure);
     return true;
 #endif
 }

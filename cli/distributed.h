@@ -5,6 +5,7 @@
 #pragma once
 
 #include "formfactor/formfactor.h"
+#include "radiosity/radiosity.h"
 
 #include <cstdio>
 #include <string>
@@ -28,13 +29,20 @@ class Ranks {
 };
 
 /// The rows of F dealt to the ranks in blocks of about equal estimated cost (formfactor::deal_rows
-/// on row_costs), gathered to rank 0, which assembles F.
-class MpiRows final : public formfactor::RowDistribution {
+/// on row_costs): gathered to rank 0, which assembles F; or, with `keep`, kept where they were
+/// computed for a solve on the distributed rows, whose iterates the ranks share (Exchange).
+class MpiRows final : public formfactor::RowDistribution, public radiosity::Exchange {
   public:
-    MpiRows(const PatchMesh &mesh, formfactor::Method method);
+    MpiRows(const PatchMesh &mesh, formfactor::Method method, bool keep = false);
     bool mine(std::size_t row) const override { return owner_[row] == static_cast<std::uint32_t>(Ranks::rank()); }
     bool gather(std::vector<std::vector<formfactor::RowEntry>> &rows, std::vector<std::uint8_t> &done,
                 const std::string &failure) const override;
+    bool keeps_rows() const override { return keep_; }
+    void agree(const std::string &failure) const override;
+    void share(radiosity::Radiosity &M) const override;
+    /// formfactor::storage_for on every rank, dense only where every rank agrees (their memory
+    /// budgets may differ), so that every rank sums F B in the same order.
+    formfactor::Storage storage(std::size_t n, const formfactor::Options &options) const;
     /// This rank's rows and their share of the estimated cost.
     std::size_t rows_here() const;
     double cost_share_here() const { return share_; }
@@ -46,6 +54,8 @@ class MpiRows final : public formfactor::RowDistribution {
 
   private:
     std::vector<std::uint32_t> owner_;
+    std::vector<std::vector<std::uint32_t>> rows_of_;  // each rank's rows, in increasing order
+    bool keep_ = false;
     double share_ = 1;
     mutable double wait_ = 0, transfer_ = 0, bytes_ = 0;
 };

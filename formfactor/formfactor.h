@@ -54,6 +54,12 @@ class RowDistribution {
     /// moves the other processes' rows (and `done` flags) into the assembling process's, and
     /// returns whether this process is the one that assembles F.
     virtual bool gather(std::vector<std::vector<RowEntry>> &rows, std::vector<std::uint8_t> &done, const std::string &failure) const = 0;
+    /// Whether each process keeps the rows it computed (a solve on the distributed rows,
+    /// radiosity::Exchange) instead of gathering them: compute() then calls agree(), not gather(),
+    /// and returns on every process a FormFactors that holds its own rows (FormFactors::holds).
+    virtual bool keeps_rows() const { return false; }
+    /// Throws, on every process, the first failed process's error (`failure` as for gather()).
+    virtual void agree(const std::string &failure) const = 0;
 };
 
 /// An estimate of the relative cost of each row of `method` (for dealing rows to processes): the
@@ -131,15 +137,25 @@ class FormFactors {
     /// false on a process of a distributed run that only computed rows (Options::distribution):
     /// the matrix is on the assembling process.
     bool assembled = true;
-    Storage storage() const { return dense_F_.size() ? Storage::dense : Storage::sparse; }
+    Storage storage() const { return dense_F_.cols() > 0 ? Storage::dense : Storage::sparse; }
+    /// Whether this process holds row i: every row, but on a process of a distributed run whose
+    /// processes keep their rows (RowDistribution::keeps_rows), only its own (the others are empty).
+    bool holds(std::size_t i) const { return local_row_.empty() || local_row_[i] != kNotHeld; }
+    bool holds_every_row() const { return assembled && local_row_.empty(); }
+    /// Where row i is in the dense storage (held rows only).
+    Eigen::Index dense_row(std::size_t i) const {
+        return static_cast<Eigen::Index>(local_row_.empty() ? i : local_row_[i]);
+    }
     double value(std::size_t i, std::size_t j) const;
     double std_error(std::size_t i, std::size_t j) const;
-    /// Calls f(j, F_ij, E_ij) for the stored entries of row i, in increasing j.
+    /// Calls f(j, F_ij, E_ij) for the stored entries of row i, in increasing j (none for a row not held).
     template <class Fn>
     void for_each_in_row(std::size_t i, Fn &&f) const {
         if (storage() == Storage::dense) {
+            if (!holds(i)) return;
+            const Eigen::Index r = dense_row(i);
             for (std::size_t j = 0; j < n_; ++j)
-                if (dense_F_(i, j) != 0 || dense_E_(i, j) != 0) f(j, dense_F_(i, j), dense_E_(i, j));
+                if (dense_F_(r, j) != 0 || dense_E_(r, j) != 0) f(j, dense_F_(r, j), dense_E_(r, j));
         } else {
             for (Eigen::SparseMatrix<double, Eigen::RowMajor>::InnerIterator it(sparse_F_, i), e(sparse_E_, i); it; ++it, ++e)
                 f(static_cast<std::size_t>(it.col()), it.value(), e.value());
@@ -150,13 +166,16 @@ class FormFactors {
     template <class Fn>
     void transform(Fn &&g) {
         if (storage() == Storage::dense) {
-            for (std::size_t i = 0; i < n_; ++i)
+            for (std::size_t i = 0; i < n_; ++i) {
+                if (!holds(i)) continue;
+                const Eigen::Index r = dense_row(i);
                 for (std::size_t j = 0; j < n_; ++j)
-                    if (dense_F_(i, j) != 0 || dense_E_(i, j) != 0) {
-                        const auto [f, e] = g(i, j, dense_F_(i, j), dense_E_(i, j));
-                        dense_F_(i, j) = f;
-                        dense_E_(i, j) = e;
+                    if (dense_F_(r, j) != 0 || dense_E_(r, j) != 0) {
+                        const auto [f, e] = g(i, j, dense_F_(r, j), dense_E_(r, j));
+                        dense_F_(r, j) = f;
+                        dense_E_(r, j) = e;
                     }
+            }
         } else {
             for (std::size_t i = 0; i < n_; ++i)
                 for (Eigen::SparseMatrix<double, Eigen::RowMajor>::InnerIterator it(sparse_F_, i), e(sparse_E_, i); it; ++it, ++e) {
@@ -167,10 +186,19 @@ class FormFactors {
         }
     }
 
+    /// Dense storage: a row per held row (all n, or this process's block: local_row_), n columns.
     Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> dense_F_, dense_E_;
-    Eigen::SparseMatrix<double, Eigen::RowMajor> sparse_F_, sparse_E_;
+    Eigen::SparseMatrix<double, Eigen::RowMajor> sparse_F_, sparse_E_;  // n by n (rows not held empty)
     std::size_t n_ = 0;
+    static constexpr std::uint32_t kNotHeld = UINT32_MAX;
+    /// Empty where every row is held; else, per row, its row in the dense storage or kNotHeld.
+    std::vector<std::uint32_t> local_row_;
 };
+
+/// The storage compute() uses: options.storage, or for Storage::automatic dense where F and E
+/// for all n patches take at most half of the memory budget (sparse otherwise). It depends on n,
+/// not on how many processes share the rows, so that F B sums in the same order for any.
+Storage storage_for(std::size_t n, const Options &options);
 
 /// The whole matrix. Throws ResourceError (naming --storage sparse / --max-memory) when dense
 /// storage was asked for and does not fit.

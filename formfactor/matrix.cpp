@@ -142,11 +142,21 @@ double default_tolerance(Method m) {
 double tolerance_of(const Options &options) { return options.tolerance > 0 ? options.tolerance : default_tolerance(options.method); }
 
 double FormFactors::value(std::size_t i, std::size_t j) const {
-    return storage() == Storage::dense ? dense_F_(i, j) : sparse_F_.coeff(static_cast<Eigen::Index>(i), static_cast<Eigen::Index>(j));
+    LAMBERT_CHECK(holds(i));
+    return storage() == Storage::dense ? dense_F_(dense_row(i), static_cast<Eigen::Index>(j))
+                                       : sparse_F_.coeff(static_cast<Eigen::Index>(i), static_cast<Eigen::Index>(j));
 }
 
 double FormFactors::std_error(std::size_t i, std::size_t j) const {
-    return storage() == Storage::dense ? dense_E_(i, j) : sparse_E_.coeff(static_cast<Eigen::Index>(i), static_cast<Eigen::Index>(j));
+    LAMBERT_CHECK(holds(i));
+    return storage() == Storage::dense ? dense_E_(dense_row(i), static_cast<Eigen::Index>(j))
+                                       : sparse_E_.coeff(static_cast<Eigen::Index>(i), static_cast<Eigen::Index>(j));
+}
+
+Storage storage_for(std::size_t n, const Options &options) {
+    if (options.storage != Storage::automatic) return options.storage;
+    const double dense_bytes = 2.0 * double(n) * double(n) * sizeof(double);
+    return dense_bytes <= double(memory_budget(options.max_memory)) / 2 ? Storage::dense : Storage::sparse;
 }
 
 std::size_t FormFactors::nonzeros() const {
@@ -177,32 +187,35 @@ FormFactors compute_rows(const PatchMesh &mesh, const PatchGeometry &geometry, c
             if (!of_surface(mesh, k, left_out) && !geometry.blocks[k]) others_block = false;
         if (others_block) lumped = {room.first_patch, room.first_patch + room.patch_count};
     }
-    const std::size_t dense_bytes = 2 * n * n * sizeof(double);
-    const std::size_t budget = memory_budget(options.max_memory);
-    bool dense = false;
-    switch (options.storage) {
-        case Storage::dense:
-            check_allocation(dense_bytes, budget, "dense storage of F and its errors for " + std::to_string(n) + " patches",
-                             "use --storage sparse (or raise --max-memory)");
-            dense = true;
-            break;
-        case Storage::sparse: dense = false; break;
-        case Storage::automatic: dense = dense_bytes <= budget / 2; break;
-    }
+    const RowDistribution *distribution = options.distribution;
+    // A distributed run either keeps each process's rows where they were computed, or collects
+    // them and assembles F, after the exchange, on one process.
+    const bool keep = distribution && distribution->keeps_rows();
+    const bool symmetric = options.method == Method::adaptive;
+    if (symmetric && rows_to_do < n) throw std::logic_error("compute_rows: adaptive's rows cannot be left out");
+    if (symmetric && keep) throw std::logic_error("compute_rows: adaptive's rows give entries of other rows and cannot stay distributed");
+    auto mine = [&](std::size_t i) { return !of_surface(mesh, i, left_out) && (!distribution || distribution->mine(i)); };
     FormFactors F;
     F.n_ = n;
     F.errors = options.method == Method::adaptive || options.method == Method::hemisphere ? Errors::estimate : Errors::standard;
-    if (dense) {
-        F.dense_F_.setZero(static_cast<Eigen::Index>(n), static_cast<Eigen::Index>(n));
-        F.dense_E_.setZero(static_cast<Eigen::Index>(n), static_cast<Eigen::Index>(n));
+    std::size_t held = n;
+    if (keep) {
+        F.local_row_.assign(n, FormFactors::kNotHeld);
+        held = 0;
+        for (std::size_t i = 0; i < n; ++i)
+            if (distribution->mine(i)) F.local_row_[i] = static_cast<std::uint32_t>(held++);
     }
-    // A distributed run collects its rows first and assembles them after the exchange, on one process.
-    const RowDistribution *distribution = options.distribution;
-    const bool collect = !dense || distribution;
+    const bool dense = storage_for(n, options) == Storage::dense;
+    if (dense) {
+        check_allocation(2 * held * n * sizeof(double), memory_budget(options.max_memory),
+                         "dense storage of F and its errors for " + std::to_string(n) + " patches" +
+                             (keep ? " (" + std::to_string(held) + " rows on this process)" : std::string()),
+                         "use --storage sparse (or raise --max-memory)");
+        F.dense_F_.setZero(static_cast<Eigen::Index>(held), static_cast<Eigen::Index>(n));
+        F.dense_E_.setZero(static_cast<Eigen::Index>(held), static_cast<Eigen::Index>(n));
+    }
+    const bool collect = !dense || (distribution && !keep);
     std::vector<std::vector<RowEntry>> rows(collect ? n : 0);
-    const bool symmetric = options.method == Method::adaptive;
-    if (symmetric && rows_to_do < n) throw std::logic_error("compute_rows: adaptive's rows cannot be left out");
-    auto mine = [&](std::size_t i) { return !of_surface(mesh, i, left_out) && (!distribution || distribution->mine(i)); };
     std::size_t my_work = 0;
     for (std::size_t i = 0; i < n; ++i)
         if (mine(i)) my_work += symmetric ? n - i : 1;
@@ -213,9 +226,10 @@ FormFactors compute_rows(const PatchMesh &mesh, const PatchGeometry &geometry, c
     std::vector<std::uint8_t> done(n, 0);
     // adaptive rows hold j > i and the mirrored entry: slot (j, i) is this row's alone.
     auto put_dense = [&](std::size_t i, const std::vector<RowEntry> &row) {
+        const Eigen::Index r = F.dense_row(i);
         for (const RowEntry &e : row) {
-            F.dense_F_(static_cast<Eigen::Index>(i), e.j) = e.F;
-            F.dense_E_(static_cast<Eigen::Index>(i), e.j) = e.E;
+            F.dense_F_(r, e.j) = e.F;
+            F.dense_E_(r, e.j) = e.E;
             if (symmetric) {
                 F.dense_F_(e.j, static_cast<Eigen::Index>(i)) = e.F_T;
                 F.dense_E_(e.j, static_cast<Eigen::Index>(i)) = e.E_T;
@@ -259,11 +273,13 @@ FormFactors compute_rows(const PatchMesh &mesh, const PatchGeometry &geometry, c
             failure = e.what();
         }
         progress.finish();
-        if (!distribution->gather(rows, done, failure)) {
+        if (keep) {
+            distribution->agree(failure);
+        } else if (!distribution->gather(rows, done, failure)) {
             F.assembled = false;
             return F;
         }
-        if (dense)
+        if (collect && dense)
             for (std::size_t i = 0; i < n; ++i) {
                 put_dense(i, rows[i]);
                 std::vector<RowEntry>().swap(rows[i]);
@@ -345,6 +361,7 @@ SurfaceRun compute_surfaces(const PatchMesh &mesh, const Visibility &visibility,
 }
 
 Diagnostics diagnose(const FormFactors &F, const PatchMesh &mesh, int left_out) {
+    LAMBERT_CHECK(F.holds_every_row());  // the whole matrix, not a distributed process's rows
     Diagnostics d;
     const std::size_t n = F.size();
     std::size_t rows = 0;
@@ -411,6 +428,7 @@ void symmetrise(FormFactors &F, const PatchMesh &mesh) {
 }  // namespace
 
 void average_reciprocity(FormFactors &F, const PatchMesh &mesh) {
+    LAMBERT_CHECK(F.holds_every_row());  // the whole matrix, not a distributed process's rows
     // Entries seen from one side only (F_ij stored, F_ji not) must exist on both sides first.
     if (F.storage() == Storage::sparse) {
         Eigen::SparseMatrix<double, Eigen::RowMajor> pattern = F.sparse_F_;
@@ -447,6 +465,7 @@ int scale_closure(FormFactors &F, const PatchMesh &mesh, double tolerance) {
 }
 
 SurfaceMatrix aggregate_surfaces(const FormFactors &F, const PatchMesh &mesh, int enclosure, double enclosure_row_sum) {
+    LAMBERT_CHECK(F.holds_every_row());  // the whole matrix, not a distributed process's rows
     SurfaceMatrix S;
     std::vector<int> index(mesh.surfaces.size(), -1);
     for (std::size_t s = 0; s < mesh.surfaces.size(); ++s) {

@@ -23,17 +23,33 @@ namespace lambert::radiosity {
 
 using Radiosity = Eigen::Matrix<double, Eigen::Dynamic, 3>;  // #R by 3: one row per patch, columns r, g, b
 
+/// How the processes of a solve on distributed rows share their results (MPI ranks:
+/// cli/distributed.cpp). Each holds the rows of F of its own patches (FormFactors::holds) and
+/// computes those rows of F B; share() brings every process the others' rows. Each row is
+/// computed by one process exactly as one process alone computes it, so the solution is the same
+/// bits for any number of processes.
+class Exchange {
+  public:
+    virtual ~Exchange() = default;
+    /// M's rows that this process holds are computed: fills in the others from their processes.
+    virtual void share(Radiosity &M) const = 0;
+};
+
 /// The linear system of one scene: F and, per radiating patch, ρ, E and the area.
 struct System {
     const formfactor::FormFactors *F = nullptr;
     Radiosity rho, E;        // #R by 3
     Eigen::VectorXd area;    // #R
+    /// Set where F holds only this process's rows: only solvers that say so (SolverInfo::distributed) run.
+    const Exchange *exchange = nullptr;
     std::size_t size() const { return static_cast<std::size_t>(area.size()); }
 };
 System make_system(const PatchMesh &mesh, const formfactor::FormFactors &F);
 
-/// F B, one column per channel.
+/// F B, one column per channel (F holds every row).
 Radiosity apply_F(const formfactor::FormFactors &F, const Radiosity &B);
+/// F B of the system: where its rows are distributed, each process's rows shared (Exchange).
+Radiosity apply_F(const System &system, const Radiosity &B);
 /// Row i of F B: Σ_j F_ij B_j.
 Eigen::RowVector3d gather_row(const formfactor::FormFactors &F, Eigen::Index i, const Radiosity &B);
 /// x, or ∞ where x is not finite: a residual that overflowed (or is 0/0) compares as never
@@ -63,6 +79,7 @@ struct SolverInfo {
     const char *name;
     const char *description;
     Solution (*solve)(const System &, const Options &);
+    bool distributed = false;  // solves on rows held by several processes (System::exchange)
 };
 /// Every solver, in the order `--help` lists them (radiosity/solvers.cpp).
 std::span<const SolverInfo> solvers();

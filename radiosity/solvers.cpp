@@ -14,7 +14,7 @@ namespace lambert::radiosity {
 namespace {
 constexpr std::array<SolverInfo, 5> kSolvers{{
     {"direct", "Eigen LU (dense) or SparseLU (sparse), per channel", solve_direct},
-    {"jacobi", "gathering iterations B = E + ρ F B", solve_jacobi},
+    {"jacobi", "gathering iterations B = E + ρ F B (under mpirun: on the ranks' rows of F)", solve_jacobi, true},
     {"gauss-seidel", "gathering sweeps using new values at once", solve_gauss_seidel},
     {"southwell", "progressive refinement: shoot the most unshot power first (Cohen et al. 1988)", solve_southwell},
     {"bicgstab", "Eigen's BiCGSTAB Krylov solver, per channel", solve_bicgstab},
@@ -27,6 +27,8 @@ Solution solve(const System &system, const Options &options) {
     // The name and the wall time are filled in here, once for every solver.
     for (const SolverInfo &s : kSolvers)
         if (options.solver == s.name) {
+            if (system.exchange && !s.distributed)
+                throw InputError("--solver", std::string("solver ") + s.name + " needs the whole matrix on one process, not rows shared by several");
             const auto start = std::chrono::steady_clock::now();
             Solution solution = s.solve(system, options);
             solution.solver = s.name;

@@ -1,4 +1,5 @@
 // The radiosity system and what every solver shares: F B, the residual, the energy balance.
+#include "core/check.h"
 #include "core/error.h"
 #include "radiosity/radiosity.h"
 
@@ -60,25 +61,43 @@ Eigen::RowVector3d gather_row(const formfactor::FormFactors &F, Eigen::Index i, 
     // Σ_j F_ij B_j: one pass over row i of F (contiguous, row-major); memory-bound for dense F.
     if (F.storage() == formfactor::Storage::dense) {
         const auto n = F.dense_F_.cols();
-        return dot3(F.dense_F_.data() + i * n, B.col(0).data(), B.col(1).data(), B.col(2).data(), static_cast<long>(n));
+        return dot3(F.dense_F_.data() + F.dense_row(static_cast<std::size_t>(i)) * n, B.col(0).data(), B.col(1).data(), B.col(2).data(),
+                    static_cast<long>(n));
     }
     Eigen::RowVector3d sum = Eigen::RowVector3d::Zero();
     for (Eigen::SparseMatrix<double, Eigen::RowMajor>::InnerIterator it(F.sparse_F_, i); it; ++it) sum += it.value() * B.row(it.col());
     return sum;
 }
 
-Radiosity apply_F(const formfactor::FormFactors &F, const Radiosity &B) {
-    // Rows in parallel; each row is computed alone, so the result does not depend on threads.
-    Radiosity out(B.rows(), 3);
-    tbb::parallel_for(tbb::blocked_range<Eigen::Index>(0, B.rows(), 64), [&](const auto &range) {
-        for (Eigen::Index i = range.begin(); i < range.end(); ++i) out.row(i) = gather_row(F, i, B);
+namespace {
+/// Row i of M (rows in parallel) for the rows F holds, 0 for the others.
+template <class RowFn>
+Radiosity held_rows(const formfactor::FormFactors &F, Eigen::Index rows, RowFn &&row) {
+    // Each row is computed alone, so the result does not depend on threads.
+    Radiosity out = Radiosity::Zero(rows, 3);
+    tbb::parallel_for(tbb::blocked_range<Eigen::Index>(0, rows, 64), [&](const auto &range) {
+        for (Eigen::Index i = range.begin(); i < range.end(); ++i)
+            if (F.holds(static_cast<std::size_t>(i))) out.row(i) = row(i);
     });
+    return out;
+}
+}  // namespace
+
+Radiosity apply_F(const formfactor::FormFactors &F, const Radiosity &B) {
+    LAMBERT_CHECK(F.holds_every_row());
+    return held_rows(F, B.rows(), [&](Eigen::Index i) { return gather_row(F, i, B); });
+}
+
+Radiosity apply_F(const System &s, const Radiosity &B) {
+    if (!s.exchange) return apply_F(*s.F, B);
+    Radiosity out = held_rows(*s.F, B.rows(), [&](Eigen::Index i) { return gather_row(*s.F, i, B); });
+    s.exchange->share(out);
     return out;
 }
 
 double relative_residual(const System &s, const Radiosity &B) {
     const double norm_E = s.E.norm();
-    const Radiosity r = s.E + s.rho.cwiseProduct(apply_F(*s.F, B)) - B;
+    const Radiosity r = s.E + s.rho.cwiseProduct(apply_F(s, B)) - B;
     const double residual = norm_E > 0 ? r.norm() / norm_E : r.norm();
     return finite_or_infinite(residual);
 }
@@ -102,10 +121,15 @@ Radiosity with_ambient(const System &s, const Radiosity &B, const Radiosity &uns
 }
 
 EnergyBalance energy_balance(const System &s, const Radiosity &B, double square_meters_per_unit2) {
-    const Radiosity H = apply_F(*s.F, B);  // irradiance by the row form (reciprocity)
-    Eigen::VectorXd row_sums = Eigen::VectorXd::Zero(static_cast<Eigen::Index>(s.size()));
-    for (std::size_t i = 0; i < s.size(); ++i)
-        s.F->for_each_in_row(i, [&](std::size_t, double Fij, double) { row_sums(static_cast<Eigen::Index>(i)) += Fij; });
+    const Radiosity H = apply_F(s, B);  // irradiance by the row form (reciprocity)
+    // Each row's sum (in column 0), where F's rows are distributed shared like F B.
+    Radiosity sums = held_rows(*s.F, static_cast<Eigen::Index>(s.size()), [&](Eigen::Index i) {
+        double sum = 0;
+        s.F->for_each_in_row(static_cast<std::size_t>(i), [&](std::size_t, double Fij, double) { sum += Fij; });
+        return Eigen::RowVector3d(sum, 0, 0);
+    });
+    if (s.exchange) s.exchange->share(sums);
+    const Eigen::VectorXd row_sums = sums.col(0);
     EnergyBalance e;
     for (int c = 0; c < 3; ++c) {
         e.emitted[c] = square_meters_per_unit2 * s.area.dot(s.E.col(c));

@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # lambert formfactor and radiosity under mpirun: the same bytes as one process for 2 and 3 ranks (3
 # oversubscribed on two cores), for a sampled method, the symmetric adaptive one, the exact
-# hemisphere one and surface matrices (with an enclosure whose rows come from the others);
+# hemisphere one and surface matrices (with an enclosure whose rows come from the others), and
+# radiosity solved by rank 0 on the gathered F or by jacobi on the ranks' rows;
 # errors printed once with exit status 1; a signal leaves nothing written.
 set -uo pipefail
 lambert=$1
@@ -46,6 +47,23 @@ grep -q "2 MPI ranks, rows dealt by estimated cost; rank 0 computes [0-9]* of 21
 for f in patches.csv solution.json image.exr baked.ply; do
   cmp -s "$dir/r1/$f" "$dir/r3/$f" || fail "radiosity: $f differs between 1 process and 3 ranks"
 done
+# jacobi solves on the ranks' rows of F (never gathered), sharing B each sweep: the same files for
+# dense and sparse rows, a sampled and an exact method.
+for args in "cornell --max-edge 150 --samples 8" "cornell --max-edge 150 --samples 8 --storage sparse" \
+            "obstructed_squares --max-edge 0.1 --method hemisphere"; do
+  rm -rf "$dir/j1" "$dir/j2" "$dir/j3"
+  "$lambert" radiosity $args --solver jacobi -o "$dir/j1" -q || fail "jacobi $args: one process"
+  for k in 2 3; do
+    "${mpi[@]}" -np $k "$lambert" radiosity $args --solver jacobi -o "$dir/j$k" 2>"$dir/err" || fail "jacobi $args, $k ranks: $(cat "$dir/err")"
+    grep -q "solver jacobi on the ranks' rows, sharing B each sweep" "$dir/err" || fail "jacobi $args, $k ranks: not on the ranks' rows"
+    for f in patches.csv solution.json baked.ply; do
+      cmp -s "$dir/j1/$f" "$dir/j$k/$f" || fail "jacobi $args: $f differs between 1 process and $k ranks"
+    done
+  done
+done
+# A solver that needs the whole matrix is not run on distributed rows (the library refuses it).
+"${mpi[@]}" -np 2 "$lambert" radiosity cornell --max-edge 150 --samples 8 --solver southwell -o "$dir/s2" 2>"$dir/err" || fail "southwell, 2 ranks"
+grep -q "rank 0 gathers F and solves" "$dir/err" || fail "southwell under mpirun did not gather F: $(cat "$dir/err")"
 # What does not share its work refuses to run K copies of itself.
 "${mpi[@]}" -np 2 "$lambert" radiosity furnace_box --solver hierarchical -o "$dir/out" 2>"$dir/err" && fail "hierarchical ran under mpirun"
 [ "$(grep -c "solver hierarchical runs on one process" "$dir/err")" = 1 ] || fail "hierarchical refusal: $(cat "$dir/err")"

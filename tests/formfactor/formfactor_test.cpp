@@ -520,6 +520,9 @@ struct PoolProcess final : formfactor::RowDistribution {
         rows = *pool_rows, done = *pool_done;
         return true;
     }
+    void agree(const std::string &failure) const override {
+        if (!failure.empty()) throw ResourceError(failure);
+    }
 };
 }  // namespace
 

@@ -10,7 +10,9 @@
 
 #include <catch2/catch.hpp>
 
+#include <barrier>
 #include <limits>
+#include <thread>
 
 using namespace lambert;
 
@@ -206,4 +208,105 @@ TEST_CASE("radiosity: southwell's ambient term makes early stops usable", "[radi
     REQUIRE((B - early.B).cwiseAbs().maxCoeff() < 1e-12);
     const radiosity::Radiosity ambient = radiosity::with_ambient(s, early.B, unshot);
     REQUIRE((ambient - exact.B).norm() < (early.B - exact.B).norm());
+}
+
+namespace {
+/// One of several processes of a distributed solve, run as threads: keeps the rows `owner`
+/// gives it (formfactor::RowDistribution) and shares its rows of each iterate through a common
+/// pool at a barrier (radiosity::Exchange), as MPI ranks do with MPI_Allgatherv.
+struct ThreadProcess final : formfactor::RowDistribution, radiosity::Exchange {
+    const std::vector<std::uint32_t> *owner = nullptr;
+    std::uint32_t me = 0;
+    radiosity::Radiosity *pool = nullptr;
+    std::barrier<> *barrier = nullptr;
+    bool mine(std::size_t i) const override { return (*owner)[i] == me; }
+    bool keeps_rows() const override { return true; }
+    bool gather(std::vector<std::vector<formfactor::RowEntry>> &, std::vector<std::uint8_t> &, const std::string &) const override {
+        throw std::logic_error("the rows are kept");
+    }
+    void agree(const std::string &failure) const override { REQUIRE(failure.empty()); }
+    void share(radiosity::Radiosity &M) const override {
+        for (Eigen::Index i = 0; i < M.rows(); ++i)
+            if (mine(static_cast<std::size_t>(i))) pool->row(i) = M.row(i);
+        barrier->arrive_and_wait();
+        for (Eigen::Index i = 0; i < M.rows(); ++i)
+            if (!mine(static_cast<std::size_t>(i))) M.row(i) = pool->row(i);
+        barrier->arrive_and_wait();  // nobody writes the pool again before everyone has read it
+    }
+};
+}  // namespace
+
+TEST_CASE("radiosity: jacobi on rows kept by several processes gives one process's solution, bit for bit", "[radiosity]") {
+    const PatchMesh mesh = mesh_scene(load_scene("cornell"), {.max_edge = 150});
+    const RayScene rays(mesh.vertices, mesh.index_quads());
+    for (const formfactor::Storage storage : {formfactor::Storage::dense, formfactor::Storage::sparse}) {
+        formfactor::Options o;
+        o.samples = 4;
+        o.progress = false;
+        o.storage = storage;
+        const formfactor::FormFactors whole = formfactor::compute(mesh, rays, o);
+        radiosity::Options ro;
+        ro.solver = "jacobi";
+        ro.tol = 1e-9;
+        const radiosity::System one = radiosity::make_system(mesh, whole);
+        const radiosity::Solution expected = radiosity::solve(one, ro);
+        const radiosity::EnergyBalance expected_balance = radiosity::energy_balance(one, expected.B, 1.0);
+        REQUIRE(expected.converged);
+        // A solver that needs the whole matrix refuses rows held by several processes.
+        radiosity::System refused = one;
+        ThreadProcess dummy;
+        refused.exchange = &dummy;
+        ro.solver = "gauss-seidel";
+        CHECK_THROWS_WITH(radiosity::solve(refused, ro), Catch::Contains("needs the whole matrix"));
+        ro.solver = "jacobi";
+
+        const std::uint32_t processes = 3;
+        const std::vector<std::uint32_t> owner = formfactor::deal_rows(formfactor::row_costs(mesh, o.method), processes);
+        std::vector<ThreadProcess> process(processes);
+        std::vector<formfactor::FormFactors> rows(processes);
+        radiosity::Radiosity pool = radiosity::Radiosity::Zero(mesh.radiating_patches, 3);
+        std::barrier<> barrier(processes);
+        for (std::uint32_t p = 0; p < processes; ++p) {
+            process[p].owner = &owner, process[p].me = p, process[p].pool = &pool, process[p].barrier = &barrier;
+            formfactor::Options po = o;
+            po.distribution = &process[p];
+            rows[p] = formfactor::compute(mesh, rays, po);
+            // It holds its own rows, as computed alone, and nothing else.
+            std::size_t held = 0;
+            for (std::size_t i = 0; i < mesh.radiating_patches; ++i) {
+                REQUIRE(rows[p].holds(i) == process[p].mine(i));
+                if (!rows[p].holds(i)) continue;
+                ++held;
+                std::vector<double> a, b;
+                rows[p].for_each_in_row(i, [&](std::size_t j, double f, double e) { a.insert(a.end(), {double(j), f, e}); });
+                whole.for_each_in_row(i, [&](std::size_t j, double f, double e) { b.insert(b.end(), {double(j), f, e}); });
+                REQUIRE(a == b);
+            }
+            CHECK(held < mesh.radiating_patches);
+            if (storage == formfactor::Storage::dense) CHECK(rows[p].dense_F_.rows() == static_cast<Eigen::Index>(held));
+        }
+        std::vector<radiosity::Solution> solved(processes);
+        std::vector<radiosity::EnergyBalance> balance(processes);
+        {
+            std::vector<std::jthread> threads;
+            for (std::uint32_t p = 0; p < processes; ++p)
+                threads.emplace_back([&, p] {
+                    radiosity::System s = radiosity::make_system(mesh, rows[p]);
+                    s.exchange = &process[p];
+                    solved[p] = radiosity::solve(s, ro);
+                    balance[p] = radiosity::energy_balance(s, solved[p].B, 1.0);
+                });
+        }
+        for (std::uint32_t p = 0; p < processes; ++p) {
+            INFO("storage " << (storage == formfactor::Storage::dense ? "dense" : "sparse") << ", process " << p);
+            CHECK(solved[p].B == expected.B);
+            CHECK(solved[p].residuals == expected.residuals);
+            CHECK(solved[p].iterations == expected.iterations);
+            for (int c = 0; c < 3; ++c) {
+                CHECK(balance[p].emitted[c] == expected_balance.emitted[c]);
+                CHECK(balance[p].absorbed[c] == expected_balance.absorbed[c]);
+                CHECK(balance[p].escaped[c] == expected_balance.escaped[c]);
+            }
+        }
+    }
 }
