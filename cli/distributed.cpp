@@ -1,9 +1,12 @@
 #include "cli/distributed.h"
 
 #include "core/error.h"
+#include "core/interrupt.h"
 #include "formfactor/estimators.h"
 
+#include <chrono>
 #include <cstdlib>
+#include <thread>
 #include <cstring>
 #include <type_traits>
 #include <unistd.h>
@@ -16,7 +19,8 @@ namespace lambert::cli {
 
 namespace {
 int g_rank = 0, g_size = 1;
-bool g_mpi = false;
+bool g_mpi = false, g_serialized = false;
+constexpr int kProgressTag = 71, kEndTag = 72;
 std::FILE *g_errors = stderr;
 
 bool launched() {
@@ -30,9 +34,11 @@ void Ranks::init(int &argc, char **&argv) {
 #ifdef LAMBERT_MPI
     if (!launched()) return;
     int provided = 0;
-    // Only the main thread calls MPI; TBB's threads compute.
-    MPI_Init_thread(&argc, &argv, MPI_THREAD_FUNNELED, &provided);
+    // The main thread calls MPI, and while the rows are computed TBB's threads send their
+    // progress, one at a time (MpiRows::advance_progress).
+    MPI_Init_thread(&argc, &argv, MPI_THREAD_SERIALIZED, &provided);
     g_mpi = true;
+    g_serialized = provided >= MPI_THREAD_SERIALIZED;
     MPI_Comm_rank(MPI_COMM_WORLD, &g_rank);
     MPI_Comm_size(MPI_COMM_WORLD, &g_size);
     if (g_rank != 0) {
@@ -54,6 +60,7 @@ void Ranks::finalize() {
 int Ranks::rank() { return g_rank; }
 int Ranks::size() { return g_size; }
 std::FILE *Ranks::error_stream() { return g_errors; }
+bool Ranks::serialized() { return g_serialized; }
 
 MpiRows::MpiRows(const PatchMesh &mesh, formfactor::Method method, bool keep) : keep_(keep) {
     const std::vector<double> costs = formfactor::row_costs(mesh, method);
@@ -84,7 +91,7 @@ void MpiRows::agree(const std::string &failure) const {
     const double entered = MPI_Wtime();
     int failed_rank = failure.empty() ? g_size : g_rank, first = g_size;
     MPI_Allreduce(&failed_rank, &first, 1, MPI_INT, MPI_MIN, MPI_COMM_WORLD);
-    wait_ = MPI_Wtime() - entered;
+    wait_ = MPI_Wtime() - (rows_done_at_ > 0 ? rows_done_at_ : entered);
     if (first < g_size) {
         std::string message = failure;
         int length = static_cast<int>(message.size());
@@ -96,6 +103,77 @@ void MpiRows::agree(const std::string &failure) const {
 #else
     if (!failure.empty()) throw ResourceError(failure);
 #endif
+}
+
+void MpiRows::begin_progress(const std::string &label, std::uint64_t work_here, bool enabled) const {
+    std::uint64_t total = work_here;
+#ifdef LAMBERT_MPI
+    MPI_Allreduce(&work_here, &total, 1, MPI_UINT64_T, MPI_SUM, MPI_COMM_WORLD);
+#endif
+    done_ = 0, shown_ = 0;
+    reported_.assign(static_cast<std::size_t>(g_size), 0);
+    ended_.assign(static_cast<std::size_t>(g_size), 0);
+    if (g_rank == 0) progress_ = std::make_unique<Progress>(label + ", " + std::to_string(g_size) + " ranks", total, enabled);
+}
+
+bool MpiRows::read_progress() const {
+#ifdef LAMBERT_MPI
+    for (;;) {
+        int waiting = 0;
+        MPI_Status status;
+        MPI_Iprobe(MPI_ANY_SOURCE, MPI_ANY_TAG, MPI_COMM_WORLD, &waiting, &status);
+        if (!waiting || (status.MPI_TAG != kProgressTag && status.MPI_TAG != kEndTag)) break;
+        std::uint64_t count = 0;
+        MPI_Recv(&count, 1, MPI_UINT64_T, status.MPI_SOURCE, status.MPI_TAG, MPI_COMM_WORLD, MPI_STATUS_IGNORE);
+        reported_[status.MPI_SOURCE] = count;
+        if (status.MPI_TAG == kEndTag) ended_[status.MPI_SOURCE] = 1;
+    }
+#endif
+    std::uint64_t all = done_.load();
+    bool everyone = true;
+    for (int r = 1; r < g_size; ++r) all += reported_[r], everyone = everyone && ended_[r];
+    if (all > shown_) progress_->advance(all - shown_), shown_ = all;
+    return !everyone;
+}
+
+void MpiRows::advance_progress(std::uint64_t work) const {
+    done_ += work;
+#ifdef LAMBERT_MPI
+    if (!g_serialized) {
+        if (g_rank == 0) progress_->advance(work), shown_ += work;
+        return;
+    }
+    const std::int64_t now = std::chrono::steady_clock::now().time_since_epoch().count();
+    std::int64_t next = next_report_ns_.load();
+    if (now < next || !next_report_ns_.compare_exchange_strong(next, now + 250'000'000)) return;
+    std::unique_lock lock(report_mutex_, std::try_to_lock);
+    if (!lock) return;
+    if (g_rank == 0) {
+        read_progress();
+    } else {
+        const std::uint64_t count = done_.load();
+        MPI_Send(&count, 1, MPI_UINT64_T, 0, kProgressTag, MPI_COMM_WORLD);
+    }
+#else
+    progress_->advance(work);
+#endif
+}
+
+void MpiRows::end_progress() const {
+#ifdef LAMBERT_MPI
+    rows_done_at_ = MPI_Wtime();  // the wait for the slowest rank starts here
+    std::lock_guard lock(report_mutex_);
+    if (g_rank != 0) {
+        if (g_serialized) {
+            const std::uint64_t count = done_.load();
+            MPI_Send(&count, 1, MPI_UINT64_T, 0, kEndTag, MPI_COMM_WORLD);
+        }
+        return;
+    }
+    // Rank 0's rows are done: the line goes on with the others' until each has ended.
+    while (g_serialized && read_progress() && !interrupt_requested()) std::this_thread::sleep_for(std::chrono::milliseconds(20));
+#endif
+    if (progress_) progress_->finish();
 }
 
 void MpiRows::share(radiosity::Radiosity &M) const {

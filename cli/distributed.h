@@ -7,7 +7,12 @@
 #include "formfactor/formfactor.h"
 #include "radiosity/radiosity.h"
 
+#include "core/progress.h"
+
+#include <atomic>
 #include <cstdio>
+#include <memory>
+#include <mutex>
 #include <string>
 #include <vector>
 
@@ -26,6 +31,8 @@ class Ranks {
     static bool distributed() { return size() > 1; }
     /// Where a rank other than 0 prints its own error (its stderr is /dev/null).
     static std::FILE *error_stream();
+    /// Whether threads other than the main one may call MPI, one at a time (MPI_THREAD_SERIALIZED).
+    static bool serialized();
 };
 
 /// The rows of F dealt to the ranks in blocks of about equal estimated cost (formfactor::deal_rows
@@ -40,6 +47,12 @@ class MpiRows final : public formfactor::RowDistribution, public radiosity::Exch
     bool keeps_rows() const override { return keep_; }
     void agree(const std::string &failure) const override;
     void share(radiosity::Radiosity &M) const override;
+    /// Rank 0 shows every rank's rows: the others send their count (one small message at most
+    /// four times a second) and their end; rank 0 reads them as its own rows finish and, after
+    /// them, until every rank has ended.
+    void begin_progress(const std::string &label, std::uint64_t work_here, bool enabled) const override;
+    void advance_progress(std::uint64_t work) const override;
+    void end_progress() const override;
     /// formfactor::storage_for on every rank, dense only where every rank agrees (their memory
     /// budgets may differ), so that every rank sums F B in the same order.
     formfactor::Storage storage(std::size_t n, const formfactor::Options &options) const;
@@ -53,11 +66,20 @@ class MpiRows final : public formfactor::RowDistribution, public radiosity::Exch
     double bytes_moved() const { return bytes_; }
 
   private:
+    /// Rank 0: reads the counts the others sent (all that are waiting), redraws; false once every rank has ended.
+    bool read_progress() const;
     std::vector<std::uint32_t> owner_;
+    mutable std::unique_ptr<Progress> progress_;  // rank 0's line
+    mutable std::vector<std::uint64_t> reported_;  // rank 0: each rank's count as last sent (its own: done_)
+    mutable std::vector<std::uint8_t> ended_;
+    mutable std::uint64_t shown_ = 0;
+    mutable std::atomic<std::uint64_t> done_{0};
+    mutable std::atomic<std::int64_t> next_report_ns_{0};
+    mutable std::mutex report_mutex_;  // one thread at a time calls MPI (MPI_THREAD_SERIALIZED)
     std::vector<std::vector<std::uint32_t>> rows_of_;  // each rank's rows, in increasing order
     bool keep_ = false;
     double share_ = 1;
-    mutable double wait_ = 0, transfer_ = 0, bytes_ = 0;
+    mutable double wait_ = 0, transfer_ = 0, bytes_ = 0, rows_done_at_ = 0;
 };
 
 }  // namespace lambert::cli

@@ -60,6 +60,13 @@ class RowDistribution {
     virtual bool keeps_rows() const { return false; }
     /// Throws, on every process, the first failed process's error (`failure` as for gather()).
     virtual void agree(const std::string &failure) const = 0;
+    /// The rows' progress, shown for every process by one of them (compute()'s own line is then
+    /// off): begin_progress on every process before its rows, with its share of the work;
+    /// advance_progress from any thread as rows finish; end_progress when this process's rows
+    /// are done (the one that shows them keeps its line going until every process has ended).
+    virtual void begin_progress(const std::string &label, std::uint64_t work_here, bool enabled) const = 0;
+    virtual void advance_progress(std::uint64_t work) const = 0;
+    virtual void end_progress() const = 0;
 };
 
 /// An estimate of the relative cost of each row of `method` (for dealing rows to processes): the

@@ -221,8 +221,9 @@ FormFactors compute_rows(const PatchMesh &mesh, const PatchGeometry &geometry, c
         if (mine(i)) my_work += symmetric ? n - i : 1;
     // A symmetric row i holds the pairs (i, j ≥ i): progress counts pairs, so that the early
     // (longer) rows do not make the estimate of the time left run short.
-    Progress progress(std::string("form factors (") + method_name(options.method) + (symmetric ? ", pairs i <= j)" : ", rows)"), my_work,
-                      options.progress);
+    const std::string label = std::string("form factors (") + method_name(options.method) + (symmetric ? ", pairs i <= j)" : ", rows)");
+    Progress progress(label, my_work, options.progress && !distribution);
+    if (distribution) distribution->begin_progress(label, my_work, options.progress);
     std::vector<std::uint8_t> done(n, 0);
     // adaptive rows hold j > i and the mirrored entry: slot (j, i) is this row's alone.
     auto put_dense = [&](std::size_t i, const std::vector<RowEntry> &row) {
@@ -257,6 +258,7 @@ FormFactors compute_rows(const PatchMesh &mesh, const PatchGeometry &geometry, c
         if (!collect) put_dense(i, row);
         else rows[i] = std::move(row);
         progress.advance(symmetric ? n - i : 1);
+        if (distribution) distribution->advance_progress(symmetric ? n - i : 1);
     };
     tbb::task_arena arena(options.threads > 0 ? options.threads : tbb::task_arena::automatic);
     if (!distribution) {
@@ -272,7 +274,7 @@ FormFactors compute_rows(const PatchMesh &mesh, const PatchGeometry &geometry, c
         } catch (const std::exception &e) {
             failure = e.what();
         }
-        progress.finish();
+        distribution->end_progress();
         if (keep) {
             distribution->agree(failure);
         } else if (!distribution->gather(rows, done, failure)) {

@@ -37,6 +37,9 @@ done
 grep -q "2 MPI ranks, rows dealt by estimated cost; rank 0 computes [0-9]* of 219 rows" "$dir/err" || fail "no dealing line: $(cat "$dir/err")"
 [ "$(grep -c "219 patches, method hybrid" "$dir/err")" = 1 ] || fail "the summary is not printed once: $(cat "$dir/err")"
 
+# The progress line counts every rank's rows (rank 0 computes about half of them).
+"${mpi[@]}" -np 2 "$lambert" formfactor cornell --max-edge 90 -o "$dir/p.mtx" 2>"$dir/err" >/dev/null || fail "2 ranks, progress"
+grep -q "form factors (hybrid, rows), 2 ranks: 100% (559/559)" "$dir/err" || fail "no progress line over both ranks: $(cat "$dir/err")"
 # Bad input: one line from rank 0, exit status 1, nothing written.
 "${mpi[@]}" -np 2 "$lambert" formfactor "$dir/nosuch.json" -o "$dir/x.mtx" 2>"$dir/err" && fail "a missing scene was accepted"
 [ "$(grep -c "nosuch.json: error: no such file" "$dir/err")" = 1 ] || fail "bad input not reported once: $(cat "$dir/err")"

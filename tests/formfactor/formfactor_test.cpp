@@ -523,6 +523,9 @@ struct PoolProcess final : formfactor::RowDistribution {
     void agree(const std::string &failure) const override {
         if (!failure.empty()) throw ResourceError(failure);
     }
+    void begin_progress(const std::string &, std::uint64_t, bool) const override {}
+    void advance_progress(std::uint64_t) const override {}
+    void end_progress() const override {}
 };
 }  // namespace
 

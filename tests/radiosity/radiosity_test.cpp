@@ -225,6 +225,9 @@ struct ThreadProcess final : formfactor::RowDistribution, radiosity::Exchange {
         throw std::logic_error("the rows are kept");
     }
     void agree(const std::string &failure) const override { REQUIRE(failure.empty()); }
+    void begin_progress(const std::string &, std::uint64_t, bool) const override {}
+    void advance_progress(std::uint64_t) const override {}
+    void end_progress() const override {}
     void share(radiosity::Radiosity &M) const override {
         for (Eigen::Index i = 0; i < M.rows(); ++i)
             if (mine(static_cast<std::size_t>(i))) pool->row(i) = M.row(i);
