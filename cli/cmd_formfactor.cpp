@@ -10,6 +10,7 @@
 #include "formfactor/formfactor.h"
 
 #include <chrono>
+#include <memory>
 #include <optional>
 #include <cstdio>
 #include <sstream>
@@ -36,6 +37,82 @@ std::pair<std::uint32_t, std::uint32_t> parse_pair(const std::string &text) {
     return {static_cast<std::uint32_t>(i), static_cast<std::uint32_t>(j)};
 }
 
+/// The header comment of F.mtx (and, after a first line, of E.mtx).
+std::string matrix_comment(const Scene &scene, const FormFactorOptions &o, std::size_t n, const std::string &accuracy,
+                           const formfactor::Diagnostics &d, const std::string &corrections) {
+    std::ostringstream comment;
+    comment << "Lambert form factors F_ij (row i: fraction of the energy leaving patch i that reaches patch j)\n"
+            << "scene " << scene.source << ", " << n << " patches, method " << o.ff.method << ", " << accuracy << ", seed " << o.ff.seed << "\n"
+            << "raw reciprocity error max " << d.reciprocity_max << " mean " << d.reciprocity_mean << ", absolute max "
+            << d.reciprocity_absolute_max << "; row sums min " << d.row_sum_min << " max " << d.row_sum_max << " mean " << d.row_sum_mean << "\n";
+    if (!corrections.empty()) comment << "corrections:" << corrections << "\n";
+    return comment.str();
+}
+
+/// The --csv columns of a computed row: its sky, 1 − its sum, and its errors summed.
+std::string sky_cells(double sum, double error) {
+    std::ostringstream os;
+    os.precision(12);
+    os << "," << 1 - sum << "," << error;
+    return os.str();
+}
+
+/// The closing lines on stderr: the matrix, its diagnostics, and how the ranks shared it.
+void print_summary(const Scene &scene, const PatchMesh &mesh, const FormFactorOptions &o, const std::string &accuracy, std::size_t n,
+                   formfactor::Storage storage, std::size_t entries, double seconds, const formfactor::Diagnostics &d, int enclosure,
+                   const std::string &corrections, const MpiRows *share, bool streamed) {
+    std::fprintf(stderr, "%s: %zu patches, method %s, %s, %s storage, %zu entries, %.2f s\n", scene.source.c_str(), n, o.ff.method.c_str(),
+                 accuracy.c_str(), storage == formfactor::Storage::dense ? "dense" : "sparse", entries, seconds);
+    const std::size_t left_out = enclosure < 0 ? 0 : mesh.surfaces[static_cast<std::size_t>(enclosure)].patch_count;
+    if (left_out < n) {
+        std::fprintf(stderr, "  reciprocity |A_i F_ij - A_j F_ji| / max: max %.3g, mean %.3g over the %zu pairs with both entries "
+                     "non-zero; / max(A_i, A_j): max %.3g over those and the %zu seen from one side only (before corrections)\n",
+                     d.reciprocity_max, d.reciprocity_mean, d.pairs_checked, d.reciprocity_absolute_max, d.pairs_one_sided);
+        std::fprintf(stderr, "  row sums: min %.6f, max %.6f, mean %.6f (before corrections)\n", d.row_sum_min, d.row_sum_max, d.row_sum_mean);
+    }
+    if (enclosure >= 0)
+        std::fprintf(stderr, "  %s encloses the rest: its %zu patches' rows were not computed; its entries come from the other "
+                     "surfaces' by reciprocity, its own from closure (--every-row computes them)%s\n",
+                     mesh.surfaces[static_cast<std::size_t>(enclosure)].name.c_str(), left_out,
+                     left_out < n ? "; the figures above leave them out" : "");
+    if (!corrections.empty()) std::fprintf(stderr, "  corrections:%s\n", corrections.c_str());
+    if (share && streamed)
+        std::fprintf(stderr, "  %d ranks: the rows stayed on their ranks; rank 0 waited %.3f s for the slowest, then wrote them as the ranks "
+                     "streamed them, %.3g MB received in %.3f s\n", Ranks::size(), share->wait_seconds(), share->bytes_moved() * 1e-6,
+                     share->transfer_seconds());
+    else if (share)
+        std::fprintf(stderr, "  %d ranks: rank 0 waited %.3f s for the slowest, then gathered %.3g MB of rows in %.3f s\n", Ranks::size(),
+                     share->wait_seconds(), share->bytes_moved() * 1e-6, share->transfer_seconds());
+}
+
+/// Under mpirun, a patch matrix: the rows stay on their ranks; their diagnostics are computed
+/// where they are (with their transposes) and combined on rank 0 in row order, and rank 0 writes
+/// the rows as the ranks stream them: the same bytes as one process, and no rank holds F.
+void write_streamed(const FormFactorOptions &o, const Scene &scene, const PatchMesh &mesh, const formfactor::FormFactors &F,
+                    const MpiRows &share, const std::string &accuracy, std::chrono::steady_clock::time_point start) {
+    const std::vector<formfactor::RowDiagnostics> rows = share.diagnose_rows(F, mesh);
+    const std::uint64_t entries = share.nonzeros(F);
+    std::unique_ptr<formfactor::MatrixMarketWriter> values, errors;
+    formfactor::Diagnostics d;
+    if (Ranks::rank() == 0) {
+        d = formfactor::combine(rows);
+        const std::string comment = matrix_comment(scene, o, F.size(), accuracy, d, "");
+        values = std::make_unique<formfactor::MatrixMarketWriter>(o.output, F.size(), entries, comment);
+        if (!o.stderr_path.empty())
+            errors = std::make_unique<formfactor::MatrixMarketWriter>(o.stderr_path, F.size(), entries, "standard errors of\n" + comment);
+    }
+    share.stream(F, values.get(), errors.get());
+    if (Ranks::rank() != 0) return;
+    values->commit();
+    if (errors) errors->commit();
+    if (!o.csv.empty())
+        write_patches_csv(o.csv, mesh, ",sky,sky_error", [&](std::size_t i) -> std::string {
+            return i < F.size() ? sky_cells(rows[i].sum, rows[i].error_sum) : ",,";
+        });
+    const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    if (!o.common.quiet) print_summary(scene, mesh, o, accuracy, F.size(), F.storage(), entries, seconds, d, -1, "", &share, true);
+}
+
 void run(const FormFactorOptions &o) {
     const auto start = std::chrono::steady_clock::now();
     const Scene scene = load_scene(o.scene);
@@ -45,11 +122,16 @@ void run(const FormFactorOptions &o) {
 
     formfactor::Options options = o.ff.options(!o.common.quiet);
     // Under mpirun: each rank computes its block of rows, rank 0 gathers them and writes.
+    // A patch matrix is written as the ranks stream their rows to rank 0; a surface matrix,
+    // adaptive's rows (each gives entries of other rows) and the corrections gather F to rank 0.
+    const bool corrections_asked = o.ff.reciprocity != "none" || o.ff.closure != "none";
+    const bool streamed = Ranks::distributed() && !o.surfaces && !corrections_asked && options.method != formfactor::Method::adaptive;
     std::optional<MpiRows> share;
     if (Ranks::distributed() && o.debug_pair.empty()) {
         if (o.ff.keep_partial) throw InputError("--keep-partial", "not under mpirun (a partial matrix is not gathered from the ranks)");
-        share.emplace(mesh, options.method);
+        share.emplace(mesh, options.method, streamed);
         options.distribution = &*share;
+        if (streamed) options.storage = share->storage(mesh.radiating_patches, options);
         if (!o.common.quiet)
             std::fprintf(stderr, "%s: %d MPI ranks, rows dealt by estimated cost; rank 0 computes %zu of %u rows (%.1f%% of the cost)\n",
                          scene.source.c_str(), Ranks::size(), share->rows_here(), mesh.radiating_patches, 100 * share->cost_share_here());
@@ -101,11 +183,11 @@ void run(const FormFactorOptions &o) {
 
     // The surface matrix leaves out the rows of an enclosure around everything else, unless a
     // correction of the patch matrix asks for them (or --every-row does).
-    const bool corrections_asked = o.ff.reciprocity != "none" || o.ff.closure != "none";
     formfactor::SurfaceRun run;
     if (o.surfaces && !corrections_asked) run = formfactor::compute_surfaces(mesh, rays, options, o.every_row);
     else run.F = formfactor::compute(mesh, rays, options);
     formfactor::FormFactors &F = run.F;
+    if (streamed) return write_streamed(o, scene, mesh, F, *share, accuracy, start);
     if (!F.assembled) return;  // a rank that sent its rows to rank 0
     if (F.partial) hold_interrupt_watchdog();  // writing what --keep-partial keeps
     const formfactor::Diagnostics d = formfactor::diagnose(F, mesh, run.enclosure);
@@ -117,13 +199,7 @@ void run(const FormFactorOptions &o) {
     const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
 
     std::ostringstream comment;
-    comment << "Lambert form factors F_ij (row i: fraction of the energy leaving patch i that reaches patch j)\n"
-            << "scene " << scene.source << ", " << F.size() << " patches, method " << o.ff.method << ", " << accuracy
-            << ", seed " << o.ff.seed << "\n"
-            << "raw reciprocity error max " << d.reciprocity_max << " mean " << d.reciprocity_mean << ", absolute max "
-            << d.reciprocity_absolute_max << "; row sums min "
-            << d.row_sum_min << " max " << d.row_sum_max << " mean " << d.row_sum_mean << "\n";
-    if (!corrections.empty()) comment << "corrections:" << corrections << "\n";
+    comment << matrix_comment(scene, o, F.size(), accuracy, d, corrections);
     if (F.partial) comment << partial_rows_comment(F, "--keep-partial");
 
     if (o.surfaces) {
@@ -152,10 +228,7 @@ void run(const FormFactorOptions &o) {
             if (i >= F.size() || !computed[i]) return ",,";
             double sum = 0, error = 0;
             F.for_each_in_row(i, [&](std::size_t, double f, double e) { sum += f, error += e; });
-            std::ostringstream os;
-            os.precision(12);
-            os << "," << 1 - sum << "," << error;
-            return os.str();
+            return sky_cells(sum, error);
         });
     }
     if (F.partial) {
@@ -163,27 +236,9 @@ void run(const FormFactorOptions &o) {
                      o.output.c_str(), F.rows_done.size(), F.size());
         throw Interrupted();
     }
-    if (!o.common.quiet) {
-        std::fprintf(stderr, "%s: %zu patches, method %s, %s, %s storage, %zu entries, %.2f s\n", scene.source.c_str(),
-                     F.size(), o.ff.method.c_str(), accuracy.c_str(), F.storage() == formfactor::Storage::dense ? "dense" : "sparse",
-                     F.nonzeros(), seconds);
-        const std::size_t left_out = run.enclosure < 0 ? 0 : mesh.surfaces[static_cast<std::size_t>(run.enclosure)].patch_count;
-        if (left_out < F.size()) {
-            std::fprintf(stderr, "  reciprocity |A_i F_ij - A_j F_ji| / max: max %.3g, mean %.3g over the %zu pairs with both entries "
-                         "non-zero; / max(A_i, A_j): max %.3g over those and the %zu seen from one side only (before corrections)\n",
-                         d.reciprocity_max, d.reciprocity_mean, d.pairs_checked, d.reciprocity_absolute_max, d.pairs_one_sided);
-            std::fprintf(stderr, "  row sums: min %.6f, max %.6f, mean %.6f (before corrections)\n", d.row_sum_min, d.row_sum_max, d.row_sum_mean);
-        }
-        if (run.enclosure >= 0)
-            std::fprintf(stderr, "  %s encloses the rest: its %zu patches' rows were not computed; its entries come from the other "
-                         "surfaces' by reciprocity, its own from closure (--every-row computes them)%s\n",
-                         mesh.surfaces[static_cast<std::size_t>(run.enclosure)].name.c_str(), left_out,
-                         left_out < F.size() ? "; the figures above leave them out" : "");
-        if (!corrections.empty()) std::fprintf(stderr, "  corrections:%s\n", corrections.c_str());
-        if (share)
-            std::fprintf(stderr, "  %d ranks: rank 0 waited %.3f s for the slowest, then gathered %.3g MB of rows in %.3f s\n", Ranks::size(),
-                         share->wait_seconds(), share->bytes_moved() * 1e-6, share->transfer_seconds());
-    }
+    if (!o.common.quiet)
+        print_summary(scene, mesh, o, accuracy, F.size(), F.storage(), F.nonzeros(), seconds, d, run.enclosure, corrections,
+                      share ? &*share : nullptr, false);
 }
 }  // namespace
 

@@ -4,6 +4,7 @@
 #include "core/interrupt.h"
 #include "formfactor/estimators.h"
 
+#include <algorithm>
 #include <chrono>
 #include <cstdlib>
 #include <thread>
@@ -174,6 +175,133 @@ void MpiRows::end_progress() const {
     while (g_serialized && read_progress() && !interrupt_requested()) std::this_thread::sleep_for(std::chrono::milliseconds(20));
 #endif
     if (progress_) progress_->finish();
+}
+
+namespace {
+/// An entry of F on its way between ranks.
+struct Sent {
+    std::uint32_t i, j;
+    double F, E;
+};
+#ifdef LAMBERT_MPI
+int message_size(std::size_t bytes, const char *what) {
+    if (bytes > static_cast<std::size_t>(INT32_MAX))
+        throw ResourceError("rank " + std::to_string(g_rank) + ": " + what + " take " + std::to_string(bytes) +
+                            " bytes, more than one MPI message carries (2 GB): use more ranks");
+    return static_cast<int>(bytes);
+}
+#endif
+}  // namespace
+
+std::uint64_t MpiRows::nonzeros(const formfactor::FormFactors &F) const {
+    std::uint64_t here = 0, all = 0;
+    for (std::size_t i = 0; i < F.size(); ++i) F.for_each_in_row(i, [&](std::size_t, double, double) { ++here; });
+    all = here;
+#ifdef LAMBERT_MPI
+    MPI_Allreduce(&here, &all, 1, MPI_UINT64_T, MPI_SUM, MPI_COMM_WORLD);
+#endif
+    return all;
+}
+
+std::vector<formfactor::RowDiagnostics> MpiRows::diagnose_rows(const formfactor::FormFactors &F, const PatchMesh &mesh) const {
+    const std::size_t n = F.size();
+    // Each held row i sends (j, i, F_ij) to the rank that holds row j: row j's transposed entries.
+    std::vector<std::vector<Sent>> outgoing(static_cast<std::size_t>(g_size));
+    for (std::uint32_t i : rows_of_[g_rank])
+        F.for_each_in_row(i, [&](std::size_t j, double f, double) { outgoing[owner_[j]].push_back({static_cast<std::uint32_t>(j), i, f, 0}); });
+    std::vector<Sent> incoming;
+#ifdef LAMBERT_MPI
+    std::vector<int> send_counts(g_size), send_offsets(g_size), receive_counts(g_size), receive_offsets(g_size);
+    std::vector<Sent> sending;
+    for (int r = 0; r < g_size; ++r) {
+        send_offsets[r] = message_size(sending.size() * sizeof(Sent), "the transposed entries");
+        send_counts[r] = message_size(outgoing[r].size() * sizeof(Sent), "the transposed entries");
+        sending.insert(sending.end(), outgoing[r].begin(), outgoing[r].end());
+        std::vector<Sent>().swap(outgoing[r]);
+    }
+    MPI_Alltoall(send_counts.data(), 1, MPI_INT, receive_counts.data(), 1, MPI_INT, MPI_COMM_WORLD);
+    std::size_t total = 0;
+    for (int r = 0; r < g_size; ++r) receive_offsets[r] = message_size(total, "the transposed entries"), total += receive_counts[r];
+    incoming.resize(total / sizeof(Sent));
+    MPI_Alltoallv(sending.data(), send_counts.data(), send_offsets.data(), MPI_BYTE, incoming.data(), receive_counts.data(),
+                  receive_offsets.data(), MPI_BYTE, MPI_COMM_WORLD);
+#else
+    incoming = std::move(outgoing[0]);
+#endif
+    // transposed[i]: (j, F_ji) for the rows j with an entry in column i, in increasing j.
+    std::vector<std::vector<std::pair<std::uint32_t, double>>> transposed(n);
+    for (const Sent &e : incoming) transposed[e.i].emplace_back(e.j, e.F);
+    std::vector<Sent>().swap(incoming);
+    struct Row {
+        std::uint64_t i;
+        formfactor::RowDiagnostics d;
+    };
+    std::vector<Row> here;
+    for (std::uint32_t i : rows_of_[g_rank]) {
+        auto &column = transposed[i];
+        std::sort(column.begin(), column.end());
+        here.push_back({i, formfactor::diagnose_row(F, mesh, i, -1, [&](std::size_t j) {
+                            const auto it = std::lower_bound(column.begin(), column.end(), std::pair<std::uint32_t, double>(j, -1e300));
+                            return it != column.end() && it->first == j ? it->second : 0.0;
+                        })});
+        std::vector<std::pair<std::uint32_t, double>>().swap(column);
+    }
+    static_assert(std::is_trivially_copyable_v<Row>);
+    std::vector<Row> all;
+#ifdef LAMBERT_MPI
+    const int bytes = message_size(here.size() * sizeof here[0], "the rows' diagnostics");
+    std::vector<int> counts(g_size), offsets(g_size);
+    MPI_Gather(&bytes, 1, MPI_INT, counts.data(), 1, MPI_INT, 0, MPI_COMM_WORLD);
+    std::size_t sum = 0;
+    if (g_rank == 0)
+        for (int r = 0; r < g_size; ++r) offsets[r] = message_size(sum, "the rows' diagnostics"), sum += counts[r];
+    all.resize(sum / sizeof here[0]);
+    MPI_Gatherv(here.data(), bytes, MPI_BYTE, all.data(), counts.data(), offsets.data(), MPI_BYTE, 0, MPI_COMM_WORLD);
+#else
+    all = std::move(here);
+#endif
+    if (g_rank != 0) return {};
+    std::vector<formfactor::RowDiagnostics> rows(n);
+    for (const Row &r : all) rows[r.i] = r.d;
+    return rows;
+}
+
+void MpiRows::stream(const formfactor::FormFactors &F, formfactor::MatrixMarketWriter *values, formfactor::MatrixMarketWriter *errors) const {
+    auto write = [&](std::size_t i, std::size_t j, double f, double e) {
+        values->entry(i, j, f);
+        if (errors) errors->entry(i, j, e);
+    };
+    constexpr int kBlockTag = 73;
+    const std::size_t n = F.size();
+    const auto started = std::chrono::steady_clock::now();
+    bytes_ = 0;
+    for (std::size_t first = 0; first < n;) {
+        std::size_t end = first;
+        while (end < n && owner_[end] == owner_[first]) ++end;
+        const int owner = static_cast<int>(owner_[first]);
+        if (g_rank == 0 && owner == 0) {
+            for (std::size_t i = first; i < end; ++i) F.for_each_in_row(i, [&](std::size_t j, double f, double e) { write(i, j, f, e); });
+        }
+#ifdef LAMBERT_MPI
+        else if (g_rank == 0) {
+            MPI_Status status;
+            MPI_Probe(owner, kBlockTag, MPI_COMM_WORLD, &status);
+            int bytes = 0;
+            MPI_Get_count(&status, MPI_BYTE, &bytes);
+            std::vector<Sent> block(static_cast<std::size_t>(bytes) / sizeof(Sent));
+            MPI_Recv(block.data(), bytes, MPI_BYTE, owner, kBlockTag, MPI_COMM_WORLD, MPI_STATUS_IGNORE);
+            for (const Sent &e : block) write(e.i, e.j, e.F, e.E);
+            bytes_ += bytes;
+        } else if (g_rank == owner) {
+            std::vector<Sent> block;
+            for (std::size_t i = first; i < end; ++i)
+                F.for_each_in_row(i, [&](std::size_t j, double f, double e) { block.push_back({static_cast<std::uint32_t>(i), static_cast<std::uint32_t>(j), f, e}); });
+            MPI_Send(block.data(), message_size(block.size() * sizeof(Sent), "a block of rows"), MPI_BYTE, 0, kBlockTag, MPI_COMM_WORLD);
+        }
+#endif
+        first = end;
+    }
+    transfer_ = std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
 }
 
 void MpiRows::share(radiosity::Radiosity &M) const {

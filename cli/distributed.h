@@ -53,14 +53,22 @@ class MpiRows final : public formfactor::RowDistribution, public radiosity::Exch
     void begin_progress(const std::string &label, std::uint64_t work_here, bool enabled) const override;
     void advance_progress(std::uint64_t work) const override;
     void end_progress() const override;
+    /// With rows kept on the ranks: every row's diagnostics (on rank 0, in row order; empty on the
+    /// others), from the rows and their transposes, which the ranks exchange (MPI_Alltoallv).
+    std::vector<formfactor::RowDiagnostics> diagnose_rows(const formfactor::FormFactors &F, const PatchMesh &mesh) const;
+    /// The entries stored on all ranks.
+    std::uint64_t nonzeros(const formfactor::FormFactors &F) const;
+    /// Rank 0 writes F (and E, where `E` is given) in row order as the ranks send their blocks of
+    /// rows, one block at a time: rank 0 never holds more than its own rows and one block.
+    void stream(const formfactor::FormFactors &F, formfactor::MatrixMarketWriter *values, formfactor::MatrixMarketWriter *errors) const;
     /// formfactor::storage_for on every rank, dense only where every rank agrees (their memory
     /// budgets may differ), so that every rank sums F B in the same order.
     formfactor::Storage storage(std::size_t n, const formfactor::Options &options) const;
     /// This rank's rows and their share of the estimated cost.
     std::size_t rows_here() const;
     double cost_share_here() const { return share_; }
-    /// After gather(): seconds spent waiting for the slowest rank (imbalance), then moving the
-    /// rows (communication), and the bytes moved to rank 0.
+    /// After gather() or stream(): seconds spent waiting for the slowest rank (imbalance), then
+    /// moving the rows to rank 0 (communication; streamed: and writing them), and the bytes moved.
     double wait_seconds() const { return wait_; }
     double transfer_seconds() const { return transfer_; }
     double bytes_moved() const { return bytes_; }

@@ -12,13 +12,19 @@
 // come after them, only block).
 #pragma once
 
+#include "core/output_file.h"
 #include "core/ray_scene.h"
 #include "meshing/patch_mesh.h"
 
 #include <Eigen/Dense>
 #include <Eigen/SparseCore>
 
+#include <algorithm>
+#include <cmath>
 #include <cstdint>
+#include <cstdio>
+#include <filesystem>
+#include <memory>
 #include <optional>
 #include <string>
 #include <vector>
@@ -226,6 +232,19 @@ struct Diagnostics {
 /// Rows of the patches of surface `left_out` (an index into mesh.surfaces), and pairs with one
 /// of them, are not counted (compute_surfaces leaves them out).
 Diagnostics diagnose(const FormFactors &F, const PatchMesh &mesh, int left_out = -1);
+/// One row's part of diagnose(), and its errors' sum: computed where the row is (a distributed
+/// run's process that holds it), then combined in row order, so that the figures are the same
+/// bits however the rows were shared.
+struct RowDiagnostics {
+    double sum = 0, error_sum = 0;
+    double relative_sum = 0, relative_max = 0, absolute_max = 0;
+    std::uint64_t pairs_checked = 0, pairs_one_sided = 0;
+};
+/// Row i (held by F); `transposed(j)` gives F_ji, 0 where it is not stored.
+template <class Transposed>
+RowDiagnostics diagnose_row(const FormFactors &F, const PatchMesh &mesh, std::size_t i, int left_out, Transposed &&transposed);
+/// The figures of the rows counted, in row order.
+Diagnostics combine(const std::vector<RowDiagnostics> &rows);
 
 /// --reciprocity average: A_i F_ij and A_j F_ji both replaced by their mean.
 void average_reciprocity(FormFactors &F, const PatchMesh &mesh);
@@ -282,6 +301,23 @@ FormFactors from_matrix(Eigen::SparseMatrix<double, Eigen::RowMajor> F, std::siz
 /// Matrix Market "coordinate real general", 1-based, 17 significant digits, written atomically.
 void write_matrix_market(const std::filesystem::path &path, const FormFactors &F, bool std_errors,
                          const std::string &comment);
+/// The same file, an entry at a time in row order (a distributed run streams its processes' rows
+/// to the one that writes): a temporary file renamed by commit(), removed if it is never called.
+class MatrixMarketWriter {
+  public:
+    MatrixMarketWriter(std::filesystem::path path, std::size_t n, std::size_t nonzeros, const std::string &comment);
+    ~MatrixMarketWriter();
+    MatrixMarketWriter(const MatrixMarketWriter &) = delete;
+    MatrixMarketWriter &operator=(const MatrixMarketWriter &) = delete;
+    void entry(std::size_t i, std::size_t j, double value);
+    void commit();
+
+  private:
+    std::filesystem::path path_;
+    std::unique_ptr<OutputFile> out_;
+    std::FILE *file_ = nullptr;
+    std::size_t expected_ = 0, written_ = 0;
+};
 /// Reads a Matrix Market coordinate real matrix (F.mtx); InputError naming the file and line.
 /// With form_factors, a negative entry is an error too.
 Eigen::SparseMatrix<double, Eigen::RowMajor> read_matrix_market(const std::filesystem::path &path, bool form_factors = false);
@@ -291,5 +327,33 @@ Eigen::SparseMatrix<double, Eigen::RowMajor> read_matrix_market(const std::files
 /// the row's errors summed).
 void write_surface_csv(const std::filesystem::path &matrix_path, const std::filesystem::path &areas_path,
                        const SurfaceMatrix &S, const std::filesystem::path &errors_path = {});
+
+template <class Transposed>
+RowDiagnostics diagnose_row(const FormFactors &F, const PatchMesh &mesh, std::size_t i, int left_out, Transposed &&transposed) {
+    RowDiagnostics d;
+    const double Ai = mesh.patches[i].area;
+    auto of_left_out = [&](std::size_t k) { return left_out >= 0 && mesh.patches[k].surface == static_cast<std::uint32_t>(left_out); };
+    F.for_each_in_row(i, [&](std::size_t j, double Fij, double Eij) {
+        d.sum += Fij, d.error_sum += Eij;
+        if (of_left_out(j)) return;
+        // Each unordered pair once: from the lower row, or from the upper one when the lower row
+        // has no entry for it.
+        const double Fji = transposed(j);
+        if (j < i && Fji != 0) return;
+        const double a = Ai * Fij, b = mesh.patches[j].area * Fji;
+        const double m = std::max(std::abs(a), std::abs(b));
+        if (m <= 0) return;
+        d.absolute_max = std::max(d.absolute_max, std::abs(a - b) / std::max(Ai, mesh.patches[j].area));
+        if (a == 0 || b == 0) {
+            ++d.pairs_one_sided;
+            return;
+        }
+        const double rel = std::abs(a - b) / m;
+        d.relative_max = std::max(d.relative_max, rel);
+        d.relative_sum += rel;
+        ++d.pairs_checked;
+    });
+    return d;
+}
 
 }  // namespace lambert::formfactor

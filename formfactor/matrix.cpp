@@ -364,43 +364,28 @@ SurfaceRun compute_surfaces(const PatchMesh &mesh, const Visibility &visibility,
 
 Diagnostics diagnose(const FormFactors &F, const PatchMesh &mesh, int left_out) {
     LAMBERT_CHECK(F.holds_every_row());  // the whole matrix, not a distributed process's rows
+    std::vector<RowDiagnostics> rows;
+    for (std::size_t i = 0; i < F.size(); ++i)
+        if (!of_surface(mesh, i, left_out)) rows.push_back(diagnose_row(F, mesh, i, left_out, [&](std::size_t j) { return F.value(j, i); }));
+    return combine(rows);
+}
+
+Diagnostics combine(const std::vector<RowDiagnostics> &rows) {
     Diagnostics d;
-    const std::size_t n = F.size();
-    std::size_t rows = 0;
-    d.row_sum_min = 1e300;
+    d.row_sum_min = rows.empty() ? 0 : 1e300;
     double sum_of_sums = 0, sum_rel = 0;
-    for (std::size_t i = 0; i < n; ++i) {
-        if (of_surface(mesh, i, left_out)) continue;
-        ++rows;
-        double row = 0;
-        const double Ai = mesh.patches[i].area;
-        F.for_each_in_row(i, [&](std::size_t j, double Fij, double) {
-            row += Fij;
-            if (of_surface(mesh, j, left_out)) return;
-            // Each unordered pair once: from the lower row, or from the upper one when the
-            // lower row has no entry for it.
-            const double Fji = F.value(j, i);
-            if (j < i && Fji != 0) return;
-            const double a = Ai * Fij, b = mesh.patches[j].area * Fji;
-            const double m = std::max(std::abs(a), std::abs(b));
-            if (m <= 0) return;
-            d.reciprocity_absolute_max = std::max(d.reciprocity_absolute_max, std::abs(a - b) / std::max(Ai, mesh.patches[j].area));
-            if (a == 0 || b == 0) {
-                ++d.pairs_one_sided;
-                return;
-            }
-            const double rel = std::abs(a - b) / m;
-            d.reciprocity_max = std::max(d.reciprocity_max, rel);
-            sum_rel += rel;
-            ++d.pairs_checked;
-        });
-        d.row_sum_min = std::min(d.row_sum_min, row);
-        d.row_sum_max = std::max(d.row_sum_max, row);
-        sum_of_sums += row;
+    for (const RowDiagnostics &r : rows) {
+        d.row_sum_min = std::min(d.row_sum_min, r.sum);
+        d.row_sum_max = std::max(d.row_sum_max, r.sum);
+        sum_of_sums += r.sum;
+        sum_rel += r.relative_sum;
+        d.reciprocity_max = std::max(d.reciprocity_max, r.relative_max);
+        d.reciprocity_absolute_max = std::max(d.reciprocity_absolute_max, r.absolute_max);
+        d.pairs_checked += r.pairs_checked;
+        d.pairs_one_sided += r.pairs_one_sided;
     }
-    if (rows == 0) d.row_sum_min = 0;
-    d.row_sum_mean = rows ? sum_of_sums / static_cast<double>(rows) : 0;
-    d.reciprocity_mean = d.pairs_checked ? sum_rel / d.pairs_checked : 0;
+    d.row_sum_mean = rows.empty() ? 0 : sum_of_sums / static_cast<double>(rows.size());
+    d.reciprocity_mean = d.pairs_checked ? sum_rel / static_cast<double>(d.pairs_checked) : 0;
     return d;
 }
 

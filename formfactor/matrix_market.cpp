@@ -12,23 +12,39 @@
 namespace lambert::formfactor {
 
 void write_matrix_market(const std::filesystem::path &path, const FormFactors &F, bool std_errors, const std::string &comment) {
-    OutputFile out(path);
-    {
-        std::FILE *f = std::fopen(out.temp_path().c_str(), "wb");
-        if (!f) throw InputError(path.string(), "cannot write");
-        std::fprintf(f, "%%%%MatrixMarket matrix coordinate real general\n");
-        std::istringstream lines(comment);
-        for (std::string line; std::getline(lines, line);) std::fprintf(f, "%% %s\n", line.c_str());
-        std::fprintf(f, "%zu %zu %zu\n", F.size(), F.size(), F.nonzeros());
-        for (std::size_t i = 0; i < F.size(); ++i)
-            F.for_each_in_row(i, [&](std::size_t j, double Fij, double Eij) {
-                std::fprintf(f, "%zu %zu %.17g\n", i + 1, j + 1, std_errors ? Eij : Fij);
-            });
-        const bool ok = std::fflush(f) == 0 && !std::ferror(f);
-        std::fclose(f);
-        if (!ok) throw InputError(path.string(), "write failed");
-    }
+    MatrixMarketWriter out(path, F.size(), F.nonzeros(), comment);
+    for (std::size_t i = 0; i < F.size(); ++i)
+        F.for_each_in_row(i, [&](std::size_t j, double Fij, double Eij) { out.entry(i, j, std_errors ? Eij : Fij); });
     out.commit();
+}
+
+MatrixMarketWriter::MatrixMarketWriter(std::filesystem::path path, std::size_t n, std::size_t nonzeros, const std::string &comment)
+    : path_(std::move(path)), out_(std::make_unique<OutputFile>(path_)), expected_(nonzeros) {
+    file_ = std::fopen(out_->temp_path().c_str(), "wb");
+    if (!file_) throw InputError(path_.string(), "cannot write");
+    std::fprintf(file_, "%%%%MatrixMarket matrix coordinate real general\n");
+    std::istringstream lines(comment);
+    for (std::string line; std::getline(lines, line);) std::fprintf(file_, "%% %s\n", line.c_str());
+    std::fprintf(file_, "%zu %zu %zu\n", n, n, nonzeros);
+}
+
+MatrixMarketWriter::~MatrixMarketWriter() {
+    if (file_) std::fclose(file_);  // not committed: the OutputFile removes the temporary file
+}
+
+void MatrixMarketWriter::entry(std::size_t i, std::size_t j, double value) {
+    std::fprintf(file_, "%zu %zu %.17g\n", i + 1, j + 1, value);
+    ++written_;
+}
+
+void MatrixMarketWriter::commit() {
+    if (written_ != expected_)
+        throw std::logic_error(path_.string() + ": " + std::to_string(written_) + " entries written, " + std::to_string(expected_) + " announced");
+    const bool ok = std::fflush(file_) == 0 && !std::ferror(file_);
+    std::fclose(file_);
+    file_ = nullptr;
+    if (!ok) throw InputError(path_.string(), "write failed");
+    out_->commit();
 }
 
 Eigen::SparseMatrix<double, Eigen::RowMajor> read_matrix_market(const std::filesystem::path &path, bool form_factors) {

@@ -11,19 +11,27 @@ trap 'rm -rf "$dir"' EXIT
 fail() { echo "FAIL: $*"; exit 1; }
 mpi=(mpirun --allow-run-as-root --oversubscribe)
 
-same_bytes() {  # same_bytes NAME FORMFACTOR-ARGS... (with -o and --stderr named by the test)
-  local name=$1; shift
-  "$lambert" formfactor "$@" -o "$dir/$name-1.mtx" --stderr "$dir/$name-1e.mtx" -q || fail "$name: one process"
+# A patch matrix is streamed to rank 0 from the rows that stay on their ranks; adaptive's (whose
+# rows give entries of other rows) is gathered. Either way: F, E and the patch CSV with its sky.
+same_bytes() {  # same_bytes NAME streamed|gathered FORMFACTOR-ARGS... (with -o, --stderr and --csv named by the test)
+  local name=$1 how=$2; shift 2
+  "$lambert" formfactor "$@" -o "$dir/$name-1.mtx" --stderr "$dir/$name-1e.mtx" --csv "$dir/$name-1.csv" -q || fail "$name: one process"
   for k in 2 3; do
-    "${mpi[@]}" -np $k "$lambert" formfactor "$@" -o "$dir/$name-$k.mtx" --stderr "$dir/$name-${k}e.mtx" -q 2>"$dir/err" || fail "$name: $k ranks: $(cat "$dir/err")"
+    "${mpi[@]}" -np $k "$lambert" formfactor "$@" -o "$dir/$name-$k.mtx" --stderr "$dir/$name-${k}e.mtx" --csv "$dir/$name-$k.csv" \
+      2>"$dir/err" || fail "$name: $k ranks: $(cat "$dir/err")"
     cmp -s "$dir/$name-1.mtx" "$dir/$name-$k.mtx" || fail "$name: F differs between 1 process and $k ranks"
     cmp -s "$dir/$name-1e.mtx" "$dir/$name-${k}e.mtx" || fail "$name: E differs between 1 process and $k ranks"
+    cmp -s "$dir/$name-1.csv" "$dir/$name-$k.csv" || fail "$name: the patch CSV differs between 1 process and $k ranks"
+    if [ "$how" = streamed ]; then grep -q "the rows stayed on their ranks" "$dir/err" || fail "$name: not streamed: $(cat "$dir/err")"
+    else grep -q "gathered .* MB of rows" "$dir/err" || fail "$name: not gathered: $(cat "$dir/err")"; fi
   done
 }
-same_bytes parallel parallel_squares --max-edge 0.25 --method pairs --samples 64 --seed 3
-same_bytes cornell cornell --max-edge 150 --samples 8 --seed 5
-same_bytes adaptive furnace_box --max-edge 0.25 --method adaptive --tolerance 1e-4
-same_bytes obstructed obstructed_squares --max-edge 0.25 --method hemisphere --tolerance 1e-4
+same_bytes parallel streamed parallel_squares --max-edge 0.25 --method pairs --samples 64 --seed 3
+same_bytes cornell streamed cornell --max-edge 150 --samples 8 --seed 5
+same_bytes sparse streamed cornell --max-edge 150 --method rays --samples 256 --storage sparse
+same_bytes adaptive gathered furnace_box --max-edge 0.25 --method adaptive --tolerance 1e-4
+same_bytes obstructed streamed obstructed_squares --max-edge 0.25 --method hemisphere --tolerance 1e-4
+same_bytes corrected gathered cornell --max-edge 150 --samples 8 --reciprocity average
 
 for scene in obstructed_squares sphere_interior; do
   "$lambert" formfactor $scene --surfaces -o "$dir/s1.csv" --stderr "$dir/s1e.csv" -q || fail "$scene --surfaces"
