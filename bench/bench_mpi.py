@@ -6,7 +6,8 @@
 Runs, on the same scene and seed: one process with 1 and with all threads, and mpirun -np K with
 one thread per rank for K = 1, 2 (oversubscribed beyond the cores). Prints the wall times, the
 speed-ups, the share of the run rank 0 spent waiting for the slowest rank and moving rows, and
-checks that every run wrote the same bytes. Then a model, stated as one:
+checks that every run wrote the same bytes. Then `radiosity --solver jacobi` the same way (F's
+rows stay on the ranks, B exchanged each sweep), and a model, stated as one:
 
     T(K) = (per-row cost x rows) / (K x cores per node) + gathered bytes / bandwidth
 
@@ -59,9 +60,12 @@ def main():
     def record(name, seconds, stderr, out):
         m = re.search(r"(\d+) patches, method", stderr)
         entry = {"run": name, "seconds": seconds, "patches": int(m.group(1)) if m else None, "output": out}
-        w = re.search(r"waited ([\d.]+) s for the slowest, then gathered ([\d.e+]+) MB of rows in ([\d.]+) s", stderr)
+        w = re.search(r"waited ([\d.]+) s for the slowest, then (?:gathered ([\d.e+]+) MB of rows in ([\d.]+) s"
+                      r"|wrote them as the ranks streamed them, ([\d.e+]+) MB received in ([\d.]+) s)", stderr)
         if w:
-            entry.update(wait_seconds=float(w.group(1)), gathered_mb=float(w.group(2)), transfer_seconds=float(w.group(3)))
+            streamed = w.group(4) is not None
+            entry.update(wait_seconds=float(w.group(1)), gathered_mb=float(w.group(4) if streamed else w.group(2)),
+                         transfer_seconds=float(w.group(5) if streamed else w.group(3)), streamed=streamed)
         results["runs"].append(entry)
         return entry
 
@@ -84,6 +88,28 @@ def main():
             extra = f" {r['wait_seconds']:7.3f}s {r['gathered_mb']:7.1f}MB {r['transfer_seconds']:6.3f}s"
         print(f"{r['run']:32} {r['seconds']:8.2f} {r['speedup']:8.2f}x{extra}")
     print(f"every run wrote the same bytes: {same}")
+    print("(a patch matrix is streamed to rank 0 as it writes: 'moved' includes writing the text)")
+
+    # radiosity --solver jacobi: F's rows stay on the ranks, which exchange B each sweep.
+    solve_base = [args.lambert, "radiosity", args.scene, "--max-edge", str(args.max_edge), "--method", args.method,
+                  "--solver", "jacobi", "--tol", "1e-9", "--threads", "1"]
+    solves = []
+    for k in [0] + [int(x) for x in args.ranks.split(",")]:
+        out = f"{work}/solve{k}"
+        cmd = (mpirun + ["-np", str(k)] if k else []) + solve_base + ["-o", out]
+        seconds, stderr = run(cmd)
+        m = re.search(r"solver jacobi: converged after (\d+) iterations, residual \S+, ([\d.]+) s \(form factors ([\d.]+) s\)", stderr)
+        solves.append({"run": f"mpirun -np {k}, 1 thread each" if k else "1 process, 1 thread", "seconds": seconds,
+                       "sweeps": int(m.group(1)), "solve_seconds": float(m.group(2)), "form_factor_seconds": float(m.group(3)),
+                       "on_ranks": "solver jacobi on the ranks' rows" in stderr, "output": f"{out}/patches.csv"})
+    same_solution = all(filecmp.cmp(solves[0]["output"], r["output"], shallow=False) for r in solves)
+    results["radiosity_jacobi"] = {"runs": solves, "same_bytes": same_solution}
+    print(f"\nradiosity --solver jacobi --tol 1e-9 ({solves[0]['sweeps']} sweeps), F's rows kept on the ranks:")
+    print(f"{'run':32} {'seconds':>8} {'speed-up':>9} {'F':>8} {'solve':>8}")
+    for r in solves:
+        r["speedup"] = solves[0]["seconds"] / r["seconds"]
+        print(f"{r['run']:32} {r['seconds']:8.2f} {r['speedup']:8.2f}x {r['form_factor_seconds']:7.2f}s {r['solve_seconds']:7.3f}s")
+    print(f"every run wrote the same patches.csv: {same_solution}; each sweep exchanges {24 * one['patches'] / 1e3:.1f} kB (24 bytes a patch)")
 
     # The model. Per-row cost at one thread, here, at two sizes: cost(n) ~ n^alpha.
     small = run(base[:3] + ["--max-edge", str(args.small_max_edge), "--method", args.method, "--threads", "1", "-o", f"{work}/s.mtx"])
@@ -109,8 +135,10 @@ def main():
     print(f"  per-row cost, 1 thread: {per_row_small * 1e3:.2f} ms at {n_small} rows, {per_row_big * 1e3:.2f} ms at {n_big}: grows as rows^{alpha:.2f}")
     print(f"  -> {per_row_N:.3g} s per row at {N:.0f}; compute {compute:.3g} s; rows gathered to rank 0: {volume / 1e9:.3g} GB in {transfer:.3g} s;"
           f" total {compute + transfer:.3g} s ({(compute + transfer) / 3600:.2g} h)")
-    print("  (a dense matrix of that size does not fit one node: its rows would have to stay on the ranks and be streamed out)"
-          if volume > 256e9 else "")
+    per_rank = 16 * N * N / ranks
+    results["model"].update(jacobi_rows_bytes_per_rank=per_rank, jacobi_exchange_bytes_per_sweep=24 * N)
+    print(f"  radiosity --solver jacobi keeps the rows on the ranks: {per_rank / 1e9:.3g} GB of dense F and E per node, "
+          f"{24 * N / 1e6:.3g} MB exchanged per sweep; no gather")
     if args.json:
         with open(args.json, "w") as f:
             json.dump(results, f, indent=2)

@@ -253,7 +253,13 @@ void run_stochastic(const RadiosityOptions &o, const Scene &scene, const PatchMe
                     std::chrono::steady_clock::time_point start) {
     const auto quads = mesh.index_quads();
     const RayScene rays(mesh.vertices, quads);
-    const radiosity::StochasticSolution s = radiosity::solve_stochastic(mesh, rays, o.solver.stochastic(o.ff, !o.common.quiet));
+    // Under mpirun every rank shoots its blocks of each pass's rays and the tallies are summed:
+    // every rank holds the solution, the same bits as one process's; rank 0 writes it.
+    radiosity::StochasticOptions options = o.solver.stochastic(o.ff, !o.common.quiet);
+    const MpiRays sharing;
+    if (Ranks::distributed()) options.sharing = &sharing;
+    const radiosity::StochasticSolution s = radiosity::solve_stochastic(mesh, rays, options);
+    if (Ranks::rank() != 0) return;
     const double m2 = scene.meters_per_unit * scene.meters_per_unit;
     const radiosity::EnergyBalance balance = radiosity::energy_balance(s, mesh, m2);
     auto rgb = [](const radiosity::Radiosity &M) {
@@ -331,11 +337,11 @@ void run(const RadiosityOptions &o) {
     std::error_code ec;
     const bool made_dir = !std::filesystem::exists(dir, ec);
     if (Ranks::distributed()) {
-        // Under mpirun the form factors' rows are shared; the matrix-free solvers do not share
-        // their work yet, and a partial result is not gathered.
-        if (chosen.solver.solver == "hierarchical" || radiosity::is_stochastic(chosen.solver.solver))
-            throw InputError("--solver", "solver " + chosen.solver.solver + " runs on one process (mpirun -np 1); under mpirun the "
-                                         "matrix solvers share the form factors' rows across ranks");
+        // Under mpirun the form factors' rows and the stochastic solvers' rays are shared; the
+        // hierarchy does not share its work yet, and a partial result is not gathered.
+        if (chosen.solver.solver == "hierarchical")
+            throw InputError("--solver", "solver hierarchical runs on one process (mpirun -np 1); under mpirun the matrix solvers "
+                                         "share the form factors' rows across ranks and the stochastic solvers their rays");
         if (o.ff.keep_partial) throw InputError("--keep-partial", "not under mpirun (a partial matrix is not gathered from the ranks)");
     }
     if (Ranks::rank() == 0) warn_if_slow(scene, mesh, chosen);
@@ -345,7 +351,7 @@ void run(const RadiosityOptions &o) {
     }
     if (radiosity::is_stochastic(chosen.solver.solver)) {
         if (!o.ff_file.empty()) throw InputError("--ff", "solver " + chosen.solver.solver + " shoots rays and uses no form-factor matrix");
-        make_output_directory(dir);
+        if (Ranks::rank() == 0) make_output_directory(dir);
         return run_stochastic(chosen, scene, mesh, dir, made_dir, start);
     }
     // Under mpirun every rank computes its block of F's rows. A solver that runs on distributed

@@ -63,6 +63,38 @@ int Ranks::size() { return g_size; }
 std::FILE *Ranks::error_stream() { return g_errors; }
 bool Ranks::serialized() { return g_serialized; }
 
+namespace {
+/// An entry of F on its way between ranks.
+struct Sent {
+    std::uint32_t i, j;
+    double F, E;
+};
+#ifdef LAMBERT_MPI
+int message_size(std::size_t bytes, const char *what) {
+    if (bytes > static_cast<std::size_t>(INT32_MAX))
+        throw ResourceError("rank " + std::to_string(g_rank) + ": " + what + " take " + std::to_string(bytes) +
+                            " bytes, more than one MPI message carries (2 GB): use more ranks");
+    return static_cast<int>(bytes);
+}
+#endif
+}  // namespace
+
+void MpiRays::sum(std::span<std::int64_t> values) const {
+#ifdef LAMBERT_MPI
+    if (g_size > 1) MPI_Allreduce(MPI_IN_PLACE, values.data(), message_size(values.size(), "a tally"), MPI_INT64_T, MPI_SUM, MPI_COMM_WORLD);
+#else
+    (void)values;
+#endif
+}
+
+void MpiRays::bitwise_or(std::span<std::uint64_t> bits) const {
+#ifdef LAMBERT_MPI
+    if (g_size > 1) MPI_Allreduce(MPI_IN_PLACE, bits.data(), message_size(bits.size(), "a tally"), MPI_UINT64_T, MPI_BOR, MPI_COMM_WORLD);
+#else
+    (void)bits;
+#endif
+}
+
 MpiRows::MpiRows(const PatchMesh &mesh, formfactor::Method method, bool keep) : keep_(keep) {
     const std::vector<double> costs = formfactor::row_costs(mesh, method);
     owner_ = formfactor::deal_rows(costs, static_cast<std::uint32_t>(Ranks::size()));
@@ -177,21 +209,6 @@ void MpiRows::end_progress() const {
     if (progress_) progress_->finish();
 }
 
-namespace {
-/// An entry of F on its way between ranks.
-struct Sent {
-    std::uint32_t i, j;
-    double F, E;
-};
-#ifdef LAMBERT_MPI
-int message_size(std::size_t bytes, const char *what) {
-    if (bytes > static_cast<std::size_t>(INT32_MAX))
-        throw ResourceError("rank " + std::to_string(g_rank) + ": " + what + " take " + std::to_string(bytes) +
-                            " bytes, more than one MPI message carries (2 GB): use more ranks");
-    return static_cast<int>(bytes);
-}
-#endif
-}  // namespace
 
 std::uint64_t MpiRows::nonzeros(const formfactor::FormFactors &F) const {
     std::uint64_t here = 0, all = 0;

@@ -6,6 +6,7 @@
 
 #include "formfactor/formfactor.h"
 #include "radiosity/radiosity.h"
+#include "radiosity/stochastic.h"
 
 #include "core/progress.h"
 
@@ -33,6 +34,16 @@ class Ranks {
     static std::FILE *error_stream();
     /// Whether threads other than the main one may call MPI, one at a time (MPI_THREAD_SERIALIZED).
     static bool serialized();
+};
+
+/// The stochastic solvers' rays across the ranks: each shoots every size()-th block of a pass,
+/// and the tallies are summed by MPI_Allreduce.
+class MpiRays final : public radiosity::RaySharing {
+  public:
+    std::uint32_t processes() const override { return static_cast<std::uint32_t>(Ranks::size()); }
+    std::uint32_t index() const override { return static_cast<std::uint32_t>(Ranks::rank()); }
+    void sum(std::span<std::int64_t> values) const override;
+    void bitwise_or(std::span<std::uint64_t> bits) const override;
 };
 
 /// The rows of F dealt to the ranks in blocks of about equal estimated cost (formfactor::deal_rows

@@ -254,6 +254,29 @@ class Tally {
     std::uint64_t lost() const { return lost_.load(); }
     std::uint64_t cast() const { return cast_.load(); }
 
+    /// A distributed run (RaySharing): every thread's scores, and the rays lost and cast since
+    /// the last call, summed over the processes; afterwards this process's tally is everyone's.
+    /// Returns the rays the other processes cast meanwhile. Nothing without `sharing`.
+    std::uint64_t share(const RaySharing *sharing) {
+        if (!sharing) return 0;
+        std::vector<std::int64_t> acc(3 * n_, 0);
+        std::vector<std::uint64_t> reached(words_, 0);
+        for (Scores &s : scores_) {
+            for (std::size_t k = 0; k < acc.size(); ++k) acc[k] += std::exchange(s.acc_[k], 0);
+            for (std::size_t w = 0; w < words_; ++w) reached[w] |= std::exchange(s.reached_[w], 0);
+        }
+        std::int64_t counts[2] = {std::int64_t(lost_.load() - shared_lost_), std::int64_t(cast_.load() - shared_cast_)};
+        const std::int64_t cast_here = counts[1];
+        sharing->sum(acc);
+        sharing->bitwise_or(reached);
+        sharing->sum(counts);
+        Scores &mine = local();
+        mine.acc_ = std::move(acc), mine.reached_ = std::move(reached);
+        lost_ = shared_lost_ += std::uint64_t(counts[0]);
+        cast_ = shared_cast_ += std::uint64_t(counts[1]);
+        return std::uint64_t(counts[1] - cast_here);
+    }
+
   private:
     /// Patch i's sum over the threads' scores, as power; and reset them.
     Eigen::RowVector3d drain(std::size_t i, double unit) {
@@ -265,7 +288,22 @@ class Tally {
     std::size_t n_, words_;
     tbb::enumerable_thread_specific<Scores> scores_;
     std::atomic<std::uint64_t> lost_{0}, cast_{0};
+    std::uint64_t shared_lost_ = 0, shared_cast_ = 0;  // the counts over every process at the last share()
 };
+
+/// body(first, end) for this process's blocks of kBlock of [0, count), in parallel: every block,
+/// or with `sharing` every processes()-th from index(). Each ray or particle is seeded by its own
+/// index, so which process or thread takes a block changes nothing.
+template <class Body>
+void for_my_blocks(std::uint64_t count, const RaySharing *sharing, const Body &body) {
+    const std::uint64_t blocks = (count + kBlock - 1) / kBlock, stride = sharing ? sharing->processes() : 1,
+                        first = sharing ? sharing->index() : 0;
+    const std::uint64_t mine = blocks > first ? (blocks - first + stride - 1) / stride : 0;
+    tbb::parallel_for(std::uint64_t(0), mine, [&](std::uint64_t t) {
+        const std::uint64_t b = first + t * stride;
+        body(b * kBlock, std::min(count, (b + 1) * kBlock));
+    });
+}
 
 /// A share in fixed point, rounded half away from zero (inline: std::llround is a call).
 std::array<std::int64_t, 3> fixed_share(const Eigen::RowVector3d &ratio) {
@@ -307,7 +345,7 @@ class Solver {
         const Allocation &alloc = alloc_;
         if (!(alloc.total > 0)) return 0;
         const double epsilon = vis_.epsilon();
-        tbb::parallel_for(tbb::blocked_range<std::uint64_t>(0, rays, kBlock), [&](const auto &range) {
+        for_my_blocks(rays, o_.sharing, [&](std::uint64_t first, std::uint64_t end_of_block) {
             check_interrupt();  // Ctrl-C: Interrupted leaves the parallel loop, nothing is written
             thread_local std::vector<Ray> batch_rays;
             thread_local std::vector<Hit> hits;
@@ -318,11 +356,11 @@ class Solver {
             thread_local std::vector<Run> runs;
             batch_rays.clear(), runs.clear();
             // The block's rays, a run of them per source (in order).
-            std::uint32_t m = alloc.source_of(range.begin());
-            for (std::uint64_t k = range.begin(); k < range.end();) {
+            std::uint32_t m = alloc.source_of(first);
+            for (std::uint64_t k = first; k < end_of_block;) {
                 m = alloc.source_of(k, m);
                 const std::uint32_t i = sources.patch(m);
-                const std::uint64_t stream = hash(kShoot, batch, iteration, i), end = std::min(range.end(), alloc.first[m + 1]);
+                const std::uint64_t stream = hash(kShoot, batch, iteration, i), end = std::min(end_of_block, alloc.first[m + 1]);
                 const PatchRays patch(mesh_, i, alloc.first[m + 1] - alloc.first[m], mix64(stream), epsilon);
                 Rng rng(o_.seed, stream);
                 if (k > alloc.first[m]) rng.advance(4 * (k - alloc.first[m]));
@@ -342,7 +380,8 @@ class Solver {
                 }
             tally_.lose(lost), tally_.cast(hits.size());
             progress.advance(hits.size());
-        }, tbb::simple_partitioner());
+        });
+        progress.advance(tally_.share(o_.sharing));
         return alloc.total / double(rays);
     }
 
@@ -441,7 +480,7 @@ class Solver {
         alloc_.build(weight_, particles, offset.uniform());
         const Allocation &alloc = alloc_;
         const double epsilon = vis_.epsilon();
-        tbb::parallel_for(tbb::blocked_range<std::uint64_t>(0, particles, kBlock), [&](const auto &range) {
+        for_my_blocks(particles, o_.sharing, [&](std::uint64_t first, std::uint64_t end_of_block) {
             check_interrupt();
             Tally::Scores &score = tally_.local();
             struct Particle {
@@ -452,12 +491,12 @@ class Solver {
             std::vector<Ray> rays;
             std::vector<Hit> hits;
             // The block's particles, a run of them per emitter (set up once per run, as in shoot).
-            std::uint32_t i = alloc.source_of(range.begin());
-            for (std::uint64_t k = range.begin(); k < range.end();) {
+            std::uint32_t i = alloc.source_of(first);
+            for (std::uint64_t k = first; k < end_of_block;) {
                 i = alloc.source_of(k, i);
                 const PatchRays patch(mesh_, i, alloc.first[i + 1] - alloc.first[i], mix64(hash(kWalk, batch, i, ~0ull)), epsilon);
                 const Eigen::RowVector3d w = emitted_.row(i) / weight_[i];
-                for (const std::uint64_t end = std::min(range.end(), alloc.first[i + 1]); k < end; ++k) {
+                for (const std::uint64_t end = std::min(end_of_block, alloc.first[i + 1]); k < end; ++k) {
                     Rng rng(o_.seed, hash(kWalk, batch, k));
                     rays.push_back(patch(k - alloc.first[i], rng));
                     alive.push_back({rng, w});
@@ -500,7 +539,13 @@ class Solver {
             if (!rays.empty()) truncated_ = true;
             tally_.lose(lost), tally_.cast(cast);
             progress.advance(cast);
-        }, tbb::simple_partitioner());
+        });
+        progress.advance(tally_.share(o_.sharing));
+        if (o_.sharing) {
+            std::int64_t truncated = truncated_;
+            o_.sharing->sum(std::span(&truncated, 1));
+            truncated_ = truncated > 0;
+        }
         if (batch == 0) closed_ = closed(tally_.lost(), tally_.cast());
         Batch out{Radiosity(n_, 3), Radiosity(n_, 3)};
         tally_.drain_all(alloc.total / double(particles), [&](std::size_t u, const Eigen::RowVector3d &received) {

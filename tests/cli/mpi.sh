@@ -2,7 +2,8 @@
 # lambert formfactor and radiosity under mpirun: the same bytes as one process for 2 and 3 ranks (3
 # oversubscribed on two cores), for a sampled method, the symmetric adaptive one, the exact
 # hemisphere one and surface matrices (with an enclosure whose rows come from the others), and
-# radiosity solved by rank 0 on the gathered F or by jacobi on the ranks' rows;
+# radiosity solved by rank 0 on the gathered F, by jacobi on the ranks' rows, or by the stochastic
+# solvers on the ranks' shares of the rays;
 # errors printed once with exit status 1; a signal leaves nothing written.
 set -uo pipefail
 lambert=$1
@@ -69,6 +70,19 @@ for args in "cornell --max-edge 150 --samples 8" "cornell --max-edge 150 --sampl
     grep -q "solver jacobi on the ranks' rows, sharing B each sweep" "$dir/err" || fail "jacobi $args, $k ranks: not on the ranks' rows"
     for f in patches.csv solution.json baked.ply; do
       cmp -s "$dir/j1/$f" "$dir/j$k/$f" || fail "jacobi $args: $f differs between 1 process and $k ranks"
+    done
+  done
+done
+# The stochastic solvers share each pass's rays; their tallies, integer sums, are added across
+# the ranks: the same files.
+for solver in stochastic-jacobi random-walk; do
+  rm -rf "$dir/t1" "$dir/t2" "$dir/t3"
+  "$lambert" radiosity cornell --max-edge 150 --solver $solver --rays 400000 -o "$dir/t1" -q || fail "$solver: one process"
+  for k in 2 3; do
+    "${mpi[@]}" -np $k "$lambert" radiosity cornell --max-edge 150 --solver $solver --rays 400000 -o "$dir/t$k" -q 2>"$dir/err" \
+      || fail "$solver, $k ranks: $(cat "$dir/err")"
+    for f in patches.csv solution.json image.exr; do
+      cmp -s "$dir/t1/$f" "$dir/t$k/$f" || fail "$solver: $f differs between 1 process and $k ranks"
     done
   done
 done
