@@ -7,7 +7,8 @@ Runs, on the same scene and seed: one process with 1 and with all threads, and m
 one thread per rank for K = 1, 2 (oversubscribed beyond the cores). Prints the wall times, the
 speed-ups, the share of the run rank 0 spent waiting for the slowest rank and moving rows, and
 checks that every run wrote the same bytes. Then `radiosity --solver jacobi` the same way (F's
-rows stay on the ranks, B exchanged each sweep), and a model, stated as one:
+rows stay on the ranks, B exchanged each sweep), the stochastic solvers (each rank shoots its
+blocks of every pass's rays), and a model, stated as one:
 
     T(K) = (per-row cost x rows) / (K x cores per node) + gathered bytes / bandwidth
 
@@ -45,6 +46,7 @@ def main():
     ap.add_argument("--small-max-edge", type=float, default=100, help="a coarser mesh, for how the per-row cost grows with rows")
     ap.add_argument("--method", default="hybrid")
     ap.add_argument("--ranks", default="1,2")
+    ap.add_argument("--rays", type=float, default=4e7, help="the stochastic solvers' ray budget")
     ap.add_argument("--model-rows", type=float, default=1e5)
     ap.add_argument("--model-nodes", type=int, default=64)
     ap.add_argument("--model-cores", type=int, default=32, help="cores per node")
@@ -58,10 +60,11 @@ def main():
     results = {"scene": args.scene, "max_edge": args.max_edge, "method": args.method, "cores": cores, "runs": []}
 
     def record(name, seconds, stderr, out):
-        m = re.search(r"(\d+) patches, method", stderr)
-        entry = {"run": name, "seconds": seconds, "patches": int(m.group(1)) if m else None, "output": out}
+        m = re.search(r"(\d+) patches, method .* storage, (\d+) entries", stderr)
+        entry = {"run": name, "seconds": seconds, "patches": int(m.group(1)) if m else None, "entries": int(m.group(2)) if m else None,
+                 "output": out}
         w = re.search(r"waited ([\d.]+) s for the slowest, then (?:gathered ([\d.e+]+) MB of rows in ([\d.]+) s"
-                      r"|wrote them as the ranks streamed them, ([\d.e+]+) MB received in ([\d.]+) s)", stderr)
+                      r"|(?:wrote|summed) them as the ranks streamed them, ([\d.e+]+) MB received in ([\d.]+) s)", stderr)
         if w:
             streamed = w.group(4) is not None
             entry.update(wait_seconds=float(w.group(1)), gathered_mb=float(w.group(4) if streamed else w.group(2)),
@@ -111,6 +114,25 @@ def main():
         print(f"{r['run']:32} {r['seconds']:8.2f} {r['speedup']:8.2f}x {r['form_factor_seconds']:7.2f}s {r['solve_seconds']:7.3f}s")
     print(f"every run wrote the same patches.csv: {same_solution}; each sweep exchanges {24 * one['patches'] / 1e3:.1f} kB (24 bytes a patch)")
 
+    # The stochastic solvers: each rank shoots its blocks of every pass's rays; tallies summed.
+    stochastic = {}
+    for solver in ("stochastic-jacobi", "random-walk"):
+        runs = []
+        cmd = [args.lambert, "radiosity", args.scene, "--max-edge", str(args.max_edge), "--solver", solver, "--rays", str(int(args.rays))]
+        for name, launch, threads in [("1 process, 1 thread", [], 1), (f"1 process, {cores} threads", [], cores)] + \
+                [(f"mpirun -np {k}, 1 thread each", mpirun + ["-np", str(k)], 1) for k in [int(x) for x in args.ranks.split(",")]]:
+            out = f"{work}/{solver}-{len(runs)}"
+            seconds, _ = run(launch + cmd + ["--threads", str(threads), "-o", out, "-q"])
+            runs.append({"run": name, "seconds": seconds, "output": f"{out}/patches.csv"})
+        same_rays = all(filecmp.cmp(runs[0]["output"], r["output"], shallow=False) for r in runs)
+        stochastic[solver] = {"runs": runs, "same_bytes": same_rays}
+        print(f"\nradiosity --solver {solver} --rays {args.rays:g}, each rank its blocks of every pass's rays:")
+        for r in runs:
+            r["speedup"] = runs[0]["seconds"] / r["seconds"]
+            print(f"{r['run']:32} {r['seconds']:8.2f} {r['speedup']:8.2f}x")
+        print(f"every run wrote the same patches.csv: {same_rays}")
+    results["stochastic"] = stochastic
+
     # The model. Per-row cost at one thread, here, at two sizes: cost(n) ~ n^alpha.
     small = run(base[:3] + ["--max-edge", str(args.small_max_edge), "--method", args.method, "--threads", "1", "-o", f"{work}/s.mtx"])
     m = re.search(r"(\d+) patches, method", small[1])
@@ -122,19 +144,27 @@ def main():
     per_row_N = per_row_big * (N / n_big) ** alpha
     ranks = args.model_nodes
     compute = per_row_N * N / (ranks * args.model_cores)
-    # Bytes per row gathered, as measured here (40 bytes per stored entry), scaled by the entries a row keeps.
-    gathered = max((r.get("gathered_mb", 0) for r in results["runs"]), default=0) * 1e6
-    bytes_per_entry_row = gathered / n_big if gathered else 40 * n_big
-    volume = bytes_per_entry_row * (N / n_big) * N  # rows x (entries per row grow as the rows)
+    # The rows streamed to rank 0: 24 bytes per stored entry (i, j, F, E), the entries per row
+    # as stored here, scaled with the rows (a row sees a share of the scene).
+    bytes_per_row = 24 * one["entries"] / n_big
+    volume = bytes_per_row * (N / n_big) * N
     transfer = volume / args.model_bandwidth
+    # Rank 0 formats every entry as text: the time per entry of the streamed run here.
+    streamed = [r for r in results["runs"] if r.get("streamed")]
+    per_entry_write = max(r["transfer_seconds"] for r in streamed) / one["entries"] if streamed else 0.0
+    entries_N = one["entries"] / n_big * (N / n_big) * N
+    writing = per_entry_write * entries_N
     results["model"] = {"rows": N, "nodes": ranks, "cores_per_node": args.model_cores, "bandwidth": args.model_bandwidth,
                         "per_row_seconds_measured": {str(n_small): per_row_small, str(n_big): per_row_big}, "alpha": alpha,
-                        "per_row_seconds_model": per_row_N, "compute_seconds": compute, "gathered_bytes": volume,
-                        "transfer_seconds": transfer, "total_seconds": compute + transfer}
+                        "per_row_seconds_model": per_row_N, "compute_seconds": compute, "streamed_bytes": volume,
+                        "transfer_seconds": transfer, "entries": entries_N, "write_seconds_per_entry_measured": per_entry_write,
+                        "write_seconds": writing, "total_seconds": compute + max(transfer, writing)}
     print(f"\nmodel (not a measurement): {N:.0f} surfaces on {ranks} nodes x {args.model_cores} cores, {args.model_bandwidth / 1e9:g} GB/s into rank 0")
     print(f"  per-row cost, 1 thread: {per_row_small * 1e3:.2f} ms at {n_small} rows, {per_row_big * 1e3:.2f} ms at {n_big}: grows as rows^{alpha:.2f}")
-    print(f"  -> {per_row_N:.3g} s per row at {N:.0f}; compute {compute:.3g} s; rows gathered to rank 0: {volume / 1e9:.3g} GB in {transfer:.3g} s;"
+    print(f"  -> {per_row_N:.3g} s per row at {N:.0f}; compute {compute:.3g} s; rows streamed to rank 0: {volume / 1e9:.3g} GB in {transfer:.3g} s;"
           f" total {compute + transfer:.3g} s ({(compute + transfer) / 3600:.2g} h)")
+    print(f"  rank 0 writes {entries_N:.3g} entries as text at {per_entry_write * 1e9:.0f} ns each (measured here): {writing:.3g} s, "
+          f"which bounds F.mtx at that size: F.mtx is for inspection; --surfaces and radiosity --solver jacobi need no such file")
     per_rank = 16 * N * N / ranks
     results["model"].update(jacobi_rows_bytes_per_rank=per_rank, jacobi_exchange_bytes_per_sweep=24 * N)
     print(f"  radiosity --solver jacobi keeps the rows on the ranks: {per_rank / 1e9:.3g} GB of dense F and E per node, "

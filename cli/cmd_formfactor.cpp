@@ -10,6 +10,7 @@
 #include "formfactor/formfactor.h"
 
 #include <chrono>
+#include <cstring>
 #include <memory>
 #include <optional>
 #include <cstdio>
@@ -57,6 +58,11 @@ std::string sky_cells(double sum, double error) {
     return os.str();
 }
 
+void print_wrote_surfaces(const FormFactorOptions &o, const std::filesystem::path &areas) {
+    if (o.stderr_path.empty()) std::fprintf(stderr, "wrote %s and %s\n", o.output.c_str(), areas.c_str());
+    else std::fprintf(stderr, "wrote %s, %s and %s\n", o.output.c_str(), areas.c_str(), o.stderr_path.c_str());
+}
+
 /// The closing lines on stderr: the matrix, its diagnostics, and how the ranks shared it.
 void print_summary(const Scene &scene, const PatchMesh &mesh, const FormFactorOptions &o, const std::string &accuracy, std::size_t n,
                    formfactor::Storage storage, std::size_t entries, double seconds, const formfactor::Diagnostics &d, int enclosure,
@@ -77,40 +83,71 @@ void print_summary(const Scene &scene, const PatchMesh &mesh, const FormFactorOp
                      left_out < n ? "; the figures above leave them out" : "");
     if (!corrections.empty()) std::fprintf(stderr, "  corrections:%s\n", corrections.c_str());
     if (share && streamed)
-        std::fprintf(stderr, "  %d ranks: the rows stayed on their ranks; rank 0 waited %.3f s for the slowest, then wrote them as the ranks "
-                     "streamed them, %.3g MB received in %.3f s\n", Ranks::size(), share->wait_seconds(), share->bytes_moved() * 1e-6,
-                     share->transfer_seconds());
+        std::fprintf(stderr, "  %d ranks: the rows stayed on their ranks; rank 0 waited %.3f s for the slowest, then %s them as the ranks "
+                     "streamed them, %.3g MB received in %.3f s\n", Ranks::size(), share->wait_seconds(), o.surfaces ? "summed" : "wrote",
+                     share->bytes_moved() * 1e-6, share->transfer_seconds());
     else if (share)
         std::fprintf(stderr, "  %d ranks: rank 0 waited %.3f s for the slowest, then gathered %.3g MB of rows in %.3f s\n", Ranks::size(),
                      share->wait_seconds(), share->bytes_moved() * 1e-6, share->transfer_seconds());
 }
 
-/// Under mpirun, a patch matrix: the rows stay on their ranks; their diagnostics are computed
-/// where they are (with their transposes) and combined on rank 0 in row order, and rank 0 writes
-/// the rows as the ranks stream them: the same bytes as one process, and no rank holds F.
-void write_streamed(const FormFactorOptions &o, const Scene &scene, const PatchMesh &mesh, const formfactor::FormFactors &F,
+/// Under mpirun the rows stay on their ranks. Their diagnostics are computed where they are
+/// (with their transposes) and combined on rank 0 in row order; rank 0 writes the patch matrix
+/// as the ranks stream their rows to it, or sums the surface matrix from the rows' sums per
+/// surface as they stream in: the same bytes as one process, and no rank holds F.
+void write_streamed(const FormFactorOptions &o, const Scene &scene, const PatchMesh &mesh, const formfactor::SurfaceRun &run,
                     const MpiRows &share, const std::string &accuracy, std::chrono::steady_clock::time_point start) {
-    const std::vector<formfactor::RowDiagnostics> rows = share.diagnose_rows(F, mesh);
+    const formfactor::FormFactors &F = run.F;
+    auto of_enclosure = [&](std::size_t i) { return run.enclosure >= 0 && mesh.patches[i].surface == static_cast<std::uint32_t>(run.enclosure); };
+    const std::vector<formfactor::RowDiagnostics> rows = share.diagnose_rows(F, mesh, run.enclosure);
     const std::uint64_t entries = share.nonzeros(F);
-    std::unique_ptr<formfactor::MatrixMarketWriter> values, errors;
     formfactor::Diagnostics d;
     if (Ranks::rank() == 0) {
-        d = formfactor::combine(rows);
-        const std::string comment = matrix_comment(scene, o, F.size(), accuracy, d, "");
-        values = std::make_unique<formfactor::MatrixMarketWriter>(o.output, F.size(), entries, comment);
-        if (!o.stderr_path.empty())
-            errors = std::make_unique<formfactor::MatrixMarketWriter>(o.stderr_path, F.size(), entries, "standard errors of\n" + comment);
+        std::vector<formfactor::RowDiagnostics> counted;
+        for (std::size_t i = 0; i < F.size(); ++i)
+            if (!of_enclosure(i)) counted.push_back(rows[i]);
+        d = formfactor::combine(counted);
     }
-    share.stream(F, values.get(), errors.get());
-    if (Ranks::rank() != 0) return;
-    values->commit();
-    if (errors) errors->commit();
+    std::filesystem::path areas = o.output;
+    areas.replace_filename(std::filesystem::path(o.output).stem().string() + "_areas.csv");
+    if (o.surfaces) {
+        using Part = formfactor::SurfaceSums::Part;
+        static_assert(std::is_trivially_copyable_v<Part>);
+        formfactor::SurfaceSums sums(mesh, F.errors);
+        share.stream_rows(
+            [&](std::size_t i, std::vector<char> &out) {
+                const std::vector<Part> parts = sums.row_part(F, i);
+                const char *p = reinterpret_cast<const char *>(parts.data());
+                out.insert(out.end(), p, p + parts.size() * sizeof(Part));
+            },
+            [&](std::size_t i, const char *data, std::size_t size) {
+                std::vector<Part> parts(size / sizeof(Part));
+                std::memcpy(parts.data(), data, size);
+                sums.add(i, parts);
+            });
+        if (Ranks::rank() != 0) return;
+        formfactor::write_surface_csv(o.output, areas, std::move(sums).finish(run.enclosure, run.enclosure_row_sum), o.stderr_path);
+    } else {
+        std::unique_ptr<formfactor::MatrixMarketWriter> values, errors;
+        if (Ranks::rank() == 0) {
+            const std::string comment = matrix_comment(scene, o, F.size(), accuracy, d, "");
+            values = std::make_unique<formfactor::MatrixMarketWriter>(o.output, F.size(), entries, comment);
+            if (!o.stderr_path.empty())
+                errors = std::make_unique<formfactor::MatrixMarketWriter>(o.stderr_path, F.size(), entries, "standard errors of\n" + comment);
+        }
+        share.stream(F, values.get(), errors.get());
+        if (Ranks::rank() != 0) return;
+        values->commit();
+        if (errors) errors->commit();
+    }
     if (!o.csv.empty())
         write_patches_csv(o.csv, mesh, ",sky,sky_error", [&](std::size_t i) -> std::string {
-            return i < F.size() ? sky_cells(rows[i].sum, rows[i].error_sum) : ",,";
+            return i < F.size() && !of_enclosure(i) ? sky_cells(rows[i].sum, rows[i].error_sum) : ",,";
         });
     const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-    if (!o.common.quiet) print_summary(scene, mesh, o, accuracy, F.size(), F.storage(), entries, seconds, d, -1, "", &share, true);
+    if (o.common.quiet) return;
+    if (o.surfaces) print_wrote_surfaces(o, areas);
+    print_summary(scene, mesh, o, accuracy, F.size(), F.storage(), entries, seconds, d, run.enclosure, "", &share, true);
 }
 
 void run(const FormFactorOptions &o) {
@@ -122,10 +159,10 @@ void run(const FormFactorOptions &o) {
 
     formfactor::Options options = o.ff.options(!o.common.quiet);
     // Under mpirun: each rank computes its block of rows, rank 0 gathers them and writes.
-    // A patch matrix is written as the ranks stream their rows to rank 0; a surface matrix,
-    // adaptive's rows (each gives entries of other rows) and the corrections gather F to rank 0.
+    // The rows stay on the ranks and stream to rank 0, which writes them or sums the surface
+    // matrix; adaptive's rows (each gives entries of other rows) and the corrections gather F.
     const bool corrections_asked = o.ff.reciprocity != "none" || o.ff.closure != "none";
-    const bool streamed = Ranks::distributed() && !o.surfaces && !corrections_asked && options.method != formfactor::Method::adaptive;
+    const bool streamed = Ranks::distributed() && !corrections_asked && options.method != formfactor::Method::adaptive;
     std::optional<MpiRows> share;
     if (Ranks::distributed() && o.debug_pair.empty()) {
         if (o.ff.keep_partial) throw InputError("--keep-partial", "not under mpirun (a partial matrix is not gathered from the ranks)");
@@ -187,7 +224,7 @@ void run(const FormFactorOptions &o) {
     if (o.surfaces && !corrections_asked) run = formfactor::compute_surfaces(mesh, rays, options, o.every_row);
     else run.F = formfactor::compute(mesh, rays, options);
     formfactor::FormFactors &F = run.F;
-    if (streamed) return write_streamed(o, scene, mesh, F, *share, accuracy, start);
+    if (streamed) return write_streamed(o, scene, mesh, run, *share, accuracy, start);
     if (!F.assembled) return;  // a rank that sent its rows to rank 0
     if (F.partial) hold_interrupt_watchdog();  // writing what --keep-partial keeps
     const formfactor::Diagnostics d = formfactor::diagnose(F, mesh, run.enclosure);
@@ -207,10 +244,7 @@ void run(const FormFactorOptions &o) {
         std::filesystem::path areas = o.output;
         areas.replace_filename(std::filesystem::path(o.output).stem().string() + "_areas.csv");
         formfactor::write_surface_csv(o.output, areas, S, o.stderr_path);
-        if (!o.common.quiet) {
-            if (o.stderr_path.empty()) std::fprintf(stderr, "wrote %s and %s\n", o.output.c_str(), areas.c_str());
-            else std::fprintf(stderr, "wrote %s, %s and %s\n", o.output.c_str(), areas.c_str(), o.stderr_path.c_str());
-        }
+        if (!o.common.quiet) print_wrote_surfaces(o, areas);
     } else {
         formfactor::write_matrix_market(o.output, F, false, comment.str());
         if (!o.stderr_path.empty()) formfactor::write_matrix_market(o.stderr_path, F, true, "standard errors of\n" + comment.str());

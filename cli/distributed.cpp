@@ -64,10 +64,10 @@ std::FILE *Ranks::error_stream() { return g_errors; }
 bool Ranks::serialized() { return g_serialized; }
 
 namespace {
-/// An entry of F on its way between ranks.
+/// An entry of F on its way to the rank of its transpose's row.
 struct Sent {
     std::uint32_t i, j;
-    double F, E;
+    double F;
 };
 #ifdef LAMBERT_MPI
 int message_size(std::size_t bytes, const char *what) {
@@ -220,12 +220,12 @@ std::uint64_t MpiRows::nonzeros(const formfactor::FormFactors &F) const {
     return all;
 }
 
-std::vector<formfactor::RowDiagnostics> MpiRows::diagnose_rows(const formfactor::FormFactors &F, const PatchMesh &mesh) const {
+std::vector<formfactor::RowDiagnostics> MpiRows::diagnose_rows(const formfactor::FormFactors &F, const PatchMesh &mesh, int left_out) const {
     const std::size_t n = F.size();
     // Each held row i sends (j, i, F_ij) to the rank that holds row j: row j's transposed entries.
     std::vector<std::vector<Sent>> outgoing(static_cast<std::size_t>(g_size));
     for (std::uint32_t i : rows_of_[g_rank])
-        F.for_each_in_row(i, [&](std::size_t j, double f, double) { outgoing[owner_[j]].push_back({static_cast<std::uint32_t>(j), i, f, 0}); });
+        F.for_each_in_row(i, [&](std::size_t j, double f, double) { outgoing[owner_[j]].push_back({static_cast<std::uint32_t>(j), i, f}); });
     std::vector<Sent> incoming;
 #ifdef LAMBERT_MPI
     std::vector<int> send_counts(g_size), send_offsets(g_size), receive_counts(g_size), receive_offsets(g_size);
@@ -257,7 +257,7 @@ std::vector<formfactor::RowDiagnostics> MpiRows::diagnose_rows(const formfactor:
     for (std::uint32_t i : rows_of_[g_rank]) {
         auto &column = transposed[i];
         std::sort(column.begin(), column.end());
-        here.push_back({i, formfactor::diagnose_row(F, mesh, i, -1, [&](std::size_t j) {
+        here.push_back({i, formfactor::diagnose_row(F, mesh, i, left_out, [&](std::size_t j) {
                             const auto it = std::lower_bound(column.begin(), column.end(), std::pair<std::uint32_t, double>(j, -1e300));
                             return it != column.end() && it->first == j ? it->second : 0.0;
                         })});
@@ -283,13 +283,31 @@ std::vector<formfactor::RowDiagnostics> MpiRows::diagnose_rows(const formfactor:
     return rows;
 }
 
-void MpiRows::stream(const formfactor::FormFactors &F, formfactor::MatrixMarketWriter *values, formfactor::MatrixMarketWriter *errors) const {
-    auto write = [&](std::size_t i, std::size_t j, double f, double e) {
-        values->entry(i, j, f);
-        if (errors) errors->entry(i, j, e);
+void MpiRows::stream_rows(const std::function<void(std::size_t, std::vector<char> &)> &put,
+                          const std::function<void(std::size_t, const char *, std::size_t)> &take) const {
+    // A block: for each of its rows, (row, bytes) and the bytes put() wrote.
+    auto encode = [&](std::size_t first, std::size_t end) {
+        std::vector<char> block, row;
+        for (std::size_t i = first; i < end; ++i) {
+            row.clear();
+            put(i, row);
+            const std::uint64_t header[2] = {i, row.size()};
+            block.insert(block.end(), reinterpret_cast<const char *>(header), reinterpret_cast<const char *>(header) + sizeof header);
+            block.insert(block.end(), row.begin(), row.end());
+        }
+        return block;
+    };
+    auto decode = [&](const std::vector<char> &block) {
+        for (const char *p = block.data(), *end = p + block.size(); p < end;) {
+            std::uint64_t header[2];
+            std::memcpy(header, p, sizeof header);
+            p += sizeof header;
+            take(header[0], p, header[1]);
+            p += header[1];
+        }
     };
     constexpr int kBlockTag = 73;
-    const std::size_t n = F.size();
+    const std::size_t n = owner_.size();
     const auto started = std::chrono::steady_clock::now();
     bytes_ = 0;
     for (std::size_t first = 0; first < n;) {
@@ -297,28 +315,50 @@ void MpiRows::stream(const formfactor::FormFactors &F, formfactor::MatrixMarketW
         while (end < n && owner_[end] == owner_[first]) ++end;
         const int owner = static_cast<int>(owner_[first]);
         if (g_rank == 0 && owner == 0) {
-            for (std::size_t i = first; i < end; ++i) F.for_each_in_row(i, [&](std::size_t j, double f, double e) { write(i, j, f, e); });
+            decode(encode(first, end));
         }
 #ifdef LAMBERT_MPI
         else if (g_rank == 0) {
+            // Each rank sends its blocks in row order, so the one rank 0 waits for next is always
+            // the one its owner is sending: no deadlock.
             MPI_Status status;
             MPI_Probe(owner, kBlockTag, MPI_COMM_WORLD, &status);
             int bytes = 0;
             MPI_Get_count(&status, MPI_BYTE, &bytes);
-            std::vector<Sent> block(static_cast<std::size_t>(bytes) / sizeof(Sent));
+            std::vector<char> block(static_cast<std::size_t>(bytes));
             MPI_Recv(block.data(), bytes, MPI_BYTE, owner, kBlockTag, MPI_COMM_WORLD, MPI_STATUS_IGNORE);
-            for (const Sent &e : block) write(e.i, e.j, e.F, e.E);
+            decode(block);
             bytes_ += bytes;
         } else if (g_rank == owner) {
-            std::vector<Sent> block;
-            for (std::size_t i = first; i < end; ++i)
-                F.for_each_in_row(i, [&](std::size_t j, double f, double e) { block.push_back({static_cast<std::uint32_t>(i), static_cast<std::uint32_t>(j), f, e}); });
-            MPI_Send(block.data(), message_size(block.size() * sizeof(Sent), "a block of rows"), MPI_BYTE, 0, kBlockTag, MPI_COMM_WORLD);
+            const std::vector<char> block = encode(first, end);
+            MPI_Send(block.data(), message_size(block.size(), "a block of rows"), MPI_BYTE, 0, kBlockTag, MPI_COMM_WORLD);
         }
 #endif
         first = end;
     }
     transfer_ = std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
+}
+
+void MpiRows::stream(const formfactor::FormFactors &F, formfactor::MatrixMarketWriter *values, formfactor::MatrixMarketWriter *errors) const {
+    struct Entry {
+        std::uint64_t j;
+        double F, E;
+    };
+    stream_rows(
+        [&](std::size_t i, std::vector<char> &out) {
+            F.for_each_in_row(i, [&](std::size_t j, double f, double e) {
+                const Entry entry{j, f, e};
+                out.insert(out.end(), reinterpret_cast<const char *>(&entry), reinterpret_cast<const char *>(&entry) + sizeof entry);
+            });
+        },
+        [&](std::size_t i, const char *data, std::size_t size) {
+            for (std::size_t at = 0; at < size; at += sizeof(Entry)) {
+                Entry e;
+                std::memcpy(&e, data + at, sizeof e);
+                values->entry(i, e.j, e.F);
+                if (errors) errors->entry(i, e.j, e.E);
+            }
+        });
 }
 
 void MpiRows::share(radiosity::Radiosity &M) const {

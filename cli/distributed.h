@@ -12,6 +12,7 @@
 
 #include <atomic>
 #include <cstdio>
+#include <functional>
 #include <memory>
 #include <mutex>
 #include <string>
@@ -66,11 +67,16 @@ class MpiRows final : public formfactor::RowDistribution, public radiosity::Exch
     void end_progress() const override;
     /// With rows kept on the ranks: every row's diagnostics (on rank 0, in row order; empty on the
     /// others), from the rows and their transposes, which the ranks exchange (MPI_Alltoallv).
-    std::vector<formfactor::RowDiagnostics> diagnose_rows(const formfactor::FormFactors &F, const PatchMesh &mesh) const;
+    /// The rows of surface `left_out` (and pairs with them) are not counted.
+    std::vector<formfactor::RowDiagnostics> diagnose_rows(const formfactor::FormFactors &F, const PatchMesh &mesh, int left_out) const;
     /// The entries stored on all ranks.
     std::uint64_t nonzeros(const formfactor::FormFactors &F) const;
-    /// Rank 0 writes F (and E, where `E` is given) in row order as the ranks send their blocks of
-    /// rows, one block at a time: rank 0 never holds more than its own rows and one block.
+    /// Every row, in increasing order, from the rank that holds it to rank 0: the ranks encode
+    /// their rows (put(i, bytes) appends row i's) and send them a block at a time; rank 0 calls
+    /// take(i, data, size) in row order and never holds more than one block of the others' rows.
+    void stream_rows(const std::function<void(std::size_t, std::vector<char> &)> &put,
+                     const std::function<void(std::size_t, const char *, std::size_t)> &take) const;
+    /// Rank 0 writes F (and E, where `errors` is given) in row order as the ranks stream their rows.
     void stream(const formfactor::FormFactors &F, formfactor::MatrixMarketWriter *values, formfactor::MatrixMarketWriter *errors) const;
     /// formfactor::storage_for on every rank, dense only where every rank agrees (their memory
     /// budgets may differ), so that every rank sums F B in the same order.

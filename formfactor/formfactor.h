@@ -275,6 +275,32 @@ struct SurfaceMatrix {
 /// way (E_GG: the E_GH summed as above).
 SurfaceMatrix aggregate_surfaces(const FormFactors &F, const PatchMesh &mesh, int enclosure = -1, double enclosure_row_sum = 1);
 
+/// aggregate_surfaces() a row at a time: each row's sums per surface it reaches (row_part, where
+/// the row is: a distributed run's process that holds it), added in row order (add), then the
+/// matrix (finish). aggregate_surfaces() does the same, so the bits do not depend on where the
+/// rows were.
+class SurfaceSums {
+  public:
+    /// Row i's Σ_{j∈H} A_i F_ij and its errors' (Σ A_i E_ij, or Σ (A_i E_ij)² for standard
+    /// errors) for each surface index H it reaches, in the order of its first entry there.
+    struct Part {
+        std::uint32_t surface;
+        double F, E;
+    };
+    SurfaceSums(const PatchMesh &mesh, Errors errors);
+    std::vector<Part> row_part(const FormFactors &F, std::size_t i) const;
+    /// Row i's parts, added in increasing i.
+    void add(std::size_t i, const std::vector<Part> &parts);
+    SurfaceMatrix finish(int enclosure = -1, double enclosure_row_sum = 1) &&;
+
+  private:
+    const PatchMesh &mesh_;
+    bool linear_;
+    std::vector<int> index_;  // mesh surface → matrix row (−1: obstruction only)
+    SurfaceMatrix S_;
+    Eigen::MatrixXd var_;
+};
+
 /// The surface matrix (lambert formfactor --surfaces): compute() and aggregate_surfaces(),
 /// except where the scene has an enclosure (one surface, a closed convex room around everything
 /// else, from which every ray meets the front of a patch but where solids rest on it:

@@ -358,7 +358,8 @@ SurfaceRun compute_surfaces(const PatchMesh &mesh, const Visibility &visibility,
         run.enclosure = e.surface, run.enclosure_row_sum = e.row_sum;
     }
     run.F = compute_rows(mesh, geometry, visibility, options, run.enclosure);
-    if (!run.F.partial && run.F.assembled) run.S = aggregate_surfaces(run.F, mesh, run.enclosure, run.enclosure_row_sum);
+    // A distributed run's process holds only its rows: the caller sums them where they are (SurfaceSums).
+    if (!run.F.partial && run.F.holds_every_row()) run.S = aggregate_surfaces(run.F, mesh, run.enclosure, run.enclosure_row_sum);
     return run;
 }
 
@@ -453,28 +454,50 @@ int scale_closure(FormFactors &F, const PatchMesh &mesh, double tolerance) {
 
 SurfaceMatrix aggregate_surfaces(const FormFactors &F, const PatchMesh &mesh, int enclosure, double enclosure_row_sum) {
     LAMBERT_CHECK(F.holds_every_row());  // the whole matrix, not a distributed process's rows
-    SurfaceMatrix S;
-    std::vector<int> index(mesh.surfaces.size(), -1);
+    SurfaceSums sums(mesh, F.errors);
+    for (std::size_t i = 0; i < F.size(); ++i) sums.add(i, sums.row_part(F, i));
+    return std::move(sums).finish(enclosure, enclosure_row_sum);
+}
+
+SurfaceSums::SurfaceSums(const PatchMesh &mesh, Errors errors)
+    : mesh_(mesh), linear_(errors == Errors::estimate), index_(mesh.surfaces.size(), -1) {
     for (std::size_t s = 0; s < mesh.surfaces.size(); ++s) {
         if (mesh.surfaces[s].obstruction_only) continue;
-        index[s] = static_cast<int>(S.names.size());
-        S.names.push_back(mesh.surfaces[s].name);
-        S.areas.push_back(mesh.surfaces[s].area);
+        index_[s] = static_cast<int>(S_.names.size());
+        S_.names.push_back(mesh.surfaces[s].name);
+        S_.areas.push_back(mesh.surfaces[s].area);
     }
+    const auto m = static_cast<Eigen::Index>(S_.names.size());
+    S_.F.setZero(m, m);
+    var_.setZero(m, m);  // Σ of (A_i E_ij)², or of A_i E_ij (Errors::estimate)
+}
+
+std::vector<SurfaceSums::Part> SurfaceSums::row_part(const FormFactors &F, std::size_t i) const {
+    std::vector<Part> parts;
+    const double Ai = mesh_.patches[i].area;
+    int last = -1;
+    F.for_each_in_row(i, [&](std::size_t j, double Fij, double Eij) {
+        const int H = index_[mesh_.patches[j].surface];
+        // A surface's patches are consecutive, so its entries are too: a new part at each change.
+        if (H != last) parts.push_back({static_cast<std::uint32_t>(H), 0, 0}), last = H;
+        parts.back().F += Ai * Fij;
+        parts.back().E += linear_ ? Ai * Eij : (Ai * Eij) * (Ai * Eij);
+    });
+    return parts;
+}
+
+void SurfaceSums::add(std::size_t i, const std::vector<Part> &parts) {
+    const int G = index_[mesh_.patches[i].surface];
+    for (const Part &p : parts) {
+        S_.F(G, p.surface) += p.F;
+        var_(G, p.surface) += p.E;
+    }
+}
+
+SurfaceMatrix SurfaceSums::finish(int enclosure, double enclosure_row_sum) && {
+    SurfaceMatrix S = std::move(S_);
     const auto m = static_cast<Eigen::Index>(S.names.size());
-    S.F.setZero(m, m);
-    Eigen::MatrixXd var = Eigen::MatrixXd::Zero(m, m);  // Σ of (A_i E_ij)², or of A_i E_ij (Errors::estimate)
-    const bool linear = F.errors == Errors::estimate;
-    for (std::size_t i = 0; i < F.size(); ++i) {
-        const int G = index[mesh.patches[i].surface];
-        const double Ai = mesh.patches[i].area;
-        F.for_each_in_row(i, [&](std::size_t j, double Fij, double Eij) {
-            const int H = index[mesh.patches[j].surface];
-            S.F(G, H) += Ai * Fij;
-            var(G, H) += linear ? Ai * Eij : (Ai * Eij) * (Ai * Eij);
-        });
-    }
-    S.E = linear ? var : Eigen::MatrixXd(var.cwiseSqrt());
+    S.E = linear_ ? var_ : Eigen::MatrixXd(var_.cwiseSqrt());
     for (Eigen::Index G = 0; G < m; ++G) {
         S.F.row(G) /= S.areas[G];
         S.E.row(G) /= S.areas[G];
@@ -482,7 +505,7 @@ SurfaceMatrix aggregate_surfaces(const FormFactors &F, const PatchMesh &mesh, in
     if (enclosure >= 0) {
         // Its rows sum to enclosure_row_sum (every ray from it meets the front of a patch, but
         // from where solids rest on it), and A_G F_GH = A_H F_HG.
-        const int G = index[static_cast<std::size_t>(enclosure)];
+        const int G = index_[static_cast<std::size_t>(enclosure)];
         double others = 0, others_error = 0;
         for (Eigen::Index H = 0; H < m; ++H) {
             if (H == G) continue;
@@ -490,10 +513,10 @@ SurfaceMatrix aggregate_surfaces(const FormFactors &F, const PatchMesh &mesh, in
             S.F(G, H) = ratio * S.F(H, G);
             S.E(G, H) = ratio * S.E(H, G);
             others += S.F(G, H);
-            others_error += linear ? S.E(G, H) : S.E(G, H) * S.E(G, H);
+            others_error += linear_ ? S.E(G, H) : S.E(G, H) * S.E(G, H);
         }
         S.F(G, G) = std::max(0.0, enclosure_row_sum - others);
-        S.E(G, G) = linear ? others_error : std::sqrt(others_error);
+        S.E(G, G) = linear_ ? others_error : std::sqrt(others_error);
     }
     return S;
 }

@@ -34,11 +34,15 @@ same_bytes adaptive gathered furnace_box --max-edge 0.25 --method adaptive --tol
 same_bytes obstructed streamed obstructed_squares --max-edge 0.25 --method hemisphere --tolerance 1e-4
 same_bytes corrected gathered cornell --max-edge 150 --samples 8 --reciprocity average
 
-for scene in obstructed_squares sphere_interior; do
-  "$lambert" formfactor $scene --surfaces -o "$dir/s1.csv" --stderr "$dir/s1e.csv" -q || fail "$scene --surfaces"
-  "${mpi[@]}" -np 3 "$lambert" formfactor $scene --surfaces -o "$dir/s3.csv" --stderr "$dir/s3e.csv" -q || fail "$scene --surfaces, 3 ranks"
+# Surface matrices: each rank sums its rows per surface, rank 0 adds them in row order as they
+# stream in (the sphere's enclosure takes its entries from the others' rows).
+for scene in obstructed_squares sphere_interior "cornell --max-edge 150 --method hemisphere"; do
+  "$lambert" formfactor $scene --surfaces -o "$dir/s1.csv" --stderr "$dir/s1e.csv" --csv "$dir/p1.csv" -q || fail "$scene --surfaces"
+  "${mpi[@]}" -np 3 "$lambert" formfactor $scene --surfaces -o "$dir/s3.csv" --stderr "$dir/s3e.csv" --csv "$dir/p3.csv" 2>"$dir/err" \
+    || fail "$scene --surfaces, 3 ranks"
+  grep -q "then summed them as the ranks streamed them" "$dir/err" || fail "$scene --surfaces: not streamed: $(cat "$dir/err")"
   cmp -s "$dir/s1.csv" "$dir/s3.csv" && cmp -s "$dir/s1e.csv" "$dir/s3e.csv" && cmp -s "$dir/s1_areas.csv" "$dir/s3_areas.csv" \
-    || fail "$scene: surface matrix differs between 1 process and 3 ranks"
+    && cmp -s "$dir/p1.csv" "$dir/p3.csv" || fail "$scene: surface matrix differs between 1 process and 3 ranks"
 done
 
 # Rank 0 says how the rows were dealt; the progress and notes come once.
