@@ -7,8 +7,8 @@
 #include <algorithm>
 #include <chrono>
 #include <cstdlib>
-#include <thread>
 #include <cstring>
+#include <thread>
 #include <type_traits>
 #include <unistd.h>
 
@@ -209,7 +209,6 @@ void MpiRows::end_progress() const {
     if (progress_) progress_->finish();
 }
 
-
 std::uint64_t MpiRows::nonzeros(const formfactor::FormFactors &F) const {
     std::uint64_t here = 0, all = 0;
     for (std::size_t i = 0; i < F.size(); ++i) F.for_each_in_row(i, [&](std::size_t, double, double) { ++here; });
@@ -384,12 +383,6 @@ void MpiRows::share(radiosity::Radiosity &M) const {
 #else
     (void)M;
 #endif
-}
-
-std::size_t MpiRows::rows_here() const {
-    std::size_t n = 0;
-    for (std::size_t i = 0; i < owner_.size(); ++i) n += mine(i);
-    return n;
 }
 
 bool MpiRows::gather(std::vector<std::vector<formfactor::RowEntry>> &rows, std::vector<std::uint8_t> &done, const std::string &failure) const {

@@ -82,7 +82,7 @@ class MpiRows final : public formfactor::RowDistribution, public radiosity::Exch
     /// budgets may differ), so that every rank sums F B in the same order.
     formfactor::Storage storage(std::size_t n, const formfactor::Options &options) const;
     /// This rank's rows and their share of the estimated cost.
-    std::size_t rows_here() const;
+    std::size_t rows_here() const { return rows_of_[static_cast<std::size_t>(Ranks::rank())].size(); }
     double cost_share_here() const { return share_; }
     /// After gather() or stream(): seconds spent waiting for the slowest rank (imbalance), then
     /// moving the rows to rank 0 (communication; streamed: and writing them), and the bytes moved.
