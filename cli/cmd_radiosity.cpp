@@ -355,8 +355,9 @@ void run(const RadiosityOptions &o) {
         return run_stochastic(chosen, scene, mesh, dir, made_dir, start);
     }
     // Under mpirun every rank computes its block of F's rows. A solver that runs on distributed
-    // rows (jacobi) solves on them, the ranks sharing B each sweep, so F is never gathered; for
-    // the others rank 0 gathers F and solves. Rank 0 writes: the same bits as one process's.
+    // rows (jacobi, block-gauss-seidel) solves on them, the ranks sharing B each sweep, so F is
+    // never gathered; for the others rank 0 gathers F and solves. Rank 0 writes: for all but
+    // block-gauss-seidel (whose iterates depend on the deal) the same bits as one process's.
     formfactor::Options ff_options = o.ff.options(!o.common.quiet);
     const bool corrections_asked = o.ff.reciprocity != "none" || o.ff.closure != "none";
     bool solver_shares = false;
@@ -386,7 +387,7 @@ void run(const RadiosityOptions &o) {
     if (share && !o.common.quiet && Ranks::rank() == 0)
         std::fprintf(stderr, "%s: %d MPI ranks, rows dealt by estimated cost; rank 0 computes %zu of %zu rows (%.1f%% of the cost); %s\n",
                      scene.source.c_str(), Ranks::size(), share->rows_here(), n, 100 * share->cost_share_here(),
-                     on_ranks ? "solver jacobi on the ranks' rows, sharing B each sweep" : "rank 0 gathers F and solves");
+                     on_ranks ? ("solver " + chosen.solver.solver + " on the ranks' rows, sharing B each sweep").c_str() : "rank 0 gathers F and solves");
     if (Ranks::rank() != 0 && !on_ranks) {
         if (share) {
             const auto quads = mesh.index_quads();

@@ -37,4 +37,37 @@ Solution solve_gauss_seidel(const System &s, const Options &o) {
     return out;
 }
 
+// block-gauss-seidel: Gauss–Seidel over the rows this process holds, Jacobi between processes
+// (System::exchange): each sweep updates this process's rows in order, using their new values
+// at once and the other processes' values of the sweep before, then shares them. On one process
+// it is gauss-seidel, B for B; on K it converges about as fast (for a handful of blocks), but
+// its iterates depend on how the rows were dealt, so it agrees with the others within the
+// tolerance, not bit for bit. Every process computes the change on the whole iterate it then
+// holds, so they stop together.
+Solution solve_block_gauss_seidel(const System &s, const Options &o) {
+    Solution out;
+    out.B = s.E;
+    const auto n = static_cast<Eigen::Index>(s.size());
+    const double norm_E = s.E.norm() > 0 ? s.E.norm() : 1.0;
+    for (int k = 0; k < o.max_iterations; ++k) {
+        check_interrupt();
+        const Radiosity before = out.B;
+        for (Eigen::Index i = 0; i < n; ++i)
+            if (s.F->holds(static_cast<std::size_t>(i)))
+                out.B.row(i) = s.E.row(i) + s.rho.row(i).cwiseProduct(gather_row(*s.F, i, out.B));
+        if (s.exchange) s.exchange->share(out.B);
+        out.iterations = k + 1;
+        out.residuals.push_back(finite_or_infinite((out.B - before).norm() / norm_E));
+        if (out.residuals.back() < o.tol) {
+            out.residuals.back() = relative_residual(s, out.B);
+            if (out.residuals.back() < o.tol) {
+                out.converged = true;
+                break;
+            }
+        }
+    }
+    if (!out.converged && !out.residuals.empty()) out.residuals.back() = relative_residual(s, out.B);
+    return out;
+}
+
 }  // namespace lambert::radiosity

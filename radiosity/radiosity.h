@@ -61,7 +61,7 @@ double relative_residual(const System &system, const Radiosity &B);
 struct Options {
     std::string solver = "direct";
     double tol = 1e-6;
-    int max_iterations = 10000;  // sweeps (jacobi, gauss-seidel), iterations (bicgstab), or shots = this × #R (southwell)
+    int max_iterations = 10000;  // sweeps (jacobi, gauss-seidel, block-gauss-seidel), iterations (bicgstab), or shots = this × #R (southwell)
     int max_shots = 0;           // southwell: stop after this many shots (0: no limit)
     double unshot_fraction = 0;  // southwell: stop when unshot power ≤ this fraction of the emitted power
 };
@@ -99,6 +99,7 @@ std::string slow_solver_warning(const std::string &solver, double rho_max, doubl
 Solution solve_direct(const System &, const Options &);
 Solution solve_jacobi(const System &, const Options &);
 Solution solve_gauss_seidel(const System &, const Options &);
+Solution solve_block_gauss_seidel(const System &, const Options &);
 Solution solve_southwell(const System &, const Options &);
 Solution solve_bicgstab(const System &, const Options &);
 

@@ -12,10 +12,12 @@
 namespace lambert::radiosity {
 
 namespace {
-constexpr std::array<SolverInfo, 5> kSolvers{{
+constexpr std::array<SolverInfo, 6> kSolvers{{
     {"direct", "Eigen LU (dense) or SparseLU (sparse), per channel", solve_direct},
-    {"jacobi", "gathering iterations B = E + ρ F B (under mpirun: on the ranks' rows of F)", solve_jacobi, true},
+    {"jacobi", "gathering iterations B = E + ρ F B (under mpirun: on the ranks' rows of F, the same bits)", solve_jacobi, true},
     {"gauss-seidel", "gathering sweeps using new values at once", solve_gauss_seidel},
+    {"block-gauss-seidel", "gauss-seidel within each MPI rank's rows, Jacobi between ranks (one process: gauss-seidel)",
+     solve_block_gauss_seidel, true},
     {"southwell", "progressive refinement: shoot the most unshot power first (Cohen et al. 1988)", solve_southwell},
     {"bicgstab", "Eigen's BiCGSTAB Krylov solver, per channel", solve_bicgstab},
 }};
@@ -51,7 +53,7 @@ std::string slow_solver_warning(const std::string &solver, double rho_max, doubl
     char head[96];
     std::snprintf(head, sizeof head, "rho up to %.9g: solver %s needs ", rho_max, solver.c_str());
     std::string need;
-    if (solver == "jacobi" || solver == "gauss-seidel" || solver == "southwell" || solver == "hierarchical") {
+    if (solver == "jacobi" || solver == "gauss-seidel" || solver == "block-gauss-seidel" || solver == "southwell" || solver == "hierarchical") {
         const double sweeps = std::log(tol) / std::log(rho_max);
         if (sweeps <= max_iterations) return "";
         char text[160];

@@ -90,6 +90,20 @@ for solver in stochastic-jacobi random-walk; do
     done
   done
 done
+# block-gauss-seidel: gauss-seidel on one process (the same bytes); on 3 ranks its own iterates,
+# within what --tol implies of direct's B: ‖ΔB‖ ≤ √n tol ‖E‖ / (1 − ρ_max) per channel, for
+# Cornell's 219 patches at --tol 1e-10 under 1e-7 of its largest E.
+"$lambert" radiosity cornell --max-edge 150 --samples 8 --solver gauss-seidel -o "$dir/g1" -q || fail "gauss-seidel"
+"$lambert" radiosity cornell --max-edge 150 --samples 8 --solver block-gauss-seidel -o "$dir/b1" -q || fail "block-gauss-seidel"
+cmp -s "$dir/g1/patches.csv" "$dir/b1/patches.csv" || fail "block-gauss-seidel on one process is not gauss-seidel"
+"$lambert" radiosity cornell --max-edge 150 --samples 8 --solver direct -o "$dir/d1" -q || fail "direct"
+"${mpi[@]}" -np 3 "$lambert" radiosity cornell --max-edge 150 --samples 8 --solver block-gauss-seidel --tol 1e-10 -o "$dir/b3" 2>"$dir/err" \
+  || fail "block-gauss-seidel, 3 ranks: $(cat "$dir/err")"
+grep -q "solver block-gauss-seidel on the ranks' rows" "$dir/err" || fail "block-gauss-seidel not on the ranks' rows: $(cat "$dir/err")"
+paste -d, "$dir/d1/patches.csv" "$dir/b3/patches.csv" | awk -F, 'NR == 1 { n = NF / 2 } NR > 1 {
+    for (c = 4; c <= 6; ++c) { d = $c - $(c + n); if (d < 0) d = -d; if (d > worst) worst = d; if ($(c + 3) > emax) emax = $(c + 3) } }
+  END { if (!(worst <= 1e-7 * emax)) { print "block-gauss-seidel on 3 ranks off direct by " worst " (largest E " emax ")"; exit 1 } }' \
+  || fail "block-gauss-seidel on 3 ranks does not agree with direct"
 # A solver that needs the whole matrix is not run on distributed rows (the library refuses it).
 "${mpi[@]}" -np 2 "$lambert" radiosity cornell --max-edge 150 --samples 8 --solver southwell -o "$dir/s2" 2>"$dir/err" || fail "southwell, 2 ranks"
 grep -q "rank 0 gathers F and solves" "$dir/err" || fail "southwell under mpirun did not gather F: $(cat "$dir/err")"

@@ -300,6 +300,41 @@ TEST_CASE("radiosity: jacobi on rows kept by several processes gives one process
                     balance[p] = radiosity::energy_balance(s, solved[p].B, 1.0);
                 });
         }
+        // block-gauss-seidel: gauss-seidel on one process, B for B; on three, its own iterates,
+        // which agree with the direct solve within what the tolerance implies (as gauss-seidel's).
+        radiosity::Options bo = ro;
+        bo.solver = "block-gauss-seidel";
+        const radiosity::Solution block_one = radiosity::solve(one, bo);
+        bo.solver = "gauss-seidel";
+        CHECK(block_one.B == radiosity::solve(one, bo).B);
+        bo.solver = "block-gauss-seidel";
+        std::vector<radiosity::Solution> blocks(processes);
+        {
+            std::vector<std::jthread> threads;
+            for (std::uint32_t p = 0; p < processes; ++p)
+                threads.emplace_back([&, p] {
+                    radiosity::System s = radiosity::make_system(mesh, rows[p]);
+                    s.exchange = &process[p];
+                    blocks[p] = radiosity::solve(s, bo);
+                });
+        }
+        ro.solver = "direct";
+        const radiosity::Solution exact = radiosity::solve(one, ro);
+        // B − B* = −(I − ρF)⁻¹ r, and ‖(I − ρF)⁻¹‖_∞ ≤ 1 / (1 − ρ_max · max row sum): per channel
+        // ‖B − B*‖₂ ≤ √n ‖r‖₂ / (1 − ρ_max · max row sum), with ‖r‖ < tol ‖E‖ at the stop.
+        double row_max = 0;
+        for (std::size_t i = 0; i < whole.size(); ++i) {
+            double sum = 0;
+            whole.for_each_in_row(i, [&](std::size_t, double f, double) { sum += f; });
+            row_max = std::max(row_max, sum);
+        }
+        const double contraction = radiosity::max_reflectance(mesh) * row_max;
+        REQUIRE(contraction < 1);
+        for (std::uint32_t p = 0; p < processes; ++p) {
+            REQUIRE(blocks[p].converged);
+            CHECK(blocks[p].B == blocks[0].B);  // the processes stop together, on one iterate
+            CHECK((blocks[p].B - exact.B).norm() <= std::sqrt(double(mesh.radiating_patches)) * bo.tol * one.E.norm() / (1 - contraction));
+        }
         for (std::uint32_t p = 0; p < processes; ++p) {
             INFO("storage " << (storage == formfactor::Storage::dense ? "dense" : "sparse") << ", process " << p);
             CHECK(solved[p].B == expected.B);
