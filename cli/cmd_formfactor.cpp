@@ -165,7 +165,7 @@ void run(const FormFactorOptions &o) {
     const bool streamed = Ranks::distributed() && !corrections_asked && options.method != formfactor::Method::adaptive;
     std::optional<MpiRows> share;
     if (Ranks::distributed() && o.debug_pair.empty()) {
-        if (o.ff.keep_partial) throw InputError("--keep-partial", "not under mpirun (a partial matrix is not gathered from the ranks)");
+        if (o.ff.keep_partial) throw InputError("--keep-partial", kNoKeepPartialUnderMpi);
         share.emplace(mesh, options.method, streamed);
         options.distribution = &*share;
         if (streamed) options.storage = share->storage(mesh.radiating_patches, options);

@@ -342,7 +342,7 @@ void run(const RadiosityOptions &o) {
         if (chosen.solver.solver == "hierarchical")
             throw InputError("--solver", "solver hierarchical runs on one process (mpirun -np 1); under mpirun the matrix solvers "
                                          "share the form factors' rows across ranks and the stochastic solvers their rays");
-        if (o.ff.keep_partial) throw InputError("--keep-partial", "not under mpirun (a partial matrix is not gathered from the ranks)");
+        if (o.ff.keep_partial) throw InputError("--keep-partial", kNoKeepPartialUnderMpi);
     }
     if (Ranks::rank() == 0) warn_if_slow(scene, mesh, chosen);
     if (chosen.solver.solver == "hierarchical") {

@@ -20,6 +20,10 @@
 
 namespace lambert::cli {
 
+/// Why --keep-partial is refused under mpirun.
+inline constexpr const char *kNoKeepPartialUnderMpi =
+    "not under mpirun (Open MPI's mpirun kills every rank a second after it forwards a signal, too soon to write the rows done)";
+
 class Ranks {
   public:
     /// MPI_Init where a launcher started this process (OMPI_COMM_WORLD_SIZE, PMI_SIZE or

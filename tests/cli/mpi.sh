@@ -114,6 +114,10 @@ grep -q "rank 0 gathers F and solves" "$dir/err" || fail "southwell under mpirun
 [ "$(grep -c "pathtrace: error: runs on one process" "$dir/err")" = 1 ] || fail "pathtrace refusal: $(cat "$dir/err")"
 [ ! -e "$dir/out" ] || fail "a refused command wrote under mpirun"
 
+# --keep-partial is refused, saying why; nothing is written.
+"${mpi[@]}" -np 2 "$lambert" formfactor cornell --max-edge 150 --keep-partial -o "$dir/kp.mtx" 2>"$dir/err" && fail "--keep-partial ran under mpirun"
+[ "$(grep -c -- "--keep-partial: error: not under mpirun (Open MPI's mpirun kills every rank" "$dir/err")" = 1 ] || fail "--keep-partial refusal: $(cat "$dir/err")"
+[ ! -e "$dir/kp.mtx" ] || fail "a refused --keep-partial wrote"
 # SIGINT and SIGTERM to mpirun: every rank stops, nothing is written.
 for sig in INT TERM; do
   "${mpi[@]}" -np 2 "$lambert" formfactor furnace_box --max-edge 0.05 --samples 1024 -o "$dir/big.mtx" -q 2>"$dir/err" &
