@@ -160,9 +160,9 @@ void run(const FormFactorOptions &o) {
     formfactor::Options options = o.ff.options(!o.common.quiet);
     // Under mpirun: each rank computes its block of rows, rank 0 gathers them and writes.
     // The rows stay on the ranks and stream to rank 0, which writes them or sums the surface
-    // matrix; adaptive's rows (each gives entries of other rows) and the corrections gather F.
+    // matrix; the corrections, which need the whole matrix, gather F.
     const bool corrections_asked = o.ff.reciprocity != "none" || o.ff.closure != "none";
-    const bool streamed = Ranks::distributed() && !corrections_asked && options.method != formfactor::Method::adaptive;
+    const bool streamed = Ranks::distributed() && !corrections_asked;
     std::optional<MpiRows> share;
     if (Ranks::distributed() && o.debug_pair.empty()) {
         if (o.ff.keep_partial) throw InputError("--keep-partial", kNoKeepPartialUnderMpi);

@@ -362,9 +362,8 @@ void run(const RadiosityOptions &o) {
     const bool corrections_asked = o.ff.reciprocity != "none" || o.ff.closure != "none";
     bool solver_shares = false;
     for (const radiosity::SolverInfo &info : radiosity::solvers()) solver_shares = solver_shares || (info.name == chosen.solver.solver && info.distributed);
-    // adaptive's row i gives entries of other rows, and the corrections need the whole matrix.
-    const bool on_ranks = Ranks::distributed() && o.ff_file.empty() && solver_shares && ff_options.method != formfactor::Method::adaptive &&
-                          !corrections_asked;
+    // The corrections need the whole matrix.
+    const bool on_ranks = Ranks::distributed() && o.ff_file.empty() && solver_shares && !corrections_asked;
     std::optional<MpiRows> share;
     if (Ranks::distributed() && o.ff_file.empty()) {
         share.emplace(mesh, ff_options.method, on_ranks);

@@ -64,11 +64,6 @@ std::FILE *Ranks::error_stream() { return g_errors; }
 bool Ranks::serialized() { return g_serialized; }
 
 namespace {
-/// An entry of F on its way to the rank of its transpose's row.
-struct Sent {
-    std::uint32_t i, j;
-    double F;
-};
 #ifdef LAMBERT_MPI
 int message_size(std::size_t bytes, const char *what) {
     if (bytes > static_cast<std::size_t>(INT32_MAX))
@@ -219,35 +214,38 @@ std::uint64_t MpiRows::nonzeros(const formfactor::FormFactors &F) const {
     return all;
 }
 
+std::vector<formfactor::RowDistribution::Routed> MpiRows::route(std::vector<Routed> entries) const {
+#ifdef LAMBERT_MPI
+    // Sorted by the rank of their row, then one MPI_Alltoallv.
+    std::vector<int> send_counts(g_size, 0), send_offsets(g_size), receive_counts(g_size), receive_offsets(g_size);
+    for (const Routed &e : entries) send_counts[owner_[e.row]] += static_cast<int>(sizeof(Routed));
+    std::stable_sort(entries.begin(), entries.end(), [&](const Routed &a, const Routed &b) { return owner_[a.row] < owner_[b.row]; });
+    std::size_t at = 0;
+    for (int r = 0; r < g_size; ++r) send_offsets[r] = message_size(at, "the entries sent to other ranks' rows"), at += send_counts[r];
+    message_size(at, "the entries sent to other ranks' rows");
+    MPI_Alltoall(send_counts.data(), 1, MPI_INT, receive_counts.data(), 1, MPI_INT, MPI_COMM_WORLD);
+    std::size_t total = 0;
+    for (int r = 0; r < g_size; ++r) receive_offsets[r] = message_size(total, "the entries received for this rank's rows"), total += receive_counts[r];
+    std::vector<Routed> received(total / sizeof(Routed));
+    MPI_Alltoallv(entries.data(), send_counts.data(), send_offsets.data(), MPI_BYTE, received.data(), receive_counts.data(),
+                  receive_offsets.data(), MPI_BYTE, MPI_COMM_WORLD);
+    return received;
+#else
+    return entries;
+#endif
+}
+
 std::vector<formfactor::RowDiagnostics> MpiRows::diagnose_rows(const formfactor::FormFactors &F, const PatchMesh &mesh, int left_out) const {
     const std::size_t n = F.size();
     // Each held row i sends (j, i, F_ij) to the rank that holds row j: row j's transposed entries.
-    std::vector<std::vector<Sent>> outgoing(static_cast<std::size_t>(g_size));
+    std::vector<Routed> outgoing;
     for (std::uint32_t i : rows_of_[g_rank])
-        F.for_each_in_row(i, [&](std::size_t j, double f, double) { outgoing[owner_[j]].push_back({static_cast<std::uint32_t>(j), i, f}); });
-    std::vector<Sent> incoming;
-#ifdef LAMBERT_MPI
-    std::vector<int> send_counts(g_size), send_offsets(g_size), receive_counts(g_size), receive_offsets(g_size);
-    std::vector<Sent> sending;
-    for (int r = 0; r < g_size; ++r) {
-        send_offsets[r] = message_size(sending.size() * sizeof(Sent), "the transposed entries");
-        send_counts[r] = message_size(outgoing[r].size() * sizeof(Sent), "the transposed entries");
-        sending.insert(sending.end(), outgoing[r].begin(), outgoing[r].end());
-        std::vector<Sent>().swap(outgoing[r]);
-    }
-    MPI_Alltoall(send_counts.data(), 1, MPI_INT, receive_counts.data(), 1, MPI_INT, MPI_COMM_WORLD);
-    std::size_t total = 0;
-    for (int r = 0; r < g_size; ++r) receive_offsets[r] = message_size(total, "the transposed entries"), total += receive_counts[r];
-    incoming.resize(total / sizeof(Sent));
-    MPI_Alltoallv(sending.data(), send_counts.data(), send_offsets.data(), MPI_BYTE, incoming.data(), receive_counts.data(),
-                  receive_offsets.data(), MPI_BYTE, MPI_COMM_WORLD);
-#else
-    incoming = std::move(outgoing[0]);
-#endif
+        F.for_each_in_row(i, [&](std::size_t j, double f, double e) { outgoing.push_back({static_cast<std::uint32_t>(j), i, f, e}); });
+    std::vector<Routed> incoming = route(std::move(outgoing));
     // transposed[i]: (j, F_ji) for the rows j with an entry in column i, in increasing j.
     std::vector<std::vector<std::pair<std::uint32_t, double>>> transposed(n);
-    for (const Sent &e : incoming) transposed[e.i].emplace_back(e.j, e.F);
-    std::vector<Sent>().swap(incoming);
+    for (const Routed &e : incoming) transposed[e.row].emplace_back(e.column, e.F);
+    std::vector<Routed>().swap(incoming);
     struct Row {
         std::uint64_t i;
         formfactor::RowDiagnostics d;

@@ -8,8 +8,10 @@
 #include "core/interrupt.h"
 #include "core/progress.h"
 
+#include <chrono>
 #include <cstdio>
 #include <cstring>
+#include <thread>
 
 #ifndef LAMBERT_VERSION
 #define LAMBERT_VERSION "unknown"
@@ -24,11 +26,22 @@ void add_common(CLI::App &command, CommonOptions &options) {
 
 namespace {
 /// Under mpirun, rank 0 prints an error that every rank meets (bad input is the same on all);
-/// another rank prints only what is its own (and the launcher then ends the job).
+/// another rank prints only what is its own (and the launcher then ends the job). An error that
+/// was not agreed among the ranks (MpiRows::agree) may still be every rank's, as a memory budget
+/// the same input exceeds everywhere: such a rank waits up to 3 s for the launcher, which ends
+/// the job as soon as rank 0 has failed (with a SIGTERM, which this wait heeds), and prints its
+/// error only if it is still running then, so that an error of its own is never lost.
 void report(const char *fmt, const std::string &what, bool same_on_every_rank = false) {
     using lambert::cli::Ranks;
-    if (Ranks::rank() == 0) std::fprintf(stderr, fmt, what.c_str());
-    else if (!same_on_every_rank) std::fprintf(Ranks::error_stream(), fmt, ("rank " + std::to_string(Ranks::rank()) + ": " + what).c_str());
+    if (Ranks::rank() == 0) {
+        std::fprintf(stderr, fmt, what.c_str());
+        return;
+    }
+    if (same_on_every_rank) return;
+    for (int waited = 0; waited < 3000 && !lambert::interrupt_requested(); waited += 20)
+        std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    if (lambert::interrupt_requested()) return;  // the launcher ended the job: rank 0 has said why
+    std::fprintf(Ranks::error_stream(), fmt, ("rank " + std::to_string(Ranks::rank()) + ": " + what).c_str());
 }
 }  // namespace
 

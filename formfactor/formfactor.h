@@ -66,6 +66,15 @@ class RowDistribution {
     virtual bool keeps_rows() const { return false; }
     /// Throws, on every process, the first failed process's error (`failure` as for gather()).
     virtual void agree(const std::string &failure) const = 0;
+    /// An entry on its way to the process that holds its row.
+    struct Routed {
+        std::uint32_t row, column;
+        double F, E;
+    };
+    /// With rows kept: sends each entry to the process whose row it is; returns, on every
+    /// process, what it received, in no particular order. (adaptive's row i gives the entries
+    /// (j, i) of the rows j > i; the transposes for the diagnostics.)
+    virtual std::vector<Routed> route(std::vector<Routed> entries) const = 0;
     /// The rows' progress, shown for every process by one of them (compute()'s own line is then
     /// off): begin_progress on every process before its rows, with its share of the work;
     /// advance_progress from any thread as rows finish; end_progress when this process's rows

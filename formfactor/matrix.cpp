@@ -193,7 +193,6 @@ FormFactors compute_rows(const PatchMesh &mesh, const PatchGeometry &geometry, c
     const bool keep = distribution && distribution->keeps_rows();
     const bool symmetric = options.method == Method::adaptive;
     if (symmetric && rows_to_do < n) throw std::logic_error("compute_rows: adaptive's rows cannot be left out");
-    if (symmetric && keep) throw std::logic_error("compute_rows: adaptive's rows give entries of other rows and cannot stay distributed");
     auto mine = [&](std::size_t i) { return !of_surface(mesh, i, left_out) && (!distribution || distribution->mine(i)); };
     FormFactors F;
     F.n_ = n;
@@ -214,7 +213,9 @@ FormFactors compute_rows(const PatchMesh &mesh, const PatchGeometry &geometry, c
         F.dense_F_.setZero(static_cast<Eigen::Index>(held), static_cast<Eigen::Index>(n));
         F.dense_E_.setZero(static_cast<Eigen::Index>(held), static_cast<Eigen::Index>(n));
     }
-    const bool collect = !dense || (distribution && !keep);
+    // adaptive's rows kept on the processes send their mirrored entries to the rows' processes
+    // after the rows: they are collected first.
+    const bool collect = !dense || (distribution && !keep) || (keep && symmetric);
     std::vector<std::vector<RowEntry>> rows(collect ? n : 0);
     std::size_t my_work = 0;
     for (std::size_t i = 0; i < n; ++i)
@@ -231,7 +232,7 @@ FormFactors compute_rows(const PatchMesh &mesh, const PatchGeometry &geometry, c
         for (const RowEntry &e : row) {
             F.dense_F_(r, e.j) = e.F;
             F.dense_E_(r, e.j) = e.E;
-            if (symmetric) {
+            if (symmetric && !keep) {
                 F.dense_F_(e.j, static_cast<Eigen::Index>(i)) = e.F_T;
                 F.dense_E_(e.j, static_cast<Eigen::Index>(i)) = e.E_T;
             }
@@ -277,6 +278,25 @@ FormFactors compute_rows(const PatchMesh &mesh, const PatchGeometry &geometry, c
         distribution->end_progress();
         if (keep) {
             distribution->agree(failure);
+            if (symmetric) {
+                // Each row j gets (j, i) for every i < j with an entry (i, j), from the process
+                // of row i, in increasing i, before its own entries (all > j): as one process does.
+                std::vector<RowDistribution::Routed> mirrored;
+                for (std::size_t i = 0; i < n; ++i)
+                    for (const RowEntry &e : rows[i]) mirrored.push_back({e.j, static_cast<std::uint32_t>(i), e.F_T, e.E_T});
+                mirrored = distribution->route(std::move(mirrored));
+                std::sort(mirrored.begin(), mirrored.end(), [](const auto &a, const auto &b) {
+                    return a.row != b.row ? a.row < b.row : a.column < b.column;
+                });
+                std::vector<std::vector<RowEntry>> lower(n);
+                for (const RowDistribution::Routed &e : mirrored) lower[e.row].push_back({e.column, e.F, e.E});
+                std::vector<RowDistribution::Routed>().swap(mirrored);
+                for (std::size_t i = 0; i < n; ++i) {
+                    lower[i].insert(lower[i].end(), rows[i].begin(), rows[i].end());
+                    rows[i] = std::move(lower[i]);
+                    std::vector<RowEntry>().swap(lower[i]);
+                }
+            }
         } else if (!distribution->gather(rows, done, failure)) {
             F.assembled = false;
             return F;
@@ -297,7 +317,7 @@ FormFactors compute_rows(const PatchMesh &mesh, const PatchGeometry &geometry, c
             all_before = all_before && done[i];
         }
     }
-    if (!dense && symmetric) {
+    if (!dense && symmetric && !keep) {
         // Mirror the upper rows: row j gets (j, i) for every i < j with an entry (i, j), in
         // increasing i, before its own entries (all > j).
         std::vector<std::vector<RowEntry>> lower(n);

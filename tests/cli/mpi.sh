@@ -12,8 +12,9 @@ trap 'rm -rf "$dir"' EXIT
 fail() { echo "FAIL: $*"; exit 1; }
 mpi=(mpirun --allow-run-as-root --oversubscribe)
 
-# A patch matrix is streamed to rank 0 from the rows that stay on their ranks; adaptive's (whose
-# rows give entries of other rows) is gathered. Either way: F, E and the patch CSV with its sky.
+# A patch matrix is streamed to rank 0 from the rows that stay on their ranks (adaptive's rows
+# send the entries they give of other rows to those rows' ranks first); with a correction, which
+# needs the whole matrix, it is gathered. Either way: F, E and the patch CSV with its sky.
 same_bytes() {  # same_bytes NAME streamed|gathered FORMFACTOR-ARGS... (with -o, --stderr and --csv named by the test)
   local name=$1 how=$2; shift 2
   "$lambert" formfactor "$@" -o "$dir/$name-1.mtx" --stderr "$dir/$name-1e.mtx" --csv "$dir/$name-1.csv" -q || fail "$name: one process"
@@ -30,7 +31,8 @@ same_bytes() {  # same_bytes NAME streamed|gathered FORMFACTOR-ARGS... (with -o,
 same_bytes parallel streamed parallel_squares --max-edge 0.25 --method pairs --samples 64 --seed 3
 same_bytes cornell streamed cornell --max-edge 150 --samples 8 --seed 5
 same_bytes sparse streamed cornell --max-edge 150 --method rays --samples 256 --storage sparse
-same_bytes adaptive gathered furnace_box --max-edge 0.25 --method adaptive --tolerance 1e-4
+same_bytes adaptive streamed furnace_box --max-edge 0.25 --method adaptive --tolerance 1e-4
+same_bytes adaptive-sparse streamed furnace_box --max-edge 0.25 --method adaptive --tolerance 1e-4 --storage sparse
 same_bytes obstructed streamed obstructed_squares --max-edge 0.25 --method hemisphere --tolerance 1e-4
 same_bytes corrected gathered cornell --max-edge 150 --samples 8 --reciprocity average
 
@@ -57,6 +59,10 @@ grep -q "form factors (hybrid, rows), 2 ranks: 100% (559/559)" "$dir/err" || fai
 "${mpi[@]}" -np 2 "$lambert" formfactor "$dir/nosuch.json" -o "$dir/x.mtx" 2>"$dir/err" && fail "a missing scene was accepted"
 [ "$(grep -c "nosuch.json: error: no such file" "$dir/err")" = 1 ] || fail "bad input not reported once: $(cat "$dir/err")"
 [ ! -e "$dir/x.mtx" ] || fail "bad input left an output"
+# A memory budget that the same input exceeds on every rank: printed once (by rank 0), exit 1.
+"${mpi[@]}" -np 2 "$lambert" formfactor cornell --max-edge 150 --max-memory 0.000001 -o "$dir/x.mtx" 2>"$dir/err" && fail "a budget of 1 kB was accepted"
+[ "$(grep -c "more than the 0.0 MB budget" "$dir/err")" = 1 ] || fail "the budget error is not reported once: $(cat "$dir/err")"
+[ ! -e "$dir/x.mtx" ] || fail "the budget error left an output"
 # radiosity: the ranks share F's rows, rank 0 solves and writes: the same files.
 "$lambert" radiosity cornell --max-edge 150 --samples 8 --solver gauss-seidel -o "$dir/r1" -q || fail "radiosity, one process"
 "${mpi[@]}" -np 3 "$lambert" radiosity cornell --max-edge 150 --samples 8 --solver gauss-seidel -o "$dir/r3" -q || fail "radiosity, 3 ranks"
@@ -66,7 +72,7 @@ done
 # jacobi solves on the ranks' rows of F (never gathered), sharing B each sweep: the same files for
 # dense and sparse rows, a sampled and an exact method.
 for args in "cornell --max-edge 150 --samples 8" "cornell --max-edge 150 --samples 8 --storage sparse" \
-            "obstructed_squares --max-edge 0.1 --method hemisphere"; do
+            "obstructed_squares --max-edge 0.1 --method hemisphere" "cornell --max-edge 150 --method adaptive --tolerance 1e-3"; do
   rm -rf "$dir/j1" "$dir/j2" "$dir/j3"
   "$lambert" radiosity $args --solver jacobi -o "$dir/j1" -q || fail "jacobi $args: one process"
   for k in 2 3; do

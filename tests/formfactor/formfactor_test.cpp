@@ -14,7 +14,9 @@
 #include <catch2/catch.hpp>
 
 #include <algorithm>
+#include <barrier>
 #include <numeric>
+#include <thread>
 #include <unsupported/Eigen/SparseExtra>
 
 #include <fstream>
@@ -523,6 +525,7 @@ struct PoolProcess final : formfactor::RowDistribution {
     void agree(const std::string &failure) const override {
         if (!failure.empty()) throw ResourceError(failure);
     }
+    std::vector<Routed> route(std::vector<Routed>) const override { throw std::logic_error("not routed here"); }
     void begin_progress(const std::string &, std::uint64_t, bool) const override {}
     void advance_progress(std::uint64_t) const override {}
     void end_progress() const override {}
@@ -575,4 +578,81 @@ TEST_CASE("formfactor: rows dealt to processes in cost-balanced blocks give the 
             CHECK(assembled.dense_E_ == one.dense_E_);
         }
     }
+}
+
+namespace {
+/// One of several processes that keep their rows, run as threads: route() passes entries
+/// through a common table at a barrier, as MPI ranks do with MPI_Alltoallv.
+struct KeepingProcess final : formfactor::RowDistribution {
+    const std::vector<std::uint32_t> *owner = nullptr;
+    std::uint32_t me = 0, count = 1;
+    std::vector<std::vector<Routed>> *table = nullptr;  // what each process sent
+    std::barrier<> *barrier = nullptr;
+    bool mine(std::size_t i) const override { return (*owner)[i] == me; }
+    bool keeps_rows() const override { return true; }
+    bool gather(std::vector<std::vector<formfactor::RowEntry>> &, std::vector<std::uint8_t> &, const std::string &) const override {
+        throw std::logic_error("the rows are kept");
+    }
+    void agree(const std::string &failure) const override {
+        if (!failure.empty()) throw ResourceError(failure);
+    }
+    std::vector<Routed> route(std::vector<Routed> entries) const override {
+        (*table)[me] = std::move(entries);
+        barrier->arrive_and_wait();
+        std::vector<Routed> mine_now;
+        for (std::uint32_t p = 0; p < count; ++p)
+            for (const Routed &e : (*table)[p])
+                if ((*owner)[e.row] == me) mine_now.push_back(e);
+        barrier->arrive_and_wait();  // nobody writes the table again before everyone has read it
+        return mine_now;
+    }
+    void begin_progress(const std::string &, std::uint64_t, bool) const override {}
+    void advance_progress(std::uint64_t) const override {}
+    void end_progress() const override {}
+};
+}  // namespace
+
+TEST_CASE("formfactor: rows kept by several processes hold one process's rows, adaptive's mirrored entries too", "[formfactor]") {
+    const PatchMesh mesh = mesh_scene(load_scene("cornell"), {.max_edge = 150});
+    const RayScene rays(mesh.vertices, mesh.index_quads());
+    for (const formfactor::Method method : {formfactor::Method::hybrid, formfactor::Method::adaptive})
+        for (const formfactor::Storage storage : {formfactor::Storage::dense, formfactor::Storage::sparse}) {
+            formfactor::Options o;
+            o.method = method;
+            o.samples = 4;
+            o.tolerance = 1e-3;
+            o.progress = false;
+            o.storage = storage;
+            const formfactor::FormFactors one = formfactor::compute(mesh, rays, o);
+            constexpr std::uint32_t processes = 3;
+            const std::vector<std::uint32_t> owner = formfactor::deal_rows(formfactor::row_costs(mesh, method), processes);
+            std::vector<std::vector<formfactor::RowDistribution::Routed>> table(processes);
+            std::barrier<> barrier(processes);
+            std::vector<KeepingProcess> process(processes);
+            std::vector<formfactor::FormFactors> kept(processes);
+            {
+                std::vector<std::jthread> threads;
+                for (std::uint32_t p = 0; p < processes; ++p) {
+                    process[p].owner = &owner, process[p].me = p, process[p].count = processes;
+                    process[p].table = &table, process[p].barrier = &barrier;
+                    threads.emplace_back([&, p] {
+                        formfactor::Options po = o;
+                        po.distribution = &process[p];
+                        kept[p] = formfactor::compute(mesh, rays, po);
+                    });
+                }
+            }
+            INFO(formfactor::method_name(method) << (storage == formfactor::Storage::dense ? ", dense" : ", sparse"));
+            for (std::uint32_t p = 0; p < processes; ++p) {
+                REQUIRE(kept[p].storage() == one.storage());
+                for (std::size_t i = 0; i < mesh.radiating_patches; ++i) {
+                    REQUIRE(kept[p].holds(i) == (owner[i] == p));
+                    if (!kept[p].holds(i)) continue;
+                    std::vector<double> a, b;
+                    kept[p].for_each_in_row(i, [&](std::size_t j, double f, double e) { a.insert(a.end(), {double(j), f, e}); });
+                    one.for_each_in_row(i, [&](std::size_t j, double f, double e) { b.insert(b.end(), {double(j), f, e}); });
+                    REQUIRE(a == b);
+                }
+            }
+        }
 }

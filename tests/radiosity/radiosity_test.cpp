@@ -225,6 +225,7 @@ struct ThreadProcess final : formfactor::RowDistribution, radiosity::Exchange {
         throw std::logic_error("the rows are kept");
     }
     void agree(const std::string &failure) const override { REQUIRE(failure.empty()); }
+    std::vector<Routed> route(std::vector<Routed>) const override { throw std::logic_error("not routed here"); }
     void begin_progress(const std::string &, std::uint64_t, bool) const override {}
     void advance_progress(std::uint64_t) const override {}
     void end_progress() const override {}
