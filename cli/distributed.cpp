@@ -237,28 +237,37 @@ std::vector<formfactor::RowDistribution::Routed> MpiRows::route(std::vector<Rout
 
 std::vector<formfactor::RowDiagnostics> MpiRows::diagnose_rows(const formfactor::FormFactors &F, const PatchMesh &mesh, int left_out) const {
     const std::size_t n = F.size();
-    // Each held row i sends (j, i, F_ij) to the rank that holds row j: row j's transposed entries.
-    std::vector<Routed> outgoing;
-    for (std::uint32_t i : rows_of_[g_rank])
-        F.for_each_in_row(i, [&](std::size_t j, double f, double e) { outgoing.push_back({static_cast<std::uint32_t>(j), i, f, e}); });
-    std::vector<Routed> incoming = route(std::move(outgoing));
-    // transposed[i]: (j, F_ji) for the rows j with an entry in column i, in increasing j.
-    std::vector<std::vector<std::pair<std::uint32_t, double>>> transposed(n);
-    for (const Routed &e : incoming) transposed[e.row].emplace_back(e.column, e.F);
-    std::vector<Routed>().swap(incoming);
     struct Row {
         std::uint64_t i;
         formfactor::RowDiagnostics d;
     };
     std::vector<Row> here;
-    for (std::uint32_t i : rows_of_[g_rank]) {
-        auto &column = transposed[i];
-        std::sort(column.begin(), column.end());
-        here.push_back({i, formfactor::diagnose_row(F, mesh, i, left_out, [&](std::size_t j) {
-                            const auto it = std::lower_bound(column.begin(), column.end(), std::pair<std::uint32_t, double>(j, -1e300));
-                            return it != column.end() && it->first == j ? it->second : 0.0;
-                        })});
-        std::vector<std::pair<std::uint32_t, double>>().swap(column);
+    // Each held row i sends (j, i, F_ij) to the rank that holds row j: row j's transposed
+    // entries. In kRounds rounds, each for the rows j of one range, so that a rank never holds
+    // more than about a kRounds-th of its rows' transposes at once.
+    constexpr std::size_t kRounds = 8;
+    for (std::size_t round = 0; round < kRounds; ++round) {
+        const std::size_t lo = n * round / kRounds, hi = n * (round + 1) / kRounds;
+        std::vector<Routed> outgoing;
+        for (std::uint32_t i : rows_of_[g_rank])
+            F.for_each_in_row(i, [&](std::size_t j, double f, double e) {
+                if (j >= lo && j < hi) outgoing.push_back({static_cast<std::uint32_t>(j), i, f, e});
+            });
+        std::vector<Routed> incoming = route(std::move(outgoing));
+        // transposed[i − lo]: (j, F_ji) for the rows j with an entry in column i, in increasing j.
+        std::vector<std::vector<std::pair<std::uint32_t, double>>> transposed(hi - lo);
+        for (const Routed &e : incoming) transposed[e.row - lo].emplace_back(e.column, e.F);
+        std::vector<Routed>().swap(incoming);
+        for (std::uint32_t i : rows_of_[g_rank]) {
+            if (i < lo || i >= hi) continue;
+            auto &column = transposed[i - lo];
+            std::sort(column.begin(), column.end());
+            here.push_back({i, formfactor::diagnose_row(F, mesh, i, left_out, [&](std::size_t j) {
+                                const auto it = std::lower_bound(column.begin(), column.end(), std::pair<std::uint32_t, double>(j, -1e300));
+                                return it != column.end() && it->first == j ? it->second : 0.0;
+                            })});
+            std::vector<std::pair<std::uint32_t, double>>().swap(column);
+        }
     }
     static_assert(std::is_trivially_copyable_v<Row>);
     std::vector<Row> all;
