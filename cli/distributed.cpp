@@ -393,59 +393,26 @@ void MpiRows::share(radiosity::Radiosity &M) const {
 }
 
 bool MpiRows::gather(std::vector<std::vector<formfactor::RowEntry>> &rows, std::vector<std::uint8_t> &done, const std::string &failure) const {
-#ifdef LAMBERT_MPI
     static_assert(std::is_trivially_copyable_v<formfactor::RowEntry>);
     agree(failure);
-    const double agreed = MPI_Wtime();
-    // This rank's rows as (row, count, entries...) records.
-    std::vector<char> mine_bytes;
-    auto put = [&mine_bytes](const void *p, std::size_t n) {
-        const char *c = static_cast<const char *>(p);
-        mine_bytes.insert(mine_bytes.end(), c, c + n);
-    };
-    for (std::size_t i = 0; i < rows.size(); ++i) {
-        if (!mine(i) || !done[i]) continue;
-        const std::uint64_t header[2] = {i, rows[i].size()};
-        put(header, sizeof header);
-        put(rows[i].data(), rows[i].size() * sizeof(formfactor::RowEntry));
-        if (g_rank != 0) std::vector<formfactor::RowEntry>().swap(rows[i]);
-    }
-    if (mine_bytes.size() > static_cast<std::size_t>(INT32_MAX))
-        throw ResourceError("rank " + std::to_string(g_rank) + ": its rows take " + std::to_string(mine_bytes.size()) +
-                            " bytes, more than one MPI message carries (2 GB): use more ranks");
-    int bytes = static_cast<int>(mine_bytes.size());
-    std::vector<int> counts(g_rank == 0 ? g_size : 0), offsets(g_rank == 0 ? g_size : 0);
-    MPI_Gather(&bytes, 1, MPI_INT, counts.data(), 1, MPI_INT, 0, MPI_COMM_WORLD);
-    std::vector<char> all;
-    if (g_rank == 0) {
-        long long total = 0;
-        for (int r = 0; r < g_size; ++r) offsets[r] = static_cast<int>(total), total += counts[r];
-        if (total > INT32_MAX) throw ResourceError("the rows gathered to rank 0 take more than 2 GB: not yet streamed");
-        all.resize(static_cast<std::size_t>(total));
-    }
-    MPI_Gatherv(mine_bytes.data(), bytes, MPI_BYTE, all.data(), counts.data(), offsets.data(), MPI_BYTE, 0, MPI_COMM_WORLD);
-    transfer_ = MPI_Wtime() - agreed;
-    bytes_ = static_cast<double>(all.size());
-    if (g_rank != 0) return false;
-    for (int r = 1; r < g_size; ++r) {
-        const char *p = all.data() + offsets[r], *end = p + counts[r];
-        while (p < end) {
-            std::uint64_t header[2];
-            std::memcpy(header, p, sizeof header);
-            p += sizeof header;
-            std::vector<formfactor::RowEntry> &row = rows[header[0]];
-            row.resize(header[1]);
-            std::memcpy(row.data(), p, header[1] * sizeof(formfactor::RowEntry));
-            p += header[1] * sizeof(formfactor::RowEntry);
-            done[header[0]] = 1;
-        }
-    }
-    return true;
-#else
-    (void)rows, (void)done;
-    agree(failure);
-    return true;
-#endif
+    // The other ranks' rows stream to rank 0 (stream_rows), each as its done flag and its
+    // entries; rank 0's own stay where they are.
+    stream_rows(
+        [&](std::size_t i, std::vector<char> &out) {
+            if (g_rank == 0) return;
+            const char flag = static_cast<char>(done[i]);
+            const char *p = reinterpret_cast<const char *>(rows[i].data());
+            out.push_back(flag);
+            out.insert(out.end(), p, p + rows[i].size() * sizeof(formfactor::RowEntry));
+            std::vector<formfactor::RowEntry>().swap(rows[i]);
+        },
+        [&](std::size_t i, const char *data, std::size_t size) {
+            if (mine(i)) return;
+            done[i] = static_cast<std::uint8_t>(data[0]);
+            rows[i].resize((size - 1) / sizeof(formfactor::RowEntry));
+            std::memcpy(rows[i].data(), data + 1, size - 1);
+        });
+    return g_rank == 0;
 }
 
 }  // namespace lambert::cli

@@ -23,17 +23,9 @@ Solution solve_gauss_seidel(const System &s, const Options &o) {
             change2 += (updated - out.B.row(i)).squaredNorm();
             out.B.row(i) = updated;
         }
-        out.iterations = k + 1;
-        out.residuals.push_back(finite_or_infinite(std::sqrt(change2) / norm_E));
-        if (out.residuals.back() < o.tol) {
-            out.residuals.back() = relative_residual(s, out.B);
-            if (out.residuals.back() < o.tol) {
-                out.converged = true;
-                break;
-            }
-        }
+        if (sweep_converged(s, o, out, k, std::sqrt(change2) / norm_E)) break;
     }
-    if (!out.converged && !out.residuals.empty()) out.residuals.back() = relative_residual(s, out.B);
+    finish_sweeps(s, out);
     return out;
 }
 
@@ -56,17 +48,9 @@ Solution solve_block_gauss_seidel(const System &s, const Options &o) {
             if (s.F->holds(static_cast<std::size_t>(i)))
                 out.B.row(i) = s.E.row(i) + s.rho.row(i).cwiseProduct(gather_row(*s.F, i, out.B));
         if (s.exchange) s.exchange->share(out.B);
-        out.iterations = k + 1;
-        out.residuals.push_back(finite_or_infinite((out.B - before).norm() / norm_E));
-        if (out.residuals.back() < o.tol) {
-            out.residuals.back() = relative_residual(s, out.B);
-            if (out.residuals.back() < o.tol) {
-                out.converged = true;
-                break;
-            }
-        }
+        if (sweep_converged(s, o, out, k, (out.B - before).norm() / norm_E)) break;
     }
-    if (!out.converged && !out.residuals.empty()) out.residuals.back() = relative_residual(s, out.B);
+    finish_sweeps(s, out);
     return out;
 }
 

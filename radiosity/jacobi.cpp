@@ -18,17 +18,11 @@ Solution solve_jacobi(const System &s, const Options &o) {
         check_interrupt();
         const Radiosity gathered = s.E + s.rho.cwiseProduct(apply_F(s, out.B));
         // The residual of the previous iterate is the step just taken.
-        const double residual = finite_or_infinite((gathered - out.B).norm() / norm_E);
+        const double change = (gathered - out.B).norm() / norm_E;
         out.B = gathered;
-        out.iterations = k + 1;
-        out.residuals.push_back(residual);
-        if (residual < o.tol) {
-            out.residuals.back() = relative_residual(s, out.B);
-            out.converged = out.residuals.back() < o.tol;
-            if (out.converged) break;
-        }
+        if (sweep_converged(s, o, out, k, change)) break;
     }
-    if (!out.converged && !out.residuals.empty()) out.residuals.back() = relative_residual(s, out.B);
+    finish_sweeps(s, out);
     return out;
 }
 

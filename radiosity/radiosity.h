@@ -96,6 +96,14 @@ double max_reflectance(const PatchMesh &mesh);
 /// stochastic_shortfall says), as a message for a warning; empty where it would not.
 std::string slow_solver_warning(const std::string &solver, double rho_max, double tol, int max_iterations, std::size_t patches);
 
+/// The sweeping solvers' stopping rule (jacobi, gauss-seidel, block-gauss-seidel), after sweep
+/// `sweep` (from 0), whose relative change ‖ΔB‖/‖E‖ was `change`: records it; where it is below
+/// tol, replaces it by the true residual (one more pass over F), which must be below tol too.
+/// Returns whether the solve has converged.
+bool sweep_converged(const System &system, const Options &options, Solution &out, int sweep, double change);
+/// After sweeps that did not converge: the last change recorded replaced by the true residual.
+void finish_sweeps(const System &system, Solution &out);
+
 Solution solve_direct(const System &, const Options &);
 Solution solve_jacobi(const System &, const Options &);
 Solution solve_gauss_seidel(const System &, const Options &);

@@ -102,6 +102,19 @@ double relative_residual(const System &s, const Radiosity &B) {
     return finite_or_infinite(residual);
 }
 
+bool sweep_converged(const System &s, const Options &o, Solution &out, int sweep, double change) {
+    out.iterations = sweep + 1;
+    out.residuals.push_back(finite_or_infinite(change));
+    if (!(out.residuals.back() < o.tol)) return false;
+    out.residuals.back() = relative_residual(s, out.B);
+    out.converged = out.residuals.back() < o.tol;
+    return out.converged;
+}
+
+void finish_sweeps(const System &s, Solution &out) {
+    if (!out.converged && !out.residuals.empty()) out.residuals.back() = relative_residual(s, out.B);
+}
+
 double relative_rms_difference(const PatchMesh &mesh, const Radiosity &a, const Radiosity &b) {
     double num = 0, den = 0;
     for (Eigen::Index i = 0; i < a.rows(); ++i) {

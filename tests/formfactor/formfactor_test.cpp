@@ -505,6 +505,16 @@ TEST_CASE("formfactor: dense storage that does not fit stops with the flag that 
 }
 
 namespace {
+/// The options of the distributed-run tests: few samples, a loose tolerance, no progress line.
+formfactor::Options distributed_test_options(formfactor::Method method) {
+    formfactor::Options o;
+    o.method = method;
+    o.samples = 4;
+    o.tolerance = 1e-3;
+    o.progress = false;
+    return o;
+}
+
 /// One process of a distributed run without MPI: computes the rows `owner` gives it; gather()
 /// hands them over to a shared pool, and the last of `processes` to call it assembles.
 struct PoolProcess final : formfactor::RowDistribution {
@@ -537,11 +547,7 @@ TEST_CASE("formfactor: rows dealt to processes in cost-balanced blocks give the 
     const PatchMesh mesh = mesh_scene(scene, {.max_edge = 150});
     const RayScene rays(mesh.vertices, mesh.index_quads());
     for (const formfactor::Method method : {formfactor::Method::hybrid, formfactor::Method::adaptive}) {
-        formfactor::Options o;
-        o.method = method;
-        o.samples = 4;
-        o.tolerance = 1e-3;
-        o.progress = false;
+        const formfactor::Options o = distributed_test_options(method);
         const formfactor::FormFactors one = formfactor::compute(mesh, rays, o);
         const std::vector<double> costs = formfactor::row_costs(mesh, method);
         for (const std::uint32_t processes : {2u, 3u, 7u}) {
@@ -617,11 +623,7 @@ TEST_CASE("formfactor: rows kept by several processes hold one process's rows, a
     const RayScene rays(mesh.vertices, mesh.index_quads());
     for (const formfactor::Method method : {formfactor::Method::hybrid, formfactor::Method::adaptive})
         for (const formfactor::Storage storage : {formfactor::Storage::dense, formfactor::Storage::sparse}) {
-            formfactor::Options o;
-            o.method = method;
-            o.samples = 4;
-            o.tolerance = 1e-3;
-            o.progress = false;
+            formfactor::Options o = distributed_test_options(method);
             o.storage = storage;
             const formfactor::FormFactors one = formfactor::compute(mesh, rays, o);
             constexpr std::uint32_t processes = 3;

@@ -289,18 +289,23 @@ TEST_CASE("radiosity: jacobi on rows kept by several processes gives one process
             CHECK(held < mesh.radiating_patches);
             if (storage == formfactor::Storage::dense) CHECK(rows[p].dense_F_.rows() == static_cast<Eigen::Index>(held));
         }
-        std::vector<radiosity::Solution> solved(processes);
+        // A solve on the processes' rows, every process in its own thread at once.
         std::vector<radiosity::EnergyBalance> balance(processes);
-        {
+        auto solve_on_processes = [&](const radiosity::Options &options) {
+            std::vector<radiosity::Solution> solutions(processes);
             std::vector<std::jthread> threads;
             for (std::uint32_t p = 0; p < processes; ++p)
                 threads.emplace_back([&, p] {
                     radiosity::System s = radiosity::make_system(mesh, rows[p]);
                     s.exchange = &process[p];
-                    solved[p] = radiosity::solve(s, ro);
-                    balance[p] = radiosity::energy_balance(s, solved[p].B, 1.0);
+                    solutions[p] = radiosity::solve(s, options);
+                    balance[p] = radiosity::energy_balance(s, solutions[p].B, 1.0);
                 });
-        }
+            threads.clear();  // joins them
+            return solutions;
+        };
+        const std::vector<radiosity::Solution> solved = solve_on_processes(ro);
+        const std::vector<radiosity::EnergyBalance> jacobi_balance = balance;
         // block-gauss-seidel: gauss-seidel on one process, B for B; on three, its own iterates,
         // which agree with the direct solve within what the tolerance implies (as gauss-seidel's).
         radiosity::Options bo = ro;
@@ -309,16 +314,7 @@ TEST_CASE("radiosity: jacobi on rows kept by several processes gives one process
         bo.solver = "gauss-seidel";
         CHECK(block_one.B == radiosity::solve(one, bo).B);
         bo.solver = "block-gauss-seidel";
-        std::vector<radiosity::Solution> blocks(processes);
-        {
-            std::vector<std::jthread> threads;
-            for (std::uint32_t p = 0; p < processes; ++p)
-                threads.emplace_back([&, p] {
-                    radiosity::System s = radiosity::make_system(mesh, rows[p]);
-                    s.exchange = &process[p];
-                    blocks[p] = radiosity::solve(s, bo);
-                });
-        }
+        const std::vector<radiosity::Solution> blocks = solve_on_processes(bo);
         ro.solver = "direct";
         const radiosity::Solution exact = radiosity::solve(one, ro);
         // B − B* = −(I − ρF)⁻¹ r, and ‖(I − ρF)⁻¹‖_∞ ≤ 1 / (1 − ρ_max · max row sum): per channel
@@ -342,9 +338,9 @@ TEST_CASE("radiosity: jacobi on rows kept by several processes gives one process
             CHECK(solved[p].residuals == expected.residuals);
             CHECK(solved[p].iterations == expected.iterations);
             for (int c = 0; c < 3; ++c) {
-                CHECK(balance[p].emitted[c] == expected_balance.emitted[c]);
-                CHECK(balance[p].absorbed[c] == expected_balance.absorbed[c]);
-                CHECK(balance[p].escaped[c] == expected_balance.escaped[c]);
+                CHECK(jacobi_balance[p].emitted[c] == expected_balance.emitted[c]);
+                CHECK(jacobi_balance[p].absorbed[c] == expected_balance.absorbed[c]);
+                CHECK(jacobi_balance[p].escaped[c] == expected_balance.escaped[c]);
             }
         }
     }
