@@ -8,7 +8,8 @@ one thread per rank for K = 1, 2 (oversubscribed beyond the cores). Prints the w
 speed-ups, the share of the run rank 0 spent waiting for the slowest rank and moving rows, and
 checks that every run wrote the same bytes. Then `radiosity --solver jacobi` the same way (F's
 rows stay on the ranks, B exchanged each sweep), the stochastic solvers (each rank shoots its
-blocks of every pass's rays), and a model, stated as one:
+blocks of every pass's rays), the hierarchy (each rank refines and sweeps its run of the patches,
+on a finer mesh: --hierarchy-max-edge), and a model, stated as one:
 
     T(K) = (per-row cost x rows) / (K x cores per node) + gathered bytes / bandwidth
 
@@ -47,6 +48,7 @@ def main():
     ap.add_argument("--method", default="hybrid")
     ap.add_argument("--ranks", default="1,2")
     ap.add_argument("--rays", type=float, default=4e7, help="the stochastic solvers' ray budget")
+    ap.add_argument("--hierarchy-max-edge", type=float, default=20, help="the hierarchy's mesh (it takes seconds where F takes minutes)")
     ap.add_argument("--model-rows", type=float, default=1e5)
     ap.add_argument("--model-nodes", type=int, default=64)
     ap.add_argument("--model-cores", type=int, default=32, help="cores per node")
@@ -133,6 +135,39 @@ def main():
         print(f"every run wrote the same patches.csv: {same_rays}")
     results["stochastic"] = stochastic
 
+    # The hierarchy: each rank refines and sweeps its run of the patches; splits shared after each
+    # pass, B after each sweep. timings.json holds rank 0's solve time, memory and exchanges.
+    runs = []
+    cmd = [args.lambert, "radiosity", args.scene, "--max-edge", str(args.hierarchy_max_edge), "--solver", "hierarchical"]
+    for name, launch, threads in [("1 process, 1 thread", [], 1), (f"1 process, {cores} threads", [], cores)] + \
+            [(f"mpirun -np {k}, 1 thread each", mpirun + ["-np", str(k)], 1) for k in [int(x) for x in args.ranks.split(",")]]:
+        out = f"{work}/hierarchical-{len(runs)}"
+        seconds, stderr = run(launch + cmd + ["--threads", str(threads), "-o", out])
+        with open(f"{out}/timings.json") as f:
+            t = json.load(f)
+        with open(f"{out}/solution.json") as f:
+            solution = json.load(f)
+        m = re.search(r"(\d+) patches, (\d+) leaf elements", stderr)
+        ranks_info = t.get("ranks", {})
+        runs.append({"run": name, "seconds": seconds, "solve_seconds": t["seconds"]["solve"], "patches": int(m.group(1)),
+                     "leaves": int(m.group(2)), "elements": solution["hierarchical"]["nodes"]["elements"],
+                     "links": solution["hierarchical"]["links"]["total"], "sweeps": solution["iterations"], "hierarchy_bytes_rank0": t["memory_bytes"]["hierarchy"],
+                     "exchange_seconds_rank0": ranks_info.get("exchange_seconds", 0.0),
+                     "exchange_bytes_rank0": ranks_info.get("exchange_bytes_received", 0.0), "output": out})
+    same_hierarchy = all(filecmp.cmp(f"{runs[0]['output']}/{f}", f"{r['output']}/{f}", shallow=False)
+                         for r in runs for f in ("patches.csv", "elements.csv", "solution.json"))
+    results["hierarchical"] = {"max_edge": args.hierarchy_max_edge, "runs": runs, "same_bytes": same_hierarchy}
+    print(f"\nradiosity --solver hierarchical, --max-edge {args.hierarchy_max_edge:g} ({runs[0]['patches']} patches, {runs[0]['leaves']} leaves),"
+          f" each rank its run of the patches:")
+    print(f"{'run':32} {'seconds':>8} {'solve':>8} {'speed-up':>9} {'exchanges':>10} {'received':>9} {'hierarchy':>10}")
+    for r in runs:
+        r["solve_speedup"] = runs[0]["solve_seconds"] / r["solve_seconds"]
+        r["exchange_share"] = r["exchange_seconds_rank0"] / r["solve_seconds"]
+        print(f"{r['run']:32} {r['seconds']:8.2f} {r['solve_seconds']:7.2f}s {r['solve_speedup']:8.2f}x {r['exchange_seconds_rank0']:9.3f}s"
+              f" {r['exchange_bytes_rank0'] / 1e6:7.2f}MB {r['hierarchy_bytes_rank0'] / 1e6:8.1f}MB")
+    print(f"every run wrote the same patches.csv, elements.csv and solution.json: {same_hierarchy}")
+    print("(speed-up of the solve, from rank 0's timings.json; 'exchanges' is rank 0's time in them, the wait for the slower rank included)")
+
     # The model. Per-row cost at one thread, here, at two sizes: cost(n) ~ n^alpha.
     small = run(base[:3] + ["--max-edge", str(args.small_max_edge), "--method", args.method, "--threads", "1", "-o", f"{work}/s.mtx"])
     m = re.search(r"(\d+) patches, method", small[1])
@@ -169,6 +204,19 @@ def main():
     results["model"].update(jacobi_rows_bytes_per_rank=per_rank, jacobi_exchange_bytes_per_sweep=24 * N)
     print(f"  radiosity --solver jacobi keeps the rows on the ranks: {per_rank / 1e9:.3g} GB of dense F and E per node, "
           f"{24 * N / 1e6:.3g} MB exchanged per sweep; no gather")
+    # The hierarchy at N patches, linear in N (clustering keeps the links O(n): Smits, Arvo &
+    # Greenberg 1994): links, memory and sweeps per patch as measured here with one process.
+    h1 = runs[0]
+    per_patch_seconds = h1["solve_seconds"] / h1["patches"]
+    h_compute = per_patch_seconds * N / (ranks * args.model_cores)
+    h_bytes = h1["hierarchy_bytes_rank0"] / h1["patches"] * N / ranks
+    h_sweep_bytes = (24 * h1["elements"] + 8 * h1["patches"]) / h1["patches"] * N  # every rank receives every element's B
+    h_exchange = h1["sweeps"] * h_sweep_bytes / args.model_bandwidth
+    results["model"].update(hierarchy_compute_seconds=h_compute, hierarchy_bytes_per_node=h_bytes,
+                            hierarchy_exchange_bytes_per_sweep=h_sweep_bytes, hierarchy_sweeps=h1["sweeps"], hierarchy_exchange_seconds=h_exchange)
+    print(f"  radiosity --solver hierarchical, linear in N from {h1['patches']} patches here ({h1['links'] / h1['patches']:.0f} links a patch, "
+          f"{h1['sweeps']} sweeps): {h_compute:.3g} s of compute, {h_bytes / 1e9:.3g} GB of hierarchy per node, "
+          f"{h_sweep_bytes / 1e6:.3g} MB received by each rank per sweep, {h_exchange:.3g} s in all")
     if args.json:
         with open(args.json, "w") as f:
             json.dump(results, f, indent=2)

@@ -202,7 +202,13 @@ void run_hierarchical(const RadiosityOptions &o, const Scene &scene, const Patch
                       std::chrono::steady_clock::time_point start) {
     const auto quads = mesh.index_quads();
     const RayScene rays(mesh.vertices, quads);
-    const radiosity::HierarchicalSolution s = radiosity::solve_hierarchical(mesh, rays, o.solver.hierarchical(o.ff, !o.common.quiet));
+    // Under mpirun every rank refines and sweeps its own run of the patches and they share the
+    // splits and B: every rank holds one process's solution, bit for bit; rank 0 writes it.
+    radiosity::HierarchicalOptions options = o.solver.hierarchical(o.ff, !o.common.quiet);
+    const MpiGroup group;
+    if (Ranks::distributed()) options.sharing = &group;
+    const radiosity::HierarchicalSolution s = radiosity::solve_hierarchical(mesh, rays, options);
+    if (Ranks::rank() != 0) return;
     const double m2 = scene.meters_per_unit * scene.meters_per_unit;
     const radiosity::EnergyBalance balance = radiosity::energy_balance(s, m2);
     const std::string shortfall =
@@ -229,12 +235,14 @@ void run_hierarchical(const RadiosityOptions &o, const Scene &scene, const Patch
     const std::string images = write_pictures(o, scene, s.elements, s.B, dir, j);
     write_text_file(dir / "solution.json", j.dump(2) + "\n");
     const double total = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-    // Timings and memory go to their own file: everything else is the same bytes for any thread count.
-    write_text_file(dir / "timings.json",
-                    nlohmann::json{{"seconds", {{"solve", s.record.seconds}, {"total", total}}},
-                                   {"memory_bytes", {{"peak_resident", st.peak_bytes}, {"hierarchy", st.hierarchy_bytes}}}}
-                            .dump(2) +
-                        "\n");
+    // Timings and memory go to their own file: everything else is the same bytes for any thread
+    // count and any number of ranks. They are rank 0's: its memory, and under mpirun its time in
+    // the exchanges.
+    nlohmann::json timings{{"seconds", {{"solve", s.record.seconds}, {"total", total}}},
+                           {"memory_bytes", {{"peak_resident", st.peak_bytes}, {"hierarchy", st.hierarchy_bytes}}}};
+    if (st.processes > 1)
+        timings["ranks"] = {{"ranks", st.processes}, {"exchange_seconds", st.exchange_seconds}, {"exchange_bytes_received", st.exchange_bytes}};
+    write_text_file(dir / "timings.json", timings.dump(2) + "\n");
     if (!o.common.quiet) {
         std::fprintf(stderr, "%s: %u patches, %zu leaf elements, solver hierarchical (epsilon %g): %s after %d sweeps, change %.3g, %.2f s, peak %s\n",
                      scene.source.c_str(), mesh.radiating_patches, st.leaves, s.epsilon, s.record.converged ? "converged" : "NOT converged",
@@ -242,6 +250,9 @@ void run_hierarchical(const RadiosityOptions &o, const Scene &scene, const Patch
                      format_bytes(double(st.peak_bytes)).c_str());
         std::fprintf(stderr, "  %zu links (%zu element-element, %zu with a cluster end), %zu partly visible; the oracle's bounds summed per leaf %.3g of the mean B (a worst case: every link off by its bound, one sign)\n",
                      st.links, st.element_links, st.links - st.element_links, st.partial, st.error_estimate);
+        if (st.processes > 1)
+            std::fprintf(stderr, "  on %u ranks, each refining and sweeping its run of the patches: rank 0 held %s of the hierarchy and spent %.3f s in the exchanges (%.3g MB received)\n",
+                         st.processes, format_bytes(double(st.hierarchy_bytes)).c_str(), st.exchange_seconds, 1e-6 * st.exchange_bytes);
         print_balance(balance);
         std::fprintf(stderr, "  wrote %s/{patches.csv, elements.csv, solution.json, timings.json, baked.ply%s}\n", o.output.c_str(), images.c_str());
     }
@@ -256,7 +267,7 @@ void run_stochastic(const RadiosityOptions &o, const Scene &scene, const PatchMe
     // Under mpirun every rank shoots its blocks of each pass's rays and the tallies are summed:
     // every rank holds the solution, the same bits as one process's; rank 0 writes it.
     radiosity::StochasticOptions options = o.solver.stochastic(o.ff, !o.common.quiet);
-    const MpiRays sharing;
+    const MpiGroup sharing;
     if (Ranks::distributed()) options.sharing = &sharing;
     const radiosity::StochasticSolution s = radiosity::solve_stochastic(mesh, rays, options);
     if (Ranks::rank() != 0) return;
@@ -320,15 +331,11 @@ void run(const RadiosityOptions &o) {
     // seconds, the hierarchy beyond; a matrix given with --ff is solved as it is.
     RadiosityOptions chosen = o;
     const std::size_t n = mesh.radiating_patches;
-    // Under mpirun the hierarchy runs on one process: beyond the dense limit auto takes jacobi,
-    // which solves on the ranks' rows of F.
-    const bool mpi_jacobi = Ranks::distributed() && o.ff_file.empty() && n > radiosity::kAutoDenseLimit;
     if (o.solver.solver == "auto") {
-        chosen.solver.solver = !o.ff_file.empty() ? "direct" : mpi_jacobi ? "jacobi" : o.solver.choose(n);
+        chosen.solver.solver = !o.ff_file.empty() ? "direct" : o.solver.choose(n);
         if (!o.common.quiet && Ranks::rank() == 0)
             std::fprintf(stderr, "%s: %zu patches: --solver auto chose %s (%s)\n", scene.source.c_str(), n, chosen.solver.solver.c_str(),
                          !o.ff_file.empty() ? "the matrix given with --ff"
-                         : mpi_jacobi       ? "under mpirun beyond 3000 patches: F's rows stay on the ranks, which share B each sweep"
                          : n <= radiosity::kAutoDenseLimit
                              ? "up to 3000 patches the dense matrix and its LU take seconds; --solver hierarchical for the hierarchy"
                              : "beyond 3000 patches the dense path grows as n^2 in form factors and n^3 in the LU; --solver direct to force it");
@@ -336,17 +343,12 @@ void run(const RadiosityOptions &o) {
     const std::filesystem::path dir(o.output);
     std::error_code ec;
     const bool made_dir = !std::filesystem::exists(dir, ec);
-    if (Ranks::distributed()) {
-        // Under mpirun the form factors' rows and the stochastic solvers' rays are shared; the
-        // hierarchy does not share its work yet, and a partial result is not gathered.
-        if (chosen.solver.solver == "hierarchical")
-            throw InputError("--solver", "solver hierarchical runs on one process (mpirun -np 1); under mpirun the matrix solvers "
-                                         "share the form factors' rows across ranks and the stochastic solvers their rays");
-        if (o.ff.keep_partial) throw InputError("--keep-partial", kNoKeepPartialUnderMpi);
-    }
+    // Under mpirun the form factors' rows, the stochastic solvers' rays and the hierarchy's
+    // subtrees are shared; a partial result is not gathered.
+    if (Ranks::distributed() && o.ff.keep_partial) throw InputError("--keep-partial", kNoKeepPartialUnderMpi);
     if (Ranks::rank() == 0) warn_if_slow(scene, mesh, chosen);
     if (chosen.solver.solver == "hierarchical") {
-        make_output_directory(dir);
+        if (Ranks::rank() == 0) make_output_directory(dir);
         return run_hierarchical(chosen, scene, mesh, dir, made_dir, start);
     }
     if (radiosity::is_stochastic(chosen.solver.solver)) {

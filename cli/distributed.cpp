@@ -74,7 +74,7 @@ int message_size(std::size_t bytes, const char *what) {
 #endif
 }  // namespace
 
-void MpiRays::sum(std::span<std::int64_t> values) const {
+void MpiGroup::sum(std::span<std::int64_t> values) const {
 #ifdef LAMBERT_MPI
     if (g_size > 1) MPI_Allreduce(MPI_IN_PLACE, values.data(), message_size(values.size(), "a tally"), MPI_INT64_T, MPI_SUM, MPI_COMM_WORLD);
 #else
@@ -82,12 +82,30 @@ void MpiRays::sum(std::span<std::int64_t> values) const {
 #endif
 }
 
-void MpiRays::bitwise_or(std::span<std::uint64_t> bits) const {
+void MpiGroup::bitwise_or(std::span<std::uint64_t> bits) const {
 #ifdef LAMBERT_MPI
     if (g_size > 1) MPI_Allreduce(MPI_IN_PLACE, bits.data(), message_size(bits.size(), "a tally"), MPI_UINT64_T, MPI_BOR, MPI_COMM_WORLD);
 #else
     (void)bits;
 #endif
+}
+
+std::vector<std::uint64_t> MpiGroup::concatenate(std::span<const std::uint64_t> mine) const {
+#ifdef LAMBERT_MPI
+    if (g_size > 1) {
+        // Counts in 64-bit values; the whole must fit one message (2 GB) as bytes.
+        std::vector<int> counts(static_cast<std::size_t>(g_size)), offsets(static_cast<std::size_t>(g_size));
+        const int count = message_size(8 * mine.size(), "a rank's share of the hierarchy's values") / 8;
+        MPI_Allgather(&count, 1, MPI_INT, counts.data(), 1, MPI_INT, MPI_COMM_WORLD);
+        std::size_t total = 0;
+        for (std::size_t r = 0; r < counts.size(); ++r) offsets[r] = static_cast<int>(total), total += std::size_t(counts[r]);
+        message_size(8 * total, "the hierarchy's values of all ranks");
+        std::vector<std::uint64_t> all(total);
+        MPI_Allgatherv(mine.data(), count, MPI_UINT64_T, all.data(), counts.data(), offsets.data(), MPI_UINT64_T, MPI_COMM_WORLD);
+        return all;
+    }
+#endif
+    return {mine.begin(), mine.end()};
 }
 
 MpiRows::MpiRows(const PatchMesh &mesh, formfactor::Method method, bool keep) : keep_(keep) {

@@ -41,14 +41,16 @@ class Ranks {
     static bool serialized();
 };
 
-/// The stochastic solvers' rays across the ranks: each shoots every size()-th block of a pass,
-/// and the tallies are summed by MPI_Allreduce.
-class MpiRays final : public radiosity::RaySharing {
+/// The ranks as the distributed solvers see them: the stochastic solvers' rays (each rank shoots
+/// every size()-th block of a pass, the tallies summed by MPI_Allreduce) and the hierarchy's
+/// subtrees (each rank refines and sweeps its own, MPI_Allgatherv shares what they computed).
+class MpiGroup final : public radiosity::ProcessGroup {
   public:
     std::uint32_t processes() const override { return static_cast<std::uint32_t>(Ranks::size()); }
     std::uint32_t index() const override { return static_cast<std::uint32_t>(Ranks::rank()); }
     void sum(std::span<std::int64_t> values) const override;
     void bitwise_or(std::span<std::uint64_t> bits) const override;
+    std::vector<std::uint64_t> concatenate(std::span<const std::uint64_t> mine) const override;
 };
 
 /// The rows of F dealt to the ranks in blocks of about equal estimated cost (formfactor::deal_rows

@@ -2,6 +2,7 @@
 // the solution on the leaves (hierarchical.h).
 #include "radiosity/hierarchical.h"
 
+#include "core/check.h"
 #include "core/error.h"
 #include "core/frame.h"
 #include "core/hash.h"
@@ -17,7 +18,9 @@
 #include <tbb/parallel_for.h>
 #include <tbb/parallel_invoke.h>
 
+#include <array>
 #include <atomic>
+#include <bit>
 #include <chrono>
 #include <cstdio>
 #include <cstring>
@@ -40,12 +43,135 @@ using Clock = std::chrono::steady_clock;
 
 Vector3 to_vector(const std::array<float, 3> &d) { return {d[0], d[1], d[2]}; }
 
+/// Which nodes this process refines and gathers, in a run on several processes (a ProcessGroup).
+/// Each owns a contiguous run of the input patches in cluster order, of about equal length, and
+/// their elements; a cluster whose patches all lie in one run is that process's. The clusters
+/// that straddle two runs (at most K − 1 paths from the root; for 2 processes the root alone)
+/// are shared: every process refines and gathers them alike, from the same state, so that what
+/// they hand to each process's nodes is what one process alone would hand them.
+class Partition {
+  public:
+    static constexpr std::uint32_t kShared = 0xFFFFFFFFu;
+    Partition(const Hierarchy &h, const ProcessGroup *group)
+        : group_(group && group->processes() > 1 ? group : nullptr), me_(group_ ? group_->index() : 0) {
+        const std::uint32_t n = h.patch_count(), K = group_ ? group_->processes() : 1;
+        patch_owner_.assign(n, 0);
+        patches_of_.resize(K);
+        for (std::uint32_t k = 0; k < n; ++k) patch_owner_[h.order[k]] = static_cast<std::uint32_t>(std::uint64_t(k) * K / n);
+        for (std::uint32_t p = 0; p < n; ++p) patches_of_[patch_owner_[p]].push_back(p);
+        cluster_owner_.resize(h.clusters.size());
+        for (std::size_t c = 0; c < h.clusters.size(); ++c) {
+            const Cluster &cl = h.clusters[c];
+            const std::uint32_t first = patch_owner_[h.order[cl.begin]], last = patch_owner_[h.order[cl.end - 1]];
+            cluster_owner_[c] = first == last ? first : kShared;  // owners grow along `order`
+        }
+    }
+    bool distributed() const { return group_ != nullptr; }
+    /// The group's collectives (distributed() only), timed: the seconds spent in them include
+    /// the wait for the slowest process.
+    std::vector<std::uint64_t> concatenate(std::span<const std::uint64_t> mine) const {
+        const auto t = Clock::now();
+        std::vector<std::uint64_t> all = group_->concatenate(mine);
+        seconds_ += std::chrono::duration<double>(Clock::now() - t).count();
+        bytes_ += 8.0 * double(all.size() - mine.size());
+        return all;
+    }
+    void sum(std::span<std::int64_t> values) const {
+        const auto t = Clock::now();
+        group_->sum(values);
+        seconds_ += std::chrono::duration<double>(Clock::now() - t).count();
+    }
+    double seconds() const { return seconds_; }
+    double bytes_received() const { return bytes_; }
+    std::uint32_t me() const { return me_; }
+    std::uint32_t processes() const { return static_cast<std::uint32_t>(patches_of_.size()); }
+    bool owns_patch(std::uint32_t p) const { return patch_owner_[p] == me_; }
+    /// Each process's input patches, ascending.
+    const std::vector<std::uint32_t> &patches_of(std::uint32_t process) const { return patches_of_[process]; }
+    /// Whether this process refines and gathers node n: its own, or a shared cluster.
+    bool visits(const Hierarchy &h, NodeRef n) const {
+        if (!n.is_cluster()) return owns_patch(h.elements[n.index()].patch);
+        const std::uint32_t owner = cluster_owner_[n.index()];
+        return owner == me_ || owner == kShared;
+    }
+    /// Whether this process counts n's links in the totals: its own; a shared one on process 0.
+    bool counts(const Hierarchy &h, NodeRef n) const {
+        if (!n.is_cluster()) return owns_patch(h.elements[n.index()].patch);
+        const std::uint32_t owner = cluster_owner_[n.index()];
+        return owner == me_ || (owner == kShared && me_ == 0);
+    }
+
+  private:
+    const ProcessGroup *group_;
+    std::uint32_t me_;
+    mutable double seconds_ = 0, bytes_ = 0;
+    std::vector<std::uint32_t> patch_owner_, cluster_owner_;
+    std::vector<std::vector<std::uint32_t>> patches_of_;
+};
+
+/// Element k's subtree in preorder: f(index) for it and every descendant.
+template <class F>
+void for_subtree(const Hierarchy &h, std::uint32_t k, const F &f) {
+    f(k);
+    const std::uint32_t first = h.elements[k].first_child.load(std::memory_order_acquire);
+    if (first != kNone)
+        for (std::uint32_t c = 0; c < 4; ++c) for_subtree(h, first + c, f);
+}
+
+std::uint64_t bits_of(double x) { return std::bit_cast<std::uint64_t>(x); }
+double double_of(std::uint64_t b) { return std::bit_cast<double>(b); }
+
+/// Sums counts over the processes (nothing on one).
+void sum_over(const Partition &part, std::span<std::int64_t> values) {
+    if (part.distributed()) part.sum(values);
+}
+
+/// After a refinement pass on several processes, each has split the elements its own links
+/// asked for (its receivers, and sources anywhere): every process makes every split that any
+/// made, so that all hold one process's tree (the same elements; storage indices may differ).
+/// The elements from `before` on are the pass's, made four at a time; a split travels as its
+/// element's input patch, depth and path of child indices (2 bits a level).
+void share_splits(Hierarchy &h, const Partition &part, std::size_t before) {
+    if (!part.distributed()) return;
+    constexpr std::uint64_t kMaxDepth = 32;  // 2 bits a level in 64
+    std::vector<std::uint64_t> mine;
+    for (std::size_t k = before; k < h.elements.size(); k += 4) {
+        const std::uint32_t split = h.elements[k].parent;
+        const Element &e = h.elements[split];
+        std::uint64_t path = 0;
+        if (e.depth <= kMaxDepth)
+            for (std::uint32_t x = split; h.elements[x].depth > 0; x = h.elements[x].parent) {
+                const std::uint32_t parent = h.elements[x].parent;
+                path |= std::uint64_t(x - h.elements[parent].first_child.load()) << (2 * (h.elements[x].depth - 1));
+            }
+        mine.push_back(std::uint64_t(e.patch) << 8 | e.depth);
+        mine.push_back(path);
+    }
+    const std::vector<std::uint64_t> all = part.concatenate(mine);
+    // Every process sees a split too deep to record, and stops with the same message.
+    for (std::size_t k = 0; k + 1 < all.size(); k += 2)
+        if ((all[k] & 0xFF) > kMaxDepth)
+            throw ResourceError("hierarchical radiosity: an element " + std::to_string(all[k] & 0xFF) +
+                                " levels below its input patch was split, deeper than a run on several processes records (" +
+                                std::to_string(kMaxDepth) + "); raise --min-area");
+    for (std::size_t k = 0; k + 1 < all.size(); k += 2) {
+        std::uint32_t x = static_cast<std::uint32_t>(all[k] >> 8);
+        const int depth = static_cast<int>(all[k] & 0xFF);
+        for (int level = 0; level <= depth; ++level) {
+            const std::uint32_t first = h.children(x);
+            CHECK_NE(first, kNone);  // the same geometry splits alike on every process
+            if (level < depth) x = first + static_cast<std::uint32_t>((all[k + 1] >> (2 * level)) & 3);
+        }
+    }
+}
+
 /// One refinement pass: every node's links, checked against the oracle with B as it is, split
 /// where too coarse; a node's links are handled by one task, in their order, and its children
 /// (handed the links split at the receiver's side) are handled after it, in parallel.
 class Refiner {
   public:
-    Refiner(Hierarchy &h, LinkBuilder &builder, double threshold) : h_(h), builder_(builder), threshold_(threshold) {}
+    Refiner(Hierarchy &h, LinkBuilder &builder, double threshold, const Partition &part)
+        : h_(h), builder_(builder), threshold_(threshold), part_(part) {}
 
     void run() { node(h_.root); }
     std::atomic<std::size_t> refined{0}, blocked{0};
@@ -77,6 +203,11 @@ class Refiner {
 
     void node(NodeRef R) {
         check_interrupt();
+        if (!part_.visits(h_, R)) {  // another process's: what a shared cluster handed it is refined there
+            std::vector<Link>().swap(links_of(R));
+            return;
+        }
+        const bool counted = part_.counts(h_, R);
         std::vector<Link> work = std::move(links_of(R));
         links_of(R).clear();
         std::vector<Link> kept;
@@ -97,12 +228,12 @@ class Refiner {
                     kept.push_back(l);
                     continue;
                 }
-                refined.fetch_add(1, std::memory_order_relaxed);
+                if (counted) refined.fetch_add(1, std::memory_order_relaxed);
             } else {
                 const LinkBuilder::Outcome out = builder_.evaluate(R, l.source, threshold_);
                 d = out.decision;
                 if (d == LinkBuilder::Decision::accept) {
-                    if (out.blocked) blocked.fetch_add(1, std::memory_order_relaxed);
+                    if (out.blocked && counted) blocked.fetch_add(1, std::memory_order_relaxed);
                     kept.push_back(out.link);
                     continue;
                 }
@@ -131,12 +262,13 @@ class Refiner {
     Hierarchy &h_;
     LinkBuilder &builder_;
     double threshold_;
+    const Partition &part_;
 };
 
 /// Jacobi sweeps with push–pull over the hierarchy's links.
 class Sweeper {
   public:
-    explicit Sweeper(Hierarchy &h) : h_(h) {}
+    Sweeper(Hierarchy &h, const Partition &part) : h_(h), part_(part) {}
 
     /// One sweep: gathers through every link from the exitance as it is, pushes the irradiance
     /// down to the leaves and sets B = E + ρ · scale · H there (scale: the closure's, per
@@ -161,7 +293,8 @@ class Sweeper {
         std::vector<RGB> newB(unit ? 0 : n_elements);
         newB_ = &newB;
         if (h_.root.is_cluster()) hand_down(h_.root.index(), Received{});
-        else if (n == 1) change_[0] = push(0, RGB(0.0));
+        else if (n == 1 && part_.owns_patch(0)) change_[0] = push(0, RGB(0.0));
+        if (!unit) share(newB);
         double change = 0;
         for (double c : change_) change += c;  // in patch order: the same sum for any thread count
         if (!unit) {
@@ -236,6 +369,7 @@ class Sweeper {
             if (c.links[k].factor != 0) take(to_vector(c.links[k].direction), c.flux[k]);
         in.pending = std::move(pending);
         auto child = [&](NodeRef node, Received r) {
+            if (!part_.visits(h_, node)) return;  // another process's patches
             if (node.is_cluster()) return hand_down(node.index(), std::move(r));
             const std::uint32_t p = node.index();
             const Normal3 &normal = h_.elements[p].normal;
@@ -277,7 +411,31 @@ class Sweeper {
         return change;
     }
 
+    /// On several processes: each has the new B of its own patches' elements and their change;
+    /// every process gets all of them (each process's patches ascending, each subtree in preorder).
+    void share(std::vector<RGB> &newB) {
+        if (!part_.distributed()) return;
+        std::vector<std::uint64_t> mine;
+        for (const std::uint32_t p : part_.patches_of(part_.me())) {
+            mine.push_back(bits_of(change_[p]));
+            for_subtree(h_, p, [&](std::uint32_t k) {
+                for (int c = 0; c < 3; ++c) mine.push_back(bits_of(newB[k][c]));
+            });
+        }
+        const std::vector<std::uint64_t> all = part_.concatenate(mine);
+        std::size_t at = 0;
+        for (std::uint32_t r = 0; r < part_.processes(); ++r)
+            for (const std::uint32_t p : part_.patches_of(r)) {
+                change_[p] = double_of(all[at++]);
+                for_subtree(h_, p, [&](std::uint32_t k) {
+                    for (int c = 0; c < 3; ++c) newB[k][c] = double_of(all[at++]);
+                });
+            }
+        CHECK_EQ(at, all.size());
+    }
+
     Hierarchy &h_;
+    const Partition &part_;
     bool unit_ = false;
     const std::vector<double> *scale_ = nullptr;
     std::vector<RGB> leaf_H_;
@@ -398,28 +556,47 @@ PatchMesh leaf_mesh(const Hierarchy &h, const std::vector<std::uint32_t> &leaves
     return out;
 }
 
-void count_links(const Hierarchy &h, HierarchicalStats &s) {
-    auto add = [&](const std::vector<Link> &links) {
+/// The links by kind and by sight, over every process (each counts those of the nodes it counts).
+void count_links(const Hierarchy &h, const Partition &part, HierarchicalStats &s) {
+    std::array<std::int64_t, 8> n{};  // links, by kind (4), by sight (3)
+    auto add = [&](NodeRef node, const std::vector<Link> &links) {
+        if (!part.counts(h, node)) return;
         for (const Link &l : links) {
-            ++s.links;
-            switch (l.kind) {
-                case LinkKind::element_element: ++s.element_links; break;
-                case LinkKind::element_cluster: ++s.element_cluster_links; break;
-                case LinkKind::cluster_element: ++s.cluster_element_links; break;
-                case LinkKind::cluster_cluster: ++s.cluster_cluster_links; break;
-            }
-            (l.sight == Sight::partial ? s.partial : l.sight == Sight::full ? s.full : s.hidden) += 1;
+            ++n[0];
+            ++n[1 + static_cast<int>(l.kind)];
+            ++n[5 + (l.sight == Sight::full ? 0 : l.sight == Sight::partial ? 1 : 2)];
         }
     };
-    for (const Cluster &c : h.clusters) add(c.links);
-    for (const Element &e : h.elements) add(e.links);
+    for (std::size_t c = 0; c < h.clusters.size(); ++c) add(NodeRef::cluster(static_cast<std::uint32_t>(c)), h.clusters[c].links);
+    for (std::size_t k = 0; k < h.elements.size(); ++k) add(NodeRef::element(static_cast<std::uint32_t>(k)), h.elements[k].links);
+    sum_over(part, n);
+    static_assert(static_cast<int>(LinkKind::element_element) == 0 && static_cast<int>(LinkKind::element_cluster) == 1 &&
+                  static_cast<int>(LinkKind::cluster_element) == 2 && static_cast<int>(LinkKind::cluster_cluster) == 3);
+    s.links = std::size_t(n[0]);
+    s.element_links = std::size_t(n[1]), s.element_cluster_links = std::size_t(n[2]);
+    s.cluster_element_links = std::size_t(n[3]), s.cluster_cluster_links = std::size_t(n[4]);
+    s.full = std::size_t(n[5]), s.partial = std::size_t(n[6]), s.hidden = std::size_t(n[7]);
 }
 
-std::size_t link_count(const Hierarchy &h) {
-    std::size_t n = 0;
-    for (const Cluster &c : h.clusters) n += c.links.size();
-    for (const Element &e : h.elements) n += e.links.size();
-    return n;
+/// The links over every process.
+std::size_t link_count(const Hierarchy &h, const Partition &part) {
+    std::int64_t n = 0;
+    for (std::size_t c = 0; c < h.clusters.size(); ++c)
+        if (part.counts(h, NodeRef::cluster(static_cast<std::uint32_t>(c)))) n += std::int64_t(h.clusters[c].links.size());
+    for (std::size_t k = 0; k < h.elements.size(); ++k)
+        if (part.counts(h, NodeRef::element(static_cast<std::uint32_t>(k)))) n += std::int64_t(h.elements[k].links.size());
+    sum_over(part, std::span(&n, 1));
+    return std::size_t(n);
+}
+
+/// The largest of each process's `x` (x itself on one).
+template <class T>
+T largest_over(const Partition &part, T x) {
+    if (!part.distributed()) return x;
+    std::uint64_t mine = std::bit_cast<std::uint64_t>(x);
+    T out = x;
+    for (const std::uint64_t b : part.concatenate(std::span(&mine, 1))) out = std::max(out, std::bit_cast<T>(b));
+    return out;
 }
 }  // namespace
 
@@ -448,11 +625,14 @@ HierarchicalSolution solve_hierarchical(const PatchMesh &mesh, const lambert::Vi
     out.B_ref = B_ref;
     lo.B_ref = B_ref;
     LinkBuilder builder(h, visibility, lo);
+    // On several processes every one builds the whole hierarchy and probes every patch (cheap),
+    // then refines and sweeps its own nodes (Partition).
+    const Partition part(h, o.sharing);
     Probe probed = probe(h, visibility, o.seed);
     h.set_exposure(std::move(probed.exposure));
     if (h.root.is_cluster()) h.clusters[0].links.push_back(Link{h.root});
 
-    Sweeper sweeper(h);
+    Sweeper sweeper(h, part);
     Solution &record = out.record;
     record.solver = "hierarchical";
     auto solve = [&](double tol, const std::vector<double> *scale) {
@@ -481,7 +661,8 @@ HierarchicalSolution solve_hierarchical(const PatchMesh &mesh, const lambert::Vi
         sweeper.sweep(true);
         row_sum.assign(h.elements.size(), 1.0);
         scale.assign(h.elements.size(), 1.0);
-        for (const std::uint32_t k : leaves) row_sum[k] = sweeper.leaf_H(k).x;
+        for (const std::uint32_t k : leaves)  // on several processes: those of its own patches
+            if (part.owns_patch(h.elements[k].patch)) row_sum[k] = sweeper.leaf_H(k).x;
         if (!o.closure) return;
         for (const std::uint32_t k : leaves)
             if (row_sum[k] > 0 && (closed || row_sum[k] > 1)) scale[k] = 1.0 / row_sum[k];
@@ -493,21 +674,32 @@ HierarchicalSolution solve_hierarchical(const PatchMesh &mesh, const lambert::Vi
     bool stalled = false;
     for (int pass = 1; pass <= o.max_passes; ++pass) {
         const auto t = Clock::now();
-        Refiner refiner(h, builder, threshold);
+        Refiner refiner(h, builder, threshold, part);
+        const std::size_t elements_before = h.elements.size();
         refiner.run();
-        const std::size_t links = link_count(h);
+        share_splits(h, part, elements_before);
+        const std::size_t links = link_count(h, part);
+        std::array<std::int64_t, 2> counted = {std::int64_t(refiner.refined.load()), std::int64_t(refiner.blocked.load())};
+        sum_over(part, counted);
+        const auto refined = std::size_t(counted[0]);
         out.stats.passes = pass;
         out.stats.links_per_pass.push_back(links);
-        out.stats.refined_per_pass.push_back(refiner.refined.load());
-        out.stats.blocked += refiner.blocked.load();
-        const std::size_t bytes = h.bytes(), budget = memory_budget(o.max_memory);
-        if (bytes > budget)
-            throw ResourceError("hierarchical radiosity: the hierarchy and its " + std::to_string(links) + " links need " +
-                                format_bytes(double(bytes)) + " after refinement pass " + std::to_string(pass) + ", more than the " +
-                                format_bytes(double(budget)) + " budget; raise --epsilon or --min-area, or --max-memory");
+        out.stats.refined_per_pass.push_back(refined);
+        out.stats.blocked += std::size_t(counted[1]);
+        // On several processes every one checks each one's hierarchy against that one's budget,
+        // so that all stop together, with the same message.
+        const std::array<std::uint64_t, 2> memory = {h.bytes(), memory_budget(o.max_memory)};
+        const std::vector<std::uint64_t> every = part.distributed() ? part.concatenate(memory)
+                                                                     : std::vector<std::uint64_t>(memory.begin(), memory.end());
+        for (std::size_t r = 0; r + 1 < every.size(); r += 2)
+            if (every[r] > every[r + 1])
+                throw ResourceError("hierarchical radiosity: the hierarchy and its " + std::to_string(links) + " links need " +
+                                    format_bytes(double(every[r])) + (part.distributed() ? " on process " + std::to_string(r / 2) : "") +
+                                    " after refinement pass " + std::to_string(pass) + ", more than the " + format_bytes(double(every[r + 1])) +
+                                    " budget; raise --epsilon or --min-area, or --max-memory" + (part.distributed() ? ", or use more processes" : ""));
         // Done when a pass (after the first, which starts from E alone) refines fewer than
         // `settled` of the links: what the rest would change is below what the links err by.
-        const bool last = (pass > 1 && double(refiner.refined.load()) <= o.settled * double(links)) || pass == o.max_passes;
+        const bool last = (pass > 1 && double(refined) <= o.settled * double(links)) || pass == o.max_passes;
         const int before = record.iterations;
         // A loose solve that runs out of sweeps says the final one would too (the same rate, a
         // tighter tolerance): stop refining on a B that has not settled.
@@ -517,7 +709,7 @@ HierarchicalSolution solve_hierarchical(const PatchMesh &mesh, const lambert::Vi
         }
         if (say)
             std::fprintf(stderr, "hierarchical: pass %d: %zu links (%zu refined), %zu elements, %zu clusters, %d sweeps to %.3g, peak %s, %.1f s\n",
-                         pass, links, refiner.refined.load(), h.elements.size(), h.clusters.size(), record.iterations - before,
+                         pass, links, refined, h.elements.size(), h.clusters.size(), record.iterations - before,
                          record.residuals.empty() ? 0.0 : record.residuals.back(), format_bytes(double(peak_resident_bytes())).c_str(),
                          std::chrono::duration<double>(Clock::now() - t).count());
         if (last || stalled) break;
@@ -525,7 +717,9 @@ HierarchicalSolution solve_hierarchical(const PatchMesh &mesh, const lambert::Vi
 
     rescale();
     double lo_sum = 1e300, hi_sum = -1e300;
-    for (const std::uint32_t k : leaves) lo_sum = std::min(lo_sum, row_sum[k]), hi_sum = std::max(hi_sum, row_sum[k]);
+    for (const std::uint32_t k : leaves)
+        if (part.owns_patch(h.elements[k].patch)) lo_sum = std::min(lo_sum, row_sum[k]), hi_sum = std::max(hi_sum, row_sum[k]);
+    lo_sum = -largest_over(part, -lo_sum), hi_sum = largest_over(part, hi_sum);
     out.stats.row_sum_min = lo_sum, out.stats.row_sum_max = hi_sum;
     out.stats.closure_scaled = closed;
     for (const std::uint32_t k : leaves) row_sum[k] *= scale[k];  // the sums as the solve uses them
@@ -535,28 +729,8 @@ HierarchicalSolution solve_hierarchical(const PatchMesh &mesh, const lambert::Vi
                      closed ? "1" : "at most 1");
     record.converged = !stalled && solve(o.tol, &scale);
 
-    // The solution on the leaves, in input-patch order, and per input patch; H as the last
-    // sweep gathered it (scaled as B used it).
-    const auto n_leaves = static_cast<Eigen::Index>(leaves.size());
-    out.B.resize(n_leaves, 3);
-    out.H.resize(n_leaves, 3);
-    out.row_sums.resize(n_leaves, 3);
-    out.element_patch.resize(leaves.size());
-    for (Eigen::Index r = 0; r < n_leaves; ++r) {
-        const std::uint32_t k = leaves[r];
-        const Element &e = h.elements[k];
-        const RGB H = scale[k] * sweeper.leaf_H(k);
-        for (int c = 0; c < 3; ++c) out.B(r, c) = e.B[c], out.H(r, c) = H[c], out.row_sums(r, c) = row_sum[k];
-        out.element_patch[r] = e.patch;
-    }
-    out.patch_B.resize(h.patch_count(), 3);
-    for (std::uint32_t p = 0; p < h.patch_count(); ++p)
-        for (int c = 0; c < 3; ++c) out.patch_B(p, c) = h.elements[p].B[c];
-    out.elements = leaf_mesh(h, leaves);
-
     // What the oracle leaves: per leaf, Σ of its bounds over the links it gathers through (its
-    // own, its ancestors' and its clusters'), with the final B; their area-weighted mean and
-    // largest, over the area-weighted mean of B.
+    // own, its ancestors' and its clusters'), with the final B.
     std::vector<double> own_error(h.elements.size(), 0.0), cluster_error(h.clusters.size(), 0.0);
     tbb::parallel_for(std::size_t(0), h.elements.size(), [&](std::size_t k) {
         for (const Link &l : h.elements[k].links) own_error[k] += builder.error(NodeRef::element(static_cast<std::uint32_t>(k)), l);
@@ -564,14 +738,58 @@ HierarchicalSolution solve_hierarchical(const PatchMesh &mesh, const lambert::Vi
     tbb::parallel_for(std::size_t(0), h.clusters.size(), [&](std::size_t k) {
         for (const Link &l : h.clusters[k].links) cluster_error[k] += builder.error(NodeRef::cluster(static_cast<std::uint32_t>(k)), l);
     });
-    double error_sum = 0, error_max = 0, B_sum = 0;
+
+    // The solution on the leaves, in input-patch order, and per input patch; H as the last
+    // sweep gathered it (scaled as B used it). On several processes each computes its own
+    // patches' leaves, and every one gets them all (B every process has already).
+    const auto n_leaves = static_cast<Eigen::Index>(leaves.size());
+    out.B.resize(n_leaves, 3);
+    out.H.resize(n_leaves, 3);
+    out.row_sums.resize(n_leaves, 3);
+    out.element_patch.resize(leaves.size());
     out.error_bound.resize(leaves.size());
+    std::vector<Eigen::Index> first_leaf(h.patch_count() + 1, 0);  // patch p's leaves: [first_leaf[p], first_leaf[p + 1])
+    for (Eigen::Index r = 0; r < n_leaves; ++r) {
+        const std::uint32_t k = leaves[r];
+        const Element &e = h.elements[k];
+        first_leaf[e.patch + 1] = r + 1;
+        for (int c = 0; c < 3; ++c) out.B(r, c) = e.B[c];
+        out.element_patch[r] = e.patch;
+        if (!part.owns_patch(e.patch)) continue;
+        const RGB H = scale[k] * sweeper.leaf_H(k);
+        for (int c = 0; c < 3; ++c) out.H(r, c) = H[c], out.row_sums(r, c) = row_sum[k];
+        double bound = 0;
+        for (std::uint32_t a = k; a != kNone; a = h.elements[a].parent) bound += own_error[a];
+        for (std::uint32_t c = h.leaf_cluster[e.patch]; c != kNone; c = h.clusters[c].parent) bound += cluster_error[c];
+        out.error_bound[r] = bound;
+    }
+    if (part.distributed()) {
+        constexpr int kValues = 5;  // H (3), the row sum, the bound
+        auto values = [&](Eigen::Index r) { return std::array<double *, kValues>{&out.H(r, 0), &out.H(r, 1), &out.H(r, 2), &out.row_sums(r, 0), &out.error_bound[r]}; };
+        std::vector<std::uint64_t> mine;
+        for (const std::uint32_t p : part.patches_of(part.me()))
+            for (Eigen::Index r = first_leaf[p]; r < first_leaf[p + 1]; ++r)
+                for (double *v : values(r)) mine.push_back(bits_of(*v));
+        const std::vector<std::uint64_t> all = part.concatenate(mine);
+        std::size_t at = 0;
+        for (std::uint32_t q = 0; q < part.processes(); ++q)
+            for (const std::uint32_t p : part.patches_of(q))
+                for (Eigen::Index r = first_leaf[p]; r < first_leaf[p + 1]; ++r) {
+                    for (double *v : values(r)) *v = double_of(all[at++]);
+                    out.row_sums(r, 1) = out.row_sums(r, 2) = out.row_sums(r, 0);
+                }
+        CHECK_EQ(at, all.size());
+    }
+    out.patch_B.resize(h.patch_count(), 3);
+    for (std::uint32_t p = 0; p < h.patch_count(); ++p)
+        for (int c = 0; c < 3; ++c) out.patch_B(p, c) = h.elements[p].B[c];
+    out.elements = leaf_mesh(h, leaves);
+
+    // The bounds' area-weighted mean and largest, over the area-weighted mean of B.
+    double error_sum = 0, error_max = 0, B_sum = 0;
     for (Eigen::Index r = 0; r < n_leaves; ++r) {
         const Element &leaf = h.elements[leaves[r]];
-        double bound = 0;
-        for (std::uint32_t k = leaves[r]; k != kNone; k = h.elements[k].parent) bound += own_error[k];
-        for (std::uint32_t c = h.leaf_cluster[leaf.patch]; c != kNone; c = h.clusters[c].parent) bound += cluster_error[c];
-        out.error_bound[r] = bound;
+        const double bound = out.error_bound[r];
         error_sum += leaf.area * bound;
         error_max = std::max(error_max, bound);
         B_sum += leaf.area * max_component(leaf.B);
@@ -579,12 +797,14 @@ HierarchicalSolution solve_hierarchical(const PatchMesh &mesh, const lambert::Vi
     out.stats.error_estimate = B_sum > 0 ? error_sum / B_sum : 0.0;
     out.stats.error_bound_max = error_max;
     out.stats.error_bound_mean = error_sum / total_area;
-    count_links(h, out.stats);
+    count_links(h, part, out.stats);
     out.stats.clusters = h.clusters.size();
     out.stats.elements = h.elements.size();
     out.stats.nodes = h.clusters.size() + h.elements.size();
     out.stats.leaves = leaves.size();
     out.stats.hierarchy_bytes = h.bytes();
+    out.stats.processes = part.processes();
+    out.stats.exchange_seconds = part.seconds(), out.stats.exchange_bytes = part.bytes_received();
     out.stats.peak_bytes = peak_resident_bytes();
     record.seconds = std::chrono::duration<double>(Clock::now() - start).count();
     return out;

@@ -15,7 +15,13 @@
 // pulled up), interleaved with refinement: refine with B as it is, solve, refine again with the
 // new B, until a pass refines at most 0.1 % of the links (or the pass limit). Deterministic: the links of a node are
 // refined in one order by one task, every shadow ray is seeded by the two nodes' keys, and every
-// sum runs in tree order, so the result is the same bits for any thread count.
+// sum runs in tree order, so the result is the same bits for any thread count. On several
+// processes (HierarchicalOptions::sharing) each owns a contiguous run of the input patches in
+// cluster order and refines and gathers the links of their elements and clusters; the clusters
+// that straddle two runs (the root alone for two processes) every process refines alike. After
+// each pass the processes exchange their splits, so every one holds the whole tree; after each
+// sweep, their elements' new B. Each link is thus refined and evaluated as by one process, each
+// sum taken in the same order: the same bits for any number of processes.
 #pragma once
 
 #include "core/ray_scene.h"
@@ -44,6 +50,10 @@ struct HierarchicalOptions {
     int threads = 0;          // 0: all cores
     bool progress = true;     // a line per pass and solve on stderr
     std::size_t max_memory = 0;  // bytes; 0: 80 % of the available memory
+    // A run on several processes (MPI ranks): each refines and sweeps the links of its own run
+    // of input patches (in cluster order); each sweep they share their elements' B, each pass
+    // their splits. Every process gets one process's solution, bit for bit.
+    const ProcessGroup *sharing = nullptr;
 };
 /// min_area as the options give it, or its default for this mesh.
 double min_element_area(const PatchMesh &mesh, const HierarchicalOptions &options);
@@ -61,7 +71,11 @@ struct HierarchicalStats {
     // area-weighted mean over that of max_c B (error_estimate), the mean and the largest.
     double error_estimate = 0, error_bound_mean = 0, error_bound_max = 0;
     std::size_t peak_bytes = 0;  // the process's peak resident memory (VmHWM)
-    std::size_t hierarchy_bytes = 0;
+    std::size_t hierarchy_bytes = 0;  // this process's
+    // On several processes: their number, and this one's seconds in the exchanges (the wait for
+    // the slowest included) and the bytes it received in them.
+    std::uint32_t processes = 1;
+    double exchange_seconds = 0, exchange_bytes = 0;
     bool closure_scaled = false;  // closed scene: every leaf's gathered light scaled so its links' factors sum to 1
     double row_sum_min = 0, row_sum_max = 0;  // Σ of the links' factors per leaf (area-weighted over it), before scaling
 };

@@ -14,6 +14,7 @@
 #include <Eigen/Dense>
 
 #include <cmath>
+#include <cstdint>
 #include <limits>
 #include <span>
 #include <string>
@@ -22,6 +23,22 @@
 namespace lambert::radiosity {
 
 using Radiosity = Eigen::Matrix<double, Eigen::Dynamic, 3>;  // #R by 3: one row per patch, columns r, g, b
+
+/// The processes one solve runs on (MPI ranks: cli/distributed.cpp; threads stand in for them in
+/// the tests): which one this is, and the collectives the distributed solvers use. Each call is
+/// made by every process, in the same order, and leaves every one with the same result.
+class ProcessGroup {
+  public:
+    virtual ~ProcessGroup() = default;
+    virtual std::uint32_t processes() const = 0;
+    virtual std::uint32_t index() const = 0;  // this process's, 0 … processes() − 1
+    /// Sums `values` over the processes, in place, on every one.
+    virtual void sum(std::span<std::int64_t> values) const = 0;
+    /// ORs `bits` over the processes, in place, on every one.
+    virtual void bitwise_or(std::span<std::uint64_t> bits) const = 0;
+    /// Every process's `mine`, concatenated in process order, on every one.
+    virtual std::vector<std::uint64_t> concatenate(std::span<const std::uint64_t> mine) const = 0;
+};
 
 /// How the processes of a solve on distributed rows share their results (MPI ranks:
 /// cli/distributed.cpp). Each holds the rows of F of its own patches (FormFactors::holds) and

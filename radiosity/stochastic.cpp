@@ -254,10 +254,10 @@ class Tally {
     std::uint64_t lost() const { return lost_.load(); }
     std::uint64_t cast() const { return cast_.load(); }
 
-    /// A distributed run (RaySharing): every thread's scores, and the rays lost and cast since
+    /// A distributed run (ProcessGroup): every thread's scores, and the rays lost and cast since
     /// the last call, summed over the processes; afterwards this process's tally is everyone's.
     /// Returns the rays the other processes cast meanwhile. Nothing without `sharing`.
-    std::uint64_t share(const RaySharing *sharing) {
+    std::uint64_t share(const ProcessGroup *sharing) {
         if (!sharing) return 0;
         std::vector<std::int64_t> acc(3 * n_, 0);
         std::vector<std::uint64_t> reached(words_, 0);
@@ -295,7 +295,7 @@ class Tally {
 /// or with `sharing` every processes()-th from index(). Each ray or particle is seeded by its own
 /// index, so which process or thread takes a block changes nothing.
 template <class Body>
-void for_my_blocks(std::uint64_t count, const RaySharing *sharing, const Body &body) {
+void for_my_blocks(std::uint64_t count, const ProcessGroup *sharing, const Body &body) {
     const std::uint64_t blocks = (count + kBlock - 1) / kBlock, stride = sharing ? sharing->processes() : 1,
                         first = sharing ? sharing->index() : 0;
     const std::uint64_t mine = blocks > first ? (blocks - first + stride - 1) / stride : 0;

@@ -42,21 +42,11 @@
 
 namespace lambert::radiosity {
 
-/// How the processes of a distributed stochastic solve (MPI ranks: cli/distributed.cpp) share
-/// each pass's rays: each shoots its blocks of them (every ray is seeded by its index, whoever
-/// shoots it), and what they deliver, integer sums of fixed-point shares, is added across the
-/// processes before it is read. Every process then holds the same tally as one process alone,
-/// so the solution is the same bits for any number of processes.
-class RaySharing {
-  public:
-    virtual ~RaySharing() = default;
-    virtual std::uint32_t processes() const = 0;
-    virtual std::uint32_t index() const = 0;  // this process's, 0 … processes() − 1
-    /// Sums `values` over the processes, in place, on every one.
-    virtual void sum(std::span<std::int64_t> values) const = 0;
-    /// ORs `bits` over the processes, in place, on every one.
-    virtual void bitwise_or(std::span<std::uint64_t> bits) const = 0;
-};
+// A distributed stochastic solve (StochasticOptions::sharing, a ProcessGroup: radiosity.h)
+// shares each pass's rays: each process shoots its blocks of them (every ray is seeded by its
+// index, whoever shoots it), and what they deliver, integer sums of fixed-point shares, is added
+// across the processes before it is read. Every process then holds the same tally as one
+// process alone, so the solution is the same bits for any number of processes.
 
 struct StochasticOptions {
     std::string method = "stochastic-jacobi";  // or "random-walk"
@@ -70,7 +60,7 @@ struct StochasticOptions {
     std::uint64_t seed = 0;
     int threads = 0;             // 0: all cores
     bool progress = true;        // a progress line per batch on stderr
-    const RaySharing *sharing = nullptr;  // a run on several processes: which rays are this one's
+    const ProcessGroup *sharing = nullptr;  // a run on several processes: which rays are this one's
 };
 inline constexpr std::uint64_t kDefaultRaysPerPatch = 1024;
 

@@ -2,8 +2,8 @@
 # lambert formfactor and radiosity under mpirun: the same bytes as one process for 2 and 3 ranks (3
 # oversubscribed on two cores), for a sampled method, the symmetric adaptive one, the exact
 # hemisphere one and surface matrices (with an enclosure whose rows come from the others), and
-# radiosity solved by rank 0 on the gathered F, by jacobi on the ranks' rows, or by the stochastic
-# solvers on the ranks' shares of the rays;
+# radiosity solved by rank 0 on the gathered F, by jacobi on the ranks' rows, by the stochastic
+# solvers on the ranks' shares of the rays, or by the hierarchy on the ranks' subtrees;
 # errors printed once with exit status 1; a signal leaves nothing written.
 set -uo pipefail
 lambert=$1
@@ -96,6 +96,19 @@ for solver in stochastic-jacobi random-walk; do
     done
   done
 done
+# The hierarchy: each rank refines and sweeps its run of the patches, the ranks share the splits
+# after each pass and B after each sweep: the same files, each pass's line printed once.
+for args in "cornell --max-edge 50" "furnace_box --max-edge 0.25" "obstructed_squares --max-edge 0.1"; do
+  rm -rf "$dir/h1" "$dir/h2" "$dir/h3"
+  "$lambert" radiosity $args --solver hierarchical -o "$dir/h1" -q || fail "hierarchical $args: one process"
+  for k in 2 3; do
+    "${mpi[@]}" -np $k "$lambert" radiosity $args --solver hierarchical -o "$dir/h$k" 2>"$dir/err" || fail "hierarchical $args, $k ranks: $(cat "$dir/err")"
+    [ "$(grep -c "^hierarchical: pass 1:" "$dir/err")" = 1 ] || fail "hierarchical $args, $k ranks: the pass line not printed once: $(cat "$dir/err")"
+    for f in patches.csv elements.csv solution.json baked.ply; do
+      cmp -s "$dir/h1/$f" "$dir/h$k/$f" || fail "hierarchical $args: $f differs between 1 process and $k ranks"
+    done
+  done
+done
 # block-gauss-seidel: gauss-seidel on one process (the same bytes); on 3 ranks its own iterates,
 # within what --tol implies of direct's B: ‖ΔB‖ ≤ √n tol ‖E‖ / (1 − ρ_max) per channel, for
 # Cornell's 219 patches at --tol 1e-10 under 1e-7 of its largest E.
@@ -114,8 +127,6 @@ paste -d, "$dir/d1/patches.csv" "$dir/b3/patches.csv" | awk -F, 'NR == 1 { n = N
 "${mpi[@]}" -np 2 "$lambert" radiosity cornell --max-edge 150 --samples 8 --solver southwell -o "$dir/s2" 2>"$dir/err" || fail "southwell, 2 ranks"
 grep -q "rank 0 gathers F and solves" "$dir/err" || fail "southwell under mpirun did not gather F: $(cat "$dir/err")"
 # What does not share its work refuses to run K copies of itself.
-"${mpi[@]}" -np 2 "$lambert" radiosity furnace_box --solver hierarchical -o "$dir/out" 2>"$dir/err" && fail "hierarchical ran under mpirun"
-[ "$(grep -c "solver hierarchical runs on one process" "$dir/err")" = 1 ] || fail "hierarchical refusal: $(cat "$dir/err")"
 "${mpi[@]}" -np 2 "$lambert" pathtrace cornell -o "$dir/out/pt.exr" 2>"$dir/err" && fail "pathtrace ran under mpirun -np 2"
 [ "$(grep -c "pathtrace: error: runs on one process" "$dir/err")" = 1 ] || fail "pathtrace refusal: $(cat "$dir/err")"
 [ ! -e "$dir/out" ] || fail "a refused command wrote under mpirun"

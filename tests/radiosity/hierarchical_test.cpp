@@ -1,9 +1,10 @@
 // Hierarchical radiosity (radiosity/hierarchical.h): the furnace, the links' row sums against
 // the oracle's own bounds, agreement with the dense solve on the same patches as ε falls, and
-// the same bits for any thread count.
+// the same bits for any thread count and on several processes.
 #include "formfactor/formfactor.h"
 #include "radiosity/hierarchical.h"
 #include "radiosity/meshed.h"
+#include "radiosity/thread_group.h"
 
 #include <catch2/catch.hpp>
 
@@ -129,4 +130,58 @@ TEST_CASE("hierarchical: same bits for 1 and 2 threads", "[hierarchical]") {
     REQUIRE(a.stats.links == b.stats.links);
     REQUIRE(std::memcmp(a.B.data(), b.B.data(), sizeof(double) * a.B.size()) == 0);
     REQUIRE(std::memcmp(a.patch_B.data(), b.patch_B.data(), sizeof(double) * a.patch_B.size()) == 0);
+}
+
+namespace {
+bool same_bits(const Eigen::MatrixXd &a, const Eigen::MatrixXd &b) {
+    return a.rows() == b.rows() && a.cols() == b.cols() && std::memcmp(a.data(), b.data(), sizeof(double) * a.size()) == 0;
+}
+}  // namespace
+
+TEST_CASE("hierarchical: on 2 and 3 processes every one gets one process's solution bit for bit, and holds a part of the links",
+          "[hierarchical]") {
+    struct Case {
+        const char *scene;
+        double h;
+    };
+    // Open with blocks (Cornell), closed (the furnace: the closure's scaling), an occluder.
+    for (const Case c : {Case{"cornell", 150}, Case{"furnace_box", 0.25}, Case{"obstructed_squares", 0.25}}) {
+        const Meshed m(c.scene, c.h);
+        const radiosity::HierarchicalOptions o = options(1e-2);
+        const radiosity::HierarchicalSolution one = radiosity::solve_hierarchical(m.mesh, m.rays, o);
+        for (const std::uint32_t processes : {2u, 3u}) {
+            std::vector<radiosity::HierarchicalSolution> solved(processes);
+            test::ThreadGroup(processes).run([&](const radiosity::ProcessGroup &member) {
+                radiosity::HierarchicalOptions po = o;
+                po.sharing = &member;
+                solved[member.index()] = radiosity::solve_hierarchical(m.mesh, m.rays, po);
+            });
+            for (std::uint32_t p = 0; p < processes; ++p) {
+                INFO(c.scene << ", " << processes << " processes, process " << p);
+                const radiosity::HierarchicalSolution &s = solved[p];
+                CHECK(same_bits(s.B, one.B));
+                CHECK(same_bits(s.H, one.H));
+                CHECK(same_bits(s.row_sums, one.row_sums));
+                CHECK(same_bits(s.patch_B, one.patch_B));
+                CHECK(s.error_bound == one.error_bound);
+                CHECK(s.element_patch == one.element_patch);
+                CHECK(s.elements.vertices == one.elements.vertices);
+                CHECK(s.record.residuals == one.record.residuals);
+                CHECK(s.record.converged == one.record.converged);
+                CHECK(s.stats.links_per_pass == one.stats.links_per_pass);
+                CHECK(s.stats.refined_per_pass == one.stats.refined_per_pass);
+                CHECK(s.stats.links == one.stats.links);
+                CHECK(s.stats.element_links == one.stats.element_links);
+                CHECK(s.stats.partial == one.stats.partial);
+                CHECK(s.stats.hidden == one.stats.hidden);
+                CHECK(s.stats.blocked == one.stats.blocked);
+                CHECK(s.stats.elements == one.stats.elements);
+                CHECK(s.stats.error_estimate == one.stats.error_estimate);
+                CHECK(s.stats.row_sum_min == one.stats.row_sum_min);
+                CHECK(s.stats.row_sum_max == one.stats.row_sum_max);
+                // Each holds its own nodes' links (and the shared clusters'), not all of them.
+                CHECK(s.stats.hierarchy_bytes < one.stats.hierarchy_bytes);
+            }
+        }
+    }
 }

@@ -10,15 +10,14 @@
 #include "formfactor/formfactor.h"
 #include "radiosity/stochastic.h"
 #include "radiosity/meshed.h"
+#include "radiosity/thread_group.h"
 
 #include <boost/math/distributions/students_t.hpp>
 #include <catch2/catch.hpp>
 
 #include <algorithm>
-#include <barrier>
 #include <cmath>
 #include <cstdio>
-#include <thread>
 
 using namespace lambert;
 using test::Meshed;
@@ -226,35 +225,6 @@ TEST_CASE("stochastic: the same bits for 1 and 2 threads", "[stochastic]") {
     }
 }
 
-namespace {
-/// One of several processes sharing the rays, run as threads: sums through a common table at
-/// a barrier, as MPI ranks do with MPI_Allreduce.
-struct ThreadSharing final : radiosity::RaySharing {
-    std::uint32_t count = 1, me = 0;
-    std::vector<std::vector<std::int64_t>> *sums = nullptr;
-    std::vector<std::vector<std::uint64_t>> *bits = nullptr;
-    std::barrier<> *barrier = nullptr;
-    std::uint32_t processes() const override { return count; }
-    std::uint32_t index() const override { return me; }
-    template <class T>
-    void reduce(std::span<T> values, std::vector<std::vector<T>> &table, T (*op)(T, T)) const {
-        table[me].assign(values.begin(), values.end());
-        barrier->arrive_and_wait();
-        for (std::size_t k = 0; k < values.size(); ++k) {
-            T v = table[0][k];
-            for (std::uint32_t p = 1; p < count; ++p) v = op(v, table[p][k]);
-            values[k] = v;
-        }
-        barrier->arrive_and_wait();  // nobody writes the table again before everyone has read it
-    }
-    void sum(std::span<std::int64_t> values) const override {
-        reduce<std::int64_t>(values, *sums, [](std::int64_t a, std::int64_t b) { return a + b; });
-    }
-    void bitwise_or(std::span<std::uint64_t> values) const override {
-        reduce<std::uint64_t>(values, *bits, [](std::uint64_t a, std::uint64_t b) { return a | b; });
-    }
-};
-}  // namespace
 
 TEST_CASE("stochastic: rays shared by several processes give one process's solution, bit for bit", "[stochastic]") {
     const Meshed m("cornell", 150);
@@ -262,23 +232,12 @@ TEST_CASE("stochastic: rays shared by several processes give one process's solut
         const radiosity::StochasticOptions o = options(method, 1 << 20, 4);
         const radiosity::StochasticSolution one = radiosity::solve_stochastic(m.mesh, m.rays, o);
         constexpr std::uint32_t processes = 3;
-        std::vector<std::vector<std::int64_t>> sums(processes);
-        std::vector<std::vector<std::uint64_t>> bits(processes);
-        std::barrier<> barrier(processes);
-        std::vector<ThreadSharing> sharing(processes);
         std::vector<radiosity::StochasticSolution> solved(processes);
-        {
-            std::vector<std::jthread> threads;
-            for (std::uint32_t p = 0; p < processes; ++p) {
-                sharing[p] = ThreadSharing{};
-                sharing[p].count = processes, sharing[p].me = p, sharing[p].sums = &sums, sharing[p].bits = &bits, sharing[p].barrier = &barrier;
-                threads.emplace_back([&, p] {
-                    radiosity::StochasticOptions po = o;
-                    po.sharing = &sharing[p];
-                    solved[p] = radiosity::solve_stochastic(m.mesh, m.rays, po);
-                });
-            }
-        }
+        test::ThreadGroup(processes).run([&](const radiosity::ProcessGroup &member) {
+            radiosity::StochasticOptions po = o;
+            po.sharing = &member;
+            solved[member.index()] = radiosity::solve_stochastic(m.mesh, m.rays, po);
+        });
         for (std::uint32_t p = 0; p < processes; ++p) {
             INFO(method << ", process " << p);
             CHECK(solved[p].B == one.B);
