@@ -66,7 +66,7 @@ void print_wrote_surfaces(const FormFactorOptions &o, const std::filesystem::pat
 /// The closing lines on stderr: the matrix, its diagnostics, and how the ranks shared it.
 void print_summary(const Scene &scene, const PatchMesh &mesh, const FormFactorOptions &o, const std::string &accuracy, std::size_t n,
                    formfactor::Storage storage, std::size_t entries, double seconds, const formfactor::Diagnostics &d, int enclosure,
-                   const std::string &corrections, const MpiRows *share, bool streamed) {
+                   const std::string &corrections, const MpiRows *share) {
     std::fprintf(stderr, "%s: %zu patches, method %s, %s, %s storage, %zu entries, %.2f s\n", scene.source.c_str(), n, o.ff.method.c_str(),
                  accuracy.c_str(), storage == formfactor::Storage::dense ? "dense" : "sparse", entries, seconds);
     const std::size_t left_out = enclosure < 0 ? 0 : mesh.surfaces[static_cast<std::size_t>(enclosure)].patch_count;
@@ -82,25 +82,23 @@ void print_summary(const Scene &scene, const PatchMesh &mesh, const FormFactorOp
                      mesh.surfaces[static_cast<std::size_t>(enclosure)].name.c_str(), left_out,
                      left_out < n ? "; the figures above leave them out" : "");
     if (!corrections.empty()) std::fprintf(stderr, "  corrections:%s\n", corrections.c_str());
-    if (share && streamed)
+    if (share)
         std::fprintf(stderr, "  %d ranks: the rows stayed on their ranks; rank 0 waited %.3f s for the slowest, then %s them as the ranks "
                      "streamed them, %.3g MB received in %.3f s\n", Ranks::size(), share->wait_seconds(), o.surfaces ? "summed" : "wrote",
                      share->bytes_moved() * 1e-6, share->transfer_seconds());
-    else if (share)
-        std::fprintf(stderr, "  %d ranks: rank 0 waited %.3f s for the slowest, then gathered %.3g MB of rows in %.3f s\n", Ranks::size(),
-                     share->wait_seconds(), share->bytes_moved() * 1e-6, share->transfer_seconds());
 }
 
 /// Under mpirun the rows stay on their ranks. Their diagnostics are computed where they are
-/// (with their transposes) and combined on rank 0 in row order; rank 0 writes the patch matrix
-/// as the ranks stream their rows to it, or sums the surface matrix from the rows' sums per
-/// surface as they stream in: the same bytes as one process, and no rank holds F.
-void write_streamed(const FormFactorOptions &o, const Scene &scene, const PatchMesh &mesh, const formfactor::SurfaceRun &run,
+/// (with their transposes) and combined on rank 0 in row order; the corrections run on the
+/// ranks' rows (each rank sends its entries to the ranks of their transposes, and the closure's
+/// scale factors are shared each step); rank 0 writes the patch matrix as the ranks stream their
+/// rows to it, or sums the surface matrix from the rows' sums per surface as they stream in:
+/// the same bytes as one process, and no rank holds F.
+void write_streamed(const FormFactorOptions &o, const Scene &scene, const PatchMesh &mesh, formfactor::SurfaceRun &run,
                     const MpiRows &share, const std::string &accuracy, std::chrono::steady_clock::time_point start) {
-    const formfactor::FormFactors &F = run.F;
+    formfactor::FormFactors &F = run.F;
     auto of_enclosure = [&](std::size_t i) { return run.enclosure >= 0 && mesh.patches[i].surface == static_cast<std::uint32_t>(run.enclosure); };
     const std::vector<formfactor::RowDiagnostics> rows = share.diagnose_rows(F, mesh, run.enclosure);
-    const std::uint64_t entries = share.nonzeros(F);
     formfactor::Diagnostics d;
     if (Ranks::rank() == 0) {
         std::vector<formfactor::RowDiagnostics> counted;
@@ -108,6 +106,18 @@ void write_streamed(const FormFactorOptions &o, const Scene &scene, const PatchM
             if (!of_enclosure(i)) counted.push_back(rows[i]);
         d = formfactor::combine(counted);
     }
+    const bool corrections_asked = o.ff.reciprocity != "none" || o.ff.closure != "none";
+    const std::string corrections = corrections_asked ? o.ff.correct(F, mesh, &share) : "";
+    // The sky column is 1 − each row's sum as written: after the corrections, summed again.
+    std::vector<double> row_sum(F.size()), row_error(F.size());
+    for (std::size_t i = 0; i < F.size(); ++i) {
+        row_sum[i] = rows.empty() ? 0.0 : rows[i].sum, row_error[i] = rows.empty() ? 0.0 : rows[i].error_sum;
+        if (!corrections_asked || !F.holds(i)) continue;
+        row_sum[i] = row_error[i] = 0;
+        F.for_each_in_row(i, [&](std::size_t, double f, double e) { row_sum[i] += f, row_error[i] += e; });
+    }
+    if (corrections_asked && !o.csv.empty()) share.share_rows(row_sum), share.share_rows(row_error);
+    const std::uint64_t entries = share.nonzeros(F);
     std::filesystem::path areas = o.output;
     areas.replace_filename(std::filesystem::path(o.output).stem().string() + "_areas.csv");
     if (o.surfaces) {
@@ -130,7 +140,7 @@ void write_streamed(const FormFactorOptions &o, const Scene &scene, const PatchM
     } else {
         std::unique_ptr<formfactor::MatrixMarketWriter> values, errors;
         if (Ranks::rank() == 0) {
-            const std::string comment = matrix_comment(scene, o, F.size(), accuracy, d, "");
+            const std::string comment = matrix_comment(scene, o, F.size(), accuracy, d, corrections);
             values = std::make_unique<formfactor::MatrixMarketWriter>(o.output, F.size(), entries, comment);
             if (!o.stderr_path.empty())
                 errors = std::make_unique<formfactor::MatrixMarketWriter>(o.stderr_path, F.size(), entries, "standard errors of\n" + comment);
@@ -142,12 +152,12 @@ void write_streamed(const FormFactorOptions &o, const Scene &scene, const PatchM
     }
     if (!o.csv.empty())
         write_patches_csv(o.csv, mesh, ",sky,sky_error", [&](std::size_t i) -> std::string {
-            return i < F.size() && !of_enclosure(i) ? sky_cells(rows[i].sum, rows[i].error_sum) : ",,";
+            return i < F.size() && !of_enclosure(i) ? sky_cells(row_sum[i], row_error[i]) : ",,";
         });
     const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     if (o.common.quiet) return;
     if (o.surfaces) print_wrote_surfaces(o, areas);
-    print_summary(scene, mesh, o, accuracy, F.size(), F.storage(), entries, seconds, d, run.enclosure, "", &share, true);
+    print_summary(scene, mesh, o, accuracy, F.size(), F.storage(), entries, seconds, d, run.enclosure, corrections, &share);
 }
 
 void run(const FormFactorOptions &o) {
@@ -158,17 +168,15 @@ void run(const FormFactorOptions &o) {
     const RayScene rays(mesh.vertices, quads);
 
     formfactor::Options options = o.ff.options(!o.common.quiet);
-    // Under mpirun: each rank computes its block of rows, rank 0 gathers them and writes.
-    // The rows stay on the ranks and stream to rank 0, which writes them or sums the surface
-    // matrix; the corrections, which need the whole matrix, gather F.
+    // Under mpirun the rows stay on the ranks, which correct them together where asked, and
+    // stream to rank 0, which writes them or sums the surface matrix.
     const bool corrections_asked = o.ff.reciprocity != "none" || o.ff.closure != "none";
-    const bool streamed = Ranks::distributed() && !corrections_asked;
     std::optional<MpiRows> share;
     if (Ranks::distributed() && o.debug_pair.empty()) {
         if (o.ff.keep_partial) throw InputError("--keep-partial", kNoKeepPartialUnderMpi);
-        share.emplace(mesh, options.method, streamed);
+        share.emplace(mesh, options.method, /*keep=*/true);
         options.distribution = &*share;
-        if (streamed) options.storage = share->storage(mesh.radiating_patches, options);
+        options.storage = share->storage(mesh.radiating_patches, options);
         if (!o.common.quiet)
             std::fprintf(stderr, "%s: %d MPI ranks, rows dealt by estimated cost; rank 0 computes %zu of %u rows (%.1f%% of the cost)\n",
                          scene.source.c_str(), Ranks::size(), share->rows_here(), mesh.radiating_patches, 100 * share->cost_share_here());
@@ -224,8 +232,7 @@ void run(const FormFactorOptions &o) {
     if (o.surfaces && !corrections_asked) run = formfactor::compute_surfaces(mesh, rays, options, o.every_row);
     else run.F = formfactor::compute(mesh, rays, options);
     formfactor::FormFactors &F = run.F;
-    if (streamed) return write_streamed(o, scene, mesh, run, *share, accuracy, start);
-    if (!F.assembled) return;  // a rank that sent its rows to rank 0
+    if (share) return write_streamed(o, scene, mesh, run, *share, accuracy, start);
     if (F.partial) hold_interrupt_watchdog();  // writing what --keep-partial keeps
     const formfactor::Diagnostics d = formfactor::diagnose(F, mesh, run.enclosure);
     if (F.partial && o.surfaces) {
@@ -272,7 +279,7 @@ void run(const FormFactorOptions &o) {
     }
     if (!o.common.quiet)
         print_summary(scene, mesh, o, accuracy, F.size(), F.storage(), F.nonzeros(), seconds, d, run.enclosure, corrections,
-                      share ? &*share : nullptr, false);
+                      nullptr);
 }
 }  // namespace
 

@@ -361,11 +361,10 @@ void run(const RadiosityOptions &o) {
     // never gathered; for the others rank 0 gathers F and solves. Rank 0 writes: for all but
     // block-gauss-seidel (whose iterates depend on the deal) the same bits as one process's.
     formfactor::Options ff_options = o.ff.options(!o.common.quiet);
-    const bool corrections_asked = o.ff.reciprocity != "none" || o.ff.closure != "none";
     bool solver_shares = false;
     for (const radiosity::SolverInfo &info : radiosity::solvers()) solver_shares = solver_shares || (info.name == chosen.solver.solver && info.distributed);
-    // The corrections need the whole matrix.
-    const bool on_ranks = Ranks::distributed() && o.ff_file.empty() && solver_shares && !corrections_asked;
+    // The corrections, where asked, run on the ranks' rows too.
+    const bool on_ranks = Ranks::distributed() && o.ff_file.empty() && solver_shares;
     std::optional<MpiRows> share;
     if (Ranks::distributed() && o.ff_file.empty()) {
         share.emplace(mesh, ff_options.method, on_ranks);
@@ -420,7 +419,7 @@ void run(const RadiosityOptions &o) {
                          o.output.c_str(), F.rows_done.size(), F.size());
             throw Interrupted();
         }
-        o.ff.correct(F, mesh);
+        o.ff.correct(F, mesh, on_ranks ? &*share : nullptr);
     }
     ff_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - ff_start).count();
 

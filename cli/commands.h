@@ -60,7 +60,8 @@ struct FormFactorFlags {
     bool keep_partial = false;  // formfactor only
     formfactor::Options options(bool progress) const;
     /// --reciprocity average / --closure scale on a computed matrix; returns what was done.
-    std::string correct(formfactor::FormFactors &F, const PatchMesh &mesh) const;
+    /// `rows`: under mpirun with the rows kept on the ranks, which correct their own rows together.
+    std::string correct(formfactor::FormFactors &F, const PatchMesh &mesh, const formfactor::RowDistribution *rows = nullptr) const;
 };
 void add_formfactor_flags(CLI::App &command, FormFactorFlags &flags);
 /// --solver and the hierarchy's and the stochastic solvers' flags, of `radiosity` and `compare`:

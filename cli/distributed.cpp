@@ -385,29 +385,48 @@ void MpiRows::stream(const formfactor::FormFactors &F, formfactor::MatrixMarketW
         });
 }
 
-void MpiRows::share(radiosity::Radiosity &M) const {
+namespace {
+/// Each rank's rows, in increasing order, `width` values each (get(i, c)), to every rank (set(i,
+/// c, value)): one MPI_Allgatherv.
+template <class Get, class Set>
+void allgather_rows(const std::vector<std::vector<std::uint32_t>> &rows_of, int width, const Get &get, const Set &set) {
 #ifdef LAMBERT_MPI
-    // Each rank's rows, in increasing order, 3 values each: one MPI_Allgatherv.
     std::vector<int> counts(static_cast<std::size_t>(g_size)), offsets(static_cast<std::size_t>(g_size));
-    int total = 0;
+    std::size_t total = 0;
     for (int r = 0; r < g_size; ++r) {
-        counts[r] = 3 * static_cast<int>(rows_of_[r].size());
-        offsets[r] = total;
-        total += counts[r];
+        counts[r] = message_size(8 * width * rows_of[r].size(), "a rank's rows of the iterate") / 8;
+        offsets[r] = message_size(8 * total, "the iterate's rows") / 8;
+        total += std::size_t(counts[r]);
     }
-    std::vector<double> mine_values, all(static_cast<std::size_t>(total));
+    std::vector<double> mine_values, all(total);
     mine_values.reserve(static_cast<std::size_t>(counts[g_rank]));
-    for (std::uint32_t i : rows_of_[g_rank])
-        for (int c = 0; c < 3; ++c) mine_values.push_back(M(i, c));
+    for (std::uint32_t i : rows_of[g_rank])
+        for (int c = 0; c < width; ++c) mine_values.push_back(get(i, c));
     MPI_Allgatherv(mine_values.data(), counts[g_rank], MPI_DOUBLE, all.data(), counts.data(), offsets.data(), MPI_DOUBLE, MPI_COMM_WORLD);
     for (int r = 0; r < g_size; ++r) {
         const double *p = all.data() + offsets[r];
-        for (std::uint32_t i : rows_of_[r])
-            for (int c = 0; c < 3; ++c) M(i, c) = *p++;
+        for (std::uint32_t i : rows_of[r])
+            for (int c = 0; c < width; ++c) set(i, c, *p++);
     }
 #else
-    (void)M;
+    (void)rows_of, (void)width, (void)get, (void)set;
 #endif
+}
+}  // namespace
+
+void MpiRows::share(radiosity::Radiosity &M) const {
+    allgather_rows(rows_of_, 3, [&](std::uint32_t i, int c) { return M(i, c); }, [&](std::uint32_t i, int c, double v) { M(i, c) = v; });
+}
+
+void MpiRows::share_rows(std::span<double> per_row) const {
+    allgather_rows(rows_of_, 1, [&](std::uint32_t i, int) { return per_row[i]; }, [&](std::uint32_t i, int, double v) { per_row[i] = v; });
+}
+
+double MpiRows::largest(double x) const {
+#ifdef LAMBERT_MPI
+    if (g_size > 1) MPI_Allreduce(MPI_IN_PLACE, &x, 1, MPI_DOUBLE, MPI_MAX, MPI_COMM_WORLD);
+#endif
+    return x;
 }
 
 bool MpiRows::gather(std::vector<std::vector<formfactor::RowEntry>> &rows, std::vector<std::uint8_t> &done, const std::string &failure) const {

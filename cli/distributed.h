@@ -66,6 +66,8 @@ class MpiRows final : public formfactor::RowDistribution, public radiosity::Exch
     void agree(const std::string &failure) const override;
     std::vector<Routed> route(std::vector<Routed> entries) const override;
     void share(radiosity::Radiosity &M) const override;
+    void share_rows(std::span<double> per_row) const override;
+    double largest(double x) const override;
     /// Rank 0 shows every rank's rows: the others send their count (one small message at most
     /// four times a second) and their end; rank 0 reads them as its own rows finish and, after
     /// them, until every rank has ended.

@@ -164,9 +164,9 @@ radiosity::StochasticOptions SolverFlags::stochastic(const FormFactorFlags &ff, 
     return s;
 }
 
-std::string FormFactorFlags::correct(formfactor::FormFactors &F, const PatchMesh &mesh) const {
+std::string FormFactorFlags::correct(formfactor::FormFactors &F, const PatchMesh &mesh, const formfactor::RowDistribution *rows) const {
     std::string warning;
-    const std::string done = formfactor::correct(F, mesh, reciprocity == "average", closure == "scale", warning);
+    const std::string done = formfactor::correct(F, mesh, reciprocity == "average", closure == "scale", warning, rows);
     if (!warning.empty()) std::fprintf(stderr, "warning: %s\n", warning.c_str());
     return done;
 }

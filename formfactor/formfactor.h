@@ -26,6 +26,7 @@
 #include <filesystem>
 #include <memory>
 #include <optional>
+#include <span>
 #include <string>
 #include <vector>
 
@@ -75,6 +76,11 @@ class RowDistribution {
     /// process, what it received, in no particular order. (adaptive's row i gives the entries
     /// (j, i) of the rows j > i; the transposes for the diagnostics.)
     virtual std::vector<Routed> route(std::vector<Routed> entries) const = 0;
+    /// With rows kept: `per_row[i]` is set where row i is held; fills in, on every process, the
+    /// values of the rows the others hold (the corrections' scale factors).
+    virtual void share_rows(std::span<double> per_row) const = 0;
+    /// The largest of every process's `x`, on every one.
+    virtual double largest(double x) const = 0;
     /// The rows' progress, shown for every process by one of them (compute()'s own line is then
     /// off): begin_progress on every process before its rows, with its share of the work;
     /// advance_progress from any thread as rows finish; end_progress when this process's rows
@@ -255,18 +261,23 @@ RowDiagnostics diagnose_row(const FormFactors &F, const PatchMesh &mesh, std::si
 /// The figures of the rows counted, in row order.
 Diagnostics combine(const std::vector<RowDiagnostics> &rows);
 
-/// --reciprocity average: A_i F_ij and A_j F_ji both replaced by their mean.
-void average_reciprocity(FormFactors &F, const PatchMesh &mesh);
+/// --reciprocity average: A_i F_ij and A_j F_ji both replaced by their mean. With `rows` (the
+/// distribution of a run whose processes keep their rows), on every process of it, for the rows
+/// it holds: each sends its entries to the process of their transposes' rows, and each entry
+/// gets the same bits as one process computes.
+void average_reciprocity(FormFactors &F, const PatchMesh &mesh, const RowDistribution *rows = nullptr);
 /// --closure scale: for a closed enclosure, G = A F symmetrised, then scaled as D G D (D diagonal,
 /// symmetric Sinkhorn iteration) so that every row of F sums to 1 and reciprocity holds.
-/// Returns the number of iterations; throws InputError if a row has no entries.
-int scale_closure(FormFactors &F, const PatchMesh &mesh, double tolerance = 1e-12);
+/// Returns the number of iterations; throws InputError if a row has no entries. With `rows`, as
+/// for average_reciprocity: each process iterates its rows' factors and they share D each step.
+int scale_closure(FormFactors &F, const PatchMesh &mesh, double tolerance = 1e-12, const RowDistribution *rows = nullptr);
 
 /// `--reciprocity average` (when `average`), then `--closure scale` (when `scale`): what was done,
 /// as " reciprocity averaged; closure scaled (N iterations);". Where the row sums stray more
 /// than 5 % from 1 before scaling, `warning` gets the sentence that asks whether the scene is a
-/// closed enclosure (it is scaled anyway).
-std::string correct(FormFactors &F, const PatchMesh &mesh, bool average, bool scale, std::string &warning);
+/// closed enclosure (it is scaled anyway). `rows` as for average_reciprocity.
+std::string correct(FormFactors &F, const PatchMesh &mesh, bool average, bool scale, std::string &warning,
+                    const RowDistribution *rows = nullptr);
 
 /// Surface-to-surface matrix over the radiating surfaces: F_GH = Σ_{i∈G, j∈H} A_i F_ij / A_G,
 /// and its error: for standard errors (FormFactors::errors), assuming independent entries (an

@@ -68,21 +68,29 @@ FormFactors from_matrix(Eigen::SparseMatrix<double, Eigen::RowMajor> M, std::siz
     return F;
 }
 
-std::string correct(FormFactors &F, const PatchMesh &mesh, bool average, bool scale, std::string &warning) {
+std::string correct(FormFactors &F, const PatchMesh &mesh, bool average, bool scale, std::string &warning, const RowDistribution *rows) {
     std::string done;
     if (average) {
-        average_reciprocity(F, mesh);
+        average_reciprocity(F, mesh, rows);
         done += " reciprocity averaged;";
     }
     if (scale) {
-        const Diagnostics d = diagnose(F, mesh);
-        if (std::max(std::abs(d.row_sum_max - 1), std::abs(d.row_sum_min - 1)) > 0.05) {
+        // The row sums as diagnose() takes them (min and max are exact, wherever each row is).
+        double lo = 1e300, hi = -1e300;
+        for (std::size_t i = 0; i < F.size(); ++i) {
+            if (!F.holds(i)) continue;
+            double sum = 0;
+            F.for_each_in_row(i, [&](std::size_t, double f, double) { sum += f; });
+            lo = std::min(lo, sum), hi = std::max(hi, sum);
+        }
+        if (!F.holds_every_row()) lo = -rows->largest(-lo), hi = rows->largest(hi);
+        if (F.size() == 0) lo = hi = 0;
+        if (std::max(std::abs(hi - 1), std::abs(lo - 1)) > 0.05) {
             char text[160];
-            std::snprintf(text, sizeof text, "row sums range over [%.4f, %.4f]: is the scene a closed enclosure? scaling anyway",
-                          d.row_sum_min, d.row_sum_max);
+            std::snprintf(text, sizeof text, "row sums range over [%.4f, %.4f]: is the scene a closed enclosure? scaling anyway", lo, hi);
             warning = text;
         }
-        done += " closure scaled (" + std::to_string(scale_closure(F, mesh)) + " iterations);";
+        done += " closure scaled (" + std::to_string(scale_closure(F, mesh, 1e-12, rows)) + " iterations);";
     }
     return done;
 }
@@ -435,8 +443,82 @@ void symmetrise(FormFactors &F, const PatchMesh &mesh) {
 }
 }  // namespace
 
-void average_reciprocity(FormFactors &F, const PatchMesh &mesh) {
-    LAMBERT_CHECK(F.holds_every_row());  // the whole matrix, not a distributed process's rows
+namespace {
+/// symmetrise() on the rows this process holds, from their entries and their transposes (which
+/// the other processes send), with one process's arithmetic for each storage: dense rows get
+/// every entry as (1/A_i)(½(A_i F_ij + A_j F_ji)), as its matrix expression computes them;
+/// sparse rows first gain the entries only their transpose has, then get ½(A_i F_ij + A_j F_ji)/A_i.
+void symmetrise_kept(FormFactors &F, const PatchMesh &mesh, const RowDistribution &rows) {
+    using Routed = RowDistribution::Routed;
+    std::vector<Routed> out;
+    for (std::size_t i = 0; i < F.size(); ++i)
+        F.for_each_in_row(i, [&](std::size_t j, double f, double e) {
+            out.push_back({static_cast<std::uint32_t>(j), static_cast<std::uint32_t>(i), f, e});
+        });
+    std::vector<Routed> transposed = rows.route(std::move(out));  // (j, i, F_ij, E_ij) for my rows j
+    std::sort(transposed.begin(), transposed.end(), [](const Routed &a, const Routed &b) {
+        return a.row != b.row ? a.row < b.row : a.column < b.column;
+    });
+    const bool linear = F.errors == Errors::estimate;
+    const std::size_t n = F.size();
+    std::size_t at = 0;  // transposed[at]: the first of row i's
+    if (F.storage() == Storage::dense) {
+        std::vector<double> tF(n), tE(n);
+        for (std::size_t i = 0; i < n; ++i) {
+            if (!F.holds(i)) continue;
+            std::fill(tF.begin(), tF.end(), 0.0), std::fill(tE.begin(), tE.end(), 0.0);
+            for (; at < transposed.size() && transposed[at].row == i; ++at) {
+                tF[transposed[at].column] = transposed[at].F;
+                tE[transposed[at].column] = transposed[at].E;
+            }
+            const Eigen::Index r = F.dense_row(i);
+            const double Ai = mesh.patches[i].area, inverse = 1.0 / Ai;
+            for (std::size_t j = 0; j < n; ++j) {
+                const double Aj = mesh.patches[j].area;
+                const double a = Ai * F.dense_E_(r, j), b = Aj * tE[j];
+                F.dense_F_(r, j) = inverse * (0.5 * (Ai * F.dense_F_(r, j) + Aj * tF[j]));
+                F.dense_E_(r, j) = inverse * (0.5 * (linear ? a + b : std::sqrt(a * a + b * b)));
+            }
+        }
+        return;
+    }
+    using Triplet = Eigen::Triplet<double>;
+    std::vector<Triplet> values, errors;
+    for (std::size_t i = 0; i < n; ++i) {
+        const double Ai = mesh.patches[i].area;
+        auto put = [&](std::size_t j, double fij, double eij, double fji, double eji) {
+            const double Aj = mesh.patches[j].area;
+            const double G = 0.5 * (Ai * fij + Aj * fji);
+            const double a = Ai * eij, b = Aj * eji;
+            const double EG = 0.5 * (linear ? a + b : std::hypot(a, b));
+            values.emplace_back(Eigen::Index(i), Eigen::Index(j), G / Ai);
+            errors.emplace_back(Eigen::Index(i), Eigen::Index(j), EG / Ai);
+        };
+        // Row i's stored entries and its transposes', merged in increasing column.
+        std::size_t end = at, t = at;
+        while (end < transposed.size() && transposed[end].row == i) ++end;
+        F.for_each_in_row(i, [&](std::size_t j, double f, double e) {
+            for (; t < end && transposed[t].column < j; ++t) put(transposed[t].column, 0.0, 0.0, transposed[t].F, transposed[t].E);
+            if (t < end && transposed[t].column == j) put(j, f, e, transposed[t].F, transposed[t].E), ++t;
+            else put(j, f, e, 0.0, 0.0);
+        });
+        for (; t < end; ++t) put(transposed[t].column, 0.0, 0.0, transposed[t].F, transposed[t].E);
+        at = end;
+    }
+    const auto size = static_cast<Eigen::Index>(n);
+    F.sparse_F_ = Eigen::SparseMatrix<double, Eigen::RowMajor>(size, size);
+    F.sparse_E_ = Eigen::SparseMatrix<double, Eigen::RowMajor>(size, size);
+    F.sparse_F_.setFromTriplets(values.begin(), values.end());
+    F.sparse_E_.setFromTriplets(errors.begin(), errors.end());
+}
+}  // namespace
+
+void average_reciprocity(FormFactors &F, const PatchMesh &mesh, const RowDistribution *rows) {
+    if (!F.holds_every_row()) {
+        LAMBERT_CHECK(rows != nullptr && rows->keeps_rows());  // a distributed process's rows: the others' transposes
+        symmetrise_kept(F, mesh, *rows);
+        return;
+    }
     // Entries seen from one side only (F_ij stored, F_ji not) must exist on both sides first.
     if (F.storage() == Storage::sparse) {
         Eigen::SparseMatrix<double, Eigen::RowMajor> pattern = F.sparse_F_;
@@ -449,24 +531,33 @@ void average_reciprocity(FormFactors &F, const PatchMesh &mesh) {
     symmetrise(F, mesh);
 }
 
-int scale_closure(FormFactors &F, const PatchMesh &mesh, double tolerance) {
-    average_reciprocity(F, mesh);
+int scale_closure(FormFactors &F, const PatchMesh &mesh, double tolerance, const RowDistribution *rows) {
+    average_reciprocity(F, mesh, rows);
+    const bool kept = !F.holds_every_row();
     const std::size_t n = F.size();
     // G = A F is symmetric now. Find d > 0 with Σ_j d_i G_ij d_j = A_i (rows of F sum to 1):
-    // the symmetric Sinkhorn–Knopp iteration d_i ← √(d_i A_i / Σ_j G_ij d_j).
+    // the symmetric Sinkhorn–Knopp iteration d_i ← √(d_i A_i / Σ_j G_ij d_j). With the rows
+    // kept on several processes each iterates its rows' d_i; they share d after every step.
     std::vector<double> d(n, 1.0), s(n);
     int iteration = 0;
     for (; iteration < 10000; ++iteration) {
         double worst = 0;
-        for (std::size_t i = 0; i < n; ++i) {
+        std::size_t empty = n;  // the first row that sees nothing
+        for (std::size_t i = 0; i < n && empty == n; ++i) {
+            if (!F.holds(i)) continue;
             double sum = 0;
             F.for_each_in_row(i, [&](std::size_t j, double Fij, double) { sum += mesh.patches[i].area * Fij * d[j]; });
-            if (sum <= 0) throw InputError("--closure scale", "patch " + std::to_string(i) + " sees nothing (a closed enclosure is expected)");
+            if (sum <= 0) empty = i;
             s[i] = sum;
             worst = std::max(worst, std::abs(d[i] * sum / mesh.patches[i].area - 1));
         }
+        if (kept) empty = static_cast<std::size_t>(-rows->largest(-static_cast<double>(empty)));
+        if (empty < n) throw InputError("--closure scale", "patch " + std::to_string(empty) + " sees nothing (a closed enclosure is expected)");
+        if (kept) worst = rows->largest(worst);
         if (worst < tolerance) break;
-        for (std::size_t i = 0; i < n; ++i) d[i] = std::sqrt(d[i] * mesh.patches[i].area / s[i]);
+        for (std::size_t i = 0; i < n; ++i)
+            if (F.holds(i)) d[i] = std::sqrt(d[i] * mesh.patches[i].area / s[i]);
+        if (kept) rows->share_rows(d);
     }
     F.transform([&](std::size_t i, std::size_t j, double Fij, double Eij) { return std::pair{d[i] * d[j] * Fij, d[i] * d[j] * Eij}; });
     return iteration;

@@ -13,10 +13,11 @@ fail() { echo "FAIL: $*"; exit 1; }
 mpi=(mpirun --allow-run-as-root --oversubscribe)
 
 # A patch matrix is streamed to rank 0 from the rows that stay on their ranks (adaptive's rows
-# send the entries they give of other rows to those rows' ranks first); with a correction, which
-# needs the whole matrix, it is gathered. Either way: F, E and the patch CSV with its sky.
-same_bytes() {  # same_bytes NAME streamed|gathered FORMFACTOR-ARGS... (with -o, --stderr and --csv named by the test)
-  local name=$1 how=$2; shift 2
+# send the entries they give of other rows to those rows' ranks first; the corrections send
+# each entry to its transpose's rank, and the closure shares its scale factors each step): F, E
+# and the patch CSV with its sky.
+same_bytes() {  # same_bytes NAME FORMFACTOR-ARGS... (with -o, --stderr and --csv named by the test)
+  local name=$1; shift
   "$lambert" formfactor "$@" -o "$dir/$name-1.mtx" --stderr "$dir/$name-1e.mtx" --csv "$dir/$name-1.csv" -q || fail "$name: one process"
   for k in 2 3; do
     "${mpi[@]}" -np $k "$lambert" formfactor "$@" -o "$dir/$name-$k.mtx" --stderr "$dir/$name-${k}e.mtx" --csv "$dir/$name-$k.csv" \
@@ -24,21 +25,22 @@ same_bytes() {  # same_bytes NAME streamed|gathered FORMFACTOR-ARGS... (with -o,
     cmp -s "$dir/$name-1.mtx" "$dir/$name-$k.mtx" || fail "$name: F differs between 1 process and $k ranks"
     cmp -s "$dir/$name-1e.mtx" "$dir/$name-${k}e.mtx" || fail "$name: E differs between 1 process and $k ranks"
     cmp -s "$dir/$name-1.csv" "$dir/$name-$k.csv" || fail "$name: the patch CSV differs between 1 process and $k ranks"
-    if [ "$how" = streamed ]; then grep -q "the rows stayed on their ranks" "$dir/err" || fail "$name: not streamed: $(cat "$dir/err")"
-    else grep -q "gathered .* MB of rows" "$dir/err" || fail "$name: not gathered: $(cat "$dir/err")"; fi
+    grep -q "the rows stayed on their ranks" "$dir/err" || fail "$name: not streamed: $(cat "$dir/err")"
   done
 }
-same_bytes parallel streamed parallel_squares --max-edge 0.25 --method pairs --samples 64 --seed 3
-same_bytes cornell streamed cornell --max-edge 150 --samples 8 --seed 5
-same_bytes sparse streamed cornell --max-edge 150 --method rays --samples 256 --storage sparse
-same_bytes adaptive streamed furnace_box --max-edge 0.25 --method adaptive --tolerance 1e-4
-same_bytes adaptive-sparse streamed furnace_box --max-edge 0.25 --method adaptive --tolerance 1e-4 --storage sparse
-same_bytes obstructed streamed obstructed_squares --max-edge 0.25 --method hemisphere --tolerance 1e-4
-same_bytes corrected gathered cornell --max-edge 150 --samples 8 --reciprocity average
+same_bytes parallel parallel_squares --max-edge 0.25 --method pairs --samples 64 --seed 3
+same_bytes cornell cornell --max-edge 150 --samples 8 --seed 5
+same_bytes sparse cornell --max-edge 150 --method rays --samples 256 --storage sparse
+same_bytes adaptive furnace_box --max-edge 0.25 --method adaptive --tolerance 1e-4
+same_bytes adaptive-sparse furnace_box --max-edge 0.25 --method adaptive --tolerance 1e-4 --storage sparse
+same_bytes obstructed obstructed_squares --max-edge 0.25 --method hemisphere --tolerance 1e-4
+same_bytes corrected cornell --max-edge 150 --samples 8 --reciprocity average
+same_bytes closed furnace_box --max-edge 0.25 --samples 8 --closure scale
+same_bytes closed-sparse furnace_box --max-edge 0.25 --method adaptive --tolerance 1e-4 --storage sparse --reciprocity average --closure scale
 
 # Surface matrices: each rank sums its rows per surface, rank 0 adds them in row order as they
 # stream in (the sphere's enclosure takes its entries from the others' rows).
-for scene in obstructed_squares sphere_interior "cornell --max-edge 150 --method hemisphere"; do
+for scene in obstructed_squares sphere_interior "cornell --max-edge 150 --method hemisphere" "furnace_box --max-edge 0.25 --closure scale"; do
   "$lambert" formfactor $scene --surfaces -o "$dir/s1.csv" --stderr "$dir/s1e.csv" --csv "$dir/p1.csv" -q || fail "$scene --surfaces"
   "${mpi[@]}" -np 3 "$lambert" formfactor $scene --surfaces -o "$dir/s3.csv" --stderr "$dir/s3e.csv" --csv "$dir/p3.csv" 2>"$dir/err" \
     || fail "$scene --surfaces, 3 ranks"
@@ -72,7 +74,8 @@ done
 # jacobi solves on the ranks' rows of F (never gathered), sharing B each sweep: the same files for
 # dense and sparse rows, a sampled and an exact method.
 for args in "cornell --max-edge 150 --samples 8" "cornell --max-edge 150 --samples 8 --storage sparse" \
-            "obstructed_squares --max-edge 0.1 --method hemisphere" "cornell --max-edge 150 --method adaptive --tolerance 1e-3"; do
+            "obstructed_squares --max-edge 0.1 --method hemisphere" "cornell --max-edge 150 --method adaptive --tolerance 1e-3" \
+            "furnace_box --max-edge 0.25 --samples 8 --reciprocity average --closure scale"; do
   rm -rf "$dir/j1" "$dir/j2" "$dir/j3"
   "$lambert" radiosity $args --solver jacobi -o "$dir/j1" -q || fail "jacobi $args: one process"
   for k in 2 3; do

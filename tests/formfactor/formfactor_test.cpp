@@ -536,6 +536,8 @@ struct PoolProcess final : formfactor::RowDistribution {
         if (!failure.empty()) throw ResourceError(failure);
     }
     std::vector<Routed> route(std::vector<Routed>) const override { throw std::logic_error("not routed here"); }
+    void share_rows(std::span<double>) const override { throw std::logic_error("the rows are gathered"); }
+    double largest(double) const override { throw std::logic_error("the rows are gathered"); }
     void begin_progress(const std::string &, std::uint64_t, bool) const override {}
     void advance_progress(std::uint64_t) const override {}
     void end_progress() const override {}
@@ -593,6 +595,7 @@ struct KeepingProcess final : formfactor::RowDistribution {
     const std::vector<std::uint32_t> *owner = nullptr;
     std::uint32_t me = 0, count = 1;
     std::vector<std::vector<Routed>> *table = nullptr;  // what each process sent
+    std::vector<std::vector<double>> *values = nullptr;  // what each process shared
     std::barrier<> *barrier = nullptr;
     bool mine(std::size_t i) const override { return (*owner)[i] == me; }
     bool keeps_rows() const override { return true; }
@@ -612,48 +615,77 @@ struct KeepingProcess final : formfactor::RowDistribution {
         barrier->arrive_and_wait();  // nobody writes the table again before everyone has read it
         return mine_now;
     }
+    void share_rows(std::span<double> per_row) const override {
+        (*values)[me].assign(per_row.begin(), per_row.end());
+        barrier->arrive_and_wait();
+        for (std::size_t i = 0; i < per_row.size(); ++i) per_row[i] = (*values)[(*owner)[i]][i];
+        barrier->arrive_and_wait();
+    }
+    double largest(double x) const override {
+        (*values)[me].assign(1, x);
+        barrier->arrive_and_wait();
+        for (std::uint32_t p = 0; p < count; ++p) x = std::max(x, (*values)[p][0]);
+        barrier->arrive_and_wait();
+        return x;
+    }
     void begin_progress(const std::string &, std::uint64_t, bool) const override {}
     void advance_progress(std::uint64_t) const override {}
     void end_progress() const override {}
 };
 }  // namespace
 
-TEST_CASE("formfactor: rows kept by several processes hold one process's rows, adaptive's mirrored entries too", "[formfactor]") {
+TEST_CASE("formfactor: rows kept by several processes hold one process's rows, adaptive's mirrored entries too, and correct them as one process does",
+          "[formfactor]") {
     const PatchMesh mesh = mesh_scene(load_scene("cornell"), {.max_edge = 150});
     const RayScene rays(mesh.vertices, mesh.index_quads());
+    // Each row as (j, F_ij, E_ij) triples, the same bits or not.
+    auto row = [](const formfactor::FormFactors &F, std::size_t i) {
+        std::vector<double> out;
+        F.for_each_in_row(i, [&](std::size_t j, double f, double e) { out.insert(out.end(), {double(j), f, e}); });
+        return out;
+    };
     for (const formfactor::Method method : {formfactor::Method::hybrid, formfactor::Method::adaptive})
         for (const formfactor::Storage storage : {formfactor::Storage::dense, formfactor::Storage::sparse}) {
             formfactor::Options o = distributed_test_options(method);
             o.storage = storage;
             const formfactor::FormFactors one = formfactor::compute(mesh, rays, o);
+            // The corrections on one process: reciprocity averaged, closure scaled.
+            formfactor::FormFactors averaged = one, closed = one;
+            formfactor::average_reciprocity(averaged, mesh);
+            const int iterations = formfactor::scale_closure(closed, mesh);
             constexpr std::uint32_t processes = 3;
             const std::vector<std::uint32_t> owner = formfactor::deal_rows(formfactor::row_costs(mesh, method), processes);
             std::vector<std::vector<formfactor::RowDistribution::Routed>> table(processes);
+            std::vector<std::vector<double>> values(processes);
             std::barrier<> barrier(processes);
             std::vector<KeepingProcess> process(processes);
-            std::vector<formfactor::FormFactors> kept(processes);
+            std::vector<formfactor::FormFactors> kept(processes), kept_averaged(processes), kept_closed(processes);
+            std::vector<int> kept_iterations(processes);
             {
                 std::vector<std::jthread> threads;
                 for (std::uint32_t p = 0; p < processes; ++p) {
                     process[p].owner = &owner, process[p].me = p, process[p].count = processes;
-                    process[p].table = &table, process[p].barrier = &barrier;
+                    process[p].table = &table, process[p].values = &values, process[p].barrier = &barrier;
                     threads.emplace_back([&, p] {
                         formfactor::Options po = o;
                         po.distribution = &process[p];
                         kept[p] = formfactor::compute(mesh, rays, po);
+                        kept_averaged[p] = kept[p], kept_closed[p] = kept[p];
+                        formfactor::average_reciprocity(kept_averaged[p], mesh, &process[p]);
+                        kept_iterations[p] = formfactor::scale_closure(kept_closed[p], mesh, 1e-12, &process[p]);
                     });
                 }
             }
             INFO(formfactor::method_name(method) << (storage == formfactor::Storage::dense ? ", dense" : ", sparse"));
             for (std::uint32_t p = 0; p < processes; ++p) {
                 REQUIRE(kept[p].storage() == one.storage());
+                CHECK(kept_iterations[p] == iterations);
                 for (std::size_t i = 0; i < mesh.radiating_patches; ++i) {
                     REQUIRE(kept[p].holds(i) == (owner[i] == p));
                     if (!kept[p].holds(i)) continue;
-                    std::vector<double> a, b;
-                    kept[p].for_each_in_row(i, [&](std::size_t j, double f, double e) { a.insert(a.end(), {double(j), f, e}); });
-                    one.for_each_in_row(i, [&](std::size_t j, double f, double e) { b.insert(b.end(), {double(j), f, e}); });
-                    REQUIRE(a == b);
+                    REQUIRE(row(kept[p], i) == row(one, i));
+                    REQUIRE(row(kept_averaged[p], i) == row(averaged, i));
+                    REQUIRE(row(kept_closed[p], i) == row(closed, i));
                 }
             }
         }

@@ -226,6 +226,8 @@ struct ThreadProcess final : formfactor::RowDistribution, radiosity::Exchange {
     }
     void agree(const std::string &failure) const override { REQUIRE(failure.empty()); }
     std::vector<Routed> route(std::vector<Routed>) const override { throw std::logic_error("not routed here"); }
+    void share_rows(std::span<double>) const override { throw std::logic_error("not shared here"); }
+    double largest(double) const override { throw std::logic_error("not shared here"); }
     void begin_progress(const std::string &, std::uint64_t, bool) const override {}
     void advance_progress(std::uint64_t) const override {}
     void end_progress() const override {}
