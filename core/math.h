@@ -5,6 +5,7 @@
 #include <glm/glm.hpp>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <iterator>
 #include <numbers>
@@ -28,11 +29,32 @@ inline bool all_finite(const glm::dvec3 &v) {
     return std::isfinite(v.x) && std::isfinite(v.y) && std::isfinite(v.z);
 }
 
+namespace detail {
+/// atan(u) for |u| ≤ 1/16 by its series to u¹³: the remainder u¹⁵/15 is below 2⁻⁵⁶/15 of u.
+inline double atan_small(double u) {
+    const double u2 = u * u;
+    return u * (1 + u2 * (-1.0 / 3 + u2 * (1.0 / 5 + u2 * (-1.0 / 7 + u2 * (1.0 / 9 + u2 * (-1.0 / 11 + u2 * (1.0 / 13)))))));
+}
+/// atan(t) for t in [0, 1]: atan(c) + atan((t − c) / (1 + t c)) about the nearest of the centres
+/// c = 1/16, 3/16, …, 15/16, whose (t − c) / (1 + t c) is at most 1/16.
+inline double atan_unit(double t) {
+    static const std::array<double, 8> atan_centre = [] {
+        std::array<double, 8> a{};
+        for (int k = 0; k < 8; ++k) a[k] = std::atan((2 * k + 1) / 16.0);
+        return a;
+    }();
+    const int k = std::min(7, static_cast<int>(t * 8));
+    const double c = (2 * k + 1) / 16.0;
+    return atan_centre[k] + atan_small((t - c) / (1 + t * c));
+}
+}  // namespace detail
+
 /// atan2(s, d) / s for s > 0: the angle between two vectors over the length of their cross
 /// product, as the contour formula weighs each edge. Where the angle is small (t = s / d below
 /// 1/8, as for most edges seen from afar) by atan's series to t¹⁴, whose remainder t¹⁶/17 is
-/// below 2⁻⁴⁸/17 ≈ 2·10⁻¹⁶ of the result; libm's atan2 was a quarter of the time of
-/// `hemisphere` on the louvres.
+/// below 2⁻⁴⁸/17 ≈ 2·10⁻¹⁶ of the result; elsewhere by atan about the nearest of 8 centres in
+/// [0, 1] (detail::atan_unit), within a few units in the last place. libm's atan2 was a quarter
+/// of the time of `hemisphere` on the louvres.
 inline double angle_over_sine(double s, double d) {
     if (d > 8 * s) {
         const double t = s / d, t2 = t * t;
@@ -40,7 +62,13 @@ inline double angle_over_sine(double s, double d) {
             1 + t2 * (-1.0 / 3 + t2 * (1.0 / 5 + t2 * (-1.0 / 7 + t2 * (1.0 / 9 + t2 * (-1.0 / 11 + t2 * (1.0 / 13 + t2 * (-1.0 / 15)))))));
         return series / d;
     }
-    return std::atan2(s, d) / s;
+    if (!std::isfinite(s) || !std::isfinite(d)) return std::atan2(s, d) / s;
+    constexpr double half_pi = std::numbers::pi / 2, pi = std::numbers::pi;
+    double angle;
+    if (d >= s) angle = detail::atan_unit(s / d);
+    else if (d > -s) angle = d >= 0 ? half_pi - detail::atan_unit(d / s) : half_pi + detail::atan_unit(-d / s);
+    else angle = pi - detail::atan_unit(s / -d);
+    return angle / s;
 }
 
 /// The distance from p to the segment [a, b].

@@ -1,5 +1,5 @@
 lambert_add_test(core
-  SOURCES core/rng_test.cpp core/sampling_test.cpp core/ray_scene_test.cpp core/image_test.cpp core/film_test.cpp core/output_file_test.cpp
+  SOURCES core/math_test.cpp core/rng_test.cpp core/sampling_test.cpp core/ray_scene_test.cpp core/image_test.cpp core/film_test.cpp core/output_file_test.cpp
   DEPS lambert::meshing lambert::core)
 lambert_add_test(meshing
   SOURCES meshing/scene_test.cpp meshing/patch_mesh_test.cpp
