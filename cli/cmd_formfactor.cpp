@@ -9,6 +9,7 @@
 #include "core/ray_scene.h"
 #include "formfactor/formfactor.h"
 
+#include <tuple>
 #include <chrono>
 #include <cstring>
 #include <memory>
@@ -106,15 +107,13 @@ void write_streamed(const FormFactorOptions &o, const Scene &scene, const PatchM
             if (!of_enclosure(i)) counted.push_back(rows[i]);
         d = formfactor::combine(counted);
     }
-    const bool corrections_asked = o.ff.reciprocity != "none" || o.ff.closure != "none";
+    const bool corrections_asked = o.ff.corrects();
     const std::string corrections = corrections_asked ? o.ff.correct(F, mesh, &share) : "";
     // The sky column is 1 − each row's sum as written: after the corrections, summed again.
     std::vector<double> row_sum(F.size()), row_error(F.size());
     for (std::size_t i = 0; i < F.size(); ++i) {
         row_sum[i] = rows.empty() ? 0.0 : rows[i].sum, row_error[i] = rows.empty() ? 0.0 : rows[i].error_sum;
-        if (!corrections_asked || !F.holds(i)) continue;
-        row_sum[i] = row_error[i] = 0;
-        F.for_each_in_row(i, [&](std::size_t, double f, double e) { row_sum[i] += f, row_error[i] += e; });
+        if (corrections_asked && F.holds(i)) std::tie(row_sum[i], row_error[i]) = F.row_sum(i);
     }
     if (corrections_asked && !o.csv.empty()) share.share_rows(row_sum), share.share_rows(row_error);
     const std::uint64_t entries = share.nonzeros(F);
@@ -170,7 +169,7 @@ void run(const FormFactorOptions &o) {
     formfactor::Options options = o.ff.options(!o.common.quiet);
     // Under mpirun the rows stay on the ranks, which correct them together where asked, and
     // stream to rank 0, which writes them or sums the surface matrix.
-    const bool corrections_asked = o.ff.reciprocity != "none" || o.ff.closure != "none";
+    const bool corrections_asked = o.ff.corrects();
     std::optional<MpiRows> share;
     if (Ranks::distributed() && o.debug_pair.empty()) {
         if (o.ff.keep_partial) throw InputError("--keep-partial", kNoKeepPartialUnderMpi);
@@ -267,8 +266,7 @@ void run(const FormFactorOptions &o) {
         }
         write_patches_csv(o.csv, mesh, ",sky,sky_error", [&](std::size_t i) -> std::string {
             if (i >= F.size() || !computed[i]) return ",,";
-            double sum = 0, error = 0;
-            F.for_each_in_row(i, [&](std::size_t, double f, double e) { sum += f, error += e; });
+            const auto [sum, error] = F.row_sum(i);
             return sky_cells(sum, error);
         });
     }

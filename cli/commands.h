@@ -59,6 +59,8 @@ struct FormFactorFlags {
     double max_memory_gb = 0;
     bool keep_partial = false;  // formfactor only
     formfactor::Options options(bool progress) const;
+    /// Whether --reciprocity or --closure asks for a correction.
+    bool corrects() const { return reciprocity != "none" || closure != "none"; }
     /// --reciprocity average / --closure scale on a computed matrix; returns what was done.
     /// `rows`: under mpirun with the rows kept on the ranks, which correct their own rows together.
     std::string correct(formfactor::FormFactors &F, const PatchMesh &mesh, const formfactor::RowDistribution *rows = nullptr) const;

@@ -266,25 +266,18 @@ std::vector<formfactor::RowDiagnostics> MpiRows::diagnose_rows(const formfactor:
     constexpr std::size_t kRounds = 8;
     for (std::size_t round = 0; round < kRounds; ++round) {
         const std::size_t lo = n * round / kRounds, hi = n * (round + 1) / kRounds;
-        std::vector<Routed> outgoing;
-        for (std::uint32_t i : rows_of_[g_rank])
-            F.for_each_in_row(i, [&](std::size_t j, double f, double e) {
-                if (j >= lo && j < hi) outgoing.push_back({static_cast<std::uint32_t>(j), i, f, e});
-            });
-        std::vector<Routed> incoming = route(std::move(outgoing));
-        // transposed[i − lo]: (j, F_ji) for the rows j with an entry in column i, in increasing j.
-        std::vector<std::vector<std::pair<std::uint32_t, double>>> transposed(hi - lo);
-        for (const Routed &e : incoming) transposed[e.row - lo].emplace_back(e.column, e.F);
-        std::vector<Routed>().swap(incoming);
-        for (std::uint32_t i : rows_of_[g_rank]) {
+        // (i, j, F_ji) for this rank's rows i in [lo, hi), sorted by i, then j.
+        const std::vector<Routed> transposed = formfactor::transposed_rows(F, *this, lo, hi);
+        auto first = transposed.begin();
+        for (std::uint32_t i : rows_of_[g_rank]) {  // in increasing order
             if (i < lo || i >= hi) continue;
-            auto &column = transposed[i - lo];
-            std::sort(column.begin(), column.end());
+            first = std::find_if(first, transposed.end(), [&](const Routed &e) { return e.row >= i; });
+            const auto last = std::find_if(first, transposed.end(), [&](const Routed &e) { return e.row > i; });
             here.push_back({i, formfactor::diagnose_row(F, mesh, i, left_out, [&](std::size_t j) {
-                                const auto it = std::lower_bound(column.begin(), column.end(), std::pair<std::uint32_t, double>(j, -1e300));
-                                return it != column.end() && it->first == j ? it->second : 0.0;
+                                const auto it = std::lower_bound(first, last, j, [](const Routed &e, std::size_t c) { return e.column < c; });
+                                return it != last && it->column == j ? it->F : 0.0;
                             })});
-            std::vector<std::pair<std::uint32_t, double>>().swap(column);
+            first = last;
         }
     }
     static_assert(std::is_trivially_copyable_v<Row>);

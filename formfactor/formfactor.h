@@ -28,6 +28,7 @@
 #include <optional>
 #include <span>
 #include <string>
+#include <utility>
 #include <vector>
 
 namespace lambert::formfactor {
@@ -190,6 +191,12 @@ class FormFactors {
         }
     }
     std::size_t nonzeros() const;
+    /// Row i's sum Σ_j F_ij and its errors' Σ_j E_ij, in increasing j (0 for a row not held).
+    std::pair<double, double> row_sum(std::size_t i) const {
+        double sum = 0, error = 0;
+        for_each_in_row(i, [&](std::size_t, double f, double e) { sum += f, error += e; });
+        return {sum, error};
+    }
     /// Applies g(i, j, F, E) → (F', E') to every stored entry.
     template <class Fn>
     void transform(Fn &&g) {
@@ -260,6 +267,11 @@ template <class Transposed>
 RowDiagnostics diagnose_row(const FormFactors &F, const PatchMesh &mesh, std::size_t i, int left_out, Transposed &&transposed);
 /// The figures of the rows counted, in row order.
 Diagnostics combine(const std::vector<RowDiagnostics> &rows);
+
+/// With rows kept (`rows` a distribution that keeps them): the transposes of this process's rows j
+/// in [lo, hi), as (row j, column i, F_ij, E_ij) from the processes that hold rows i (route),
+/// sorted by row, then column.
+std::vector<RowDistribution::Routed> transposed_rows(const FormFactors &F, const RowDistribution &rows, std::size_t lo, std::size_t hi);
 
 /// --reciprocity average: A_i F_ij and A_j F_ji both replaced by their mean. With `rows` (the
 /// distribution of a run whose processes keep their rows), on every process of it, for the rows

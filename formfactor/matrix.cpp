@@ -79,8 +79,7 @@ std::string correct(FormFactors &F, const PatchMesh &mesh, bool average, bool sc
         double lo = 1e300, hi = -1e300;
         for (std::size_t i = 0; i < F.size(); ++i) {
             if (!F.holds(i)) continue;
-            double sum = 0;
-            F.for_each_in_row(i, [&](std::size_t, double f, double) { sum += f; });
+            const double sum = F.row_sum(i).first;
             lo = std::min(lo, sum), hi = std::max(hi, sum);
         }
         if (!F.holds_every_row()) lo = -rows->largest(-lo), hi = rows->largest(hi);
@@ -443,22 +442,27 @@ void symmetrise(FormFactors &F, const PatchMesh &mesh) {
 }
 }  // namespace
 
+std::vector<RowDistribution::Routed> transposed_rows(const FormFactors &F, const RowDistribution &rows, std::size_t lo, std::size_t hi) {
+    using Routed = RowDistribution::Routed;
+    std::vector<Routed> out;
+    for (std::size_t i = 0; i < F.size(); ++i)
+        F.for_each_in_row(i, [&](std::size_t j, double f, double e) {
+            if (j >= lo && j < hi) out.push_back({static_cast<std::uint32_t>(j), static_cast<std::uint32_t>(i), f, e});
+        });
+    std::vector<Routed> transposed = rows.route(std::move(out));
+    std::sort(transposed.begin(), transposed.end(), [](const Routed &a, const Routed &b) {
+        return a.row != b.row ? a.row < b.row : a.column < b.column;
+    });
+    return transposed;
+}
+
 namespace {
 /// symmetrise() on the rows this process holds, from their entries and their transposes (which
 /// the other processes send), with one process's arithmetic for each storage: dense rows get
 /// every entry as (1/A_i)(½(A_i F_ij + A_j F_ji)), as its matrix expression computes them;
 /// sparse rows first gain the entries only their transpose has, then get ½(A_i F_ij + A_j F_ji)/A_i.
 void symmetrise_kept(FormFactors &F, const PatchMesh &mesh, const RowDistribution &rows) {
-    using Routed = RowDistribution::Routed;
-    std::vector<Routed> out;
-    for (std::size_t i = 0; i < F.size(); ++i)
-        F.for_each_in_row(i, [&](std::size_t j, double f, double e) {
-            out.push_back({static_cast<std::uint32_t>(j), static_cast<std::uint32_t>(i), f, e});
-        });
-    std::vector<Routed> transposed = rows.route(std::move(out));  // (j, i, F_ij, E_ij) for my rows j
-    std::sort(transposed.begin(), transposed.end(), [](const Routed &a, const Routed &b) {
-        return a.row != b.row ? a.row < b.row : a.column < b.column;
-    });
+    const std::vector<RowDistribution::Routed> transposed = transposed_rows(F, rows, 0, F.size());
     const bool linear = F.errors == Errors::estimate;
     const std::size_t n = F.size();
     std::size_t at = 0;  // transposed[at]: the first of row i's
