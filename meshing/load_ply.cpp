@@ -159,7 +159,12 @@ std::vector<Polygon> load_ply_faces(const std::filesystem::path &path) {
                 const bool indices = e.name == "face" && (prop.name == "vertex_indices" || prop.name == "vertex_index");
                 for (int m = 0; m < static_cast<int>(n); ++m) {
                     const double v = body.read(prop.type);
-                    if (indices) face.push_back(static_cast<long long>(v));
+                    if (!indices) continue;
+                    // A float-typed index list is legal PLY; its values must still be whole vertex numbers.
+                    if (!(v == std::floor(v) && std::fabs(v) < 0x1p62))
+                        throw InputError(where + ": face " + std::to_string(k),
+                                         "a vertex index of " + (std::ostringstream() << v).str() + " (expected a whole vertex number)");
+                    face.push_back(static_cast<long long>(v));
                 }
             }
             if (e.name == "vertex") {

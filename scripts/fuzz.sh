@@ -3,7 +3,8 @@
 # (default 600 s each; targets scene_json obj mesh vs3 matrix_market). Builds build-fuzz/ with
 # clang, ASan and UBSan; each target starts from fuzz/seeds/TARGET plus the built-in scenes and
 # the bad-input corpus, keeps its growing corpus in build-fuzz/corpus/TARGET, and writes what it
-# finds to fuzz/findings/TARGET/. Exits non-zero if any target found something.
+# finds to fuzz/findings/TARGET/. Exits non-zero if any target found something. LAMBERT_FUZZ_SEED
+# fixes libFuzzer's seed (default 0: a new one each run).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 seconds=${1:-600}
@@ -30,7 +31,7 @@ for t in "${targets[@]}"; do
     vs3) cp -n tests/bad_input/*.vs3 "$corpus"/ ;;
   esac
   echo "fuzz_$t: ${seconds} s"
-  if ! build-fuzz/fuzz/fuzz_$t "$corpus" -max_total_time="$seconds" -timeout=10 -rss_limit_mb=2048 -max_len=16384 \
+  if ! build-fuzz/fuzz/fuzz_$t "$corpus" -max_total_time="$seconds" -timeout=10 -rss_limit_mb=2048 -max_len=16384 -seed="${LAMBERT_FUZZ_SEED:-0}" \
        -artifact_prefix="$findings/" -print_final_stats=1 > "build-fuzz/fuzz_$t.log" 2>&1; then
     echo "fuzz_$t: FOUND SOMETHING, see $findings/ and build-fuzz/fuzz_$t.log"; grep -m3 -E "ERROR|SUMMARY|runtime error" "build-fuzz/fuzz_$t.log" || true
     status=1

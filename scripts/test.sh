@@ -29,5 +29,8 @@ cmake --build build-sanitize -j"$(nproc)" >> build-sanitize.log 2>&1 || { grep -
 (cd build-sanitize && ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 LAMBERT_STOP_MS=4000 DELAY=4 \
   ctest --output-on-failure -j"$(nproc)" -E "pairs and rays are within 5|compare at 1e5 patches|stochastic: furnace box|stochastic: against the dense|calibration: over seeds|calibration: z-scores")
 
+# The smoke run's mutations start from a fixed seed, so that a run on a given corpus explores the
+# same inputs each time (how far it gets still depends on the machine's speed); scripts/fuzz.sh
+# by hand draws a new seed each run.
 echo "== fuzz smoke =="
-scripts/fuzz.sh "${LAMBERT_FUZZ_SECONDS:-15}"
+LAMBERT_FUZZ_SEED=${LAMBERT_FUZZ_SEED:-1} scripts/fuzz.sh "${LAMBERT_FUZZ_SECONDS:-15}"
