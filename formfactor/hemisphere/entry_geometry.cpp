@@ -154,6 +154,68 @@ bool rests_on(const RowPatch &i, std::span<const Point3> polygon, const Normal3 
     return part.n >= 3 && glm::length(vector_area(part.span())) > kRelEps * i.area();
 }
 
+namespace {
+
+/// Whether, seen from some point of chord c (in the plane of parallel segments o and r, unit
+/// direction d), o's image on r's line overlaps r by more than eps: the hull of its images from
+/// the chord's ends, where o and r lie on one side of the point.
+bool aligned_along(const Chord &c, const Segment &o, const Segment &r, const Vector3 &d, double eps) {
+    double lo = std::numeric_limits<double>::infinity(), hi = -lo;
+    bool seen = false;
+    for (const Point3 &x : c) {
+        const Vector3 po = (o.a - x) - glm::dot(o.a - x, d) * d, pr = (r.a - x) - glm::dot(r.a - x, d) * d;
+        const double ho = glm::length(po), hr = glm::length(pr);
+        if (ho <= eps || hr <= eps) return true;  // x on a line: the chord crosses it (decided as an event)
+        if (glm::dot(po, pr) <= 0) continue;      // the lines on either side of x
+        const double s = hr / ho;
+        for (const Point3 &e : {o.a, o.b}) {
+            const double t = glm::dot(x + s * (e - x) - r.a, d);
+            lo = std::min(lo, t), hi = std::max(hi, t);
+        }
+        seen = true;
+    }
+    if (!seen) return false;
+    const double len = glm::dot(r.b - r.a, d);
+    return std::min(hi, std::max(0.0, len)) - std::max(lo, std::min(0.0, len)) > eps;
+}
+
+}  // namespace
+
+void kink_events(const RowPatch &i, std::span<const Point3> J, std::span<const Segment> occluder_edges, std::span<const Face> faces,
+                 std::span<const Plane> known, std::vector<Plane> &out) {
+    const double eps = i.scene_eps;
+    auto add = [&](const Plane &h) {
+        const std::optional<Chord> c = chord(i, h);
+        if (c && !on_cut(i, *c, known) && !on_cut(i, *c, out)) out.push_back(h);
+    };
+    auto direction = [](const Segment &s) { return glm::normalize(s.b - s.a); };
+    // The plane through two parallel segments (unit direction d), if they are distinct lines.
+    auto plane_through = [&](const Segment &o, const Segment &r, const Vector3 &d) -> std::optional<Plane> {
+        const Vector3 across = (r.a - o.a) - glm::dot(r.a - o.a, d) * d;
+        if (glm::length(across) <= eps) return std::nullopt;  // one line
+        const Vector3 n = glm::normalize(glm::cross(d, across));
+        return Plane{n, glm::dot(n, o.a)};
+    };
+    std::array<Segment, 32> receiver_edges;
+    std::array<Vector3, 32> receiver_directions;
+    const std::size_t n = std::min<std::size_t>(J.size(), 32);
+    for (std::size_t k = 0, l = n - 1; k < n; l = k++) receiver_edges[k] = {J[l], J[k]}, receiver_directions[k] = direction(receiver_edges[k]);
+    for (const Segment &o : occluder_edges) {
+        const Vector3 d = direction(o);
+        for (std::size_t k = 0; k < n; ++k) {
+            const Segment &r = receiver_edges[k];
+            if (glm::length(glm::cross(d, receiver_directions[k])) > kParallel) continue;
+            const std::optional<Plane> h = plane_through(o, r, d);
+            if (!h) continue;
+            const std::optional<Chord> c = chord(i, *h);
+            if (!c || on_cut(i, *c, known) || on_cut(i, *c, out)) continue;
+            if (aligned_along(*c, o, r, d, eps)) out.push_back(*h);
+        }
+    }
+    for (const Face &f : faces)
+        if (cuts(f.plane, J, eps)) add(f.plane);
+}
+
 std::vector<Region> regions_of(const RowPatch &i, std::vector<Polygon3> parts, std::span<const Plane> cuts) {
     std::vector<Polygon3> next;
     const double whole = i.area();

@@ -90,6 +90,38 @@ bool under(const Point3 &p, std::span<const Plane> sides, double eps);
 /// regions are cut along the feet's sides first, so each lies wholly under a foot or beside it.
 void drop_under_feet(std::vector<Region> &regions, std::span<const std::vector<Plane>> feet, double eps);
 
+/// Kinks from occluders: where a point x of patch i crosses a plane through two parallel lines
+/// that x then sees aligned, f_j has a kink (a jump in its first derivative; at the events of
+/// general position it is continuously differentiable). As a shadow's straight edge sweeps
+/// across A_j parallel to an edge of it, the part hidden grows at once along the whole edge, so
+/// its area's rate jumps; likewise where x crosses an occluder face's plane (the face is seen
+/// edge on and leaves the outline). Axis-aligned scenes are full of such pairs: a louvre slat's
+/// edge and the next slat's, a box's edge and a ceiling patch's. A quadrature rule converges on
+/// a kink only at the first order, and two of its levels can agree by chance: the views' rules
+/// at two levels 60× apart, 3.4× short of the true error, on the louvres' wall → slat entries.
+///
+/// kink_events adds to `out` (not repeating a chord on a plane of `known` or of `out`) the planes
+/// across patch i of the events between (a) an occluder edge (`occluder_edges`: those that can
+/// be on the outline of what the occluders hide) and a parallel edge of the receiver J (A_j's
+/// part in front of patch i), where from some point of the chord the occluder edge's image on
+/// the receiver edge's line overlaps it (checked at the chord's ends: the images move
+/// monotonically along it); (b) an occluder face (`faces`, its plane and corners) whose plane
+/// cuts J. Lines within kParallel of one direction count as parallel (a near-parallel pair
+/// kinks over a width that no rule at the cells' scale sees). Two occluder edges that line up
+/// (a gap between two occluders closing) kink f_j too; they are not searched: their pairs grow
+/// as the square of the shaft's edges (60 % of the fins' time), and on the louvres, where such
+/// gaps are everywhere, searching them changed no entry.
+struct Segment {
+    Point3 a{0.0}, b{0.0};
+};
+struct Face {
+    Plane plane;
+    std::span<const Point3> corners;
+};
+inline constexpr double kParallel = 1e-6;
+void kink_events(const RowPatch &i, std::span<const Point3> J, std::span<const Segment> occluder_edges, std::span<const Face> faces,
+                 std::span<const Plane> known, std::vector<Plane> &out);
+
 /// Convex parts of patch i cut along planes (both sides kept, parts of area at most kRelEps of
 /// the patch's dropped), as regions whose fractions are their areas over the patch's: triangles
 /// whole, quads cut across into nearly square ones, larger parts fanned.

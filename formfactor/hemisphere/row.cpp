@@ -10,6 +10,7 @@
 #include <algorithm>
 #include <cmath>
 #include <stdexcept>
+#include <tuple>
 
 namespace lambert::formfactor::hemisphere {
 
@@ -24,6 +25,11 @@ constexpr double kSharp = 0.5;
 // 1e-9. The far entries' errors are not redistributed (their rule's error is not the views'), so
 // the absolute bound keeps the row sums exact to about 1e-9 whatever the tolerance.
 constexpr double kFarShare = 1e-2, kFarAgreement = 1e-9;
+// Kinks (kink_events) are looked for in the entries above this share of the tolerance: what a
+// kink adds to an entry's error is a part of the value of the cells it crosses (on the louvres,
+// at most 8 % of the entry), so below it the error stays far within the tolerance, and the
+// search (a shaft per entry, its edges against A_j's) would cost a third of the fins' time.
+constexpr double kKinkShare = 1e-3;
 
 }  // namespace
 
@@ -262,6 +268,84 @@ const Contact *RowIntegrator::contact_of(std::uint32_t j) const {
     return it != contacts_.end() && it->first == j ? &it->second : nullptr;
 }
 
+bool RowIntegrator::find_kinks(std::uint32_t j) {
+    const Receiver receiver = receiver_of(j);
+    if (receiver.empty() || clear(j)) return false;
+    candidates_of_.of(j, receiver, candidates_);
+    if (candidates_.empty()) return false;
+    // The occluders' edges, each with its face's plane: a patch's, or the face's it belongs to.
+    struct Edge {
+        Segment s;
+        Plane plane;
+    };
+    std::vector<Edge> edges;
+    std::vector<Face> faces;
+    std::vector<int> seen_faces;
+    for (std::uint32_t k : candidates_) {
+        const int f = g_.face[k];
+        if (f >= 0 && std::find(seen_faces.begin(), seen_faces.end(), f) != seen_faces.end()) continue;
+        if (f >= 0) seen_faces.push_back(f);
+        const std::span<const Point3> c = f >= 0 ? std::span<const Point3>(g_.face_polygon[f]) : g_.polygon(k);
+        for (std::size_t a = 0, b = c.size() - 1; a < c.size(); b = a++) edges.push_back({{c[b], c[a]}, plane_j(k)});
+        faces.push_back({plane_j(k), c});
+    }
+    // An edge that two faces share is on the outline of what they hide only from points in front
+    // of exactly one of them (their planes oriented alike about it: the edge run the opposite
+    // ways). Where every corner of patch i lies strictly on one side of both, and the same side,
+    // it is on no outline seen from patch i: no event. (Panels block from either side: the
+    // test is geometric, not about which side faces x.)
+    auto key = [](const Segment &e) { return std::minmax(e.a, e.b, [](const Point3 &p, const Point3 &q) { return std::tie(p.x, p.y, p.z) < std::tie(q.x, q.y, q.z); }); };
+    std::vector<std::size_t> order(edges.size());
+    for (std::size_t k = 0; k < order.size(); ++k) order[k] = k;
+    std::sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) {
+        const auto ka = key(edges[a].s), kb = key(edges[b].s);
+        return std::tie(ka.first.x, ka.first.y, ka.first.z, ka.second.x, ka.second.y, ka.second.z, a) <
+               std::tie(kb.first.x, kb.first.y, kb.first.z, kb.second.x, kb.second.y, kb.second.z, b);
+    });
+    const double eps = patch_i_.rel_eps();
+    auto side_of_patch = [&](const Plane &h) {  // +1 or −1 where every corner lies strictly on that side, else 0
+        int sign = 0;
+        for (const Point3 &p : patch_i_.polygon) {
+            const double d = h.side(p);
+            const int s = d > eps ? 1 : d < -eps ? -1 : 0;
+            if (s == 0 || (sign != 0 && s != sign)) return 0;
+            sign = s;
+        }
+        return sign;
+    };
+    std::vector<Segment> outline;
+    for (std::size_t k = 0; k < order.size();) {
+        std::size_t end = k + 1;
+        while (end < order.size() && key(edges[order[end]].s) == key(edges[order[k]].s)) ++end;
+        bool hidden = false;
+        if (end - k == 2) {
+            const Edge &e = edges[order[k]], &other = edges[order[k + 1]];
+            const bool opposite = e.s.a == other.s.b;
+            const Plane b = opposite ? other.plane : Plane{-other.plane.n, -other.plane.d};
+            const int sa = side_of_patch(e.plane), sb = side_of_patch(b);
+            hidden = sa != 0 && sa == sb;
+        }
+        if (!hidden) outline.push_back(edges[order[k]].s);
+        k = end;
+    }
+    std::vector<Plane> planes;
+    kink_events(patch_i_, receiver.polygon(), outline, faces, row_cuts_, planes);
+    if (planes.empty()) return false;
+    const std::size_t n = planes.size();
+    kinks_.push_back({j, std::move(planes), std::vector<double>(n, -1.0)});
+    return true;
+}
+
+std::span<const Plane> RowIntegrator::kinks_of(std::uint32_t j) const {
+    const auto it = std::lower_bound(kinks_.begin(), kinks_.end(), j, [](const Kinks &e, std::uint32_t k) { return e.j < k; });
+    return it != kinks_.end() && it->j == j ? std::span<const Plane>(it->planes) : std::span<const Plane>();
+}
+
+std::span<double> RowIntegrator::jumps_of(std::uint32_t j) {
+    const auto it = std::lower_bound(kinks_.begin(), kinks_.end(), j, [](const Kinks &e, std::uint32_t k) { return e.j < k; });
+    return it != kinks_.end() && it->j == j ? std::span<double>(it->jumps) : std::span<double>();
+}
+
 // ---- The views' levels ----
 
 /// The region's 2 × 2 Gauss rule, Σ_k w_k f(x_k) · fraction, over the entries of a level of the
@@ -338,7 +422,7 @@ std::optional<std::vector<RowEntry>> RowIntegrator::integrate_views(const std::v
     std::sort(entries_.begin(), entries_.end());
     choose_second_level(tolerance);
     integrate_second_level();
-    bound_singular_entries();
+    bound_singular_entries(tolerance);
     std::sort(entries_.begin(), entries_.end());
     // Shadows between every point: an entry whose views saw no shadow in some cell, though
     // occluders stand in the cell's shaft, may be too large by up to that cell's value (the
@@ -447,12 +531,13 @@ void RowIntegrator::integrate_second_level() {
 /// tolerance, the entry is integrated afresh over the front part (refine_entry), where f_j is
 /// smooth. Refining every kinked entry alone, whatever its bound, would spend most of phase 2
 /// on entries far below the tolerance.
-void RowIntegrator::bound_singular_entries() {
+void RowIntegrator::bound_singular_entries(double tolerance) {
     for (std::uint32_t j = 0; j < mesh_.radiating_patches; ++j) {
         if (j == i_ || lumped(j) || !faces_each_other(mesh_, g_, i_, j) || far(j)) continue;  // (an enclosure touches nothing)
-        if (!afresh_[j] && !contact_of(j) && !kinked(j)) continue;
+        const bool kinks = !afresh_[j] && !contact_of(j) && state_[j] != EntryState::absent && value_[j] > kKinkShare * tolerance && find_kinks(j);
+        if (!afresh_[j] && !contact_of(j) && !kinked(j) && !kinks) continue;
         if (!afresh_[j] && !contact_of(j) && state_[j] != EntryState::absent) {  // kinked alone, and in the views' cells: bounded there
-            error_[j] = kink_bound(j, cells_of(j));
+            error_[j] = kink_bound(j, cells_of(j), tolerance);
             kink_bounded_.push_back(j);
             continue;
         }

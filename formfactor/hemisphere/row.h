@@ -41,7 +41,12 @@
 // refined alone afresh over pieces of its own, cut also where the contact ends. One whose plane
 // cuts patch i (f_j has a kink along the cut) but not along one of the row's cuts has the cells
 // that the plane cuts bounded instead (kink_bound), and is refined alone afresh, over the part
-// of patch i in front of it, where that bound exceeds the tolerance. Where most of what patch i
+// of patch i in front of it, where that bound exceeds the tolerance. Where an occluder's edge
+// parallel to one of A_j's, or an occluder's face, lines up with A_j from points of patch i
+// along a chord (kink_events), f_j kinks there and the rules can agree by chance, as they did
+// on a louvre wall 3.4× short of the true error: the cells the chord crosses count what the
+// kink adds to their error (kink_bound, kink_error: the jump in f_j's slope, measured across
+// the chord, times the rules' exact error on a ramp), in phase 2 too. Where most of what patch i
 // faces cannot block (PatchGeometry::blocks), the entries whose shafts hold no blocker take the
 // contour formula directly and the trees hold only the rest (choose_views): those at least
 // patch i's size away whose 2 × 2 and 3 × 3 Gauss rules agree closely are integrated alone by
@@ -132,6 +137,15 @@ class RowIntegrator {
     std::vector<Region> uncovered(std::vector<Region> regions) const;
     void find_afresh();
     const Contact *contact_of(std::uint32_t j) const;
+    /// kink_events over the occluders in entry j's shaft (their faces where they belong to one:
+    /// a face's inner seams are no edges of what it hides), into kinks_; whether there are any.
+    bool find_kinks(std::uint32_t j);
+    std::span<const Plane> kinks_of(std::uint32_t j) const;
+    /// The slope jumps across entry j's kinks (kink_bound measures them; −1 where not yet).
+    std::span<double> jumps_of(std::uint32_t j);
+    /// What entry j's kinks that cross region r add to its error estimate (kink_error each),
+    /// measuring the jumps not yet measured.
+    double kink_terms(std::uint32_t j, const Region &r, Receiver &receiver);
     Receiver receiver_of(std::uint32_t j) const;
 
     // The views' two levels (row.cpp).
@@ -145,13 +159,14 @@ class RowIntegrator {
     void add_unseen_entries();
     void choose_second_level(double tolerance);
     void integrate_second_level();
-    void bound_singular_entries();
+    void bound_singular_entries(double tolerance);
     const std::vector<std::size_t> &cells_of(std::uint32_t j) const { return near_[j] ? second_level_ : first_level_; }
     bool refine_and_redistribute(double tolerance);
     std::vector<RowEntry> assemble_row();
 
     // Entries alone (row_alone.cpp).
-    double kink_bound(std::uint32_t j, const std::vector<std::size_t> &active);
+    double kink_bound(std::uint32_t j, const std::vector<std::size_t> &active, double tolerance);
+    double slope_jump(std::uint32_t j, const Plane &h, Receiver &receiver, std::span<const double> along);
     bool views_saw_shadow(const Cell &c, std::uint32_t j, Receiver &receiver);
     double unsampled_shadows(std::uint32_t j, const std::vector<std::size_t> &active);
     void refine_entry(std::uint32_t j, const std::vector<std::size_t> &active, double tolerance, double &F, double &E);
@@ -175,6 +190,12 @@ class RowIntegrator {
     std::vector<std::vector<Plane>> feet_;  // find_feet(): the sides of each foot resting on patch i
     std::vector<std::uint8_t> afresh_;     // find_afresh()
     std::vector<std::pair<std::uint32_t, Contact>> contacts_;  // find_afresh(): contact_of, increasing j
+    struct Kinks {
+        std::uint32_t j;
+        std::vector<Plane> planes;
+        std::vector<double> jumps;
+    };
+    std::vector<Kinks> kinks_;  // find_kinks(): kinks_of, increasing j
     // The views' levels:
     std::optional<View> view_, near_view_;   // the first level's and second's
     std::vector<std::uint8_t> near_;         // per radiating patch: an entry of the second level

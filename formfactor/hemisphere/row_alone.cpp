@@ -14,6 +14,9 @@ namespace lambert::formfactor::hemisphere {
 namespace {
 
 constexpr int kMaxRegions = 1024;  // regions of each entry refined alone
+// Where slope_jump measures a kink's jump: the chord's middle (a first look), then near its ends;
+// all three where nothing was measured yet.
+constexpr double kMiddle[] = {0.5}, kEnds[] = {0.1, 0.9}, kAlong[] = {0.1, 0.5, 0.9};
 
 /// A cell of an entry refined alone.
 struct EntryCell {
@@ -22,6 +25,13 @@ struct EntryCell {
     std::array<double, 4> child_rules;
     double fine, error;
 };
+
+/// Whether one of the planes cuts the region (corners more than kRelEps of its size on both sides).
+bool crosses_kink(std::span<const Point3> corners, std::span<const Plane> kinks) {
+    double size = 0;
+    for (const Point3 &p : corners) size = std::max(size, glm::length(p - corners[0]));
+    return std::any_of(kinks.begin(), kinks.end(), [&](const Plane &h) { return cuts(h, corners, kRelEps * size); });
+}
 
 /// The largest distance between two corners of a region.
 double size_of(const Region &r) {
@@ -32,30 +42,101 @@ double size_of(const Region &r) {
     return size;
 }
 
+/// ∫ max(0, h.side(x)) dA over a convex polygon: its part in front of h, by its area and centroid.
+double ramp_integral(std::span<const Point3> polygon, const Plane &h) {
+    Polygon3 front;
+    clip(polygon, h, 0.0, front);
+    if (front.n < 3) return 0;
+    double area = 0;
+    Vector3 moment(0.0);
+    for (int k = 1; k + 1 < front.n; ++k) {
+        const double a = glm::length(glm::cross(front.v[k] - front.v[0], front.v[k + 1] - front.v[0])) / 2;
+        area += a, moment += a * (front.v[0] + front.v[k] + front.v[k + 1]) / 3.0;
+    }
+    return area > 0 ? area * std::max(0.0, h.side(moment / area)) : 0.0;
+}
+
+/// The 2 × 2 Gauss rule of max(0, h.side(x)) over region r, as the views' rules weigh it.
+double ramp_rule(const Region &r, const Plane &h, std::vector<quadrature::Node> &nodes) {
+    quadrature::patch_rule(r.corners.span(), 2, nodes);
+    double sum = 0;
+    for (const quadrature::Node &node : nodes) sum += node.w * std::max(0.0, h.side(node.x));
+    return sum * r.fraction;
+}
+
 }  // namespace
 
-/// Entry j's error estimate from the views' cells where its plane cuts patch i (kinked), and not
-/// along the row's cuts: in a cell that the plane cuts, f_j is 0 behind it and between 0 and the
-/// unoccluded factor u_j in front, so the true integral and the rules' value (of f_j at points,
-/// with positive weights) both lie between 0 and U, ∫ u_j over the cell's front part: the cell's
-/// error is at most max(value, U − value). U is taken by the 3 × 3 Gauss rule over the front part
-/// (u_j is smooth there), plus |Q3 − Q2|. In the cells the plane does not cut, f_j is smooth and
-/// their estimates stand.
-double RowIntegrator::kink_bound(std::uint32_t j, const std::vector<std::size_t> &active) {
+/// The jump Δ in f_j's slope across kink plane h (kink_events): near the chord, f_j = g + Δ ·
+/// max(0, h.side(x)) with g smooth. Measured by one-sided differences of f_j (Receiver) across
+/// the chord at the points `along` it (fractions of its length), 10⁻⁶ of patch i's size to each
+/// side; the largest magnitude is returned, per unit of h.side.
+double RowIntegrator::slope_jump(std::uint32_t j, const Plane &h, Receiver &receiver, std::span<const double> along) {
+    const std::optional<Chord> c = chord(patch_i_, h);
+    if (!c) return 0;
+    const Normal3 &ni = patch_i_.normal;
+    Vector3 across = h.n - glm::dot(h.n, ni) * ni;  // across the chord in patch i's plane, towards h's front
+    const double rate = glm::length(across);        // h.side's change per unit length along it
+    if (rate <= 0) return 0;
+    across /= rate;
+    const double step = 1e-6 * patch_i_.diameter;
+    candidates_of_.of(j, receiver, candidates_);
+    double jump = 0;
+    for (const double t : along) {
+        const Point3 m = (*c)[0] + t * ((*c)[1] - (*c)[0]);
+        const double f0 = receiver.visible_factor(m - step * across, ni, candidates_, g_), f1 = receiver.visible_factor(m, ni, candidates_, g_),
+                     f2 = receiver.visible_factor(m + step * across, ni, candidates_, g_);
+        jump = std::max(jump, std::abs((f2 - f1) - (f1 - f0)) / (step * rate));
+    }
+    return jump;
+}
+
+/// What a kink of slope jump Δ along plane h adds to a cell's error beyond what its rules'
+/// difference shows: the fine rule F errs on Δ · max(0, h.side) by Δ · (F(ramp) − ∫ramp), and Δ's
+/// part of the rules' difference, Δ · (F − C)(ramp), may cancel g's. Both exact for the ramp.
+double kink_error(const Region &cell, const Plane &h, double jump, double patch_area, std::vector<quadrature::Node> &nodes) {
+    double fine = 0;
+    for (const Region &c : split(cell)) fine += ramp_rule(c, h, nodes);
+    const double coarse = ramp_rule(cell, h, nodes), exact = ramp_integral(cell.corners.span(), h) / patch_area;
+    return jump * (std::abs(fine - exact) + std::abs(fine - coarse));
+}
+
+double RowIntegrator::kink_terms(std::uint32_t j, const Region &r, Receiver &receiver) {
+    const std::span<const Plane> kinks = kinks_of(j);
+    const std::span<double> jumps = jumps_of(j);
+    double sum = 0;
+    for (std::size_t m = 0; m < kinks.size(); ++m) {
+        if (!crosses_kink(r.corners.span(), kinks.subspan(m, 1))) continue;
+        if (jumps[m] < 0) jumps[m] = slope_jump(j, kinks[m], receiver, kAlong);
+        sum += kink_error(r, kinks[m], jumps[m], patch_i_.area(), nodes_);
+    }
+    return sum;
+}
+
+/// Entry j's error estimate from the views' cells where f_j has a kink that the cells' rules do
+/// not resolve: where A_j's plane cuts patch i (kinked), and not along the row's cuts, and along
+/// the occluders' kinks (kinks_of, kink_events). In a cell that A_j's plane cuts, f_j is 0 behind
+/// it and between 0 and the unoccluded factor u_j in front, so the true integral and the rules'
+/// value (of f_j at points, with positive weights) both lie between 0 and U, ∫ u_j over the
+/// cell's front part: the cell's error is at most max(value, U − value). U is taken by the 3 × 3
+/// Gauss rule over the front part (u_j is smooth there), plus |Q3 − Q2|. The same bound holds in
+/// a cell that an occluder's kink crosses (with U over the whole cell). Where the entry's
+/// estimate with these bounds is within the tolerance they stand; otherwise each kink adds its
+/// kink_error over the cells it crosses, with Δ measured at the chord's middle (twice that taken)
+/// and, where that is above a hundredth of the tolerance, near its ends too, the largest taken
+/// (Δ varies along the chord with the length of the edges' overlap). In the other cells f_j is
+/// smooth and their estimates stand.
+double RowIntegrator::kink_bound(std::uint32_t j, const std::vector<std::size_t> &active, double tolerance) {
     const Plane plane = plane_j(j);
-    const Receiver receiver = receiver_of(j);
+    Receiver receiver = receiver_of(j);
     const double eps = patch_i_.rel_eps(), whole = patch_i_.area();
-    double bound = 0;
+    const std::span<const Plane> kinks = kinks_of(j);
+    const std::span<double> jumps = jumps_of(j);
     std::vector<Polygon3> parts;
-    for (std::size_t k : active) {
-        const Cell &c = cells_[k];
+    // max(value, U − value) + |Q3 − Q2| over the cell's part in front of A_j's plane.
+    auto enclosing = [&](const Cell &c, bool cut) {
         const double value = value_at(c.fine, j);
-        const auto corners = c.region.corners.span();
-        if (!cuts(plane, corners, eps) || receiver.empty()) {
-            bound += value_at(c.error, j);
-            continue;
-        }
-        front_part(corners, plane, parts);
+        if (cut) front_part(c.region.corners.span(), plane, parts);
+        else parts.assign(1, c.region.corners);
         double q[2] = {0, 0};
         for (const Polygon3 &part : parts) {
             const double fraction = glm::length(vector_area(part.span())) / whole;
@@ -64,7 +145,32 @@ double RowIntegrator::kink_bound(std::uint32_t j, const std::vector<std::size_t>
                 for (const quadrature::Node &node : nodes_) q[order - 2] += node.w * fraction * analytic::contour_sum(node.x, patch_i_.normal, receiver.polygon());
             }
         }
-        bound += std::max(value, q[1] - value) + std::abs(q[1] - q[0]);
+        return std::max(value, q[1] - value) + std::abs(q[1] - q[0]);
+    };
+    double bound = 0, kinked_cells = 0;
+    std::vector<double> ramp(kinks.size(), 0.0);  // Σ kink_error with Δ = 1 over the cells each kink crosses
+    for (std::size_t k : active) {
+        const Cell &c = cells_[k];
+        const auto corners = c.region.corners.span();
+        if (receiver.empty()) {
+            bound += value_at(c.error, j);
+        } else if (cuts(plane, corners, eps)) {
+            bound += enclosing(c, true);
+        } else if (value_at(c.fine, j) > 0 && crosses_kink(corners, kinks)) {
+            kinked_cells += enclosing(c, false);
+            for (std::size_t m = 0; m < kinks.size(); ++m)
+                if (crosses_kink(corners, kinks.subspan(m, 1))) ramp[m] += kink_error(c.region, kinks[m], 1.0, whole, nodes_);
+            bound += value_at(c.error, j);
+        } else {
+            bound += value_at(c.error, j);
+        }
+    }
+    if (bound + kinked_cells <= tolerance) return bound + kinked_cells;  // (Δ unmeasured: kink_terms measures it if phase 2 needs it)
+    for (std::size_t m = 0; m < kinks.size(); ++m) {
+        if (ramp[m] <= 0) continue;
+        const double middle = slope_jump(j, kinks[m], receiver, kMiddle);
+        jumps[m] = middle * ramp[m] < 1e-2 * tolerance ? 2 * middle : std::max(middle, slope_jump(j, kinks[m], receiver, kEnds));
+        bound += jumps[m] * ramp[m];
     }
     return bound;
 }
@@ -160,6 +266,7 @@ void RowIntegrator::refine_entry(std::uint32_t j, const std::vector<std::size_t>
         e.error = std::abs(e.fine - *coarse);
         unsampled_shadow(e, shadowed);
         on_contact(e);
+        if (e.fine > 0) e.error += kink_terms(j, e.region, receiver);
         return e;
     };
 
@@ -170,9 +277,12 @@ void RowIntegrator::refine_entry(std::uint32_t j, const std::vector<std::size_t>
         cells.push_back(std::move(e));
     };
     std::vector<Polygon3> parts;
+    const std::span<const Plane> kinks = kinks_of(j);
     const bool afresh = (touch && !touch->cuts.empty()) || (kinked(j) && !front_part(patch_i_.polygon, plane, parts));
     if (afresh) {
-        const std::vector<Region> roots = uncovered(front_pieces(patch_i_, plane, row_cuts_, touch));
+        std::vector<Plane> cuts(row_cuts_);
+        cuts.insert(cuts.end(), kinks.begin(), kinks.end());
+        const std::vector<Region> roots = uncovered(front_pieces(patch_i_, plane, cuts, touch));
         alone_.push_back({j, static_cast<int>(roots.size()), 0});
         for (const Region &root : roots)
             for (const Region &r : split(root)) count(new_cell(r, candidates, std::nullopt, false));
@@ -185,6 +295,7 @@ void RowIntegrator::refine_entry(std::uint32_t j, const std::vector<std::size_t>
             shaft_occluders(g_, c.region.corners.span(), plane, receiver.polygon(), candidates, e.occluders);
             if (!e.occluders.empty() && e.fine > 0) unsampled_shadow(e, views_saw_shadow(c, j, receiver));
             on_contact(e);
+            if (e.fine > 0) e.error += kink_terms(j, e.region, receiver);
             count(std::move(e));
         }
     }
@@ -219,9 +330,14 @@ std::string RowIntegrator::describe(std::uint32_t j) const {
         s << "; patch i cut into " << pieces(patch_i_, row_cuts_).size() << " pieces along " << row_cuts_.size() << " planes of blockers standing on it";
     const auto alone = std::find_if(alone_.begin(), alone_.end(), [&](const Alone &a) { return a.j == j; });
     if (alone == alone_.end()) {
-        if (std::find(kink_bounded_.begin(), kink_bounded_.end(), j) != kink_bounded_.end())
-            s << ";\n  A_j's plane cuts patch i: each cell it cuts counts max(value, U - value) as its error, U the\n"
-                 "  unoccluded factor from the cell's part in front of A_j (kink_bound)";
+        if (std::find(kink_bounded_.begin(), kink_bounded_.end(), j) != kink_bounded_.end()) {
+            if (kinked(j))
+                s << ";\n  A_j's plane cuts patch i: each cell it cuts counts max(value, U - value) as its error, U the\n"
+                     "  unoccluded factor from the cell's part in front of A_j (kink_bound)";
+            if (!kinks_of(j).empty())
+                s << ";\n  " << kinks_of(j).size() << " planes where occluders' edges line up with A_j's (kinks): the cells they cross count\n"
+                     "  what the kinks add to their error (kink_bound)";
+        }
         return s.str();
     }
     s << ";\n  then refined alone (Receiver: the occluders in each region's shaft, clipped and subtracted),\n  ";
@@ -231,9 +347,12 @@ std::string RowIntegrator::describe(std::uint32_t j) const {
         const char *sep = "";
         if (const Contact *c = contact_of(j); c && !c->cuts.empty()) s << sep << "A_j touches part of an edge or chord of patch i", sep = "; ";
         if (kinked(j)) s << sep << "A_j's plane cuts patch i", sep = "; ";
+        if (!kinks_of(j).empty()) s << sep << kinks_of(j).size() << " kinks", sep = "; ";
         s << ")";
     }
     s << ", " << alone->regions << " regions at the end";
+    if (alone->pieces == 0 && !kinks_of(j).empty())
+        s << ";\n  " << kinks_of(j).size() << " planes where occluders' edges line up with A_j's (kinks) add to the errors of the cells they cross";
     return s.str();
 }
 

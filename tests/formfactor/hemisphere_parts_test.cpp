@@ -321,3 +321,42 @@ TEST_CASE("refinement: worst first, the earliest of equal errors, until the rule
                                    });
     REQUIRE(split == std::vector<std::size_t>{0});
 }
+
+TEST_CASE("hemisphere parts: an occluder edge parallel to the receiver's kinks the integrand along a chord", "[formfactor][hemisphere]") {
+    // Patch i the unit square at z = 0 facing up, the receiver J the unit square at z = 1 facing
+    // down, an occluder edge along y at x = 0.4, z = 0.5. From points of patch i on the plane
+    // through it and J's edge x = 0, z = 1 (x = 0.4 − 0.8 (z − 0.5): at z = 0, x = 0.8), the edge's
+    // shadow lines up with J's edge: one event, along x = 0.8. The plane through it and J's other
+    // y edge (x = 1, z = 1) meets z = 0 at x = −0.2, off the patch.
+    const std::array<Point3, 4> square{Point3(0, 0, 0), Point3(1, 0, 0), Point3(1, 1, 0), Point3(0, 1, 0)};
+    const RowPatch i{square, Normal3(0, 0, 1), Plane{Vector3(0, 0, 1), 0}, std::sqrt(2.0), 1e-9};
+    const std::array<Point3, 4> J{Point3(0, 0, 1), Point3(0, 1, 1), Point3(1, 1, 1), Point3(1, 0, 1)};
+    const std::vector<Segment> edge{{Point3(0.4, 0, 0.5), Point3(0.4, 1, 0.5)}};
+    std::vector<Plane> out;
+    kink_events(i, J, edge, {}, {}, out);
+    REQUIRE(out.size() == 1);
+    const std::optional<Chord> c = chord(i, out[0]);
+    REQUIRE(c);
+    for (const Point3 &p : *c) REQUIRE(p.x == Approx(0.8).margin(1e-12));
+    // Far along y, the edge's image from the chord (y' = 2y_e − y: y_e ∈ [5, 6]) misses J.
+    out.clear();
+    kink_events(i, J, std::vector<Segment>{{Point3(0.4, 5, 0.5), Point3(0.4, 6, 0.5)}}, {}, {}, out);
+    REQUIRE(out.empty());
+    // Not parallel to any edge of J (rising 0.1 in z over its length): no event.
+    out.clear();
+    kink_events(i, J, std::vector<Segment>{{Point3(0.4, 0, 0.45), Point3(0.4, 1, 0.55)}}, {}, {}, out);
+    REQUIRE(out.empty());
+    // A face seen edge on: a panel in the plane x = 0.3 cuts both patches, one event along its
+    // plane, not repeated where the plane is a known cut already.
+    const std::array<Point3, 4> panel{Point3(0.3, 0.2, 0.4), Point3(0.3, 0.8, 0.4), Point3(0.3, 0.8, 0.6), Point3(0.3, 0.2, 0.6)};
+    const Plane x03{Vector3(1, 0, 0), 0.3};
+    const std::vector<Face> faces{{x03, panel}};
+    out.clear();
+    kink_events(i, J, {}, faces, {}, out);
+    REQUIRE(out.size() == 1);
+    REQUIRE(std::abs(out[0].side(Point3(0.3, 0.5, 0))) < 1e-15);
+    out.clear();
+    const std::array<Plane, 1> known{x03};
+    kink_events(i, J, {}, faces, known, out);
+    REQUIRE(out.empty());
+}

@@ -13,6 +13,7 @@
 #include "formfactor/analytic.h"
 #include "formfactor/estimators.h"
 #include "formfactor/hemisphere/view.h"
+#include "formfactor/quadrature.h"
 #include "formfactor/receiver.h"
 #include "formfactor/shaft.h"
 #include "formfactor_runs.h"
@@ -22,6 +23,7 @@
 #include <algorithm>
 #include <array>
 #include <map>
+#include <numbers>
 #include <bit>
 #include <sstream>
 
@@ -253,6 +255,98 @@ TEST_CASE("hemisphere: far entries integrated alone keep every entry within its 
     }
     INFO(far << " far entries, " << checked << " checked");
     REQUIRE(far > 50000);
+}
+
+/// Tilted louvre slats in front of a wall (the wall's face toward them, open to the sky): 12 slats
+/// 2 m long, 0.15 m deep, 5 mm thick, tilted 30°, 0.12 m apart, 0.2 m from the wall, each a tube
+/// of four rectangles (the faces along its length, ends open).
+Scene louvres() {
+    std::ostringstream s;
+    s.precision(17);
+    const int n = 12;
+    const double depth = 0.15, t = 0.005, tilt = std::numbers::pi / 6, c = std::cos(tilt), sn = std::sin(tilt);
+    auto v = [&](const Vector3 &p) {
+        std::ostringstream o;
+        o.precision(17);
+        o << "[" << p.x << "," << p.y << "," << p.z << "]";
+        return o.str();
+    };
+    auto rect = [&](const std::string &name, const Vector3 &corner, const Vector3 &e1, const Vector3 &e2) {
+        s << R"(, {"name": ")" << name << R"(", "material": {"rho": 0.5}, "type": "rectangle", "corner": )" << v(corner)
+          << R"(, "edge1": )" << v(e1) << R"(, "edge2": )" << v(e2) << "}";
+    };
+    s << R"({"name": "louvres", "surfaces": [{"name": "wall", "material": {"rho": 0.5, "E": 1}, "type": "rectangle", "corner": [0,0,0], "edge1": [2,0,0], "edge2": [0,0,)"
+      << n * 0.12 + 0.2 << "]}";
+    for (int k = 0; k < n; ++k) {
+        const Vector3 d(0, -depth * c, -depth * sn), thick(0, -t * sn, t * c), along(2, 0, 0);
+        const Vector3 o(0, -0.2 + depth * c / 2, 0.1 + k * 0.12 + depth * sn / 2), lo = o - thick / 2.0;
+        const std::string name = "slat" + std::to_string(k);
+        rect(name + "-top", lo + thick, d, along);
+        rect(name + "-bottom", lo, along, d);
+        rect(name + "-near", lo, thick, along);
+        rect(name + "-far", lo + d, along, thick);
+    }
+    s << "]}";
+    return parse_scene_json(s.str(), "louvres", ".");
+}
+
+TEST_CASE("hemisphere: kinks where a slat's edge lines up with the next slat's stay within the estimates", "[formfactor][hemisphere]") {
+    // Louvres at 0.2: wall patch 64 sees the slats' undersides past the slats below them, whose
+    // edges run parallel to the undersides' edges, so f_j kinks along chords across the wall
+    // patch (kink_events). The views' rules at two levels agreed there by chance, 3× closer than
+    // the error (0.0956534 ± 3.9e-5 for slat patch 504, against 0.0955349). Every entry of rows
+    // 64 and 68 of at least 1e-3 against an independent reference: the 2 × 2 Gauss rule on a
+    // 64 × 64 grid of patch i, Receiver at each point with every patch in the two patches' box as an occluder,
+    // its error taken as its difference from the 32 × 32 grid's (the kinks make it converge
+    // like h²: three times the usual Richardson estimate).
+    const PatchMesh mesh = mesh_scene(louvres(), {.max_edge = 0.2});
+    const formfactor::PatchGeometry g(mesh);
+    const formfactor::Options options{.method = Method::hemisphere, .tolerance = 1e-4};
+    std::vector<quadrature::Node> nodes;
+    int checked = 0, kinked = 0;
+    for (const std::uint32_t i : {64u, 68u}) {
+        REQUIRE(mesh.surfaces[mesh.patches[i].surface].name == "wall");
+        const std::span<const Point3> P = g.polygon(i);
+        for (const formfactor::RowEntry &e : formfactor::hemisphere_row(mesh, g, i, options)) {
+            if (e.F < 1e-3) continue;
+            formfactor::Receiver receiver(g.polygon(e.j), mesh.patches[e.j].normal, formfactor::plane_of(mesh.patches[i]));
+            // Every patch that meets the box around both patches (which holds every segment between them).
+            Point3 lo = P[0], hi = P[0];
+            for (const std::uint32_t k : {i, e.j})
+                for (const Point3 &p : g.polygon(k)) lo = glm::min(lo, p), hi = glm::max(hi, p);
+            std::vector<std::uint32_t> occluders;
+            for (std::uint32_t k = 0; k < mesh.patches.size(); ++k) {
+                Point3 klo = g.polygon(k)[0], khi = klo;
+                for (const Point3 &p : g.polygon(k)) klo = glm::min(klo, p), khi = glm::max(khi, p);
+                if (k != i && k != e.j && glm::all(glm::lessThanEqual(klo, hi)) && glm::all(glm::lessThanEqual(lo, khi))) occluders.push_back(k);
+            }
+            double grid[2] = {0, 0};
+            for (int level = 0; level < 2; ++level) {
+                const int n = level == 0 ? 32 : 64;
+                auto at = [&](double a, double b) { return (1 - a) * (1 - b) * P[0] + a * (1 - b) * P[1] + a * b * P[2] + (1 - a) * b * P[3]; };
+                for (int a = 0; a < n; ++a)
+                    for (int b = 0; b < n; ++b) {
+                        const std::array<Point3, 4> q{at(double(a) / n, double(b) / n), at(double(a + 1) / n, double(b) / n),
+                                                      at(double(a + 1) / n, double(b + 1) / n), at(double(a) / n, double(b + 1) / n)};
+                        quadrature::patch_rule(q, 2, nodes);
+                        for (const quadrature::Node &node : nodes)
+                            grid[level] += node.w * receiver.visible_factor(node.x, mesh.patches[i].normal, occluders, g) / (n * n);
+                    }
+            }
+            formfactor::RowDebug debug;
+            debug.entry = e.j;
+            formfactor::hemisphere_row(mesh, g, i, options, &debug);
+            kinked += debug.how.find("kinks") != std::string::npos;
+            INFO("entry " << i << ", " << e.j << ": F " << e.F << " ± " << e.E << ", reference " << grid[1] << " ± " << std::abs(grid[1] - grid[0])
+                          << "\n" << debug.how);
+            REQUIRE(e.E <= options.tolerance);
+            REQUIRE(std::abs(e.F - grid[1]) <= e.E + std::abs(grid[1] - grid[0]));
+            ++checked;
+        }
+    }
+    INFO(checked << " entries checked, " << kinked << " with kinks");
+    REQUIRE(checked >= 10);
+    REQUIRE(kinked >= 5);
 }
 
 TEST_CASE("hemisphere: a patch whose plane cuts the row's patch away from it", "[formfactor][hemisphere]") {
