@@ -335,8 +335,8 @@ std::string RowIntegrator::describe(std::uint32_t j) const {
                 s << ";\n  A_j's plane cuts patch i: each cell it cuts counts max(value, U - value) as its error, U the\n"
                      "  unoccluded factor from the cell's part in front of A_j (kink_bound)";
             if (!kinks_of(j).empty())
-                s << ";\n  " << kinks_of(j).size() << " planes where occluders' edges line up with A_j's (kinks): the cells they cross count\n"
-                     "  what the kinks add to their error (kink_bound)";
+                s << ";\n  kinks (planes where occluders' edges line up with A_j's): " << kinks_of(j).size()
+                  << "; the cells they cross count\n  what the kinks add to their error (kink_bound)";
         }
         return s.str();
     }
@@ -347,12 +347,12 @@ std::string RowIntegrator::describe(std::uint32_t j) const {
         const char *sep = "";
         if (const Contact *c = contact_of(j); c && !c->cuts.empty()) s << sep << "A_j touches part of an edge or chord of patch i", sep = "; ";
         if (kinked(j)) s << sep << "A_j's plane cuts patch i", sep = "; ";
-        if (!kinks_of(j).empty()) s << sep << kinks_of(j).size() << " kinks", sep = "; ";
+        if (!kinks_of(j).empty()) s << sep << "kinks: " << kinks_of(j).size(), sep = "; ";
         s << ")";
     }
     s << ", " << alone->regions << " regions at the end";
     if (alone->pieces == 0 && !kinks_of(j).empty())
-        s << ";\n  " << kinks_of(j).size() << " planes where occluders' edges line up with A_j's (kinks) add to the errors of the cells they cross";
+        s << ";\n  kinks (planes where occluders' edges line up with A_j's): " << kinks_of(j).size() << "; they add to the errors of the cells they cross";
     return s.str();
 }
 
