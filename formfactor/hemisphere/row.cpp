@@ -273,35 +273,6 @@ bool RowIntegrator::find_kinks(std::uint32_t j) {
     if (receiver.empty() || clear(j)) return false;
     candidates_of_.of(j, receiver, candidates_);
     if (candidates_.empty()) return false;
-    // The occluders' edges, each with its face's plane: a patch's, or the face's it belongs to.
-    struct Edge {
-        Segment s;
-        Plane plane;
-    };
-    std::vector<Edge> edges;
-    std::vector<Face> faces;
-    std::vector<int> seen_faces;
-    for (std::uint32_t k : candidates_) {
-        const int f = g_.face[k];
-        if (f >= 0 && std::find(seen_faces.begin(), seen_faces.end(), f) != seen_faces.end()) continue;
-        if (f >= 0) seen_faces.push_back(f);
-        const std::span<const Point3> c = f >= 0 ? std::span<const Point3>(g_.face_polygon[f]) : g_.polygon(k);
-        for (std::size_t a = 0, b = c.size() - 1; a < c.size(); b = a++) edges.push_back({{c[b], c[a]}, plane_j(k)});
-        faces.push_back({plane_j(k), c});
-    }
-    // An edge that two faces share is on the outline of what they hide only from points in front
-    // of exactly one of them (their planes oriented alike about it: the edge run the opposite
-    // ways). Where every corner of patch i lies strictly on one side of both, and the same side,
-    // it is on no outline seen from patch i: no event. (Panels block from either side: the
-    // test is geometric, not about which side faces x.)
-    auto key = [](const Segment &e) { return std::minmax(e.a, e.b, [](const Point3 &p, const Point3 &q) { return std::tie(p.x, p.y, p.z) < std::tie(q.x, q.y, q.z); }); };
-    std::vector<std::size_t> order(edges.size());
-    for (std::size_t k = 0; k < order.size(); ++k) order[k] = k;
-    std::sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) {
-        const auto ka = key(edges[a].s), kb = key(edges[b].s);
-        return std::tie(ka.first.x, ka.first.y, ka.first.z, ka.second.x, ka.second.y, ka.second.z, a) <
-               std::tie(kb.first.x, kb.first.y, kb.first.z, kb.second.x, kb.second.y, kb.second.z, b);
-    });
     const double eps = patch_i_.rel_eps();
     auto side_of_patch = [&](const Plane &h) {  // +1 or −1 where every corner lies strictly on that side, else 0
         int sign = 0;
@@ -313,19 +284,46 @@ bool RowIntegrator::find_kinks(std::uint32_t j) {
         }
         return sign;
     };
+    auto before = [](const Point3 &p, const Point3 &q) { return std::tie(p.x, p.y, p.z) < std::tie(q.x, q.y, q.z); };
+    // The occluders' edges, each with its ends in lexicographic order (the key that pairs the two
+    // faces sharing it) and its face's side_of_patch: a patch's, or the face's it belongs to.
+    struct Edge {
+        Segment s;
+        Point3 lo, hi;
+        int side;
+    };
+    std::vector<Edge> edges;
+    std::vector<Face> faces;
+    std::vector<int> seen_faces;
+    for (std::uint32_t k : candidates_) {
+        const int f = g_.face[k];
+        if (f >= 0 && std::find(seen_faces.begin(), seen_faces.end(), f) != seen_faces.end()) continue;
+        if (f >= 0) seen_faces.push_back(f);
+        const std::span<const Point3> c = f >= 0 ? std::span<const Point3>(g_.face_polygon[f]) : g_.polygon(k);
+        const int side = side_of_patch(plane_j(k));
+        for (std::size_t a = 0, b = c.size() - 1; a < c.size(); b = a++) {
+            const auto [lo, hi] = std::minmax(c[b], c[a], before);
+            edges.push_back({{c[b], c[a]}, lo, hi, side});
+        }
+        faces.push_back({plane_j(k), c});
+    }
+    // An edge that two faces share is on the outline of what they hide only from points in front
+    // of exactly one of them (their planes oriented alike about it: the edge run the opposite
+    // ways). Where every corner of patch i lies strictly on one side of both, and the same side,
+    // it is on no outline seen from patch i: no event. (Panels block from either side: the
+    // test is geometric, not about which side faces x.)
+    std::stable_sort(edges.begin(), edges.end(), [&](const Edge &a, const Edge &b) { return a.lo != b.lo ? before(a.lo, b.lo) : before(a.hi, b.hi); });
     std::vector<Segment> outline;
-    for (std::size_t k = 0; k < order.size();) {
+    for (std::size_t k = 0; k < edges.size();) {
         std::size_t end = k + 1;
-        while (end < order.size() && key(edges[order[end]].s) == key(edges[order[k]].s)) ++end;
+        while (end < edges.size() && edges[end].lo == edges[k].lo && edges[end].hi == edges[k].hi) ++end;
         bool hidden = false;
         if (end - k == 2) {
-            const Edge &e = edges[order[k]], &other = edges[order[k + 1]];
-            const bool opposite = e.s.a == other.s.b;
-            const Plane b = opposite ? other.plane : Plane{-other.plane.n, -other.plane.d};
-            const int sa = side_of_patch(e.plane), sb = side_of_patch(b);
-            hidden = sa != 0 && sa == sb;
+            const Edge &e = edges[k], &other = edges[k + 1];
+            const int sb = e.s.a == other.s.b ? other.side : -other.side;  // the other's plane oriented as e's about the edge
+            hidden = e.side != 0 && e.side == sb;
         }
-        if (!hidden) outline.push_back(edges[order[k]].s);
+        if (!hidden) outline.push_back(edges[k].s);
         k = end;
     }
     std::vector<Plane> planes;
