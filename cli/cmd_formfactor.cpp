@@ -204,8 +204,11 @@ void run(const FormFactorOptions &o) {
             std::printf("  outer integral over %s; unoccluded F = %.12g (exact inner integral)\n", outer, debug.unoccluded);
             std::printf("  patches reaching into the shaft: %d; %s\n", debug.occluders,
                         debug.occluders ? "visible part of the receiver clipped per Gauss point" : "nothing can block: unoccluded rule");
-            std::printf("  Gauss points per region: %d × %d; regions at the end: %d (tolerance %.3g relative)\n", debug.quadrature_order,
-                        debug.quadrature_order, debug.regions, formfactor::tolerance_of(options));
+            if (debug.umbra)
+                std::printf("  the blockers' umbrae (what each hides from every corner of the outer patch) cover the receiver: F = 0 exactly\n");
+            else
+                std::printf("  Gauss points per region: %d × %d; regions at the end: %d (tolerance %.3g relative)\n", debug.quadrature_order,
+                            debug.quadrature_order, debug.regions, formfactor::tolerance_of(options));
         } else if (options.method == formfactor::Method::hemisphere) {
             std::printf("  row %u by exact hidden-surface removal from 2 × 2 Gauss points per region of A_i; regions at the end: %d;\n"
                         "  entries then refined alone: %d (tolerance %.3g on each entry's error estimate)\n", i, debug.regions,

@@ -128,6 +128,11 @@ class Integrator {
         const int n = order(r, c.occluders);
         for (int k = 0; k < 4; ++k) c.fine += c.child_rules[k] = rule(children[k], c.occluders, n);
         c.error = std::abs(c.fine - coarse);
+        // Light between every node: where none of the 20 nodes saw the receiver, both rules
+        // agree on 0 whatever falls between them (a slit between two slats). The truth then lies
+        // in [0, the factor to what some point of the region may see] (Receiver::lit_part),
+        // which is the region's estimate; it is 0 where the region is proved to see nothing.
+        if (c.fine == 0 && coarse == 0 && !c.occluders.empty()) c.error = receiver_.lit_bound(r, nx_, c.occluders, g_);
         return c;
     }
 
@@ -185,6 +190,12 @@ SymmetricEstimate adaptive_pair(const PatchMesh &mesh, const PatchGeometry &g, s
     std::vector<std::uint32_t> candidates;
     Shaft shaft;
     if (shaft.build(front.span(), receiver.polygon())) g.bvh.collect(shaft, s, l, candidates);
+    // A pair that the blockers hide whole: where their umbrae from the corners of the front part
+    // cover the receiver (Receiver::lit_part), F = 0 exactly, without a rule.
+    if (!candidates.empty() && !receiver.lit_part(front.span(), candidates, g)) {
+        if (debug) debug->umbra = true, debug->occluders = static_cast<int>(candidates.size()), debug->outer_is_j = swap;
+        return {};
+    }
     // Largest-looking first (solid angle from the outer patch's centre): the first shadows then
     // cover most of what is hidden, leaving fewer pieces to cut and emptying hidden points early.
     {

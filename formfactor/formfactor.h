@@ -136,6 +136,7 @@ struct PairDebug {
     double unoccluded = 0;         // hybrid: Σ_k w_k F(x_k → j), the factor without visibility
     double kernel_mean = 0, kernel_std = 0;  // pairs: the kernel samples' mean and standard deviation
     bool culled = false;           // one patch is entirely behind the other's plane
+    bool umbra = false;            // adaptive: the blockers' umbrae hide all of the receiver from all of the outer patch
     int occluders = 0;             // adaptive: patches reaching into the pair's shaft
     int regions = 0;               // adaptive: sub-regions of the outer patch the integral ended with; hemisphere: the row's views'
     int refined = 0;               // hemisphere: entries of the row refined alone after the views

@@ -154,6 +154,221 @@ bool Receiver::solid_shadow(const Point3 &x, double dx, const PatchGeometry &g, 
     return true;
 }
 
+bool Receiver::lit_part(std::span<const Point3> region, std::span<const std::uint32_t> occluders, const PatchGeometry &g) {
+    verts_.assign(J2_.begin(), J2_.end());
+    pieces_.assign(1, {0, static_cast<std::uint32_t>(J2_.size())});
+    if (empty()) return false;
+    // A corner on J's plane (a fin's foot on the base it stands on) sees J edge on: its shadows
+    // are their limits from just above it (foot_shadow). Where the region reaches behind J's
+    // plane, no umbra is claimed.
+    std::array<double, 32> height{};
+    const double flat = 1e-9 * std::sqrt(area_);
+    for (std::size_t k = 0; k < region.size(); ++k) {
+        height[k] = glm::dot(n_, region[k]) - d_;
+        if (!(height[k] > -flat)) return true;
+    }
+    auto shadow_from = [&](std::size_t c, std::span<const Point3> blocker) {
+        if (height[c] > flat) project_from(region[c], height[c], blocker);
+        else foot_shadow(region[c], blocker);
+    };
+    std::vector<int> solids, faces, shells;  // those cast already; the convex shells tried for holding the region
+    const double eps = 1e-9 * g.scene_diagonal;
+    for (const std::uint32_t k : occluders) {
+        // A region inside a convex shell (a floor patch under a block that stands on it, the
+        // block's bottom a cap) sees nothing outside it, and what is inside is seen from nowhere
+        // outside: a segment between the two crosses the shell's surface, through a face, or
+        // through a cap that no segment crosses or a face in its plane blocks
+        // (PatchGeometry::shell_caps). Outside: no part within all of the shell's planes.
+        if (const int shell = g.shell[k]; shell >= 0 && !g.shell_planes[static_cast<std::size_t>(shell)].empty() &&
+                                          std::find(shells.begin(), shells.end(), shell) == shells.end()) {
+            shells.push_back(shell);
+            const std::vector<Plane> &planes = g.shell_planes[static_cast<std::size_t>(shell)];
+            // p within the shell, and where it lies in one of its planes (a cap: the floor under
+            // a block), `other` on that plane's inner side: p faces into the shell.
+            auto inside = [&](std::span<const Point3> p, std::span<const Point3> other) {
+                for (const Plane &h : planes) {
+                    bool on = true;
+                    for (const Point3 &q : p) {
+                        const double side = h.side(q);
+                        if (side > eps) return false;
+                        on = on && side >= -eps;
+                    }
+                    if (on && std::any_of(other.begin(), other.end(), [&](const Point3 &q) { return h.side(q) > eps; })) return false;
+                }
+                return true;
+            };
+            auto outside = [&](std::span<const Point3> p) {  // nothing of p within the shell (p clipped to each plane's inner side)
+                Polygon3 buffers[2];
+                std::span<const Point3> in = p;
+                for (std::size_t m = 0; m < planes.size() && in.size() >= 3; ++m) {
+                    clip(in, Plane{-planes[m].n, -planes[m].d}, eps, buffers[m % 2]);
+                    in = buffers[m % 2].span();
+                }
+                return in.size() < 3;
+            };
+            if ((inside(region, J_.span()) && outside(J_.span())) || (inside(J_.span(), region) && outside(region))) return false;
+        }
+        // A convex solid's umbra: the intersection of its shadows from the corners (slab_shadow),
+        // where every corner lies outside it above J's plane; else its faces go one by one.
+        if (const int shell = g.shell[k]; shell >= 0 && !g.solid_corners[static_cast<std::size_t>(shell)].empty()) {
+            if (std::find(solids.begin(), solids.end(), shell) != solids.end()) continue;
+            bool whole = true;
+            for (std::size_t c = 0; c < region.size() && whole; ++c) {
+                whole = height[c] > flat && slab_shadow(region[c], height[c], g, shell, occluders);
+                if (!whole) break;
+                if (c == 0) umbra_ = shadow_;
+                else intersect_umbra();
+            }
+            if (whole) {
+                solids.push_back(shell);
+                if (!cast_umbra()) return false;
+                continue;
+            }
+        }
+        std::span<const Point3> blocker = g.polygon(k);
+        if (const int f = g.face[k]; f >= 0) {
+            if (std::find(faces.begin(), faces.end(), f) != faces.end()) continue;
+            faces.push_back(f);
+            blocker = g.face_polygon[static_cast<std::size_t>(f)];
+        }
+        for (std::size_t c = 0; c < region.size(); ++c) {
+            shadow_from(c, blocker);
+            if (c == 0) umbra_ = shadow_;
+            else intersect_umbra();
+        }
+        if (!cast_umbra()) return false;
+    }
+    return true;
+}
+
+double Receiver::lit_factor(const Point3 &x, const Normal3 &nx) {
+    if (!(glm::dot(n_, x) - d_ > 0)) return 0;
+    double sum = 0;
+    for (const Piece &p : pieces_) {
+        lifted_.resize(p.count);
+        for (std::uint32_t k = 0; k < p.count; ++k) lifted_[k] = o_ + verts_[p.first + k].x * u_ + verts_[p.first + k].y * v_;
+        sum += analytic::contour_sum(x, nx, lifted_);
+    }
+    return std::max(0.0, sum);
+}
+
+double Receiver::lit_bound(const Region &r, const Normal3 &nx, std::span<const std::uint32_t> occluders, const PatchGeometry &g) {
+    if (!lit_part(r.corners.span(), occluders, g)) return 0;
+    Point3 c(0.0);
+    for (const Point3 &p : r.corners.span()) c += p / double(r.corners.n);
+    quadrature::patch_rule(r.corners.span(), quadrature::separation_order(r.corners.span(), c, J_.span(), centroid_), nodes_);
+    double sum = 0;
+    for (const quadrature::Node &node : nodes_) sum += node.w * lit_factor(node.x, nx);
+    return sum * r.fraction;
+}
+
+void Receiver::project_from(const Point3 &c, double dc, std::span<const Point3> p) {
+    shadow_.clear();
+    // Only the part between J's plane and c's level can block a segment from c to J; leaving out
+    // a hair below c's level (which would project to infinity) only shrinks the shadow.
+    Polygon3 above, below;
+    clip(p, Plane{n_, d_}, 0.0, above);
+    if (above.n < 3) return;
+    clip(above.span(), Plane{-n_, -(d_ + dc)}, 1e-6 * dc, below);
+    for (int k = 0; k < below.n; ++k) {
+        const double dp = glm::dot(n_, below.v[k]) - d_;
+        const Point2 q = to_plane(c + (below.v[k] - c) * (dc / (dc - dp)));
+        if (shadow_.empty() || glm::length(q - shadow_.back()) > snap_) shadow_.push_back(q);
+    }
+    while (shadow_.size() > 1 && glm::length(shadow_.front() - shadow_.back()) <= snap_) shadow_.pop_back();
+    if (shadow_.size() < 3) return shadow_.clear();
+    const double area = signed_area(shadow_.data(), shadow_.size());
+    if (std::abs(area) <= 1e-14 * area_) return shadow_.clear();  // seen edge on
+    if (area < 0) std::reverse(shadow_.begin(), shadow_.end());
+}
+
+bool Receiver::slab_shadow(const Point3 &c, double dc, const PatchGeometry &g, int shell, std::span<const std::uint32_t> occluders) {
+    const std::vector<Plane> &planes = g.shell_planes[static_cast<std::size_t>(shell)];
+    const double eps = 1e-9 * g.scene_diagonal;
+    auto outside = [&](const Point3 &p) { return std::any_of(planes.begin(), planes.end(), [&](const Plane &h) { return h.side(p) > eps; }); };
+    // Where J lies on the solid (one of its faces, or under it), points of J count as the
+    // solid's: its outline would hide J itself.
+    if (!outside(c) || !std::all_of(J_.span().begin(), J_.span().end(), outside)) return false;
+    // The solid's part between J's plane and a hair below c's level is convex, and its corners
+    // are among those of its patches clipped to that slab; the patches in the shaft stand in for
+    // all of them (fewer corners give a smaller hull, inside the true shadow).
+    hull_points_.clear();
+    Polygon3 above, below;
+    for (const std::uint32_t k : occluders) {
+        if (g.shell[k] != shell) continue;
+        clip(g.polygon(k), Plane{n_, d_}, -eps, above);
+        if (above.n < 3) continue;
+        clip(above.span(), Plane{-n_, -(d_ + dc)}, 1e-6 * dc, below);
+        for (int m = 0; m < below.n; ++m) {
+            const double dp = std::max(0.0, glm::dot(n_, below.v[m]) - d_);
+            hull_points_.push_back(to_plane(c + (below.v[m] - c) * (dc / (dc - dp))));
+        }
+    }
+    shadow_.resize(hull_points_.size() + 1);
+    shadow_.resize(static_cast<std::size_t>(convex_hull(hull_points_.data(), static_cast<int>(hull_points_.size()), shadow_.data())));
+    std::size_t w = 0;
+    for (std::size_t k = 0; k < shadow_.size(); ++k)
+        if (w == 0 || glm::length(shadow_[k] - shadow_[w - 1]) > snap_) shadow_[w++] = shadow_[k];
+    shadow_.resize(w);
+    while (shadow_.size() > 1 && glm::length(shadow_.front() - shadow_.back()) <= snap_) shadow_.pop_back();
+    if (shadow_.size() < 3) shadow_.clear();
+    return true;
+}
+
+void Receiver::foot_shadow(const Point3 &c, std::span<const Point3> p) {
+    shadow_.clear();
+    // The polygon's points on J's plane, where it rises from there: its foot [a, b].
+    const double flat = 1e-9 * std::sqrt(area_);
+    std::array<Point2, 2> foot;
+    int found = 0;
+    bool rises = false;
+    for (std::size_t k = 0, n = p.size(); k < n; ++k) {
+        const Point3 &v = p[k], &w = p[(k + 1) % n];
+        const double dv = glm::dot(n_, v) - d_, dw = glm::dot(n_, w) - d_;
+        rises |= dv > flat;
+        Point2 q;
+        if (std::abs(dv) <= flat) q = to_plane(v);
+        else if ((dv > flat && dw < -flat) || (dv < -flat && dw > flat)) q = to_plane(v + (w - v) * (dv / (dv - dw)));
+        else continue;
+        if (found == 0) foot[found++] = q;
+        else if (found == 1 && glm::length(q - foot[0]) > snap_) foot[found++] = q;
+        else if (found == 2) {  // keep the two farthest apart (the points are collinear)
+            if (glm::length(q - foot[0]) > glm::length(foot[1] - foot[0])) foot[1] = q;
+            else if (glm::length(q - foot[1]) > glm::length(foot[1] - foot[0])) foot[0] = q;
+        }
+    }
+    if (found < 2 || !rises) return;
+    // Behind the foot from c, as far as J reaches: the rays from c through a and b, beyond them.
+    const Point2 c2 = to_plane(c), a = foot[0], b = foot[1];
+    const double side = (a.x - c2.x) * (b.y - c2.y) - (a.y - c2.y) * (b.x - c2.x);
+    if (std::abs(side) <= snap_ * glm::length(b - a)) return;  // c on the foot's line
+    Point2 lo = J2_[0], hi = J2_[0];
+    for (const Point2 &q : J2_) lo = glm::min(lo, q), hi = glm::max(hi, q);
+    const double reach = 2 * (glm::length(hi - lo) + glm::length(c2 - lo));
+    const Point2 fa = a + (a - c2) * (reach / glm::length(a - c2)), fb = b + (b - c2) * (reach / glm::length(b - c2));
+    shadow_ = {a, fa, fb, b};
+    if (signed_area(shadow_.data(), shadow_.size()) < 0) std::reverse(shadow_.begin(), shadow_.end());
+}
+
+void Receiver::intersect_umbra() {
+    if (shadow_.size() < 3) umbra_.clear();
+    for (std::size_t e = 0, l = shadow_.size() - 1; e < shadow_.size() && umbra_.size() >= 3; l = e++) {
+        const Point2 a = shadow_[l], d = shadow_[e] - shadow_[l];
+        clip2(umbra_, [&](const Point2 &q) { return d.x * (q.y - a.y) - d.y * (q.x - a.x); }, kept_);
+        std::swap(umbra_, kept_);
+    }
+    if (umbra_.size() < 3) umbra_.clear();
+}
+
+bool Receiver::cast_umbra() {
+    if (umbra_.size() < 3 || signed_area(umbra_.data(), umbra_.size()) <= 1e-14 * area_) return true;
+    shadow_ = umbra_;
+    shadow_lo_ = shadow_hi_ = shadow_[0];
+    for (const Point2 &q : shadow_) shadow_lo_ = glm::min(shadow_lo_, q), shadow_hi_ = glm::max(shadow_hi_, q);
+    subtract();
+    return !pieces_.empty();
+}
+
 /// The part of a convex polygon where side(q) > 0. Corners closer than the snap distance
 /// to the one before are dropped: a cut through a corner would otherwise leave a zero-length
 /// edge, whose undefined direction breaks the separating-axis test.

@@ -5,6 +5,8 @@
 #pragma once
 
 #include "formfactor/estimators.h"
+#include "formfactor/quadrature.h"
+#include "formfactor/shaft.h"
 
 #include <span>
 #include <utility>
@@ -30,6 +32,22 @@ class Receiver {
     double visible_factor(const Point3 &x, const Normal3 &nx, std::span<const std::uint32_t> occluders, const PatchGeometry &g,
                           bool *shadowed = nullptr);
 
+    /// Where every node of a rule over a convex region saw none of the receiver, light may still
+    /// fall between the nodes. lit_part bounds it: it leaves in the pieces the part of the
+    /// receiver that some point of the region may see, J minus each blocker's umbra. A point y of
+    /// J that a convex blocker hides from every corner of the region is hidden from every point of
+    /// it, the points whose segments to y cross the blocker being convex (the cone from y over
+    /// it); the umbra is the intersection of the blocker's shadows from the corners. Blockers are
+    /// the occluders' convex solids, their faces (PatchGeometry::face_polygon), else the patches.
+    /// False when nothing is left: the region sees none of the receiver.
+    bool lit_part(std::span<const Point3> region, std::span<const std::uint32_t> occluders, const PatchGeometry &g);
+    /// The factor from x to the pieces lit_part left (an upper bound on f(x) for x in its region).
+    double lit_factor(const Point3 &x, const Normal3 &nx);
+    /// An upper bound on ∫ f over region r (of a patch of normal nx) as a fraction of the patch,
+    /// for a region whose rules' nodes saw nothing: the integral of lit_factor, by the order the
+    /// separation takes (the integrand is unoccluded there); 0 where lit_part leaves nothing.
+    double lit_bound(const Region &r, const Normal3 &nx, std::span<const std::uint32_t> occluders, const PatchGeometry &g);
+
   private:
     struct Piece {  // a convex polygon in the receiver's plane, by its (u, v) coordinates
         std::uint32_t first, count;
@@ -44,6 +62,22 @@ class Receiver {
     /// lie wholly between x's level and J's plane with x outside it.
     bool solid_shadow(const Point3 &x, double dx, const PatchGeometry &g, int shell);
     bool disjoint(const Point2 *p, std::size_t n) const;
+    /// shadow_ := the central projection from c (at height dc above J's plane) of the points of
+    /// the convex polygon p between J's plane and c's level, counter-clockwise; empty where that
+    /// is edge on or nothing.
+    void project_from(const Point3 &c, double dc, std::span<const Point3> p);
+    /// shadow_ := for c on J's plane, the limit of the shadows of the convex polygon p from
+    /// points above c as they come down to it: where p rises from a segment [a, b] of J's plane
+    /// (a fin's foot on a base), the points of the plane behind [a, b] seen from c; else empty.
+    void foot_shadow(const Point3 &c, std::span<const Point3> p);
+    /// shadow_ := the shadow from c (at height dc above J's plane) of the part of convex solid
+    /// `shell` between J's plane and c's level, by the occluders among its patches; false where
+    /// c is not outside the solid.
+    bool slab_shadow(const Point3 &c, double dc, const PatchGeometry &g, int shell, std::span<const std::uint32_t> occluders);
+    /// umbra_ ∩= shadow_ (both convex, counter-clockwise).
+    void intersect_umbra();
+    /// pieces_ minus umbra_ where it is no sliver; false when nothing of J is left.
+    bool cast_umbra();
     template <class Side>
     void clip2(const std::vector<Point2> &in, Side side, std::vector<Point2> &out) const;
     void emit(const Point2 *p, std::size_t n);
@@ -54,10 +88,11 @@ class Receiver {
     Vector3 u_{0.0}, v_{0.0};
     Point2 shadow_lo_{0.0}, shadow_hi_{0.0};
     double d_ = 0, area_ = 0, snap_ = 0;
-    std::vector<Point2> J2_, verts_, next_verts_, shadow_, current_, outside_, kept_;
+    std::vector<Point2> J2_, verts_, next_verts_, shadow_, current_, outside_, kept_, umbra_, hull_points_;
     std::vector<Piece> pieces_, next_pieces_;
     std::vector<Point3> lifted_;
     std::vector<std::pair<int, bool>> solids_;  // per visible_factor call: the solids met, and whether their outline was cast
+    std::vector<quadrature::Node> nodes_;  // lit_bound's rule
 };
 
 /// The patches among `candidates` that reach into the shaft (convex hull) of the part of

@@ -244,6 +244,13 @@ void RowIntegrator::refine_entry(std::uint32_t j, const std::vector<std::size_t>
     auto unsampled_shadow = [&](EntryCell &e, bool shadowed) {
         if (!shadowed && !e.occluders.empty()) e.error = std::max(e.error, e.fine);
     };
+    // The other way round, light between every point: where none of a cell's points saw A_j
+    // though occluders stand in its shaft, its rules agree on 0 however much of A_j some of its
+    // points see (a slit between two slats). The entry then lies in [0, the factor to what the
+    // occluders' umbrae leave of A_j] (Receiver::lit_bound), 0 where the cell sees none of it.
+    auto unsampled_light = [&](EntryCell &e) {
+        if (e.fine == 0 && e.error == 0 && !e.occluders.empty()) e.error = receiver.lit_bound(e.region, ni, e.occluders, g_);
+    };
     // Where A_j touches an edge of patch i, f_j has a logarithmic singularity along the contact,
     // and a cell on it can have rules that agree by chance: their errors go like h²(ln h + c),
     // which vanishes at some width h. Such a cell counts its whole value as its error until it
@@ -265,6 +272,7 @@ void RowIntegrator::refine_entry(std::uint32_t j, const std::vector<std::size_t>
         for (int m = 0; m < 4; ++m) e.fine += e.child_rules[m] = rule(children[m], e.occluders, shadowed);
         e.error = std::abs(e.fine - *coarse);
         unsampled_shadow(e, shadowed);
+        unsampled_light(e);
         on_contact(e);
         if (e.fine > 0) e.error += kink_terms(j, e.region, receiver);
         return e;
@@ -294,6 +302,7 @@ void RowIntegrator::refine_entry(std::uint32_t j, const std::vector<std::size_t>
             for (int m = 0; m < 4; ++m) e.child_rules[m] = value_at(c.child_rules[m], j);
             shaft_occluders(g_, c.region.corners.span(), plane, receiver.polygon(), candidates, e.occluders);
             if (!e.occluders.empty() && e.fine > 0) unsampled_shadow(e, views_saw_shadow(c, j, receiver));
+            unsampled_light(e);
             on_contact(e);
             if (e.fine > 0) e.error += kink_terms(j, e.region, receiver);
             count(std::move(e));
@@ -350,7 +359,8 @@ std::string RowIntegrator::describe(std::uint32_t j) const {
         if (!kinks_of(j).empty()) s << sep << "kinks: " << kinks_of(j).size(), sep = "; ";
         s << ")";
     }
-    s << ", " << alone->regions << " regions at the end";
+    s << ", " << alone->regions << " regions at the end; a region where no point saw A_j counts the factor to what\n"
+         "  the occluders' umbrae leave of it as its error";
     if (alone->pieces == 0 && !kinks_of(j).empty())
         s << ";\n  kinks (planes where occluders' edges line up with A_j's): " << kinks_of(j).size() << "; they add to the errors of the cells they cross";
     return s.str();

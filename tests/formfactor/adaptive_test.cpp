@@ -5,12 +5,16 @@
 #include "core/rng.h"
 #include "formfactor/analytic.h"
 #include "formfactor/estimators.h"
+#include "formfactor/quadrature.h"
+#include "formfactor/receiver.h"
 #include "formfactor/shaft.h"
 #include "formfactor_runs.h"
 
 #include <catch2/catch.hpp>
 
+#include <cmath>
 #include <limits>
+#include <numbers>
 #include <sstream>
 
 using namespace lambert;
@@ -50,7 +54,118 @@ Scene room_with_cube() {
                             "nested", ".");
 }
 
+/// The one patch of the surface called `name` (meshed whole).
+std::uint32_t patch_named(const PatchMesh &mesh, const std::string &name) {
+    std::uint32_t found = 0, count = 0;
+    for (std::uint32_t k = 0; k < mesh.patches.size(); ++k)
+        if (mesh.surfaces[mesh.patches[k].surface].name == name) found = k, ++count;
+    REQUIRE(count == 1);
+    return found;
+}
+
+/// A unit floor (facing up) under two obstruction plates at height 1 with a slit x ∈ (0.49, 0.51)
+/// between them, and a strip [0.49, 0.51] × [0, 1] at height 2 facing down, over the slit.
+Scene slit() {
+    return parse_scene_json(R"({"name": "slit", "surfaces": [
+      {"name": "floor", "material": {"rho": 0.5, "E": 1}, "type": "rectangle", "corner": [0,0,0], "edge1": [1,0,0], "edge2": [0,1,0]},
+      {"name": "left", "material": {"rho": 0.5}, "type": "rectangle", "obstruction_only": true, "corner": [-1,-1,1], "edge1": [1.49,0,0], "edge2": [0,3,0]},
+      {"name": "right", "material": {"rho": 0.5}, "type": "rectangle", "obstruction_only": true, "corner": [0.51,-1,1], "edge1": [1.49,0,0], "edge2": [0,3,0]},
+      {"name": "strip", "material": {"rho": 0.5}, "type": "rectangle", "corner": [0.49,0,2], "edge1": [0,1,0], "edge2": [0.02,0,0]}]})",
+                            "slit", ".");
+}
+
+/// F(floor → strip) of slit() by its own closed form. A segment from (x, y, 0) to (q, v, 2)
+/// crosses height 1 at the midpoint, so it passes the slit where x + q ∈ (0.98, 1.02), whatever
+/// y and v. The kernel 4 / (π (4 + (q − x)² + (v − y)²)²) integrated over y, v ∈ [0, 1] is
+/// ∫₋₁¹ (1 − |t|) · 4 / (π (a² + t²)²) dt with a² = 4 + (q − x)², in closed form; that leaves the
+/// parallelogram q ∈ [0.49, 0.51], x ∈ [0.98 − q, 1.02 − q], taken by a 16 × 16 Gauss rule
+/// (the integrand is smooth there). With `through_slit` false, the whole of x ∈ [0, 1]: the
+/// factor without the plates.
+double slit_factor(bool through_slit) {
+    auto g = [](double d) {
+        const double a2 = 4 + d * d, a = std::sqrt(a2);
+        const double half = 1 / (2 * a2 * (a2 + 1)) + std::atan(1 / a) / (2 * a2 * a) + 1 / (2 * (a2 + 1)) - 1 / (2 * a2);
+        return 2 * 4 / std::numbers::pi * half;
+    };
+    const std::array<Point3, 4> region = through_slit ? std::array<Point3, 4>{Point3(0.49, 0.49, 0), Point3(0.51, 0.47, 0), Point3(0.51, 0.51, 0), Point3(0.49, 0.53, 0)}
+                                                      : std::array<Point3, 4>{Point3(0.49, 0, 0), Point3(0.51, 0, 0), Point3(0.51, 1, 0), Point3(0.49, 1, 0)};
+    const double area = glm::length(vector_area(region));
+    std::vector<quadrature::Node> nodes;
+    quadrature::patch_rule(region, 16, nodes);
+    double sum = 0;
+    for (const quadrature::Node &n : nodes) sum += n.w * g(n.x.x - n.x.y);  // (q, x) as the node's (x, y)
+    return sum * area;  // over a floor of unit area
+}
+
 }  // namespace
+
+TEST_CASE("adaptive: light through a slit that none of the nodes sees counts in the estimate", "[formfactor][adaptive]") {
+    // Only the floor's points with x ∈ (0.47, 0.53) see the strip: every node of the 2 × 2 rules
+    // on the 16 regions that adaptive starts from, and of their quarters, lies outside that
+    // band, so the rules agree on 0. Each region then counts the factor to what the plates'
+    // umbrae leave of the strip as its error (Receiver::lit_bound), and the refinement finds the
+    // band.
+    const double exact = slit_factor(true);
+    const Run r = run_method(slit(), Method::adaptive, 4, 1e-4);
+    const int floor = surface_index(r.S, "floor"), strip = surface_index(r.S, "strip");
+    INFO("F(floor → strip) = " << r.S.F(floor, strip) << " ± " << r.S.E(floor, strip) << ", exact " << exact);
+    REQUIRE(exact > 5e-5);
+    REQUIRE(std::abs(r.S.F(floor, strip) - exact) <= r.S.E(floor, strip) + 1e-12 * exact);
+    REQUIRE(r.S.E(floor, strip) <= 1e-4 * exact);
+}
+
+TEST_CASE("receiver: the blockers' umbrae bound what a region may see", "[formfactor][adaptive]") {
+    const PatchMesh mesh = mesh_scene(slit(), {.max_edge = 4});
+    const formfactor::PatchGeometry g(mesh);
+    const std::uint32_t floor_patch = patch_named(mesh, "floor"), strip = patch_named(mesh, "strip");
+    const std::vector<std::uint32_t> plates{patch_named(mesh, "left"), patch_named(mesh, "right")};
+    formfactor::Receiver receiver(g.polygon(strip), mesh.patches[strip].normal, formfactor::plane_of(mesh.patches[floor_patch]));
+    const Normal3 up(0, 0, 1);
+    // The whole floor sees the strip through the slit: the bound lies between the exact factor
+    // and the factor without the plates.
+    const formfactor::Region floor = formfactor::Region::of(g.polygon(floor_patch));
+    REQUIRE(receiver.lit_part(floor.corners.span(), plates, g));
+    const double bound = receiver.lit_bound(floor, up, plates, g);
+    INFO("bound " << bound << ", exact " << slit_factor(true) << ", unoccluded " << slit_factor(false));
+    REQUIRE(bound >= slit_factor(true));
+    REQUIRE(bound <= slit_factor(false) * (1 + 1e-9));
+    // The floor's points with x < 0.47 see none of it, and the umbrae prove it for a region up to
+    // x = 0.4 (the left plate hides from (0.4, y) every point of height 2 with x < 0.58); a
+    // region across the band sees some.
+    auto quad = [](double x0, double x1) {
+        return std::array<Point3, 4>{Point3(x0, 0, 0), Point3(x1, 0, 0), Point3(x1, 1, 0), Point3(x0, 1, 0)};
+    };
+    REQUIRE_FALSE(receiver.lit_part(quad(0, 0.4), plates, g));
+    REQUIRE_FALSE(receiver.lit_part(quad(0.6, 1), plates, g));
+    REQUIRE(receiver.lit_part(quad(0.4, 0.6), plates, g));
+    REQUIRE(receiver.lit_bound(formfactor::Region::of(quad(0, 0.4), 0.4), up, plates, g) == 0);
+}
+
+TEST_CASE("receiver: a fin standing on the base hides the base beyond it from a fin face whose foot lies on the base", "[formfactor][adaptive]") {
+    // A fin face at x = 0.026 (facing +x, its bottom edge on the base plane z = 0), a fin at
+    // x = 0.05 as tall, and base patches beyond it and before it. The face's bottom corners lie in
+    // the base's plane: their shadows are the limits from just above them, the base behind the
+    // fin's foot (Receiver::foot_shadow). With them the umbra covers the base beyond.
+    const PatchMesh mesh = mesh_scene(parse_scene_json(R"({"name": "fins", "surfaces": [
+      {"name": "face", "material": {"rho": 0.5, "E": 1}, "type": "rectangle", "corner": [0.026,0,0], "edge1": [0,0.1,0], "edge2": [0,0,0.1]},
+      {"name": "fin", "material": {"rho": 0.5}, "type": "rectangle", "obstruction_only": true, "corner": [0.05,-0.1,0], "edge1": [0,0.3,0], "edge2": [0,0,0.1]},
+      {"name": "beyond", "material": {"rho": 0.5}, "type": "rectangle", "corner": [0.076,0,0], "edge1": [0.024,0,0], "edge2": [0,0.1,0]},
+      {"name": "before", "material": {"rho": 0.5}, "type": "rectangle", "corner": [0.03,0,0], "edge1": [0.015,0,0], "edge2": [0,0.1,0]}]})",
+                                                       "fins", "."),
+                                     {.max_edge = 1});
+    const formfactor::PatchGeometry g(mesh);
+    const std::uint32_t face = patch_named(mesh, "face"), beyond = patch_named(mesh, "beyond"), before = patch_named(mesh, "before");
+    const std::vector<std::uint32_t> fin{patch_named(mesh, "fin")};
+    for (const std::uint32_t j : {beyond, before}) {
+        formfactor::Receiver receiver(g.polygon(j), mesh.patches[j].normal, formfactor::plane_of(mesh.patches[face]));
+        INFO("receiver " << mesh.surfaces[mesh.patches[j].surface].name);
+        REQUIRE(receiver.lit_part(g.polygon(face), fin, g) == (j == before));
+    }
+    // And adaptive proves the pair hidden whole.
+    formfactor::PairDebug debug;
+    REQUIRE(formfactor::adaptive_pair(mesh, g, face, beyond, formfactor::Options{.method = Method::adaptive, .tolerance = 1e-5}, &debug).ij.value == 0);
+    REQUIRE(debug.umbra);
+}
 
 TEST_CASE("adaptive: 1e-5 relative on every closed-form case, obstructed included", "[formfactor][adaptive]") {
     for (const test::ClosedFormCase &c : test::closed_form_cases())

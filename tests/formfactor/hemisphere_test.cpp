@@ -349,6 +349,57 @@ TEST_CASE("hemisphere: kinks where a slat's edge lines up with the next slat's s
     REQUIRE(kinked >= 5);
 }
 
+TEST_CASE("hemisphere and adaptive: light between every point of a cell counts in the estimates", "[formfactor][hemisphere][adaptive]") {
+    // Louvres at 0.2: the underside of slat 6 (patch 340) sees wall patches 10 and 12 partly
+    // through the slits between the slats below. In 9 of the 64 regions that adaptive starts
+    // from, and in some of the cells that hemisphere refines entry 10 in, no node sees the wall,
+    // though part of each cell does: the rules agreed on 0 there, and both methods came out
+    // 0.0018824 ± 1e-6 against 0.0019248 (a ray cast: 0.0019230 ± 4.4e-6). Those cells now count
+    // the factor to what the slats' umbrae leave of the wall as their error. The reference is the
+    // 2 × 2 Gauss rule on a 64 × 64 grid of patch 340, Receiver at each point with every patch as
+    // an occluder, its error taken as its difference from the 32 × 32 grid's.
+    const PatchMesh mesh = mesh_scene(louvres(), {.max_edge = 0.2});
+    const formfactor::PatchGeometry g(mesh);
+    const std::uint32_t i = 340;
+    REQUIRE(mesh.surfaces[mesh.patches[i].surface].name == "slat6-bottom");
+    const formfactor::Options options{.method = Method::hemisphere, .tolerance = 1e-6};
+    const std::vector<formfactor::RowEntry> row = formfactor::hemisphere_row(mesh, g, i, options);
+    std::vector<std::uint32_t> everything;
+    for (std::uint32_t k = 0; k < mesh.patches.size(); ++k) everything.push_back(k);
+    const std::span<const Point3> P = g.polygon(i);
+    std::vector<quadrature::Node> nodes;
+    for (const std::uint32_t j : {10u, 12u}) {
+        REQUIRE(mesh.surfaces[mesh.patches[j].surface].name == "wall");
+        std::vector<std::uint32_t> occluders;
+        for (std::uint32_t k : everything)
+            if (k != i && k != j) occluders.push_back(k);
+        formfactor::Receiver receiver(g.polygon(j), mesh.patches[j].normal, formfactor::plane_of(mesh.patches[i]));
+        double grid[2] = {0, 0};
+        for (int level = 0; level < 2; ++level) {
+            const int n = level == 0 ? 32 : 64;
+            auto at = [&](double a, double b) { return (1 - a) * (1 - b) * P[0] + a * (1 - b) * P[1] + a * b * P[2] + (1 - a) * b * P[3]; };
+            for (int a = 0; a < n; ++a)
+                for (int b = 0; b < n; ++b) {
+                    const std::array<Point3, 4> q{at(double(a) / n, double(b) / n), at(double(a + 1) / n, double(b) / n),
+                                                  at(double(a + 1) / n, double(b + 1) / n), at(double(a) / n, double(b + 1) / n)};
+                    quadrature::patch_rule(q, 2, nodes);
+                    for (const quadrature::Node &node : nodes)
+                        grid[level] += node.w * receiver.visible_factor(node.x, mesh.patches[i].normal, occluders, g) / (n * n);
+                }
+        }
+        const double reference_error = std::abs(grid[1] - grid[0]);
+        const auto e = std::find_if(row.begin(), row.end(), [&](const formfactor::RowEntry &r) { return r.j == j; });
+        REQUIRE(e != row.end());
+        const formfactor::SymmetricEstimate a =
+            formfactor::adaptive_pair(mesh, g, i, j, formfactor::Options{.method = Method::adaptive, .tolerance = 1e-6}, nullptr);
+        INFO("entry " << i << ", " << j << ": hemisphere " << e->F << " ± " << e->E << ", adaptive " << a.ij.value << " ± " << a.ij.std_error
+                      << ", reference " << grid[1] << " ± " << reference_error);
+        REQUIRE(reference_error < 1e-3 * grid[1]);
+        REQUIRE(std::abs(e->F - grid[1]) <= e->E + reference_error);
+        REQUIRE(std::abs(a.ij.value - grid[1]) <= a.ij.std_error + reference_error);
+    }
+}
+
 TEST_CASE("hemisphere: a patch whose plane cuts the row's patch away from it", "[formfactor][hemisphere]") {
     // A cabinet face's patch hovers 0.3 above a floor patch of the office scene (room 10 × 3 × 10
     // at --max-edge 0.35), in a plane that cuts the floor patch 0.55 into its width. Behind the
