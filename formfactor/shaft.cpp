@@ -62,13 +62,21 @@ bool front_part(std::span<const Point3> polygon, const Plane &h, std::vector<Pol
 
 int convex_hull(Point2 *points, int n, Point2 *out) {
     std::sort(points, points + n, [](const Point2 &a, const Point2 &b) { return a.x < b.x || (a.x == b.x && a.y < b.y); });
-    auto turns_left = [](const Point2 &a, const Point2 &b, const Point2 &c) { return (b.x - a.x) * (c.y - a.y) - (b.y - a.y) * (c.x - a.x) > 0; };
+    auto cross = [](const Point2 &a, const Point2 &b, const Point2 &c) { return (b.x - a.x) * (c.y - a.y) - (b.y - a.y) * (c.x - a.x); };
+    auto turns_left = [&](const Point2 &a, const Point2 &b, const Point2 &c) { return cross(a, b, c) > 0; };
+    if (n == 0) return 0;
+    // Each point between the ends takes one chain, by its side of the line through the ends: the
+    // chains' own turn tests, rounded differently, could otherwise both keep a point that lies
+    // within rounding of that line, and the chains would hold more than n + 1 corners.
+    const Point2 first = points[0], last = points[n - 1];
     int m = 0;
     for (int k = 0; k < n; ++k) {  // the lower chain
+        if (k != 0 && k != n - 1 && !(cross(first, last, points[k]) < 0)) continue;
         while (m >= 2 && !turns_left(out[m - 2], out[m - 1], points[k])) --m;
         out[m++] = points[k];
     }
-    for (int k = n - 2, lower = m + 1; k >= 0; --k) {  // the upper
+    for (int k = n - 2, lower = m + 1; k >= 0; --k) {  // the upper, back to the first
+        if (k != 0 && !(cross(first, last, points[k]) > 0)) continue;
         while (m >= lower && !turns_left(out[m - 2], out[m - 1], points[k])) --m;
         out[m++] = points[k];
     }

@@ -38,8 +38,9 @@ void clip(std::span<const Point3> polygon, const Plane &h, double offset, Polygo
 bool front_part(std::span<const Point3> polygon, const Plane &h, std::vector<Polygon3> &out, Polygon3 *front = nullptr);
 
 /// The convex hull of n points in the plane, counter-clockwise, corners where the boundary goes
-/// straight on left out (Andrew's monotone chain): written to `out` (room for n + 1 points), its
-/// size returned. Sorts `points`. The orientation tests are plain double determinants, not exact
+/// straight on left out (Andrew's monotone chain): written to `out` (room for n + 1 points: each
+/// point between the leftmost and the rightmost goes to one chain only, by its side of the line
+/// through them), its size returned. Sorts `points`. The orientation tests are plain double determinants, not exact
 /// predicates: a corner within rounding of the line through its neighbours may be kept or left
 /// out, which moves the outline by rounding only. Nothing downstream depends on the decision
 /// (the hull is an outline to insert into a view, not a topology), so it needs no exactness.

@@ -12,6 +12,7 @@
 
 #include <catch2/catch.hpp>
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <numbers>
@@ -310,6 +311,25 @@ TEST_CASE("shaft: every polygon a segment between the two patches hits is report
         }
     }
     REQUIRE(hits > 100);  // the check above had something to check
+}
+
+TEST_CASE("shaft: the convex hull of points within rounding of a line writes at most n + 1 corners", "[formfactor][adaptive]") {
+    // Points on a line up to rounding, as a solid's patches' corners projected onto a plane come
+    // out. The lower chain's turn test and the upper chain's, rounded differently, both kept the
+    // middle point of the first set, and the hull wrote n + 2 corners where its callers make room
+    // for n + 1 (ASan: a heap overflow in the office room). Found by a search over random sets.
+    const std::vector<std::vector<Point2>> sets{
+        {{0.34838917348292148, 0.29228376720507143}, {0.23887493732864895, 0.17323461777354679}, {0.52381364116643703, 0.48298165636151924}},
+        {{0.063451799885759719, 0.05550628175934548}, {0.012906825815950148, 0.11076810041317044}, {0.36179415864034059, -0.27067731274560558},
+         {0.015753510082029104, 0.10765576426953168}}};
+    for (std::vector<Point2> points : sets) {
+        const int n = static_cast<int>(points.size());
+        std::vector<Point2> hull(static_cast<std::size_t>(2 * n + 2), Point2(-7.0));
+        const int m = formfactor::convex_hull(points.data(), n, hull.data());
+        INFO(n << " points, " << m << " corners");
+        REQUIRE(m <= n);
+        REQUIRE(std::all_of(hull.begin() + n + 1, hull.end(), [](const Point2 &p) { return p.x == -7.0; }));  // nothing written beyond n + 1
+    }
 }
 
 TEST_CASE("bvh: reaches_beyond agrees with a scan of every corner, also for planes through the extreme corner",
