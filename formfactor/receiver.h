@@ -38,7 +38,9 @@ class Receiver {
     /// J that a convex blocker hides from every corner of the region is hidden from every point of
     /// it, the points whose segments to y cross the blocker being convex (the cone from y over
     /// it); the umbra is the intersection of the blocker's shadows from the corners. Blockers are
-    /// the occluders' convex solids, their faces (PatchGeometry::face_polygon), else the patches.
+    /// the occluders' convex solids, their faces (PatchGeometry::face_polygon), else the patches;
+    /// a corner on J's plane takes the shadows' limits from just above it (foot_shadow). A region
+    /// inside a convex shell sees nothing outside it, nor is anything inside seen from outside.
     /// False when nothing is left: the region sees none of the receiver.
     bool lit_part(std::span<const Point3> region, std::span<const std::uint32_t> occluders, const PatchGeometry &g);
     /// The factor from x to the pieces lit_part left (an upper bound on f(x) for x in its region).
