@@ -354,7 +354,7 @@ TEST_CASE("hemisphere and adaptive: light between every point of a cell counts i
     // through the slits between the slats below. In 9 of the 64 regions that adaptive starts
     // from, and in some of the cells that hemisphere refines entry 10 in, no node sees the wall,
     // though part of each cell does: the rules agreed on 0 there, and both methods came out
-    // 0.0018824 ± 1e-6 against 0.0019248 (a ray cast: 0.0019230 ± 4.4e-6). Those cells now count
+    // 0.0018824 (estimates below 1e-6) against 0.0019248 (a ray cast: 0.0019230 ± 4.4e-6). Those cells now count
     // the factor to what the slats' umbrae leave of the wall as their error. The reference is the
     // 2 × 2 Gauss rule on a 64 × 64 grid of patch 340, Receiver at each point with every patch as
     // an occluder, its error taken as its difference from the 32 × 32 grid's.
@@ -364,14 +364,12 @@ TEST_CASE("hemisphere and adaptive: light between every point of a cell counts i
     REQUIRE(mesh.surfaces[mesh.patches[i].surface].name == "slat6-bottom");
     const formfactor::Options options{.method = Method::hemisphere, .tolerance = 1e-6};
     const std::vector<formfactor::RowEntry> row = formfactor::hemisphere_row(mesh, g, i, options);
-    std::vector<std::uint32_t> everything;
-    for (std::uint32_t k = 0; k < mesh.patches.size(); ++k) everything.push_back(k);
     const std::span<const Point3> P = g.polygon(i);
     std::vector<quadrature::Node> nodes;
     for (const std::uint32_t j : {10u, 12u}) {
         REQUIRE(mesh.surfaces[mesh.patches[j].surface].name == "wall");
         std::vector<std::uint32_t> occluders;
-        for (std::uint32_t k : everything)
+        for (std::uint32_t k = 0; k < mesh.patches.size(); ++k)
             if (k != i && k != j) occluders.push_back(k);
         formfactor::Receiver receiver(g.polygon(j), mesh.patches[j].normal, formfactor::plane_of(mesh.patches[i]));
         double grid[2] = {0, 0};
