@@ -100,6 +100,10 @@ double Receiver::visible_factor(const Point3 &x, const Normal3 &nx, std::span<co
         if (!cast(shadowed, hidden)) return 0;
     }
     if (!hidden) return analytic::contour_sum(x, nx, J_.span());
+    return pieces_factor(x, nx);
+}
+
+double Receiver::pieces_factor(const Point3 &x, const Normal3 &nx) {
     double sum = 0;
     for (const Piece &p : pieces_) {
         lifted_.resize(p.count);
@@ -137,14 +141,7 @@ bool Receiver::solid_shadow(const Point3 &x, double dx, const PatchGeometry &g, 
         if (!(dp > eps && dx - dp > eps)) return false;
         p[k] = to_plane(x + (corners[k] - x) * (dx / (dx - dp)));
     }
-    shadow_.resize(corners.size() + 1);
-    shadow_.resize(static_cast<std::size_t>(convex_hull(p.data(), static_cast<int>(corners.size()), shadow_.data())));
-    // Corners closer than the snap distance are merged, as clip2 does.
-    std::size_t w = 0;
-    for (std::size_t k = 0; k < shadow_.size(); ++k)
-        if (w == 0 || glm::length(shadow_[k] - shadow_[w - 1]) > snap_) shadow_[w++] = shadow_[k];
-    shadow_.resize(w);
-    while (shadow_.size() > 1 && glm::length(shadow_.front() - shadow_.back()) <= snap_) shadow_.pop_back();
+    hull_shadow(p.data(), static_cast<int>(corners.size()));
     // A shadow that misses J casts nothing (as a face clipped away by the cone).
     if (shadow_.size() >= 3) {
         shadow_lo_ = shadow_hi_ = shadow_[0];
@@ -152,6 +149,17 @@ bool Receiver::solid_shadow(const Point3 &x, double dx, const PatchGeometry &g, 
         if (disjoint(J2_.data(), J2_.size())) shadow_.clear();
     }
     return true;
+}
+
+void Receiver::hull_shadow(Point2 *points, int n) {
+    shadow_.resize(static_cast<std::size_t>(n) + 1);
+    shadow_.resize(static_cast<std::size_t>(convex_hull(points, n, shadow_.data())));
+    // Corners closer than the snap distance are merged, as clip2 does.
+    std::size_t w = 0;
+    for (std::size_t k = 0; k < shadow_.size(); ++k)
+        if (w == 0 || glm::length(shadow_[k] - shadow_[w - 1]) > snap_) shadow_[w++] = shadow_[k];
+    shadow_.resize(w);
+    while (shadow_.size() > 1 && glm::length(shadow_.front() - shadow_.back()) <= snap_) shadow_.pop_back();
 }
 
 bool Receiver::lit_part(std::span<const Point3> region, std::span<const std::uint32_t> occluders, const PatchGeometry &g) {
@@ -242,14 +250,7 @@ bool Receiver::lit_part(std::span<const Point3> region, std::span<const std::uin
 }
 
 double Receiver::lit_factor(const Point3 &x, const Normal3 &nx) {
-    if (!(glm::dot(n_, x) - d_ > 0)) return 0;
-    double sum = 0;
-    for (const Piece &p : pieces_) {
-        lifted_.resize(p.count);
-        for (std::uint32_t k = 0; k < p.count; ++k) lifted_[k] = o_ + verts_[p.first + k].x * u_ + verts_[p.first + k].y * v_;
-        sum += analytic::contour_sum(x, nx, lifted_);
-    }
-    return std::max(0.0, sum);
+    return glm::dot(n_, x) - d_ > 0 ? pieces_factor(x, nx) : 0;
 }
 
 double Receiver::lit_bound(const Region &r, const Normal3 &nx, std::span<const std::uint32_t> occluders, const PatchGeometry &g) {
@@ -304,13 +305,7 @@ bool Receiver::slab_shadow(const Point3 &c, double dc, const PatchGeometry &g, i
             hull_points_.push_back(to_plane(c + (below.v[m] - c) * (dc / (dc - dp))));
         }
     }
-    shadow_.resize(hull_points_.size() + 1);
-    shadow_.resize(static_cast<std::size_t>(convex_hull(hull_points_.data(), static_cast<int>(hull_points_.size()), shadow_.data())));
-    std::size_t w = 0;
-    for (std::size_t k = 0; k < shadow_.size(); ++k)
-        if (w == 0 || glm::length(shadow_[k] - shadow_[w - 1]) > snap_) shadow_[w++] = shadow_[k];
-    shadow_.resize(w);
-    while (shadow_.size() > 1 && glm::length(shadow_.front() - shadow_.back()) <= snap_) shadow_.pop_back();
+    hull_shadow(hull_points_.data(), static_cast<int>(hull_points_.size()));
     if (shadow_.size() < 3) shadow_.clear();
     return true;
 }

@@ -64,6 +64,10 @@ class Receiver {
     /// lie wholly between x's level and J's plane with x outside it.
     bool solid_shadow(const Point3 &x, double dx, const PatchGeometry &g, int shell);
     bool disjoint(const Point2 *p, std::size_t n) const;
+    /// shadow_ := the convex hull of n points (sorted in place), corners within the snap distance merged.
+    void hull_shadow(Point2 *points, int n);
+    /// The factor from x to the pieces (Lambert's contour formula summed over them).
+    double pieces_factor(const Point3 &x, const Normal3 &nx);
     /// shadow_ := the central projection from c (at height dc above J's plane) of the points of
     /// the convex polygon p between J's plane and c's level, counter-clockwise; empty where that
     /// is edge on or nothing.

@@ -257,6 +257,23 @@ TEST_CASE("hemisphere: far entries integrated alone keep every entry within its 
     REQUIRE(far > 50000);
 }
 
+/// The 2 × 2 Gauss rule on an n × n grid of the quad P (of normal nx), Receiver at each point
+/// through `occluders`: an independent reference for an entry where f_j kinks or has slits.
+double gauss_grid(const formfactor::PatchGeometry &g, std::span<const Point3> P, const Normal3 &nx, formfactor::Receiver &receiver,
+                  std::span<const std::uint32_t> occluders, int n) {
+    std::vector<quadrature::Node> nodes;
+    auto at = [&](double a, double b) { return (1 - a) * (1 - b) * P[0] + a * (1 - b) * P[1] + a * b * P[2] + (1 - a) * b * P[3]; };
+    double sum = 0;
+    for (int a = 0; a < n; ++a)
+        for (int b = 0; b < n; ++b) {
+            const std::array<Point3, 4> q{at(double(a) / n, double(b) / n), at(double(a + 1) / n, double(b) / n),
+                                          at(double(a + 1) / n, double(b + 1) / n), at(double(a) / n, double(b + 1) / n)};
+            quadrature::patch_rule(q, 2, nodes);
+            for (const quadrature::Node &node : nodes) sum += node.w * receiver.visible_factor(node.x, nx, occluders, g) / (n * n);
+        }
+    return sum;
+}
+
 /// Tilted louvre slats in front of a wall (the wall's face toward them, open to the sky): 12 slats
 /// 2 m long, 0.15 m deep, 5 mm thick, tilted 30°, 0.12 m apart, 0.2 m from the wall, each a tube
 /// of four rectangles (the faces along its length, ends open).
@@ -302,7 +319,6 @@ TEST_CASE("hemisphere: kinks where a slat's edge lines up with the next slat's s
     const PatchMesh mesh = mesh_scene(louvres(), {.max_edge = 0.2});
     const formfactor::PatchGeometry g(mesh);
     const formfactor::Options options{.method = Method::hemisphere, .tolerance = 1e-4};
-    std::vector<quadrature::Node> nodes;
     int checked = 0, kinked = 0;
     for (const std::uint32_t i : {64u, 68u}) {
         REQUIRE(mesh.surfaces[mesh.patches[i].surface].name == "wall");
@@ -320,19 +336,8 @@ TEST_CASE("hemisphere: kinks where a slat's edge lines up with the next slat's s
                 for (const Point3 &p : g.polygon(k)) klo = glm::min(klo, p), khi = glm::max(khi, p);
                 if (k != i && k != e.j && glm::all(glm::lessThanEqual(klo, hi)) && glm::all(glm::lessThanEqual(lo, khi))) occluders.push_back(k);
             }
-            double grid[2] = {0, 0};
-            for (int level = 0; level < 2; ++level) {
-                const int n = level == 0 ? 32 : 64;
-                auto at = [&](double a, double b) { return (1 - a) * (1 - b) * P[0] + a * (1 - b) * P[1] + a * b * P[2] + (1 - a) * b * P[3]; };
-                for (int a = 0; a < n; ++a)
-                    for (int b = 0; b < n; ++b) {
-                        const std::array<Point3, 4> q{at(double(a) / n, double(b) / n), at(double(a + 1) / n, double(b) / n),
-                                                      at(double(a + 1) / n, double(b + 1) / n), at(double(a) / n, double(b + 1) / n)};
-                        quadrature::patch_rule(q, 2, nodes);
-                        for (const quadrature::Node &node : nodes)
-                            grid[level] += node.w * receiver.visible_factor(node.x, mesh.patches[i].normal, occluders, g) / (n * n);
-                    }
-            }
+            const double grid[2] = {gauss_grid(g, P, mesh.patches[i].normal, receiver, occluders, 32),
+                                    gauss_grid(g, P, mesh.patches[i].normal, receiver, occluders, 64)};
             formfactor::RowDebug debug;
             debug.entry = e.j;
             formfactor::hemisphere_row(mesh, g, i, options, &debug);
@@ -365,26 +370,14 @@ TEST_CASE("hemisphere and adaptive: light between every point of a cell counts i
     const formfactor::Options options{.method = Method::hemisphere, .tolerance = 1e-6};
     const std::vector<formfactor::RowEntry> row = formfactor::hemisphere_row(mesh, g, i, options);
     const std::span<const Point3> P = g.polygon(i);
-    std::vector<quadrature::Node> nodes;
     for (const std::uint32_t j : {10u, 12u}) {
         REQUIRE(mesh.surfaces[mesh.patches[j].surface].name == "wall");
         std::vector<std::uint32_t> occluders;
         for (std::uint32_t k = 0; k < mesh.patches.size(); ++k)
             if (k != i && k != j) occluders.push_back(k);
         formfactor::Receiver receiver(g.polygon(j), mesh.patches[j].normal, formfactor::plane_of(mesh.patches[i]));
-        double grid[2] = {0, 0};
-        for (int level = 0; level < 2; ++level) {
-            const int n = level == 0 ? 32 : 64;
-            auto at = [&](double a, double b) { return (1 - a) * (1 - b) * P[0] + a * (1 - b) * P[1] + a * b * P[2] + (1 - a) * b * P[3]; };
-            for (int a = 0; a < n; ++a)
-                for (int b = 0; b < n; ++b) {
-                    const std::array<Point3, 4> q{at(double(a) / n, double(b) / n), at(double(a + 1) / n, double(b) / n),
-                                                  at(double(a + 1) / n, double(b + 1) / n), at(double(a) / n, double(b + 1) / n)};
-                    quadrature::patch_rule(q, 2, nodes);
-                    for (const quadrature::Node &node : nodes)
-                        grid[level] += node.w * receiver.visible_factor(node.x, mesh.patches[i].normal, occluders, g) / (n * n);
-                }
-        }
+        const double grid[2] = {gauss_grid(g, P, mesh.patches[i].normal, receiver, occluders, 32),
+                                gauss_grid(g, P, mesh.patches[i].normal, receiver, occluders, 64)};
         const double reference_error = std::abs(grid[1] - grid[0]);
         const auto e = std::find_if(row.begin(), row.end(), [&](const formfactor::RowEntry &r) { return r.j == j; });
         REQUIRE(e != row.end());
