@@ -287,9 +287,15 @@ bool Receiver::slab_shadow(const Point3 &c, double dc, const PatchGeometry &g, i
     const std::vector<Plane> &planes = g.shell_planes[static_cast<std::size_t>(shell)];
     const double eps = 1e-9 * g.scene_diagonal;
     auto outside = [&](const Point3 &p) { return std::any_of(planes.begin(), planes.end(), [&](const Plane &h) { return h.side(p) > eps; }); };
-    // Where J lies on the solid (one of its faces, or under it), points of J count as the
-    // solid's: its outline would hide J itself.
-    if (!outside(c) || !std::all_of(J_.span().begin(), J_.span().end(), outside)) return false;
+    if (!outside(c)) return false;
+    // Where J lies in one of the solid's planes facing out of it (a patch of its face, a lid
+    // on it), the outline would hide J itself: declined. J's points within the solid otherwise
+    // (the floor under a block that stands on it, in the plane of its cap, facing in) are
+    // hidden from c: the segment from c outside to such a point crosses the solid's surface,
+    // through a face, or a cap that no segment crosses or a face in its plane blocks.
+    for (const Plane &h : planes)
+        if (glm::dot(h.n, n_) > 0 && std::all_of(J_.span().begin(), J_.span().end(), [&](const Point3 &q) { return std::abs(h.side(q)) <= eps; }))
+            return false;
     // The solid's part between J's plane and a hair below c's level is convex, and its corners
     // are among those of its patches clipped to that slab; the patches in the shaft stand in for
     // all of them (fewer corners give a smaller hull, inside the true shadow).

@@ -176,6 +176,75 @@ TEST_CASE("receiver: a fin standing on the base hides the base beyond it from a 
     REQUIRE(debug.umbra);
 }
 
+TEST_CASE("receiver: a block hides a floor patch that runs under it, the part under it included", "[formfactor][adaptive]") {
+    // The Cornell box's short block (its five faces, standing on the floor y = 0: its bottom a
+    // cap), a floor patch that reaches under it, and a patch of the wall x = 0 on the block's
+    // other side. Every segment from the wall patch to the floor patch passes through the block,
+    // and only the block as a whole proves it: the floor patch's corner (276, 0, 139.8) lies
+    // under it, and no face alone hides the floor beyond.
+    const PatchMesh mesh = mesh_scene(parse_scene_json(R"({"name": "block", "surfaces": [
+      {"name": "wall", "material": {"rho": 0.5, "E": 1}, "type": "rectangle", "corner": [0,137.2,139.8], "edge1": [0,137.2,0], "edge2": [0,0,139.8]},
+      {"name": "floor", "material": {"rho": 0.5}, "type": "quad", "vertices": [[414.6,0,0], [276.4,0,0], [276,0,139.8], [414,0,139.8]]},
+      {"name": "block", "material": {"rho": 0.5}, "type": "mesh",
+       "vertices": [[130,165,65], [82,165,225], [240,165,272], [290,165,114], [130,0,65], [82,0,225], [240,0,272], [290,0,114]],
+       "faces": [[0,1,2,3], [7,3,2,6], [4,0,3,7], [5,1,0,4], [6,2,1,5]]}]})",
+                                                       "block", "."),
+                                     {.max_edge = 1000});
+    const formfactor::PatchGeometry g(mesh);
+    const std::uint32_t wall = patch_named(mesh, "wall"), floor_patch = patch_named(mesh, "floor");
+    std::vector<std::uint32_t> block;
+    for (std::uint32_t k = 0; k < mesh.patches.size(); ++k)
+        if (k != wall && k != floor_patch) block.push_back(k);
+    // The block's planes (normals out), by hand from its faces.
+    std::vector<formfactor::Plane> planes;
+    for (const std::uint32_t k : block) planes.push_back(formfactor::plane_of(mesh.patches[k]));
+    auto under_block = [&](const Point3 &p) {
+        return std::all_of(planes.begin(), planes.end(), [&](const formfactor::Plane &h) { return h.side(p) < 0; }) && p.y == 0;
+    };
+    REQUIRE(std::any_of(g.polygon(floor_patch).begin(), g.polygon(floor_patch).end(), under_block));
+    // The reference: each of 24² × 24² segments between grid points of the two patches crosses
+    // the block's inside over a positive length (the segment clipped to each plane's inner side).
+    auto grid = [](std::span<const Point3> p, int n) {  // midpoints of an n × n grid on a quadrilateral
+        std::vector<Point3> out;
+        for (int a = 0; a < n; ++a)
+            for (int b = 0; b < n; ++b) {
+                const double s = (a + 0.5) / n, t = (b + 0.5) / n;
+                out.push_back((1 - s) * ((1 - t) * p[0] + t * p[3]) + s * ((1 - t) * p[1] + t * p[2]));
+            }
+        return out;
+    };
+    std::size_t through = 0, segments = 0;
+    for (const Point3 &x : grid(g.polygon(wall), 24))
+        for (const Point3 &y : grid(g.polygon(floor_patch), 24)) {
+            double lo = 0, hi = 1;
+            for (const formfactor::Plane &h : planes) {
+                const double sx = h.side(x), sy = h.side(y);  // side along the segment: sx + t (sy − sx) < 0
+                if (sx == sy) {
+                    if (sx >= 0) hi = -1;
+                } else if (sy < sx) lo = std::max(lo, sx / (sx - sy));
+                else hi = std::min(hi, sx / (sx - sy));
+            }
+            through += hi - lo > 1e-6, ++segments;
+        }
+    REQUIRE(through == segments);
+    // The umbrae of the block from the wall patch's corners cover the floor patch, and adaptive
+    // takes the pair as hidden whole (F = 0 exactly) without a rule.
+    formfactor::Receiver receiver(g.polygon(floor_patch), mesh.patches[floor_patch].normal, formfactor::plane_of(mesh.patches[wall]));
+    REQUIRE_FALSE(receiver.lit_part(g.polygon(wall), block, g));
+    formfactor::PairDebug debug;
+    const formfactor::SymmetricEstimate F =
+        formfactor::adaptive_pair(mesh, g, wall, floor_patch, formfactor::Options{.method = Method::adaptive, .tolerance = 1e-5}, &debug);
+    REQUIRE(F.ij.value == 0);
+    REQUIRE(F.ij.std_error == 0);
+    REQUIRE(debug.umbra);
+    // A patch lying in one of the block's planes and facing out of it (a lid on its top) is no
+    // part of the block's shadow: seen from above, the block hides none of it.
+    const Point3 lid[4] = {Point3(150, 165, 100), Point3(150, 165, 150), Point3(200, 165, 150), Point3(200, 165, 100)};
+    const Point3 above[4] = {Point3(100, 400, 80), Point3(250, 400, 80), Point3(250, 400, 200), Point3(100, 400, 200)};
+    formfactor::Receiver on_top(lid, Normal3(0, 1, 0), formfactor::Plane{Vector3(0, -1, 0), -400});
+    REQUIRE(on_top.lit_part(above, block, g));
+}
+
 TEST_CASE("adaptive: 1e-5 relative on every closed-form case, obstructed included", "[formfactor][adaptive]") {
     for (const test::ClosedFormCase &c : test::closed_form_cases())
         for (double h : {0.5, 0.34}) {
