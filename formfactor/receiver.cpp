@@ -118,9 +118,7 @@ bool Receiver::cast(bool *shadowed, bool &hidden) {
     const double area = signed_area(shadow_.data(), shadow_.size());
     if (std::abs(area) <= 1e-14 * area_) return true;  // seen edge-on
     if (area < 0) std::reverse(shadow_.begin(), shadow_.end());
-    shadow_lo_ = shadow_hi_ = shadow_[0];
-    for (const Point2 &q : shadow_) shadow_lo_ = glm::min(shadow_lo_, q), shadow_hi_ = glm::max(shadow_hi_, q);
-    subtract();
+    subtract_shadow();
     hidden = true;
     if (shadowed) *shadowed = true;
     return !pieces_.empty();
@@ -144,8 +142,7 @@ bool Receiver::solid_shadow(const Point3 &x, double dx, const PatchGeometry &g, 
     hull_shadow(p.data(), static_cast<int>(corners.size()));
     // A shadow that misses J casts nothing (as a face clipped away by the cone).
     if (shadow_.size() >= 3) {
-        shadow_lo_ = shadow_hi_ = shadow_[0];
-        for (const Point2 &q : shadow_) shadow_lo_ = glm::min(shadow_lo_, q), shadow_hi_ = glm::max(shadow_hi_, q);
+        shadow_box();
         if (disjoint(J2_.data(), J2_.size())) shadow_.clear();
     }
     return true;
@@ -263,6 +260,46 @@ double Receiver::lit_bound(const Region &r, const Normal3 &nx, std::span<const s
     return sum * r.fraction;
 }
 
+std::optional<double> Receiver::penumbra_bound(const Region &r, const Normal3 &nx, std::span<const std::uint32_t> occluders,
+                                               const PatchGeometry &g) {
+    if (empty()) return 0.0;
+    const std::span<const Point3> region = r.corners.span();
+    std::array<double, 32> height{};
+    double lowest = 1e300;
+    for (std::size_t k = 0; k < region.size(); ++k) lowest = std::min(lowest, height[k] = glm::dot(n_, region[k]) - d_);
+    if (!(lowest > 1e-9 * std::sqrt(area_))) return std::nullopt;
+    verts_.assign(J2_.begin(), J2_.end());
+    pieces_.assign(1, {0, static_cast<std::uint32_t>(J2_.size())});
+    bool cut = false;
+    Polygon3 above;
+    for (const std::uint32_t k : occluders) {
+        clip(g.polygon(k), Plane{n_, d_}, 0.0, above);  // what lies behind J's plane blocks nothing
+        if (above.n < 3) continue;
+        hull_points_.clear();
+        for (int m = 0; m < above.n; ++m) {
+            const double db = std::max(0.0, glm::dot(n_, above.v[m]) - d_);
+            if (!(db < lowest * (1 - 1e-9))) return std::nullopt;  // its shadow from the lowest corner is unbounded
+            for (std::size_t c = 0; c < region.size(); ++c)
+                hull_points_.push_back(to_plane(region[c] + (above.v[m] - region[c]) * (height[c] / (height[c] - db))));
+        }
+        hull_shadow(hull_points_.data(), static_cast<int>(hull_points_.size()));
+        if (shadow_.size() < 3) continue;
+        shadow_box();
+        if (disjoint(J2_.data(), J2_.size())) continue;
+        subtract();
+        cut = true;
+        if (pieces_.empty()) break;
+    }
+    if (!cut) return 0.0;
+    Point3 centre(0.0);
+    for (const Point3 &p : region) centre += p / double(region.size());
+    quadrature::patch_rule(region, quadrature::separation_order(region, centre, J_.span(), centroid_), nodes_);
+    double sum = 0;
+    for (const quadrature::Node &node : nodes_)
+        if (glm::dot(n_, node.x) - d_ > 0) sum += node.w * std::max(0.0, analytic::contour_sum(node.x, nx, J_.span()) - pieces_factor(node.x, nx));
+    return sum * r.fraction;
+}
+
 void Receiver::project_from(const Point3 &c, double dc, std::span<const Point3> p) {
     shadow_.clear();
     // Only the part between J's plane and c's level can block a segment from c to J; leaving out
@@ -364,10 +401,18 @@ void Receiver::intersect_umbra() {
 bool Receiver::cast_umbra() {
     if (umbra_.size() < 3 || signed_area(umbra_.data(), umbra_.size()) <= 1e-14 * area_) return true;
     shadow_ = umbra_;
+    subtract_shadow();
+    return !pieces_.empty();
+}
+
+void Receiver::shadow_box() {
     shadow_lo_ = shadow_hi_ = shadow_[0];
     for (const Point2 &q : shadow_) shadow_lo_ = glm::min(shadow_lo_, q), shadow_hi_ = glm::max(shadow_hi_, q);
+}
+
+void Receiver::subtract_shadow() {
+    shadow_box();
     subtract();
-    return !pieces_.empty();
 }
 
 /// The part of a convex polygon where side(q) > 0. Corners closer than the snap distance

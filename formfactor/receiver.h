@@ -8,6 +8,7 @@
 #include "formfactor/quadrature.h"
 #include "formfactor/shaft.h"
 
+#include <optional>
 #include <span>
 #include <utility>
 #include <vector>
@@ -50,6 +51,18 @@ class Receiver {
     /// separation takes (the integrand is unoccluded there); 0 where lit_part leaves nothing.
     double lit_bound(const Region &r, const Normal3 &nx, std::span<const std::uint32_t> occluders, const PatchGeometry &g);
 
+    /// Where no node of a rule over a convex region saw an occluder's shadow on the receiver,
+    /// the shadows may still fall between the nodes. penumbra_bound bounds what they take: an
+    /// occluder point b hides from a point x of the region the point of J's plane on the ray
+    /// from x through b, a linear-fractional map of x where b lies below every corner's level,
+    /// so it lands in the convex hull of b's shadows from the corners. Each occluder's shadows
+    /// from every point of the region thus lie in the hull of its shadows from the corners (its
+    /// penumbra), and f is at least the factor to J minus the penumbrae. Returns an upper bound
+    /// on ∫ (factor to J − f) over the region as a fraction of the patch, by the order the
+    /// separation takes (the integrand is unoccluded there), 0 where the penumbrae miss J; none
+    /// where an occluder reaches a corner's level or a corner is not in front of J.
+    std::optional<double> penumbra_bound(const Region &r, const Normal3 &nx, std::span<const std::uint32_t> occluders, const PatchGeometry &g);
+
   private:
     struct Piece {  // a convex polygon in the receiver's plane, by its (u, v) coordinates
         std::uint32_t first, count;
@@ -84,6 +97,10 @@ class Receiver {
     void intersect_umbra();
     /// pieces_ minus umbra_ where it is no sliver; false when nothing of J is left.
     bool cast_umbra();
+    /// shadow_lo_, shadow_hi_ := shadow_'s bounding box.
+    void shadow_box();
+    /// pieces_ minus shadow_ (convex, counter-clockwise).
+    void subtract_shadow();
     template <class Side>
     void clip2(const std::vector<Point2> &in, Side side, std::vector<Point2> &out) const;
     void emit(const Point2 *p, std::size_t n);

@@ -7,6 +7,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <optional>
 #include <sstream>
 
 namespace lambert::formfactor::hemisphere {
@@ -238,11 +239,15 @@ void RowIntegrator::refine_entry(std::uint32_t j, const std::vector<std::size_t>
         return sum * r.fraction;
     };
     // A cell whose shaft holds occluders while none of its points sees their shadow on A_j: the
-    // shadow falls between the points, and the rules agree on the unoccluded value however much
-    // of A_j it hides. The entry lies between 0 and that value, which becomes the cell's error
-    // estimate until splits find the shadow or leave it out of the shafts.
+    // shadow may fall between the points, and the rules agree on the unoccluded value however
+    // much of A_j it hides. What it can hide lies within the occluders' penumbrae from the cell
+    // (Receiver::penumbra_bound), whose factor adds to the cell's error. Where an occluder
+    // reaches above a corner's level (no bound), the entry lies between 0 and the cell's value,
+    // which becomes its error until splits find the shadow or leave it out of the shafts.
     auto unsampled_shadow = [&](EntryCell &e, bool shadowed) {
-        if (!shadowed && !e.occluders.empty()) e.error = std::max(e.error, e.fine);
+        if (shadowed || e.occluders.empty()) return;
+        if (const std::optional<double> bound = receiver.penumbra_bound(e.region, ni, e.occluders, g_)) e.error += *bound;
+        else e.error = std::max(e.error, e.fine);
     };
     // The other way round, light between every point: where none of a cell's points saw A_j
     // though occluders stand in its shaft, its rules agree on 0 however much of A_j some of its

@@ -150,6 +150,59 @@ TEST_CASE("receiver: the blockers' umbrae bound what a region may see", "[formfa
     REQUIRE(receiver.lit_bound(formfactor::Region::of(quad(0, 0.4), 0.4), up, plates, g) == 0);
 }
 
+TEST_CASE("receiver: the occluders' penumbrae bound what their shadows can take from a region", "[formfactor][adaptive]") {
+    const PatchMesh mesh = mesh_scene(slit(), {.max_edge = 4});
+    const formfactor::PatchGeometry g(mesh);
+    const std::uint32_t floor_patch = patch_named(mesh, "floor"), strip = patch_named(mesh, "strip");
+    const std::vector<std::uint32_t> left{patch_named(mesh, "left")};
+    formfactor::Receiver receiver(g.polygon(strip), mesh.patches[strip].normal, formfactor::plane_of(mesh.patches[floor_patch]));
+    const Normal3 up(0, 0, 1);
+    // What the left plate takes from a region's view of the strip, ∫ (factor to the strip − f),
+    // and the factor to the strip, by a 64 × 64 grid of 2 × 2 Gauss rules.
+    auto integrals = [&](const formfactor::Region &region) {
+        std::vector<formfactor::Region> grid{region};
+        for (int level = 0; level < 6; ++level) {
+            std::vector<formfactor::Region> finer;
+            for (const formfactor::Region &r : grid)
+                for (const formfactor::Region &c : formfactor::split(r)) finer.push_back(c);
+            grid = std::move(finer);
+        }
+        double hidden = 0, unoccluded = 0;
+        std::vector<quadrature::Node> nodes;
+        for (const formfactor::Region &r : grid) {
+            quadrature::patch_rule(r.corners.span(), 2, nodes);
+            for (const quadrature::Node &n : nodes) {
+                const double U = analytic::contour_sum(n.x, up, receiver.polygon());
+                hidden += n.w * r.fraction * (U - receiver.visible_factor(n.x, up, left, g));
+                unoccluded += n.w * r.fraction * U;
+            }
+        }
+        return std::pair{hidden, unoccluded};
+    };
+    auto quad = [](double x0, double x1, double z) {
+        return std::array<Point3, 4>{Point3(x0, 0, z), Point3(x1, 0, z), Point3(x1, 0.04, z), Point3(x0, 0.04, z)};
+    };
+    // Over the whole floor the plate's penumbra covers the strip; over x ∈ [0.48, 0.5] (from
+    // x it hides the strip's points q < 0.98 − x, half of it at most) only half of it.
+    for (const formfactor::Region &region : {formfactor::Region::of(g.polygon(floor_patch)), formfactor::Region::of(quad(0.48, 0.5, 0), 0.05)}) {
+        const auto [hidden, unoccluded] = integrals(region);
+        const std::optional<double> bound = receiver.penumbra_bound(region, up, left, g);
+        INFO("hidden " << hidden << ", bound " << bound.value_or(-1) << ", unoccluded " << unoccluded);
+        REQUIRE(bound);
+        REQUIRE(hidden > 0);
+        REQUIRE(*bound >= hidden);
+        REQUIRE(*bound <= unoccluded * (1 + 1e-6));
+        if (region.fraction < 1) REQUIRE(*bound < 0.75 * unoccluded);
+    }
+    // A region whose penumbrae miss the strip: the floor's part x ≤ 0.35 sees the strip's
+    // shadow of the right plate nowhere (a segment from x to q crosses height 1 at (x + q) / 2 ≤ 0.43).
+    const std::vector<std::uint32_t> right{patch_named(mesh, "right")};
+    REQUIRE(receiver.penumbra_bound(formfactor::Region::of(quad(0.3, 0.35, 0), 0.125), up, right, g) == 0.0);
+    // A region above the plates' level: a plate behind it (as high above the strip's plane or
+    // higher) would have an unbounded penumbra, and no bound is claimed.
+    REQUIRE_FALSE(receiver.penumbra_bound(formfactor::Region::of(quad(0.3, 0.7, 1.5), 1.0), up, left, g));
+}
+
 TEST_CASE("receiver: a fin standing on the base hides the base beyond it from a fin face whose foot lies on the base", "[formfactor][adaptive]") {
     // A fin face at x = 0.026 (facing +x, its bottom edge on the base plane z = 0), a fin at
     // x = 0.05 as tall, and base patches beyond it and before it. The face's bottom corners lie in
