@@ -182,11 +182,15 @@ bool aligned_along(const Chord &c, const Segment &o, const Segment &r, const Vec
 }  // namespace
 
 void kink_events(const RowPatch &i, std::span<const Point3> J, std::span<const Segment> occluder_edges, std::span<const Face> faces,
-                 std::span<const Plane> known, std::vector<Plane> &out) {
+                 std::span<const Plane> known, std::vector<Plane> &out, std::vector<double> *widths) {
     const double eps = i.scene_eps;
+    auto push = [&](const Plane &h, double width) {
+        out.push_back(h);
+        if (widths) widths->push_back(width);
+    };
     auto add = [&](const Plane &h) {
         const std::optional<Chord> c = chord(i, h);
-        if (c && !on_cut(i, *c, known) && !on_cut(i, *c, out)) out.push_back(h);
+        if (c && !on_cut(i, *c, known) && !on_cut(i, *c, out)) push(h, 0);
     };
     auto direction = [](const Segment &s) { return glm::normalize(s.b - s.a); };
     // The plane through two parallel segments (unit direction d), if they are distinct lines.
@@ -196,6 +200,17 @@ void kink_events(const RowPatch &i, std::span<const Point3> J, std::span<const S
         const Vector3 n = glm::normalize(glm::cross(d, across));
         return Plane{n, glm::dot(n, o.a)};
     };
+    // The plane through segment o's line (unit direction d) and point p, if p is off the line.
+    auto plane_with = [&](const Segment &o, const Vector3 &d, const Point3 &p) -> std::optional<Plane> {
+        const Vector3 n = glm::cross(d, p - o.a);
+        if (glm::length(n) <= eps) return std::nullopt;
+        return Plane{glm::normalize(n), glm::dot(glm::normalize(n), o.a)};
+    };
+    // The distance within patch i's plane from point x on it to where plane h crosses it.
+    auto distance_in_patch = [&](const Plane &h, const Point3 &x) {
+        const double rate = glm::length(h.n - glm::dot(h.n, i.normal) * i.normal);
+        return rate > 0 ? std::abs(h.side(x)) / rate : std::numeric_limits<double>::infinity();
+    };
     std::array<Segment, 32> receiver_edges;
     std::array<Vector3, 32> receiver_directions;
     const std::size_t n = std::min<std::size_t>(J.size(), 32);
@@ -204,12 +219,25 @@ void kink_events(const RowPatch &i, std::span<const Point3> J, std::span<const S
         const Vector3 d = direction(o);
         for (std::size_t k = 0; k < n; ++k) {
             const Segment &r = receiver_edges[k];
-            if (glm::length(glm::cross(d, receiver_directions[k])) > kParallel) continue;
-            const std::optional<Plane> h = plane_through(o, r, d);
-            if (!h) continue;
+            const double sine = glm::length(glm::cross(d, receiver_directions[k]));
+            if (sine > kNearParallel) continue;
+            if (sine <= kParallel) {
+                const std::optional<Plane> h = plane_through(o, r, d);
+                if (!h) continue;
+                const std::optional<Chord> c = chord(i, *h);
+                if (!c || on_cut(i, *c, known) || on_cut(i, *c, out)) continue;
+                if (aligned_along(*c, o, r, d, eps)) push(*h, 0);
+                continue;
+            }
+            // Nearly parallel: the band between the planes through o and r's ends.
+            const std::optional<Plane> h = plane_with(o, d, 0.5 * (r.a + r.b)), ha = plane_with(o, d, r.a), hb = plane_with(o, d, r.b);
+            if (!h || !ha || !hb) continue;
             const std::optional<Chord> c = chord(i, *h);
             if (!c || on_cut(i, *c, known) || on_cut(i, *c, out)) continue;
-            if (aligned_along(*c, o, r, d, eps)) out.push_back(*h);
+            double width = 0;
+            for (const Point3 &x : *c) width = std::max({width, distance_in_patch(*ha, x), distance_in_patch(*hb, x)});
+            if (width > kNarrowBand * i.diameter) continue;
+            if (aligned_along(*c, o, r, d, eps)) push(*h, width);
         }
     }
     for (const Face &f : faces)

@@ -107,7 +107,13 @@ void drop_under_feet(std::vector<Region> &regions, std::span<const std::vector<P
 /// the receiver edge's line overlaps it (checked at the chord's ends: the images move
 /// monotonically along it); (b) an occluder face (`faces`, its plane and corners) whose plane
 /// cuts J. Lines within kParallel of one direction count as parallel (a near-parallel pair
-/// kinks over a width that no rule at the cells' scale sees). Two occluder edges that line up
+/// kinks over a width that no rule at the cells' scale sees). A pair less parallel than that
+/// but within kNearParallel kinks f_j over the band of patch i between the planes through the
+/// occluder edge and the receiver edge's two ends, where the edge's image sweeps across the
+/// receiver's: where that band is at most kNarrowBand of patch i's diameter wide, it counts as
+/// one kink along the plane through the occluder edge and the receiver edge's middle, and
+/// `widths` (when given; 0 for the other events) gets the band's width, its distance to either
+/// side, over which slope_jump measures the kink. Two occluder edges that line up
 /// (a gap between two occluders closing) kink f_j too; they are not searched: their pairs grow
 /// as the square of the shaft's edges (60 % of the fins' time), and on the louvres, where such
 /// gaps are everywhere, searching them changed no entry.
@@ -119,8 +125,10 @@ struct Face {
     std::span<const Point3> corners;
 };
 inline constexpr double kParallel = 1e-6;
+inline constexpr double kNearParallel = 0.2;  // the sine of the angle between the edges
+inline constexpr double kNarrowBand = 1.0 / 16;
 void kink_events(const RowPatch &i, std::span<const Point3> J, std::span<const Segment> occluder_edges, std::span<const Face> faces,
-                 std::span<const Plane> known, std::vector<Plane> &out);
+                 std::span<const Plane> known, std::vector<Plane> &out, std::vector<double> *widths = nullptr);
 
 /// Convex parts of patch i cut along planes (both sides kept, parts of area at most kRelEps of
 /// the patch's dropped), as regions whose fractions are their areas over the patch's: triangles

@@ -327,21 +327,32 @@ bool RowIntegrator::find_kinks(std::uint32_t j) {
         k = end;
     }
     std::vector<Plane> planes;
-    kink_events(patch_i_, receiver.polygon(), outline, faces, row_cuts_, planes);
+    std::vector<double> widths;
+    kink_events(patch_i_, receiver.polygon(), outline, faces, row_cuts_, planes, &widths);
     if (planes.empty()) return false;
     const std::size_t n = planes.size();
-    kinks_.push_back({j, std::move(planes), std::vector<double>(n, -1.0)});
+    kinks_.push_back({j, std::move(planes), std::vector<double>(n, -1.0), std::move(widths)});
     return true;
 }
 
-std::span<const Plane> RowIntegrator::kinks_of(std::uint32_t j) const {
+const RowIntegrator::Kinks *RowIntegrator::kinks_entry(std::uint32_t j) const {
     const auto it = std::lower_bound(kinks_.begin(), kinks_.end(), j, [](const Kinks &e, std::uint32_t k) { return e.j < k; });
-    return it != kinks_.end() && it->j == j ? std::span<const Plane>(it->planes) : std::span<const Plane>();
+    return it != kinks_.end() && it->j == j ? &*it : nullptr;
+}
+
+std::span<const Plane> RowIntegrator::kinks_of(std::uint32_t j) const {
+    const Kinks *k = kinks_entry(j);
+    return k ? std::span<const Plane>(k->planes) : std::span<const Plane>();
 }
 
 std::span<double> RowIntegrator::jumps_of(std::uint32_t j) {
-    const auto it = std::lower_bound(kinks_.begin(), kinks_.end(), j, [](const Kinks &e, std::uint32_t k) { return e.j < k; });
-    return it != kinks_.end() && it->j == j ? std::span<double>(it->jumps) : std::span<double>();
+    Kinks *k = const_cast<Kinks *>(kinks_entry(j));  // the entry is this integrator's own
+    return k ? std::span<double>(k->jumps) : std::span<double>();
+}
+
+std::span<const double> RowIntegrator::widths_of(std::uint32_t j) const {
+    const Kinks *k = kinks_entry(j);
+    return k ? std::span<const double>(k->widths) : std::span<const double>();
 }
 
 // ---- The views' levels ----

@@ -143,6 +143,8 @@ class RowIntegrator {
     std::span<const Plane> kinks_of(std::uint32_t j) const;
     /// The slope jumps across entry j's kinks (kink_bound measures them; −1 where not yet).
     std::span<double> jumps_of(std::uint32_t j);
+    /// The widths of the bands over which entry j's kinks spread (kink_events; 0: sharp).
+    std::span<const double> widths_of(std::uint32_t j) const;
     /// What entry j's kinks that cross region r add to its error estimate (kink_error each),
     /// measuring the jumps not yet measured.
     double kink_terms(std::uint32_t j, const Region &r, Receiver &receiver);
@@ -166,7 +168,7 @@ class RowIntegrator {
 
     // Entries alone (row_alone.cpp).
     double kink_bound(std::uint32_t j, const std::vector<std::size_t> &active, double tolerance);
-    double slope_jump(std::uint32_t j, const Plane &h, Receiver &receiver, std::span<const double> along);
+    double slope_jump(std::uint32_t j, const Plane &h, double width, Receiver &receiver, std::span<const double> along);
     bool views_saw_shadow(const Cell &c, std::uint32_t j, Receiver &receiver);
     double unsampled_shadows(std::uint32_t j, const std::vector<std::size_t> &active);
     void refine_entry(std::uint32_t j, const std::vector<std::size_t> &active, double tolerance, double &F, double &E);
@@ -194,8 +196,10 @@ class RowIntegrator {
         std::uint32_t j;
         std::vector<Plane> planes;
         std::vector<double> jumps;
+        std::vector<double> widths;  // kink_events': the bands' widths, 0 for sharp kinks
     };
     std::vector<Kinks> kinks_;  // find_kinks(): kinks_of, increasing j
+    const Kinks *kinks_entry(std::uint32_t j) const;  // entry j's, or null
     // The views' levels:
     std::optional<View> view_, near_view_;   // the first level's and second's
     std::vector<std::uint8_t> near_;         // per radiating patch: an entry of the second level

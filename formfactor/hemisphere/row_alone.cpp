@@ -70,8 +70,9 @@ double ramp_rule(const Region &r, const Plane &h, std::vector<quadrature::Node> 
 /// The jump Δ in f_j's slope across kink plane h (kink_events): near the chord, f_j = g + Δ ·
 /// max(0, h.side(x)) with g smooth. Measured by one-sided differences of f_j (Receiver) across
 /// the chord at the points `along` it (fractions of its length), 10⁻⁶ of patch i's size to each
-/// side; the largest magnitude is returned, per unit of h.side.
-double RowIntegrator::slope_jump(std::uint32_t j, const Plane &h, Receiver &receiver, std::span<const double> along) {
+/// side, or the band's width where the kink spreads over one (a nearly parallel pair of edges);
+/// the largest magnitude is returned, per unit of h.side.
+double RowIntegrator::slope_jump(std::uint32_t j, const Plane &h, double width, Receiver &receiver, std::span<const double> along) {
     const std::optional<Chord> c = chord(patch_i_, h);
     if (!c) return 0;
     const Normal3 &ni = patch_i_.normal;
@@ -79,7 +80,7 @@ double RowIntegrator::slope_jump(std::uint32_t j, const Plane &h, Receiver &rece
     const double rate = glm::length(across);        // h.side's change per unit length along it
     if (rate <= 0) return 0;
     across /= rate;
-    const double step = 1e-6 * patch_i_.diameter;
+    const double step = std::max(1e-6 * patch_i_.diameter, width);
     candidates_of_.of(j, receiver, candidates_);
     double jump = 0;
     for (const double t : along) {
@@ -107,7 +108,7 @@ double RowIntegrator::kink_terms(std::uint32_t j, const Region &r, Receiver &rec
     double sum = 0;
     for (std::size_t m = 0; m < kinks.size(); ++m) {
         if (!crosses_kink(r.corners.span(), kinks.subspan(m, 1))) continue;
-        if (jumps[m] < 0) jumps[m] = slope_jump(j, kinks[m], receiver, kAlong);
+        if (jumps[m] < 0) jumps[m] = slope_jump(j, kinks[m], widths_of(j)[m], receiver, kAlong);
         sum += kink_error(r, kinks[m], jumps[m], patch_i_.area(), nodes_);
     }
     return sum;
@@ -132,6 +133,7 @@ double RowIntegrator::kink_bound(std::uint32_t j, const std::vector<std::size_t>
     const double eps = patch_i_.rel_eps(), whole = patch_i_.area();
     const std::span<const Plane> kinks = kinks_of(j);
     const std::span<double> jumps = jumps_of(j);
+    const std::span<const double> widths = widths_of(j);
     std::vector<Polygon3> parts;
     // max(value, U − value) + |Q3 − Q2| over the cell's part in front of A_j's plane.
     auto enclosing = [&](const Cell &c, bool cut) {
@@ -169,8 +171,8 @@ double RowIntegrator::kink_bound(std::uint32_t j, const std::vector<std::size_t>
     if (bound + kinked_cells <= tolerance) return bound + kinked_cells;  // (Δ unmeasured: kink_terms measures it if phase 2 needs it)
     for (std::size_t m = 0; m < kinks.size(); ++m) {
         if (ramp[m] <= 0) continue;
-        const double middle = slope_jump(j, kinks[m], receiver, kMiddle);
-        jumps[m] = middle * ramp[m] < 1e-2 * tolerance ? 2 * middle : std::max(middle, slope_jump(j, kinks[m], receiver, kEnds));
+        const double middle = slope_jump(j, kinks[m], widths[m], receiver, kMiddle);
+        jumps[m] = middle * ramp[m] < 1e-2 * tolerance ? 2 * middle : std::max(middle, slope_jump(j, kinks[m], widths[m], receiver, kEnds));
         bound += jumps[m] * ramp[m];
     }
     return bound;

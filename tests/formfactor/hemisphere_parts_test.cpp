@@ -322,7 +322,7 @@ TEST_CASE("refinement: worst first, the earliest of equal errors, until the rule
     REQUIRE(split == std::vector<std::size_t>{0});
 }
 
-TEST_CASE("hemisphere parts: an occluder edge parallel to the receiver's kinks the integrand along a chord", "[formfactor][hemisphere]") {
+TEST_CASE("hemisphere parts: an occluder edge parallel to the receiver's (or nearly, over a narrow band) kinks the integrand along a chord", "[formfactor][hemisphere]") {
     // Patch i the unit square at z = 0 facing up, the receiver J the unit square at z = 1 facing
     // down, an occluder edge along y at x = 0.4, z = 0.5. From points of patch i on the plane
     // through it and J's edge x = 0, z = 1 (x = 0.4 − 0.8 (z − 0.5): at z = 0, x = 0.8), the edge's
@@ -333,8 +333,10 @@ TEST_CASE("hemisphere parts: an occluder edge parallel to the receiver's kinks t
     const std::array<Point3, 4> J{Point3(0, 0, 1), Point3(0, 1, 1), Point3(1, 1, 1), Point3(1, 0, 1)};
     const std::vector<Segment> edge{{Point3(0.4, 0, 0.5), Point3(0.4, 1, 0.5)}};
     std::vector<Plane> out;
-    kink_events(i, J, edge, {}, {}, out);
+    std::vector<double> sharp;
+    kink_events(i, J, edge, {}, {}, out, &sharp);
     REQUIRE(out.size() == 1);
+    REQUIRE(sharp == std::vector<double>{0.0});
     const std::optional<Chord> c = chord(i, out[0]);
     REQUIRE(c);
     for (const Point3 &p : *c) REQUIRE(p.x == Approx(0.8).margin(1e-12));
@@ -342,9 +344,24 @@ TEST_CASE("hemisphere parts: an occluder edge parallel to the receiver's kinks t
     out.clear();
     kink_events(i, J, std::vector<Segment>{{Point3(0.4, 5, 0.5), Point3(0.4, 6, 0.5)}}, {}, {}, out);
     REQUIRE(out.empty());
-    // Not parallel to any edge of J (rising 0.1 in z over its length): no event.
+    // Nearly parallel to J's edge x = 0 (rising 0.1 in z over its length, a sine of 0.0995):
+    // the edge's image sweeps across J's edge between the planes through the edge and J's
+    // corners (0, 0, 1) and (0, 1, 1), which meet z = 0 along x = 0.7273 + 0.0727 y and
+    // x = 0.8 + 0.0889 y. One event, along the plane through the edge and the middle (0, 0.5, 1)
+    // of J's edge (x = 0.76 + 0.08 y), its band as wide as the farthest of its chord's ends from
+    // either plane: from (0.84, 1), 0.0489 along x, 0.0487 across the line.
     out.clear();
-    kink_events(i, J, std::vector<Segment>{{Point3(0.4, 0, 0.45), Point3(0.4, 1, 0.55)}}, {}, {}, out);
+    std::vector<double> widths;
+    kink_events(i, J, std::vector<Segment>{{Point3(0.4, 0, 0.45), Point3(0.4, 1, 0.55)}}, {}, {}, out, &widths);
+    REQUIRE(out.size() == 1);
+    REQUIRE(widths.size() == 1);
+    REQUIRE(widths[0] == Approx(0.0487).margin(1e-4));
+    const std::optional<Chord> band = chord(i, out[0]);
+    REQUIRE(band);
+    for (const Point3 &p : *band) REQUIRE(p.x == Approx(0.76 + 0.08 * p.y).margin(1e-9));
+    // Rising 0.5 (a sine of 0.45): not nearly parallel, no event.
+    out.clear();
+    kink_events(i, J, std::vector<Segment>{{Point3(0.4, 0, 0.25), Point3(0.4, 1, 0.75)}}, {}, {}, out);
     REQUIRE(out.empty());
     // A face seen edge on: a panel in the plane x = 0.3 cuts both patches, one event along its
     // plane, not repeated where the plane is a known cut already.

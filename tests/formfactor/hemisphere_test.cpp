@@ -391,6 +391,36 @@ TEST_CASE("hemisphere and adaptive: light between every point of a cell counts i
     }
 }
 
+TEST_CASE("hemisphere: an occluder edge nearly parallel to the receiver's kinks the entry over a narrow band", "[formfactor][hemisphere]") {
+    // The Cornell box at --max-edge 100: from the back wall's bottom row, a vertical edge of the
+    // tall block casts its shadow across a triangle of the red wall whose edge runs 1.2° off
+    // vertical. Across a band a few millimetres wide on the back-wall patch, the shadow sweeps over
+    // that edge and f_j's slope changes by its whole jump: at the views' scale a kink, which no
+    // plane of exactly parallel edges marked. The views' rules agreed at two levels and the entry
+    // came out 0.00092335 ± 6.4e-7 against adaptive's 0.00090797 at 1e-8. The pair counts as a
+    // kink now (kink_events, nearly parallel), its slope jump measured across the band.
+    const PatchMesh mesh = mesh_scene(load_scene("cornell"), {.max_edge = 100});
+    const formfactor::PatchGeometry g(mesh);
+    auto patch_near = [&](const std::string &surface, const Point3 &p) {  // the surface's patch whose centroid is nearest p
+        std::uint32_t best = 0;
+        double distance = 1e300;
+        for (std::uint32_t k = 0; k < mesh.patches.size(); ++k)
+            if (mesh.surfaces[mesh.patches[k].surface].name == surface && glm::length(mesh.patches[k].centroid - p) < distance)
+                best = k, distance = glm::length(mesh.patches[k].centroid - p);
+        return best;
+    };
+    const std::uint32_t i = patch_near("back_wall", Point3(412.6, 45.7, 559.2)), j = patch_near("left_wall", Point3(553.4, 160.2, 226.7));
+    REQUIRE(glm::length(mesh.patches[j].centroid - Point3(553.4, 160.2, 226.7)) < 1);
+    const std::vector<formfactor::RowEntry> row = formfactor::hemisphere_row(mesh, g, i, formfactor::Options{.method = Method::hemisphere, .tolerance = 1e-6});
+    const auto e = std::find_if(row.begin(), row.end(), [&](const formfactor::RowEntry &r) { return r.j == j; });
+    REQUIRE(e != row.end());
+    const formfactor::SymmetricEstimate a =
+        formfactor::adaptive_pair(mesh, g, i, j, formfactor::Options{.method = Method::adaptive, .tolerance = 1e-8}, nullptr);
+    INFO("entry " << i << ", " << j << ": hemisphere " << e->F << " ± " << e->E << ", adaptive " << a.ij.value << " ± " << a.ij.std_error);
+    REQUIRE(a.ij.std_error < 1e-3 * e->E);
+    REQUIRE(std::abs(e->F - a.ij.value) <= e->E + a.ij.std_error);
+}
+
 TEST_CASE("hemisphere: a patch whose plane cuts the row's patch away from it", "[formfactor][hemisphere]") {
     // A cabinet face's patch hovers 0.3 above a floor patch of the office scene (room 10 × 3 × 10
     // at --max-edge 0.35), in a plane that cuts the floor patch 0.55 into its width. Behind the
