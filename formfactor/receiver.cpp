@@ -51,8 +51,7 @@ double Receiver::visible_factor(const Point3 &x, const Normal3 &nx, std::span<co
         cone[nc++] = {normal, glm::dot(normal, x)};
     }
     cone[nc++] = {n_, d_};
-    verts_.assign(J2_.begin(), J2_.end());
-    pieces_.assign(1, {0, static_cast<std::uint32_t>(J2_.size())});
+    whole_pieces();
     bool hidden = false;
     Polygon3 buffers[2];
     solids_.clear();
@@ -160,8 +159,7 @@ void Receiver::hull_shadow(Point2 *points, int n) {
 }
 
 bool Receiver::lit_part(std::span<const Point3> region, std::span<const std::uint32_t> occluders, const PatchGeometry &g) {
-    verts_.assign(J2_.begin(), J2_.end());
-    pieces_.assign(1, {0, static_cast<std::uint32_t>(J2_.size())});
+    whole_pieces();
     if (empty()) return false;
     // A corner on J's plane (a fin's foot on the base it stands on) sees J edge on: its shadows
     // are their limits from just above it (foot_shadow). Where the region reaches behind J's
@@ -250,14 +248,24 @@ double Receiver::lit_factor(const Point3 &x, const Normal3 &nx) {
     return glm::dot(n_, x) - d_ > 0 ? pieces_factor(x, nx) : 0;
 }
 
-double Receiver::lit_bound(const Region &r, const Normal3 &nx, std::span<const std::uint32_t> occluders, const PatchGeometry &g) {
-    if (!lit_part(r.corners.span(), occluders, g)) return 0;
+template <class Integrand>
+double Receiver::separation_rule(const Region &r, Integrand &&f) {
     Point3 c(0.0);
     for (const Point3 &p : r.corners.span()) c += p / double(r.corners.n);
     quadrature::patch_rule(r.corners.span(), quadrature::separation_order(r.corners.span(), c, J_.span(), centroid_), nodes_);
     double sum = 0;
-    for (const quadrature::Node &node : nodes_) sum += node.w * lit_factor(node.x, nx);
+    for (const quadrature::Node &node : nodes_) sum += node.w * f(node.x);
     return sum * r.fraction;
+}
+
+void Receiver::whole_pieces() {
+    verts_.assign(J2_.begin(), J2_.end());
+    pieces_.assign(1, {0, static_cast<std::uint32_t>(J2_.size())});
+}
+
+double Receiver::lit_bound(const Region &r, const Normal3 &nx, std::span<const std::uint32_t> occluders, const PatchGeometry &g) {
+    if (!lit_part(r.corners.span(), occluders, g)) return 0;
+    return separation_rule(r, [&](const Point3 &x) { return lit_factor(x, nx); });
 }
 
 std::optional<double> Receiver::penumbra_bound(const Region &r, const Normal3 &nx, std::span<const std::uint32_t> occluders,
@@ -268,8 +276,7 @@ std::optional<double> Receiver::penumbra_bound(const Region &r, const Normal3 &n
     double lowest = 1e300;
     for (std::size_t k = 0; k < region.size(); ++k) lowest = std::min(lowest, height[k] = glm::dot(n_, region[k]) - d_);
     if (!(lowest > 1e-9 * std::sqrt(area_))) return std::nullopt;
-    verts_.assign(J2_.begin(), J2_.end());
-    pieces_.assign(1, {0, static_cast<std::uint32_t>(J2_.size())});
+    whole_pieces();
     bool cut = false;
     Polygon3 above;
     for (const std::uint32_t k : occluders) {
@@ -291,13 +298,9 @@ std::optional<double> Receiver::penumbra_bound(const Region &r, const Normal3 &n
         if (pieces_.empty()) break;
     }
     if (!cut) return 0.0;
-    Point3 centre(0.0);
-    for (const Point3 &p : region) centre += p / double(region.size());
-    quadrature::patch_rule(region, quadrature::separation_order(region, centre, J_.span(), centroid_), nodes_);
-    double sum = 0;
-    for (const quadrature::Node &node : nodes_)
-        if (glm::dot(n_, node.x) - d_ > 0) sum += node.w * std::max(0.0, analytic::contour_sum(node.x, nx, J_.span()) - pieces_factor(node.x, nx));
-    return sum * r.fraction;
+    return separation_rule(r, [&](const Point3 &x) {
+        return glm::dot(n_, x) - d_ > 0 ? std::max(0.0, analytic::contour_sum(x, nx, J_.span()) - pieces_factor(x, nx)) : 0.0;
+    });
 }
 
 void Receiver::project_from(const Point3 &c, double dc, std::span<const Point3> p) {

@@ -81,6 +81,12 @@ class Receiver {
     void hull_shadow(Point2 *points, int n);
     /// The factor from x to the pieces (Lambert's contour formula summed over them).
     double pieces_factor(const Point3 &x, const Normal3 &nx);
+    /// pieces_ := J whole.
+    void whole_pieces();
+    /// ∫ f over region r as a fraction of its patch, by the Gauss order the separation from J
+    /// takes (f smooth there: a factor to fixed polygons).
+    template <class Integrand>
+    double separation_rule(const Region &r, Integrand &&f);
     /// shadow_ := the central projection from c (at height dc above J's plane) of the points of
     /// the convex polygon p between J's plane and c's level, counter-clockwise; empty where that
     /// is edge on or nothing.

@@ -221,21 +221,18 @@ void kink_events(const RowPatch &i, std::span<const Point3> J, std::span<const S
             const Segment &r = receiver_edges[k];
             const double sine = glm::length(glm::cross(d, receiver_directions[k]));
             if (sine > kNearParallel) continue;
-            if (sine <= kParallel) {
-                const std::optional<Plane> h = plane_through(o, r, d);
-                if (!h) continue;
-                const std::optional<Chord> c = chord(i, *h);
-                if (!c || on_cut(i, *c, known) || on_cut(i, *c, out)) continue;
-                if (aligned_along(*c, o, r, d, eps)) push(*h, 0);
-                continue;
-            }
-            // Nearly parallel: the band between the planes through o and r's ends.
-            const std::optional<Plane> h = plane_with(o, d, 0.5 * (r.a + r.b)), ha = plane_with(o, d, r.a), hb = plane_with(o, d, r.b);
-            if (!h || !ha || !hb) continue;
+            // Parallel: the plane through both; nearly: through o and r's middle, the band
+            // between the planes through o and r's ends.
+            const bool parallel = sine <= kParallel;
+            std::optional<Plane> h, ha, hb;
+            if (parallel) h = plane_through(o, r, d);
+            else h = plane_with(o, d, 0.5 * (r.a + r.b)), ha = plane_with(o, d, r.a), hb = plane_with(o, d, r.b);
+            if (!h || (!parallel && (!ha || !hb))) continue;
             const std::optional<Chord> c = chord(i, *h);
             if (!c || on_cut(i, *c, known) || on_cut(i, *c, out)) continue;
             double width = 0;
-            for (const Point3 &x : *c) width = std::max({width, distance_in_patch(*ha, x), distance_in_patch(*hb, x)});
+            if (!parallel)
+                for (const Point3 &x : *c) width = std::max({width, distance_in_patch(*ha, x), distance_in_patch(*hb, x)});
             if (width > kNarrowBand * i.diameter) continue;
             if (aligned_along(*c, o, r, d, eps)) push(*h, width);
         }

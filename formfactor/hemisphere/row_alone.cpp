@@ -105,10 +105,11 @@ double kink_error(const Region &cell, const Plane &h, double jump, double patch_
 double RowIntegrator::kink_terms(std::uint32_t j, const Region &r, Receiver &receiver) {
     const std::span<const Plane> kinks = kinks_of(j);
     const std::span<double> jumps = jumps_of(j);
+    const std::span<const double> widths = widths_of(j);
     double sum = 0;
     for (std::size_t m = 0; m < kinks.size(); ++m) {
         if (!crosses_kink(r.corners.span(), kinks.subspan(m, 1))) continue;
-        if (jumps[m] < 0) jumps[m] = slope_jump(j, kinks[m], widths_of(j)[m], receiver, kAlong);
+        if (jumps[m] < 0) jumps[m] = slope_jump(j, kinks[m], widths[m], receiver, kAlong);
         sum += kink_error(r, kinks[m], jumps[m], patch_i_.area(), nodes_);
     }
     return sum;
