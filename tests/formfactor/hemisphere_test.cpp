@@ -274,6 +274,21 @@ double gauss_grid(const formfactor::PatchGeometry &g, std::span<const Point3> P,
     return sum;
 }
 
+/// Every patch but i and j that meets the box around both (which holds every segment between
+/// them): the occluders for gauss_grid.
+std::vector<std::uint32_t> box_occluders(const PatchMesh &mesh, const formfactor::PatchGeometry &g, std::uint32_t i, std::uint32_t j) {
+    Point3 lo = g.polygon(i)[0], hi = lo;
+    for (const std::uint32_t k : {i, j})
+        for (const Point3 &p : g.polygon(k)) lo = glm::min(lo, p), hi = glm::max(hi, p);
+    std::vector<std::uint32_t> occluders;
+    for (std::uint32_t k = 0; k < mesh.patches.size(); ++k) {
+        Point3 klo = g.polygon(k)[0], khi = klo;
+        for (const Point3 &p : g.polygon(k)) klo = glm::min(klo, p), khi = glm::max(khi, p);
+        if (k != i && k != j && glm::all(glm::lessThanEqual(klo, hi)) && glm::all(glm::lessThanEqual(lo, khi))) occluders.push_back(k);
+    }
+    return occluders;
+}
+
 /// Tilted louvre slats in front of a wall (the wall's face toward them, open to the sky): 12 slats
 /// 2 m long, 0.15 m deep, 5 mm thick, tilted 30°, 0.12 m apart, 0.2 m from the wall, each a tube
 /// of four rectangles (the faces along its length, ends open).
@@ -326,16 +341,7 @@ TEST_CASE("hemisphere: kinks where a slat's edge lines up with the next slat's s
         for (const formfactor::RowEntry &e : formfactor::hemisphere_row(mesh, g, i, options)) {
             if (e.F < 1e-3) continue;
             formfactor::Receiver receiver(g.polygon(e.j), mesh.patches[e.j].normal, formfactor::plane_of(mesh.patches[i]));
-            // Every patch that meets the box around both patches (which holds every segment between them).
-            Point3 lo = P[0], hi = P[0];
-            for (const std::uint32_t k : {i, e.j})
-                for (const Point3 &p : g.polygon(k)) lo = glm::min(lo, p), hi = glm::max(hi, p);
-            std::vector<std::uint32_t> occluders;
-            for (std::uint32_t k = 0; k < mesh.patches.size(); ++k) {
-                Point3 klo = g.polygon(k)[0], khi = klo;
-                for (const Point3 &p : g.polygon(k)) klo = glm::min(klo, p), khi = glm::max(khi, p);
-                if (k != i && k != e.j && glm::all(glm::lessThanEqual(klo, hi)) && glm::all(glm::lessThanEqual(lo, khi))) occluders.push_back(k);
-            }
+            const std::vector<std::uint32_t> occluders = box_occluders(mesh, g, i, e.j);
             const double grid[2] = {gauss_grid(g, P, mesh.patches[i].normal, receiver, occluders, 32),
                                     gauss_grid(g, P, mesh.patches[i].normal, receiver, occluders, 64)};
             formfactor::RowDebug debug;
@@ -352,6 +358,38 @@ TEST_CASE("hemisphere: kinks where a slat's edge lines up with the next slat's s
     INFO(checked << " entries checked, " << kinked << " with kinks");
     REQUIRE(checked >= 10);
     REQUIRE(kinked >= 5);
+}
+
+TEST_CASE("hemisphere: a slat's edge face, 40 times as long as wide, stays within its estimates", "[formfactor][hemisphere]") {
+    // Louvres at 0.2: the slats' edge faces are strips 0.2 × 0.005. The views take them in
+    // pieces of aspect at most 8 (kViewAspect), not in 40 squares. Every entry of at least 1e-3
+    // in the rows of the near and far strips of slat 6 (toward the wall and away from it)
+    // against the 64 × 64 Gauss grid, as above.
+    const PatchMesh mesh = mesh_scene(louvres(), {.max_edge = 0.2});
+    const formfactor::PatchGeometry g(mesh);
+    const formfactor::Options options{.method = Method::hemisphere, .tolerance = 1e-4};
+    int checked = 0;
+    for (const std::string name : {"slat6-near", "slat6-far"}) {
+        std::uint32_t i = 0;
+        while (mesh.surfaces[mesh.patches[i].surface].name != name) ++i;
+        i += 4;  // the strip's middle patch
+        REQUIRE(mesh.surfaces[mesh.patches[i].surface].name == name);
+        REQUIRE(mesh.patches[i].area < g.diameter[i] * g.diameter[i] / 30);  // a strip
+        const std::span<const Point3> P = g.polygon(i);
+        for (const formfactor::RowEntry &e : formfactor::hemisphere_row(mesh, g, i, options)) {
+            if (e.F < 1e-3) continue;
+            formfactor::Receiver receiver(g.polygon(e.j), mesh.patches[e.j].normal, formfactor::plane_of(mesh.patches[i]));
+            const std::vector<std::uint32_t> occluders = box_occluders(mesh, g, i, e.j);
+            const double grid[2] = {gauss_grid(g, P, mesh.patches[i].normal, receiver, occluders, 32),
+                                    gauss_grid(g, P, mesh.patches[i].normal, receiver, occluders, 64)};
+            INFO("entry " << i << ", " << e.j << ": F " << e.F << " ± " << e.E << ", reference " << grid[1] << " ± " << std::abs(grid[1] - grid[0]));
+            REQUIRE(e.E <= options.tolerance);
+            REQUIRE(std::abs(e.F - grid[1]) <= e.E + std::abs(grid[1] - grid[0]));
+            ++checked;
+        }
+    }
+    INFO(checked << " entries checked");
+    REQUIRE(checked >= 20);
 }
 
 TEST_CASE("hemisphere and adaptive: light between every point of a cell counts in the estimates", "[formfactor][hemisphere][adaptive]") {
