@@ -179,16 +179,22 @@ bool Shaft::excludes_box(const Point3 &lo, const Point3 &hi) const {
 }
 
 bool Shaft::reaches(std::span<const Point3> polygon) const {
+    // Only the planes that some corner lies behind (within the tolerance) cut the polygon: the
+    // points clipping leaves are convex combinations of its corners, inside every other plane's
+    // half-space. Most candidates lie wholly inside all but a few.
+    std::array<int, 64> cutting;
+    int cuts = 0;
     for (int k = 0; k < count_; ++k) {
-        bool inside = false;
-        for (const Point3 &p : polygon) inside |= planes_[k].side(p) > tolerance_;
+        bool inside = false, outside = false;
+        for (const Point3 &p : polygon) (planes_[k].side(p) > tolerance_ ? inside : outside) = true;
         if (!inside) return false;
+        if (outside) cutting[cuts++] = k;
     }
     Polygon3 buffers[2];
     std::span<const Point3> in = polygon;
-    for (int k = 0; k < count_; ++k) {
-        Polygon3 &out = buffers[k % 2];
-        clip(in, planes_[k], tolerance_, out);
+    for (int c = 0; c < cuts; ++c) {
+        Polygon3 &out = buffers[c % 2];
+        clip(in, planes_[cutting[c]], tolerance_, out);
         if (out.n < 3) return false;
         in = out.span();
     }
