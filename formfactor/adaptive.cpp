@@ -182,7 +182,7 @@ SymmetricEstimate adaptive_pair(const PatchMesh &mesh, const PatchGeometry &g, s
             feet.push_back(hemisphere::foot_sides(g.polygon(k), mesh.patches[k].normal));
             cuts.insert(cuts.end(), feet.back().begin(), feet.back().end());
         }
-        roots = hemisphere::regions_of(outer, parts, cuts, 1.0);
+        roots = hemisphere::regions_of(outer, parts, cuts);
         hemisphere::drop_under_feet(roots, feet, outer.scene_eps);
     }
     if (roots.empty()) return {};

@@ -241,7 +241,7 @@ void kink_events(const RowPatch &i, std::span<const Point3> J, std::span<const S
         if (cuts(f.plane, J, eps)) add(f.plane);
 }
 
-std::vector<Region> regions_of(const RowPatch &i, std::vector<Polygon3> parts, std::span<const Plane> cuts, double max_aspect) {
+std::vector<Region> regions_of(const RowPatch &i, std::vector<Polygon3> parts, std::span<const Plane> cuts) {
     std::vector<Polygon3> next;
     const double whole = i.area();
     for (const Plane &h : cuts) {
@@ -258,11 +258,12 @@ std::vector<Region> regions_of(const RowPatch &i, std::vector<Polygon3> parts, s
     std::vector<Region> out;
     for (const Polygon3 &p : parts) {
         if (p.n == 4) {
-            // A slender quad (a thin plate's edge face; a strip that a cut leaves along an
-            // edge) is cut across into quads at most max_aspect times as long as wide.
+            // A cut leaves slender quads (a strip 0.05 wide along a 0.33 edge), whose rules
+            // see nothing at the scale of their width, where a singular corner's structure
+            // is: cut across into nearly square quads.
             const Vector3 u = 0.5 * ((p.v[1] - p.v[0]) + (p.v[2] - p.v[3])), v = 0.5 * ((p.v[3] - p.v[0]) + (p.v[2] - p.v[1]));
             const double lu = glm::length(u), lv = glm::length(v);
-            const int m = static_cast<int>(std::clamp(std::round(std::max(lu, lv) / std::max(std::min(lu, lv), 1e-300) / max_aspect), 1.0, 64.0));
+            const int m = static_cast<int>(std::clamp(std::round(std::max(lu, lv) / std::max(std::min(lu, lv), 1e-300)), 1.0, 64.0));
             for (int k = 0; k < m; ++k) {
                 const double s0 = double(k) / m, s1 = double(k + 1) / m;
                 auto at = [&](double a, double b) { return (1 - a) * (1 - b) * p.v[0] + a * (1 - b) * p.v[1] + a * b * p.v[2] + (1 - a) * b * p.v[3]; };
@@ -283,7 +284,7 @@ std::vector<Region> pieces(const RowPatch &i, std::span<const Plane> cuts) {
     Polygon3 whole;
     whole.n = static_cast<int>(i.polygon.size());
     std::copy(i.polygon.begin(), i.polygon.end(), whole.v.begin());
-    return regions_of(i, {whole}, cuts, kViewAspect);
+    return regions_of(i, {whole}, cuts);
 }
 
 std::vector<Region> front_pieces(const RowPatch &i, const Plane &plane, std::span<const Plane> row_cuts, const Contact *touch) {
@@ -295,7 +296,7 @@ std::vector<Region> front_pieces(const RowPatch &i, const Plane &plane, std::spa
     }
     std::vector<Plane> cuts(row_cuts.begin(), row_cuts.end());
     if (touch) cuts.insert(cuts.end(), touch->cuts.begin(), touch->cuts.end());
-    return regions_of(i, std::move(parts), cuts, 1.0);
+    return regions_of(i, std::move(parts), cuts);
 }
 
 }  // namespace lambert::formfactor::hemisphere

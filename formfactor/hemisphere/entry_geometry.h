@@ -132,25 +132,14 @@ void kink_events(const RowPatch &i, std::span<const Point3> J, std::span<const S
 
 /// Convex parts of patch i cut along planes (both sides kept, parts of area at most kRelEps of
 /// the patch's dropped), as regions whose fractions are their areas over the patch's: triangles
-/// whole, quads cut across into quads at most about max_aspect times as long as wide, larger
-/// parts fanned.
-std::vector<Region> regions_of(const RowPatch &i, std::vector<Polygon3> parts, std::span<const Plane> cuts, double max_aspect);
+/// whole, quads cut across into nearly square ones, larger parts fanned.
+std::vector<Region> regions_of(const RowPatch &i, std::vector<Polygon3> parts, std::span<const Plane> cuts);
 
-/// The views' pieces' largest aspect. Their cells' estimates compare rules at two scales along
-/// and across, and what f_j does near patch i (near entries, sharp shadows, contacts) sends an
-/// entry on to the second level or alone whatever the aspect, so a slender piece need not be cut
-/// into squares: a thin plate's edge face (the louvres' 5 mm × 0.25 m) was cut into 50, and its
-/// views took 70 % of the louvres' time. Aspects 1, 4, 8, 16 and whole gave the louvres no
-/// entry beyond its estimate against `adaptive` at 1e-8 (docs/benchmarks.md); 8 keeps a margin.
-inline constexpr double kViewAspect = 8;
-
-/// Patch i cut along the planes, both sides kept, slender quads cut to kViewAspect: the views'
-/// pieces.
+/// Patch i cut along the planes, both sides kept.
 std::vector<Region> pieces(const RowPatch &i, std::span<const Plane> cuts);
 
 /// The part of patch i in front of `plane`, cut along the planes `cuts` and the contact's (if
-/// any): f_j has no jump inside any piece and its singular points are corners. Slender quads
-/// are cut into near squares, whose rules see a contact's singular end at its own scale.
+/// any): f_j has no jump inside any piece and its singular points are corners.
 std::vector<Region> front_pieces(const RowPatch &i, const Plane &plane, std::span<const Plane> cuts, const Contact *touch);
 
 }  // namespace lambert::formfactor::hemisphere

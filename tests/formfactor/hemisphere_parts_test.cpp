@@ -187,31 +187,30 @@ TEST_CASE("hemisphere parts: a panel standing across a patch gives a chord, a co
     REQUIRE(segment_polygon_distance(Point3(0.5, -1, 0), Point3(0.5, 2, 0), square, Normal3(0, 0, 1)) == 0);
 }
 
-TEST_CASE("hemisphere parts: the views cut a slender quad to pieces of aspect 8, a contact's pieces to near squares", "[formfactor][hemisphere]") {
-    // A strip 0.25 × 0.005 (a 5 mm plate's edge face): 50 : 1.
+TEST_CASE("hemisphere parts: a slender quad is cut into near squares, in the views' pieces and in a contact's", "[formfactor][hemisphere]") {
+    // A strip 0.25 × 0.005 (a 5 mm plate's edge face): 50 : 1. Pieces of aspect 8 or 4.7 (a
+    // table leg's side patch) gave entries 25× their estimates: the rules' points lie 4× wider
+    // apart along the piece than across it, where the shadows' structure is as fine.
     const std::array<Point3, 4> strip{Point3(0, 0, 0), Point3(0.25, 0, 0), Point3(0.25, 0.005, 0), Point3(0, 0.005, 0)};
     const RowPatch i{strip, Normal3(0, 0, 1), Plane{Vector3(0, 0, 1), 0}, std::hypot(0.25, 0.005), 1e-9};
-    auto check = [&](const std::vector<Region> &regions, double longest) {
+    auto check = [&](const std::vector<Region> &regions) {
+        REQUIRE(regions.size() == 50);
         double fraction = 0;
         for (const Region &r : regions) {
             REQUIRE(r.corners.n == 4);
             const double lu = glm::length(r.corners.v[1] - r.corners.v[0]), lv = glm::length(r.corners.v[3] - r.corners.v[0]);
-            REQUIRE(std::max(lu, lv) / std::min(lu, lv) <= longest);
+            REQUIRE(std::max(lu, lv) / std::min(lu, lv) <= 1.01);
             fraction += r.fraction;
         }
         REQUIRE(fraction == Approx(1).epsilon(1e-14));
     };
-    const std::vector<Region> views = pieces(i, {});
-    REQUIRE(views.size() == 6);  // round(50 / 8)
-    check(views, kViewAspect * 1.1);
-    // A panel standing on all of the strip's far edge, facing it: integrated afresh in near squares.
+    check(pieces(i, {}));
+    // A panel standing on all of the strip's far edge, facing it.
     const std::array<Point3, 4> panel{Point3(0, 0.005, 0), Point3(0, 0.005, 1), Point3(0.25, 0.005, 1), Point3(0.25, 0.005, 0)};
     const Plane plane{Vector3(0, -1, 0), -0.005};
     const std::optional<Contact> touch = contact(i, panel, plane);
     REQUIRE(touch);
-    const std::vector<Region> afresh = front_pieces(i, plane, {}, &*touch);
-    REQUIRE(afresh.size() == 50);
-    check(afresh, 1.01);
+    check(front_pieces(i, plane, {}, &*touch));
 }
 
 TEST_CASE("hemisphere parts: a foot rests on the patch where it lies in its plane, faces away and overlaps it", "[formfactor][hemisphere]") {

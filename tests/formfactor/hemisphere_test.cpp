@@ -361,10 +361,9 @@ TEST_CASE("hemisphere: kinks where a slat's edge lines up with the next slat's s
 }
 
 TEST_CASE("hemisphere: a slat's edge face, 40 times as long as wide, stays within its estimates", "[formfactor][hemisphere]") {
-    // Louvres at 0.2: the slats' edge faces are strips 0.2 × 0.005. The views take them in
-    // pieces of aspect at most 8 (kViewAspect), not in 40 squares. Every entry of at least 1e-3
-    // in the rows of the near and far strips of slat 6 (toward the wall and away from it)
-    // against the 64 × 64 Gauss grid, as above.
+    // Louvres at 0.2: the slats' edge faces are strips 0.2 × 0.005, whose views' pieces are 40
+    // squares 5 mm across. Every entry of at least 1e-3 in the rows of the near and far strips of
+    // slat 6 (toward the wall and away from it) against the 64 × 64 Gauss grid, as above.
     const PatchMesh mesh = mesh_scene(louvres(), {.max_edge = 0.2});
     const formfactor::PatchGeometry g(mesh);
     const formfactor::Options options{.method = Method::hemisphere, .tolerance = 1e-4};
