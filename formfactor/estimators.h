@@ -34,6 +34,7 @@ struct RowDebug {
     int regions = 0;               // regions the views' integral ended with
     int refined = 0;               // entries refined alone after it
     std::vector<std::uint32_t> far;  // the entries integrated alone by the far rule, apart from the views (increasing j)
+    std::vector<std::uint32_t> second;  // the entries of the views' second level (increasing j)
     std::uint32_t entry = kNone;   // in: an entry j to describe
     std::string how;               // out: how entry j was computed
 };

@@ -47,8 +47,14 @@ std::optional<std::vector<RowEntry>> RowIntegrator::integrate(double tolerance) 
     find_row_cuts();
     find_afresh();
     if (!partial || viewed_ > 0) view_.emplace(mesh_, g_, i_, partial ? &include_ : nullptr, lumped_);
-    whole_second_ = !partial;  // most of what patch i faces can block: its shadows are everywhere
     return integrate_views(uncovered(pieces(patch_i_, row_cuts_)), tolerance);
+}
+
+std::vector<std::uint32_t> RowIntegrator::second_level_entries() const {
+    std::vector<std::uint32_t> out;
+    for (std::uint32_t j = 0; j < near_.size(); ++j)
+        if (near_[j]) out.push_back(j);
+    return out;
 }
 
 std::vector<std::uint32_t> RowIntegrator::far_entries() const {
@@ -197,9 +203,22 @@ bool RowIntegrator::hidden_by_one_shell(std::uint32_t j) {
 
 /// Whether entry j takes the views' second level whatever its estimate: it touches an edge of
 /// patch i or its plane cuts patch i (phase 2 starts from its cells), it is nearer than patch
-/// i's size, or its shadows are sharp (sharp_shadows).
-bool RowIntegrator::second_whatever(std::uint32_t j) const {
-    return contact_of(j) || kinked(j) || separation(j) < g_.diameter[i_] || (!sharp_.empty() && sharp_[j]);
+/// i's size, its shadows are sharp (sharp_shadows), or it is the lumped entry (whose shaft is
+/// the enclosure's; the views hold everything where there is one).
+bool RowIntegrator::second_whatever(std::uint32_t j) {
+    return lumped(j) || contact_of(j) || kinked(j) || separation(j) < g_.diameter[i_] || sharp(j);
+}
+
+/// sharp_shadows over entry j's occluder candidates: kept from choose_views, or found here in a
+/// row whose views hold everything (choose_views kept no shafts), once per entry.
+bool RowIntegrator::sharp(std::uint32_t j) {
+    if (sharp_.empty()) sharp_.assign(mesh_.radiating_patches, kUnknown);
+    if (sharp_[j] == kUnknown) {
+        const Receiver receiver = receiver_of(j);
+        if (!receiver.empty()) candidates_of_.of(j, receiver, candidates_);
+        sharp_[j] = !receiver.empty() && !candidates_.empty() && sharp_shadows(j, candidates_);
+    }
+    return sharp_[j] != 0;
 }
 
 // ---- The entries' geometry ----
@@ -363,7 +382,7 @@ SparseRow RowIntegrator::rule(const Region &r, bool second) {
     quadrature::patch_rule(r.corners.span(), 2, nodes_);
     touched_.clear();
     const Normal3 &ni = patch_i_.normal;
-    View *view = second && !whole_second_ ? (near_view_ ? &*near_view_ : nullptr) : (view_ ? &*view_ : nullptr);
+    View *view = second && !second_in_view_ ? (near_view_ ? &*near_view_ : nullptr) : (view_ ? &*view_ : nullptr);
     // The views give only their entries (not the clear ones, which they may hold as blockers of
     // others): the second level's, or all those of in_views_.
     const std::vector<std::uint8_t> *wanted = second ? &second_wanted_ : in_views_.empty() ? nullptr : &in_views_;
@@ -421,9 +440,7 @@ void RowIntegrator::add_level(const std::vector<std::size_t> &level, Wanted &&wa
 std::optional<std::vector<RowEntry>> RowIntegrator::integrate_views(const std::vector<Region> &roots, double tolerance) {
     for (const Region &root : roots) {
         check_interrupt();
-        // With every entry in the second level, the first level's rules serve only as its
-        // coarse ones: the pieces' own rules are not made.
-        cells_.push_back(make_cell(root, whole_second_ ? SparseRow{} : rule(root, false), false));
+        cells_.push_back(make_cell(root, rule(root, false), false));
         first_level_.push_back(cells_.size() - 1);
     }
     add_level(first_level_, [](std::uint32_t) { return true; });
@@ -450,43 +467,52 @@ std::optional<std::vector<RowEntry>> RowIntegrator::integrate_views(const std::v
 /// The entries that take the second level whatever their estimates, also where no point saw
 /// them: the light can fall between every point as shadows can (floor patches under a desk's
 /// edge see ceiling patches through a strip along it that no point of the first level saw).
-/// Those that one convex solid hides from all of patch i are 0. Where every entry takes the
-/// second level (most of what patch i faces can block), every entry takes it whether or not a
-/// point of the first level saw it (docs/benchmarks.md: the cube grid's entries that the first
-/// level missed).
+/// Where the views hold everything (most of what patch i faces can block), every entry that no
+/// point saw takes the second level (unseen_: in the first level's trees, which hold its
+/// blockers; docs/benchmarks.md has the cube grid's entries that the first level missed).
+/// Elsewhere those that need it anyway do (second_whatever), but not those that one convex solid
+/// hides from all of patch i: 0.
 void RowIntegrator::add_unseen_entries() {
-    if (!whole_second_ && !in_views_.empty())
-        for (std::uint32_t j = 0; j < mesh_.radiating_patches; ++j)
-            if (in_views_[j] && state_[j] == EntryState::absent && !afresh_[j] && second_whatever(j) && !hidden_by_one_shell(j)) enter(j);
-    if (whole_second_) {
-        for (std::uint32_t j = 0; j < mesh_.radiating_patches; ++j)
-            if (j != i_ && state_[j] == EntryState::absent && !afresh_[j] && !lumped(j) && faces_each_other(mesh_, g_, i_, j)) enter(j);
-        if (lumped_.first < lumped_.second) enter(lumped_.first);
+    unseen_.clear();
+    for (std::uint32_t j = 0; j < mesh_.radiating_patches; ++j) {
+        if (state_[j] != EntryState::absent || afresh_[j]) continue;
+        if (!in_views_.empty()) {
+            if (in_views_[j] && second_whatever(j) && !hidden_by_one_shell(j)) enter(j);
+        } else if (j != i_ && !lumped(j) && faces_each_other(mesh_, g_, i_, j)) {
+            enter(j);
+            unseen_.push_back(j);
+        }
     }
+    if (lumped_.first < lumped_.second) enter(lumped_.first);
 }
 
 /// near_: the second level's entries (their estimates exceed the tolerance, they lie less than
-/// patch i's size away or have sharp shadows, or phase 2 starts from their cells whatever their
-/// estimates), and the views that give them (near_view_: only those entries and the blockers in
-/// their shafts). Shadows between every point count in the first level's estimates
-/// (unsampled_shadows), so that an entry whose 20 points per piece all miss a shadow in its shaft
-/// goes on. Where the second level's trees would hold most of what the first level's hold (where
-/// most of what patch i faces can block, and in a grid of cubes, where most entries have sharp
-/// shadows), every entry takes the second level in the first level's trees: a tree costs about
-/// the same for any entries it gives.
+/// patch i's size away or have sharp shadows, phase 2 starts from their cells whatever their
+/// estimates, or no point of the first level saw them: unseen_), and the views that give them.
+/// Shadows between every point count in the first level's estimates (unsampled_shadows), so that
+/// an entry whose 20 points per piece all miss a shadow in its shaft goes on. Where the views
+/// hold everything, the second level is taken in their trees (view_), which hold every
+/// blocker; the views give only its entries (the others' patches still hide what they hide, but
+/// are not summed, and in an open block of buildings they were most of a view's cost). Elsewhere
+/// in trees that hold only those entries and the blockers in their shafts (near_view_), or,
+/// where those would hold most of what the first level's hold (a grid of cubes, where most
+/// entries have sharp shadows), every entry takes the second level in the first level's trees:
+/// a tree costs about the same for any entries it gives.
 void RowIntegrator::choose_second_level(double tolerance) {
     near_.assign(mesh_.radiating_patches, 0);
+    for (std::uint32_t j : unseen_) near_[j] = 1;
+    second_in_view_ = in_views_.empty();
     std::vector<std::uint8_t> hold(mesh_.patches.size(), 0);  // what the second level's views hold
     std::size_t held = 0;
-    bool any_near = false;
+    bool any_near = !unseen_.empty();
     for (std::uint32_t j : entries_) {
         if (afresh_[j]) continue;  // integrated afresh over pieces of its own: the views' values are not used
-        if (!whole_second_ && !second_whatever(j) && error_[j] <= tolerance) {
+        if (!near_[j] && !second_whatever(j) && error_[j] <= tolerance) {
             if (value_[j] > tolerance) error_[j] = std::max(error_[j], unsampled_shadows(j, first_level_));
             if (error_[j] <= tolerance) continue;
         }
         near_[j] = 1, any_near = true;
-        if (whole_second_ || clear(j)) continue;  // clear: by the contour formula at each point (rule)
+        if (second_in_view_ || clear(j)) continue;  // clear: by the contour formula at each point (rule)
         if (!hold[j]) hold[j] = 1, ++held;
         const Receiver receiver = receiver_of(j);
         if (receiver.empty()) continue;
@@ -495,10 +521,10 @@ void RowIntegrator::choose_second_level(double tolerance) {
             if (!hold[k]) hold[k] = 1, ++held;
     }
     if (!any_near) return;
-    if (!whole_second_ && view_ && 2 * held > view_->size()) {
-        whole_second_ = true;
+    if (!second_in_view_ && view_ && 2 * held > view_->size()) {
+        second_in_view_ = true;
         for (std::uint32_t j : entries_) near_[j] = !afresh_[j];
-    } else if (!whole_second_ && held > 0) {
+    } else if (!second_in_view_ && held > 0) {
         near_view_.emplace(mesh_, g_, i_, &hold);
     }
     second_wanted_.assign(mesh_.radiating_patches, 0);
@@ -628,6 +654,7 @@ std::vector<RowEntry> hemisphere_row(const PatchMesh &mesh, const PatchGeometry 
     if (debug) {
         debug->regions = integrator->regions(), debug->refined = integrator->refined();
         debug->far = integrator->far_entries();
+        debug->second = integrator->second_level_entries();
         if (debug->entry != RowDebug::kNone) debug->how = integrator->describe(debug->entry);
     }
     return std::move(*row);

@@ -19,11 +19,14 @@
 //     tolerance (absolute, per entry); one less than patch i's size away (f_j is then
 //     near-singular at the first level's scale); and one with sharp shadows (an occluder in its
 //     shaft so near patch i, compared with A_j, that its shadow's edge on patch i is narrower
-//     than half the patch). Where the second level's trees would hold most of what the first's
-//     do, every entry takes it in the first level's trees. The entries that take it whatever
-//     their estimates (near, sharp, a contact or a kink) take it also where no point of the
-//     first level saw them (light can fall between every point as shadows can), unless one
-//     convex solid hides them from all of patch i.
+//     than half the patch). Where the views hold everything (most of what patch i faces can
+//     block), the second level runs in the first level's trees, which give only its entries
+//     (summing the others' parts was most of a view's cost among buildings), and every entry
+//     that no point of the first level saw takes it there. Elsewhere, where the second level's
+//     trees would hold most of what the first's do, every entry takes it in the first level's
+//     trees; the entries that take it whatever their estimates (near, sharp, a contact or a
+//     kink) take it also where no point of the first level saw them (light can fall between
+//     every point as shadows can), unless one convex solid hides them from all of patch i.
 //  2. Entries alone: each j whose E_j still exceeds the tolerance goes on from its cells by
 //     itself (refine_entry), its f_j computed by Receiver (receiver.h: the occluders in the
 //     region's shaft to A_j, clipped and subtracted) instead of by views: a few µs per point,
@@ -84,6 +87,7 @@ class RowIntegrator {
     /// Entries refined alone, the far entries (integrate_far), the views' regions at the end.
     int refined() const { return refined_; }
     std::vector<std::uint32_t> far_entries() const;
+    std::vector<std::uint32_t> second_level_entries() const;
     int regions() const { return regions_; }
 
   private:
@@ -120,7 +124,8 @@ class RowIntegrator {
     bool integrate_far(const Clear &c, double tolerance);
     bool sharp_shadows(std::uint32_t j, std::span<const std::uint32_t> occluders) const;
     bool hidden_by_one_shell(std::uint32_t j);
-    bool second_whatever(std::uint32_t j) const;
+    bool second_whatever(std::uint32_t j);
+    bool sharp(std::uint32_t j);
     /// A lower bound on the distance between patches a and b, from spheres about their centroids.
     double separation(std::uint32_t a, std::uint32_t b) const;
     double separation(std::uint32_t j) const { return separation(i_, j); }
@@ -185,7 +190,8 @@ class RowIntegrator {
     std::vector<Clear> clear_;
     std::vector<Clearance> clearance_;    // per radiating patch (empty where it keeps no shafts)
     std::vector<RowEntry> far_;           // integrate_far(), increasing j
-    std::vector<std::uint8_t> sharp_;     // per radiating patch: sharp_shadows (empty where it keeps no shafts)
+    std::vector<std::uint8_t> sharp_;     // per radiating patch: sharp_shadows (kUnknown: not yet found; empty: none asked)
+    static constexpr std::uint8_t kUnknown = 2;
     std::vector<std::uint8_t> include_, in_views_;  // the patches the views hold, the entries they give
     // The entries' geometry:
     std::vector<Plane> row_cuts_;          // find_row_cuts()
@@ -203,7 +209,8 @@ class RowIntegrator {
     // The views' levels:
     std::optional<View> view_, near_view_;   // the first level's and second's
     std::vector<std::uint8_t> near_;         // per radiating patch: an entry of the second level
-    bool whole_second_ = false;              // every entry takes the second level, in view_
+    std::vector<std::uint32_t> unseen_;      // entries no point of the first level saw, in the second level (add_unseen_entries)
+    bool second_in_view_ = false;            // the second level in the first level's trees (view_), not near_view_
     std::vector<std::uint8_t> second_wanted_;  // per radiating patch: what the second level's views give (near_, in_views_)
     std::vector<Cell> cells_;                // the first level's cells, then the second level's
     std::vector<std::size_t> first_level_, second_level_;

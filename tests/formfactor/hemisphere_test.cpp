@@ -574,6 +574,59 @@ TEST_CASE("hemisphere: the views' second level takes the entries near patch i an
     }
 }
 
+TEST_CASE("hemisphere: where the views hold everything, the second level takes only the entries that need it", "[formfactor][hemisphere]") {
+    // An open block of four buildings (bottomless boxes, capped by the ground) on a 30 × 30
+    // ground, at --max-edge 2. From a ground patch or a wall patch, what the row faces is
+    // mostly buildings' faces, which can block: the views hold everything. The second level runs
+    // in the first level's trees but gives only the entries over the tolerance, near, with sharp
+    // shadows, or that no point of the first level saw; the others keep the first level's 20
+    // points per piece (before, every entry took the second level). Those must stay within
+    // their estimates: every one of them in four rows, against `adaptive` at 1e-9. (Some entries
+    // of the second level are not: a's wall patch at (6, 3, 5) to the ground patch at (22, −6),
+    // past b's corner, 3.889e-5 ± 4.2e-7 against 3.835e-5, the same bits before this change:
+    // shadows' events between the points, docs/design-notes.md.)
+    const Scene scene = parse_scene_json(R"({"name": "block", "materials": {"m": {"rho": 0.5, "E": 1}}, "surfaces": [
+      {"name": "ground", "material": "m", "type": "rectangle", "corner": [-7, -7, 0], "edge1": [30, 0, 0], "edge2": [0, 30, 0]},
+      {"name": "a", "material": "m", "type": "box", "min": [0, 0, 0], "max": [6, 6, 12], "omit": ["-z"]},
+      {"name": "b", "material": "m", "type": "box", "min": [10, 0, 0], "max": [16, 6, 6], "omit": ["-z"]},
+      {"name": "c", "material": "m", "type": "box", "min": [0, 10, 0], "max": [6, 16, 9], "omit": ["-z"]},
+      {"name": "d", "material": "m", "type": "box", "min": [10, 10, 0], "max": [16, 16, 15], "omit": ["-z"]}]})",
+                                         "block", ".");
+    const PatchMesh mesh = mesh_scene(scene, {.max_edge = 2});
+    const formfactor::PatchGeometry g(mesh);
+    const auto quads = mesh.index_quads();
+    const RayScene rays(mesh.vertices, quads);
+    auto patch_at = [&](const Point3 &c) {
+        std::uint32_t best = 0;
+        for (std::uint32_t k = 1; k < mesh.patches.size(); ++k)
+            if (glm::length(mesh.patches[k].centroid - c) < glm::length(mesh.patches[best].centroid - c)) best = k;
+        return best;
+    };
+    const formfactor::Options options{.method = Method::hemisphere, .tolerance = 1e-4};
+    int first_only = 0, second = 0, entries = 0;
+    for (const Point3 &c : {Point3(8, 8, 0), Point3(7, 3, 0), Point3(6, 3, 5), Point3(10, 13, 7)}) {
+        const std::uint32_t i = patch_at(c);
+        INFO("row " << i << " of " << mesh.surfaces[mesh.patches[i].surface].name);
+        formfactor::RowDebug debug;
+        for (const formfactor::RowEntry &e : formfactor::hemisphere_row(mesh, g, i, options, &debug)) {
+            ++entries;
+            REQUIRE(e.E <= options.tolerance);
+            if (std::binary_search(debug.second.begin(), debug.second.end(), e.j)) {
+                ++second;
+                continue;
+            }
+            if (std::binary_search(debug.far.begin(), debug.far.end(), e.j)) continue;  // integrated alone, not in the views
+            ++first_only;
+            const formfactor::Estimate exact = formfactor::estimate_pair(mesh, i, e.j, rays, {.method = Method::adaptive, .tolerance = 1e-9});
+            INFO("entry " << i << ", " << e.j << ": F " << e.F << " ± " << e.E << ", adaptive " << exact.value);
+            REQUIRE(std::abs(e.F - exact.value) <= e.E + exact.std_error + 1e-15);  // (rounding: a hidden entry's leaves cancel to ~1e-17)
+        }
+    }
+    INFO(entries << " entries: " << first_only << " from the first level alone, " << second << " from the second");
+    REQUIRE(first_only > entries / 2);
+    REQUIRE(second > 20);
+}
+
 TEST_CASE("hemisphere: a patch touching part of an edge, as on meshes that do not conform", "[formfactor][hemisphere]") {
     // A 0.3 × 1/3 wall patch stands on the edge of a floor patch offset along it, as a partition's
     // patch on a floor meshed apart: the floor touches the wall's foot over z ∈ [0.195, 1/3]
