@@ -1,7 +1,5 @@
 #include "formfactor/hemisphere/candidates.h"
 
-#include "formfactor/shaft.h"
-
 namespace lambert::formfactor::hemisphere {
 
 void OccluderCandidates::of(std::uint32_t j, const Receiver &receiver, std::vector<std::uint32_t> &out) {
@@ -11,20 +9,30 @@ void OccluderCandidates::of(std::uint32_t j, const Receiver &receiver, std::vect
         out.assign(store_.begin() + first, store_.begin() + first + count);
         return;
     }
-    Polygon3 front;
-    clip(g_.polygon(i_), plane_of(mesh_.patches[j]), 0.0, front);
     Shaft shaft;
-    // The same as the BVH would give: what reaches into A_j's shaft reaches into its tile's
-    // (none there: no shaft to build).
-    const std::optional<std::span<const std::uint32_t>> near = front.n >= 3 ? of_tile(j, front) : std::nullopt;
-    if (front.n >= 3 && !(near && near->empty()) && shaft.build(front.span(), receiver.polygon())) {
+    std::optional<std::span<const std::uint32_t>> near;
+    if (shaft_of(j, receiver, shaft, near)) {
         if (!near) g_.bvh.collect(shaft, i_, j, out);
         else
             for (std::uint32_t k : *near)
                 if (k != j && shaft.reaches(g_.polygon(k))) out.push_back(k);
     }
-    of_entry_[j] = {static_cast<std::uint32_t>(store_.size()), static_cast<std::uint32_t>(out.size())};
-    store_.insert(store_.end(), out.begin(), out.end());
+    store(j, out);
+}
+
+bool OccluderCandidates::shaft_of(std::uint32_t j, const Receiver &receiver, Shaft &shaft, std::optional<std::span<const std::uint32_t>> &near) {
+    Polygon3 front;
+    clip(g_.polygon(i_), plane_of(mesh_.patches[j]), 0.0, front);
+    if (front.n < 3) return false;
+    // The same as the BVH would give: what reaches into A_j's shaft reaches into its tile's
+    // (none there: no shaft to build).
+    near = of_tile(j, front);
+    return !(near && near->empty()) && shaft.build(front.span(), receiver.polygon());
+}
+
+void OccluderCandidates::store(std::uint32_t j, std::span<const std::uint32_t> found) {
+    of_entry_[j] = {static_cast<std::uint32_t>(store_.size()), static_cast<std::uint32_t>(found.size())};
+    store_.insert(store_.end(), found.begin(), found.end());
 }
 
 std::optional<std::span<const std::uint32_t>> OccluderCandidates::of_tile(std::uint32_t j, const Polygon3 &front) {

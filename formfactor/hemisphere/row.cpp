@@ -16,7 +16,7 @@ namespace lambert::formfactor::hemisphere {
 
 namespace {
 
-// An entry's shadows are sharp (sharp_shadows) where their edges' penumbrae on patch i are
+// An entry's shadows are sharp (sharp_occluder) where their edges' penumbrae on patch i are
 // narrower than this share of its size, twice the first level's point spacing: a narrower
 // penumbra can fall between the first level's points, which then agree on a wrong value
 // (docs/benchmarks.md has what a quarter and a half cost and caught on the office).
@@ -95,10 +95,10 @@ bool RowIntegrator::choose_views(double tolerance) {
         const Receiver receiver = receiver_of(j);
         if (receiver.empty()) continue;
         if (blockers > 0) {
-            candidates_of_.of(j, receiver, candidates_);
-            if (!candidates_.empty()) {
+            const std::optional<std::uint32_t> k = candidates_of_.find(j, receiver, [&](std::uint32_t o) { return sharp_occluder(j, o); });
+            if (k) {
                 include_[j] = in_views_[j] = 1, ++viewed_;
-                sharp_[j] = sharp_shadows(j, candidates_);
+                sharp_[j] = sharp_occluder(j, *k);
                 continue;
             }
         }
@@ -120,21 +120,19 @@ double RowIntegrator::separation(std::uint32_t a, std::uint32_t b) const {
     return glm::length(mesh_.patches[a].centroid - mesh_.patches[b].centroid) - g_.radius[a] - g_.radius[b];
 }
 
-/// Whether an occluder in entry j's shaft lies so near patch i, compared with A_j, that the edge
-/// of its shadow on patch i (as A_j's points cast it) is sharp at the scale of patch i (kSharp):
-/// that edge's penumbra is about diam(A_j) · a / b wide (a, b: the occluder's distances from
-/// patch i and from A_j), here bounded from below with a ≥ the spheres' separation and b ≤ the
-/// centroids' distance and both radii.
-bool RowIntegrator::sharp_shadows(std::uint32_t j, std::span<const std::uint32_t> occluders) const {
-    const double dj = g_.diameter[j], limit = kSharp * g_.diameter[i_], ri = g_.radius[i_], rj = g_.radius[j];
-    const Point3 &ci = mesh_.patches[i_].centroid, &cj = mesh_.patches[j].centroid;
-    for (std::uint32_t k : occluders) {
-        const Point3 &ck = mesh_.patches[k].centroid;
-        const double rk = g_.radius[k];
-        const double a = std::max(0.0, glm::length(ci - ck) - ri - rk), b = glm::length(ck - cj) + rk + rj;
-        if (dj * a < limit * b) return true;
-    }
-    return false;
+/// Whether occluder k, if it lies in entry j's shaft, lies so near patch i, compared with A_j,
+/// that the edge of its shadow on patch i (as A_j's points cast it) is sharp at the scale of
+/// patch i (kSharp): that edge's penumbra is about diam(A_j) · a / b wide (a, b: the occluder's
+/// distances from patch i and from A_j), here bounded from below with a ≥ the spheres'
+/// separation and b ≤ the centroids' distance and both radii. An entry's shadows are sharp
+/// where one of its occluders is.
+bool RowIntegrator::sharp_occluder(std::uint32_t j, std::uint32_t k) const {
+    const double dj = g_.diameter[j], limit = kSharp * g_.diameter[i_];
+    const Point3 &ck = mesh_.patches[k].centroid;
+    const double rk = g_.radius[k];
+    const double a = std::max(0.0, glm::length(mesh_.patches[i_].centroid - ck) - g_.radius[i_] - rk);
+    const double b = glm::length(ck - mesh_.patches[j].centroid) + rk + g_.radius[j];
+    return dj * a < limit * b;
 }
 
 /// A clear entry at least patch i's size away from it, whose plane does not cut it: f_j is
@@ -203,20 +201,22 @@ bool RowIntegrator::hidden_by_one_shell(std::uint32_t j) {
 
 /// Whether entry j takes the views' second level whatever its estimate: it touches an edge of
 /// patch i or its plane cuts patch i (phase 2 starts from its cells), it is nearer than patch
-/// i's size, its shadows are sharp (sharp_shadows), or it is the lumped entry (whose shaft is
+/// i's size, its shadows are sharp (sharp()), or it is the lumped entry (whose shaft is
 /// the enclosure's; the views hold everything where there is one).
 bool RowIntegrator::second_whatever(std::uint32_t j) {
     return lumped(j) || contact_of(j) || kinked(j) || separation(j) < g_.diameter[i_] || sharp(j);
 }
 
-/// sharp_shadows over entry j's occluder candidates: kept from choose_views, or found here in a
-/// row whose views hold everything (choose_views kept no shafts), once per entry.
+/// Whether one of entry j's occluders casts sharp shadows (sharp_occluder): kept from
+/// choose_views, or found here in a row whose views hold everything (choose_views looked at no
+/// shafts), once per entry.
 bool RowIntegrator::sharp(std::uint32_t j) {
     if (sharp_.empty()) sharp_.assign(mesh_.radiating_patches, kUnknown);
     if (sharp_[j] == kUnknown) {
         const Receiver receiver = receiver_of(j);
-        if (!receiver.empty()) candidates_of_.of(j, receiver, candidates_);
-        sharp_[j] = !receiver.empty() && !candidates_.empty() && sharp_shadows(j, candidates_);
+        std::optional<std::uint32_t> k;
+        if (!receiver.empty()) k = candidates_of_.find(j, receiver, [&](std::uint32_t o) { return sharp_occluder(j, o); });
+        sharp_[j] = k && sharp_occluder(j, *k);
     }
     return sharp_[j] != 0;
 }

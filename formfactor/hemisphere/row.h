@@ -122,7 +122,7 @@ class RowIntegrator {
     bool lumped(std::uint32_t j) const { return j >= lumped_.first && j < lumped_.second; }
     bool choose_views(double tolerance);
     bool integrate_far(const Clear &c, double tolerance);
-    bool sharp_shadows(std::uint32_t j, std::span<const std::uint32_t> occluders) const;
+    bool sharp_occluder(std::uint32_t j, std::uint32_t k) const;
     bool hidden_by_one_shell(std::uint32_t j);
     bool second_whatever(std::uint32_t j);
     bool sharp(std::uint32_t j);
@@ -190,7 +190,7 @@ class RowIntegrator {
     std::vector<Clear> clear_;
     std::vector<Clearance> clearance_;    // per radiating patch (empty where it keeps no shafts)
     std::vector<RowEntry> far_;           // integrate_far(), increasing j
-    std::vector<std::uint8_t> sharp_;     // per radiating patch: sharp_shadows (kUnknown: not yet found; empty: none asked)
+    std::vector<std::uint8_t> sharp_;     // per radiating patch: sharp() (kUnknown: not yet found; empty: none asked)
     static constexpr std::uint8_t kUnknown = 2;
     std::vector<std::uint8_t> include_, in_views_;  // the patches the views hold, the entries they give
     // The entries' geometry:
