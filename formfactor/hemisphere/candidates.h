@@ -56,22 +56,20 @@ template <class Preferred>
 std::optional<std::uint32_t> OccluderCandidates::find(std::uint32_t j, const Receiver &receiver, Preferred &&preferred) {
     if (of_entry_.empty()) of_entry_.assign(mesh_.radiating_patches, {0, kUnknown});
     std::vector<std::uint32_t> all;
-    if (of_entry_[j].second == kUnknown) {
+    if (of_entry_[j].second != kUnknown) of(j, receiver, all);  // known: from the store
+    else {
         Shaft shaft;
         std::optional<std::span<const std::uint32_t>> near;
-        if (!shaft_of(j, receiver, shaft, near)) {
-            store(j, {});
-            return std::nullopt;
-        }
-        if (near) {  // the tile's list: preferred ones first, stopping at the first found
+        const bool any = shaft_of(j, receiver, shaft, near);
+        if (any && near) {  // the tile's list: preferred ones first, stopping at the first found
             for (const bool pass : {true, false})
                 for (std::uint32_t k : *near)
                     if (k != j && preferred(k) == pass && shaft.reaches(g_.polygon(k))) return k;
-            store(j, {});
-            return std::nullopt;
+        } else if (any) {
+            g_.bvh.collect(shaft, i_, j, all);  // no tile: all of them, as of() would find them
         }
+        store(j, all);
     }
-    of(j, receiver, all);
     for (std::uint32_t k : all)
         if (preferred(k)) return k;
     if (all.empty()) return std::nullopt;

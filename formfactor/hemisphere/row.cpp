@@ -95,7 +95,7 @@ bool RowIntegrator::choose_views(double tolerance) {
         const Receiver receiver = receiver_of(j);
         if (receiver.empty()) continue;
         if (blockers > 0) {
-            const std::optional<std::uint32_t> k = candidates_of_.find(j, receiver, [&](std::uint32_t o) { return sharp_occluder(j, o); });
+            const std::optional<std::uint32_t> k = sharpest_occluder(j, receiver);
             if (k) {
                 include_[j] = in_views_[j] = 1, ++viewed_;
                 sharp_[j] = sharp_occluder(j, *k);
@@ -207,6 +207,11 @@ bool RowIntegrator::second_whatever(std::uint32_t j) {
     return lumped(j) || contact_of(j) || kinked(j) || separation(j) < g_.diameter[i_] || sharp(j);
 }
 
+/// An occluder in entry j's shaft, one that casts sharp shadows where there is one, or none.
+std::optional<std::uint32_t> RowIntegrator::sharpest_occluder(std::uint32_t j, const Receiver &receiver) {
+    return candidates_of_.find(j, receiver, [&](std::uint32_t k) { return sharp_occluder(j, k); });
+}
+
 /// Whether one of entry j's occluders casts sharp shadows (sharp_occluder): kept from
 /// choose_views, or found here in a row whose views hold everything (choose_views looked at no
 /// shafts), once per entry.
@@ -215,7 +220,7 @@ bool RowIntegrator::sharp(std::uint32_t j) {
     if (sharp_[j] == kUnknown) {
         const Receiver receiver = receiver_of(j);
         std::optional<std::uint32_t> k;
-        if (!receiver.empty()) k = candidates_of_.find(j, receiver, [&](std::uint32_t o) { return sharp_occluder(j, o); });
+        if (!receiver.empty()) k = sharpest_occluder(j, receiver);
         sharp_[j] = k && sharp_occluder(j, *k);
     }
     return sharp_[j] != 0;

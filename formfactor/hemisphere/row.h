@@ -123,6 +123,7 @@ class RowIntegrator {
     bool choose_views(double tolerance);
     bool integrate_far(const Clear &c, double tolerance);
     bool sharp_occluder(std::uint32_t j, std::uint32_t k) const;
+    std::optional<std::uint32_t> sharpest_occluder(std::uint32_t j, const Receiver &receiver);
     bool hidden_by_one_shell(std::uint32_t j);
     bool second_whatever(std::uint32_t j);
     bool sharp(std::uint32_t j);

@@ -274,6 +274,19 @@ double gauss_grid(const formfactor::PatchGeometry &g, std::span<const Point3> P,
     return sum;
 }
 
+/// Entry (i, j) by gauss_grid on a 64 × 64 grid of patch i, its error taken as its difference
+/// from the 32 × 32 grid's.
+struct GridReference {
+    double value, error;
+};
+GridReference grid_reference(const PatchMesh &mesh, const formfactor::PatchGeometry &g, std::uint32_t i, std::uint32_t j,
+                             std::span<const std::uint32_t> occluders) {
+    formfactor::Receiver receiver(g.polygon(j), mesh.patches[j].normal, formfactor::plane_of(mesh.patches[i]));
+    const double coarse = gauss_grid(g, g.polygon(i), mesh.patches[i].normal, receiver, occluders, 32);
+    const double fine = gauss_grid(g, g.polygon(i), mesh.patches[i].normal, receiver, occluders, 64);
+    return {fine, std::abs(fine - coarse)};
+}
+
 /// Every patch but i and j that meets the box around both (which holds every segment between
 /// them): the occluders for gauss_grid.
 std::vector<std::uint32_t> box_occluders(const PatchMesh &mesh, const formfactor::PatchGeometry &g, std::uint32_t i, std::uint32_t j) {
@@ -337,21 +350,17 @@ TEST_CASE("hemisphere: kinks where a slat's edge lines up with the next slat's s
     int checked = 0, kinked = 0;
     for (const std::uint32_t i : {64u, 68u}) {
         REQUIRE(mesh.surfaces[mesh.patches[i].surface].name == "wall");
-        const std::span<const Point3> P = g.polygon(i);
         for (const formfactor::RowEntry &e : formfactor::hemisphere_row(mesh, g, i, options)) {
             if (e.F < 1e-3) continue;
-            formfactor::Receiver receiver(g.polygon(e.j), mesh.patches[e.j].normal, formfactor::plane_of(mesh.patches[i]));
-            const std::vector<std::uint32_t> occluders = box_occluders(mesh, g, i, e.j);
-            const double grid[2] = {gauss_grid(g, P, mesh.patches[i].normal, receiver, occluders, 32),
-                                    gauss_grid(g, P, mesh.patches[i].normal, receiver, occluders, 64)};
+            const GridReference grid = grid_reference(mesh, g, i, e.j, box_occluders(mesh, g, i, e.j));
             formfactor::RowDebug debug;
             debug.entry = e.j;
             formfactor::hemisphere_row(mesh, g, i, options, &debug);
             kinked += debug.how.find("kinks") != std::string::npos;
-            INFO("entry " << i << ", " << e.j << ": F " << e.F << " ± " << e.E << ", reference " << grid[1] << " ± " << std::abs(grid[1] - grid[0])
-                          << "\n" << debug.how);
+            INFO("entry " << i << ", " << e.j << ": F " << e.F << " ± " << e.E << ", reference " << grid.value << " ± " << grid.error << "\n"
+                          << debug.how);
             REQUIRE(e.E <= options.tolerance);
-            REQUIRE(std::abs(e.F - grid[1]) <= e.E + std::abs(grid[1] - grid[0]));
+            REQUIRE(std::abs(e.F - grid.value) <= e.E + grid.error);
             ++checked;
         }
     }
@@ -374,16 +383,12 @@ TEST_CASE("hemisphere: a slat's edge face, 40 times as long as wide, stays withi
         i += 4;  // the strip's middle patch
         REQUIRE(mesh.surfaces[mesh.patches[i].surface].name == name);
         REQUIRE(mesh.patches[i].area < g.diameter[i] * g.diameter[i] / 30);  // a strip
-        const std::span<const Point3> P = g.polygon(i);
         for (const formfactor::RowEntry &e : formfactor::hemisphere_row(mesh, g, i, options)) {
             if (e.F < 1e-3) continue;
-            formfactor::Receiver receiver(g.polygon(e.j), mesh.patches[e.j].normal, formfactor::plane_of(mesh.patches[i]));
-            const std::vector<std::uint32_t> occluders = box_occluders(mesh, g, i, e.j);
-            const double grid[2] = {gauss_grid(g, P, mesh.patches[i].normal, receiver, occluders, 32),
-                                    gauss_grid(g, P, mesh.patches[i].normal, receiver, occluders, 64)};
-            INFO("entry " << i << ", " << e.j << ": F " << e.F << " ± " << e.E << ", reference " << grid[1] << " ± " << std::abs(grid[1] - grid[0]));
+            const GridReference grid = grid_reference(mesh, g, i, e.j, box_occluders(mesh, g, i, e.j));
+            INFO("entry " << i << ", " << e.j << ": F " << e.F << " ± " << e.E << ", reference " << grid.value << " ± " << grid.error);
             REQUIRE(e.E <= options.tolerance);
-            REQUIRE(std::abs(e.F - grid[1]) <= e.E + std::abs(grid[1] - grid[0]));
+            REQUIRE(std::abs(e.F - grid.value) <= e.E + grid.error);
             ++checked;
         }
     }
@@ -406,25 +411,22 @@ TEST_CASE("hemisphere and adaptive: light between every point of a cell counts i
     REQUIRE(mesh.surfaces[mesh.patches[i].surface].name == "slat6-bottom");
     const formfactor::Options options{.method = Method::hemisphere, .tolerance = 1e-6};
     const std::vector<formfactor::RowEntry> row = formfactor::hemisphere_row(mesh, g, i, options);
-    const std::span<const Point3> P = g.polygon(i);
     for (const std::uint32_t j : {10u, 12u}) {
         REQUIRE(mesh.surfaces[mesh.patches[j].surface].name == "wall");
         std::vector<std::uint32_t> occluders;
         for (std::uint32_t k = 0; k < mesh.patches.size(); ++k)
             if (k != i && k != j) occluders.push_back(k);
-        formfactor::Receiver receiver(g.polygon(j), mesh.patches[j].normal, formfactor::plane_of(mesh.patches[i]));
-        const double grid[2] = {gauss_grid(g, P, mesh.patches[i].normal, receiver, occluders, 32),
-                                gauss_grid(g, P, mesh.patches[i].normal, receiver, occluders, 64)};
-        const double reference_error = std::abs(grid[1] - grid[0]);
+        const GridReference grid = grid_reference(mesh, g, i, j, occluders);
+        const double reference_error = grid.error;
         const auto e = std::find_if(row.begin(), row.end(), [&](const formfactor::RowEntry &r) { return r.j == j; });
         REQUIRE(e != row.end());
         const formfactor::SymmetricEstimate a =
             formfactor::adaptive_pair(mesh, g, i, j, formfactor::Options{.method = Method::adaptive, .tolerance = 1e-6}, nullptr);
         INFO("entry " << i << ", " << j << ": hemisphere " << e->F << " ± " << e->E << ", adaptive " << a.ij.value << " ± " << a.ij.std_error
-                      << ", reference " << grid[1] << " ± " << reference_error);
-        REQUIRE(reference_error < 1e-3 * grid[1]);
-        REQUIRE(std::abs(e->F - grid[1]) <= e->E + reference_error);
-        REQUIRE(std::abs(a.ij.value - grid[1]) <= a.ij.std_error + reference_error);
+                      << ", reference " << grid.value << " ± " << reference_error);
+        REQUIRE(reference_error < 1e-3 * grid.value);
+        REQUIRE(std::abs(e->F - grid.value) <= e->E + reference_error);
+        REQUIRE(std::abs(a.ij.value - grid.value) <= a.ij.std_error + reference_error);
     }
 }
 
