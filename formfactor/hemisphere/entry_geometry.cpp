@@ -34,6 +34,16 @@ double segment_polygon_distance(const Point3 &a, const Point3 &b, std::span<cons
     return d;
 }
 
+double point_polygon_distance(const Point3 &p, std::span<const Point3> polygon, const Normal3 &n) {
+    bool inside = true;
+    double d = std::numeric_limits<double>::infinity();
+    for (std::size_t k = 0, l = polygon.size() - 1; k < polygon.size(); l = k++) {
+        inside = inside && glm::dot(glm::cross(n, polygon[k] - polygon[l]), p - polygon[l]) >= 0;
+        d = std::min(d, segment_distance(p, polygon[l], polygon[k]));
+    }
+    return inside ? std::abs(glm::dot(n, p - polygon[0])) : d;
+}
+
 std::optional<Chord> chord(const RowPatch &i, const Plane &plane) {
     const double eps = i.rel_eps();
     if (!cuts(plane, i.polygon, eps)) return std::nullopt;

@@ -51,6 +51,10 @@ bool cuts(const Plane &h, std::span<const Point3> polygon, double eps);
 /// Cyrus–Beck), else the least corner-to-segment distance.
 double segment_polygon_distance(const Point3 &a, const Point3 &b, std::span<const Point3> polygon, const Normal3 &n);
 
+/// The distance from p to a convex polygon (normal n, corners counter-clockwise about it): to
+/// its plane where p's foot lies inside it, else to the nearest edge.
+double point_polygon_distance(const Point3 &p, std::span<const Point3> polygon, const Normal3 &n);
+
 using Chord = std::array<Point3, 2>;
 
 /// Where `plane` cuts patch i (corners more than rel_eps() on both sides): the chord between the

@@ -16,6 +16,18 @@ namespace lambert::formfactor::hemisphere {
 
 namespace {
 
+/// A sphere about a region's corners' mean that holds them, and the region's diameter.
+Sphere sphere_of(std::span<const Point3> corners) {
+    Point3 c(0.0);
+    for (const Point3 &p : corners) c += p / double(corners.size());
+    double radius = 0, diameter = 0;
+    for (std::size_t a = 0; a < corners.size(); ++a) {
+        radius = std::max(radius, glm::length(corners[a] - c));
+        for (std::size_t b = a + 1; b < corners.size(); ++b) diameter = std::max(diameter, glm::length(corners[a] - corners[b]));
+    }
+    return {c, radius, diameter};
+}
+
 // An entry's shadows are sharp (sharp_occluder) where their edges' penumbrae on patch i are
 // narrower than this share of its size, twice the first level's point spacing: a narrower
 // penumbra can fall between the first level's points, which then agree on a wrong value
@@ -30,12 +42,15 @@ constexpr double kFarShare = 1e-2, kFarAgreement = 1e-9;
 // at most 8 % of the entry), so below it the error stays far within the tolerance, and the
 // search (a shaft per entry, its edges against A_j's) would cost a third of the fins' time.
 constexpr double kKinkShare = 1e-3;
+// The views the second level takes per piece: its quarters' quarters' 2 × 2 rules.
+constexpr int kSecondViews = 64;
 
 }  // namespace
 
 RowIntegrator::RowIntegrator(const PatchMesh &mesh, const PatchGeometry &g, std::uint32_t i, std::pair<std::uint32_t, std::uint32_t> lumped)
     : mesh_(mesh), g_(g), i_(i),
       patch_i_{g.polygon(i), mesh.patches[i].normal, plane_of(mesh.patches[i]), g.diameter[i], kSceneEps * g.scene_diagonal},
+      patch_sphere_{mesh.patches[i].centroid, g.radius[i], g.diameter[i]},
       candidates_of_(mesh, g, i), lumped_(lumped), value_(mesh.radiating_patches, 0.0), error_(mesh.radiating_patches, 0.0),
       state_(mesh.radiating_patches, EntryState::absent), acc_(mesh.radiating_patches, 0.0), in_rule_(mesh.radiating_patches, 0) {}
 
@@ -125,12 +140,13 @@ double RowIntegrator::separation(std::uint32_t a, std::uint32_t b) const {
 /// patch i (kSharp): that edge's penumbra is about diam(A_j) · a / b wide (a, b: the occluder's
 /// distances from patch i and from A_j), here bounded from below with a ≥ the spheres'
 /// separation and b ≤ the centroids' distance and both radii. An entry's shadows are sharp
-/// where one of its occluders is.
-bool RowIntegrator::sharp_occluder(std::uint32_t j, std::uint32_t k) const {
-    const double dj = g_.diameter[j], limit = kSharp * g_.diameter[i_];
+/// where one of its occluders is. `of_i`: patch i's sphere, or one of its pieces' (the piece's
+/// size the scale).
+bool RowIntegrator::sharp_occluder(std::uint32_t j, std::uint32_t k, const Sphere &of_i, double a) const {
+    const double dj = g_.diameter[j], limit = kSharp * of_i.diameter;
     const Point3 &ck = mesh_.patches[k].centroid;
     const double rk = g_.radius[k];
-    const double a = std::max(0.0, glm::length(mesh_.patches[i_].centroid - ck) - g_.radius[i_] - rk);
+    a = std::max(0.0, a);
     const double b = glm::length(ck - mesh_.patches[j].centroid) + rk + g_.radius[j];
     return dj * a < limit * b;
 }
@@ -199,12 +215,56 @@ bool RowIntegrator::hidden_by_one_shell(std::uint32_t j) {
     return false;
 }
 
-/// Whether entry j takes the views' second level whatever its estimate: it touches an edge of
-/// patch i or its plane cuts patch i (phase 2 starts from its cells), it is nearer than patch
-/// i's size, its shadows are sharp (sharp()), or it is the lumped entry (whose shaft is
-/// the enclosure's; the views hold everything where there is one).
-bool RowIntegrator::second_whatever(std::uint32_t j) {
-    return lumped(j) || contact_of(j) || kinked(j) || separation(j) < g_.diameter[i_] || sharp(j);
+/// Whether all of A_j's part in front of patch i is hidden from all of patch i: by one convex
+/// solid (hidden_by_one_shell), or by the blockers in its shaft one by one, nothing being left of
+/// it outside their umbrae from patch i's corners (Receiver::lit_part). F_ij = 0 exactly.
+bool RowIntegrator::hidden_from_patch_i(std::uint32_t j) {
+    if (hidden_by_one_shell(j)) return true;
+    Receiver receiver = receiver_of(j);
+    if (receiver.empty()) return true;
+    candidates_of_.of(j, receiver, candidates_);
+    return !receiver.lit_part(patch_i_.polygon, candidates_, g_);
+}
+
+/// Whether entry j takes the views' second level over every piece whatever its estimate: it
+/// touches an edge of patch i or its plane cuts patch i (phase 2 starts from its cells), or it is
+/// the lumped entry (whose shaft is the enclosure's; the views hold everything where there is
+/// one). An entry nearer than a piece's size, or with shadows sharp at its scale, takes it over
+/// that piece (second_pieces).
+bool RowIntegrator::second_everywhere(std::uint32_t j) const { return lumped(j) || contact_of(j) || kinked(j); }
+
+/// Whether entry j is near patch i (less than its size away) or has sharp shadows on it
+/// (sharp()): then also near one of its pieces or sharp at its scale, or neither.
+bool RowIntegrator::near_or_sharp(std::uint32_t j) { return separation(j) < g_.diameter[i_] || sharp(j); }
+
+/// The pieces of patch i (their positions in first_level_) over which entry j, near patch i or
+/// with sharp shadows on it, takes the second level: those less than their own size away from
+/// A_j (f_j is near-singular at their first level's scale), and those on which an occluder in
+/// j's shaft casts shadows sharp at their scale (sharp_occluder with the piece for patch i). A
+/// strip's pieces are near squares of its width: judged at the strip's length, every entry a few
+/// widths away took the second level over all of them. One piece is the patch itself (a foot
+/// may have taken the rest: judged at the patch's scale, which is the safer side).
+void RowIntegrator::second_pieces(std::uint32_t j, std::vector<std::uint32_t> &out) {
+    out.clear();
+    if (first_level_.size() == 1) {
+        out.push_back(0);
+        return;
+    }
+    const bool sharp_at_patch = sharp(j);
+    if (sharp_at_patch) {
+        const Receiver receiver = receiver_of(j);
+        candidates_of_.of(j, receiver, candidates_);
+    }
+    auto distance = [&](const Sphere &s, std::uint32_t k) {  // a lower bound, from the piece to patch k
+        return point_polygon_distance(s.centre, g_.polygon(k), mesh_.patches[k].normal) - s.radius;
+    };
+    for (std::uint32_t p = 0; p < first_level_.size(); ++p) {
+        const Sphere &s = piece_spheres_[p];
+        bool take = distance(s, j) < s.diameter;
+        if (!take && sharp_at_patch)
+            take = std::any_of(candidates_.begin(), candidates_.end(), [&](std::uint32_t k) { return sharp_occluder(j, k, s, distance(s, k)); });
+        if (take) out.push_back(p);
+    }
 }
 
 /// An occluder in entry j's shaft, one that casts sharp shadows where there is one, or none.
@@ -401,7 +461,7 @@ SparseRow RowIntegrator::rule(const Region &r, bool second) {
             for (const auto &[j, f] : seen_) accumulate(j, node.w * r.fraction * f);
         }
         for (const Clear &c : clear_) {  // what x sees of A_j: its part in front of i's plane, from the front
-            if (second && !near_[c.j]) continue;
+            if (second && !second_here_[c.j]) continue;
             const double f = c.plane.side(node.x) > 0 ? analytic::contour_sum(node.x, ni, c.corners()) : 0.0;
             accumulate(c.j, node.w * r.fraction * f);
         }
@@ -447,6 +507,7 @@ std::optional<std::vector<RowEntry>> RowIntegrator::integrate_views(const std::v
         check_interrupt();
         cells_.push_back(make_cell(root, rule(root, false), false));
         first_level_.push_back(cells_.size() - 1);
+        piece_spheres_.push_back(sphere_of(root.corners.span()));
     }
     add_level(first_level_, [](std::uint32_t) { return true; });
     add_unseen_entries();
@@ -464,7 +525,7 @@ std::optional<std::vector<RowEntry>> RowIntegrator::integrate_views(const std::v
     // point.)
     for (std::uint32_t j : entries_)
         if (near_[j] && !lumped(j) && value_[j] > tolerance && error_[j] <= tolerance)
-            error_[j] = std::max(error_[j], unsampled_shadows(j, second_level_));
+            error_[j] = std::max(error_[j], unsampled_shadows(j, cells_of(j)));
     if (!refine_and_redistribute(tolerance)) return std::nullopt;
     return assemble_row();
 }
@@ -473,29 +534,30 @@ std::optional<std::vector<RowEntry>> RowIntegrator::integrate_views(const std::v
 /// them: the light can fall between every point as shadows can (floor patches under a desk's
 /// edge see ceiling patches through a strip along it that no point of the first level saw).
 /// Where the views hold everything (most of what patch i faces can block), every entry that no
-/// point saw takes the second level (unseen_: in the first level's trees, which hold its
-/// blockers; docs/benchmarks.md has the cube grid's entries that the first level missed).
-/// Elsewhere those that need it anyway do (second_whatever), but not those that one convex solid
-/// hides from all of patch i: 0.
+/// point saw goes to unseen_, for the second level in the first level's trees, which hold its
+/// blockers (add_unseen_to_second_level; docs/benchmarks.md has the cube grid's entries that
+/// the first level missed). Elsewhere those that need it anyway do (second_everywhere,
+/// near_or_sharp), but not those that one convex solid hides from all of patch i: 0.
 void RowIntegrator::add_unseen_entries() {
     unseen_.clear();
     for (std::uint32_t j = 0; j < mesh_.radiating_patches; ++j) {
         if (state_[j] != EntryState::absent || afresh_[j]) continue;
         if (!in_views_.empty()) {
-            if (in_views_[j] && second_whatever(j) && !hidden_by_one_shell(j)) enter(j);
+            if (in_views_[j] && (second_everywhere(j) || near_or_sharp(j)) && !hidden_by_one_shell(j)) enter(j);
         } else if (j != i_ && !lumped(j) && faces_each_other(mesh_, g_, i_, j)) {
-            enter(j);
-            unseen_.push_back(j);
+            unseen_.push_back(j);  // entered by choose_second_level, unless hidden_from_patch_i
         }
     }
     if (lumped_.first < lumped_.second) enter(lumped_.first);
 }
 
-/// near_: the second level's entries (their estimates exceed the tolerance, they lie less than
-/// patch i's size away or have sharp shadows, phase 2 starts from their cells whatever their
-/// estimates, or no point of the first level saw them: unseen_), and the views that give them.
-/// Shadows between every point count in the first level's estimates (unsampled_shadows), so that
-/// an entry whose 20 points per piece all miss a shadow in its shaft goes on. Where the views
+/// near_: the second level's entries, and second_at_: the pieces where each takes it. Over every
+/// piece: those whose estimates exceed the tolerance, those that phase 2 starts from their cells
+/// whatever their estimates (second_everywhere), and those no point of the first level saw
+/// (unseen_). Over some pieces: those near them or with shadows sharp at their scale
+/// (second_pieces). Shadows between every point count in the first level's estimates
+/// (unsampled_shadows), so that an entry whose 20 points per piece all miss a shadow in its
+/// shaft goes on (over every piece). Then the views that give them. Where the views
 /// hold everything, the second level is taken in their trees (view_), which hold every
 /// blocker; the views give only its entries (the others' patches still hide what they hide, but
 /// are not summed, and in an open block of buildings they were most of a view's cost). Elsewhere
@@ -505,18 +567,29 @@ void RowIntegrator::add_unseen_entries() {
 /// a tree costs about the same for any entries it gives.
 void RowIntegrator::choose_second_level(double tolerance) {
     near_.assign(mesh_.radiating_patches, 0);
-    for (std::uint32_t j : unseen_) near_[j] = 1;
     second_in_view_ = in_views_.empty();
     std::vector<std::uint8_t> hold(mesh_.patches.size(), 0);  // what the second level's views hold
     std::size_t held = 0;
-    bool any_near = !unseen_.empty();
+    const std::size_t n = first_level_.size();
+    second_at_.assign(n, {});
+    std::vector<std::uint32_t> some;
+    auto everywhere = [&](std::uint32_t j) {
+        for (std::vector<std::uint32_t> &at : second_at_) at.push_back(j);
+    };
     for (std::uint32_t j : entries_) {
         if (afresh_[j]) continue;  // integrated afresh over pieces of its own: the views' values are not used
-        if (!near_[j] && !second_whatever(j) && error_[j] <= tolerance) {
-            if (value_[j] > tolerance) error_[j] = std::max(error_[j], unsampled_shadows(j, first_level_));
-            if (error_[j] <= tolerance) continue;
+        some.clear();
+        if (!second_everywhere(j) && error_[j] <= tolerance) {
+            if (near_or_sharp(j)) second_pieces(j, some);
+            if (some.empty()) {
+                if (value_[j] > tolerance) error_[j] = std::max(error_[j], unsampled_shadows(j, first_level_));
+                if (error_[j] <= tolerance) continue;
+            }
         }
-        near_[j] = 1, any_near = true;
+        if (some.empty()) everywhere(j);
+        else
+            for (std::uint32_t p : some) second_at_[p].push_back(j);
+        near_[j] = 1;
         if (second_in_view_ || clear(j)) continue;  // clear: by the contour formula at each point (rule)
         if (!hold[j]) hold[j] = 1, ++held;
         const Receiver receiver = receiver_of(j);
@@ -525,39 +598,92 @@ void RowIntegrator::choose_second_level(double tolerance) {
         for (std::uint32_t k : candidates_)
             if (!hold[k]) hold[k] = 1, ++held;
     }
-    if (!any_near) return;
+    add_unseen_to_second_level(everywhere);
+    if (std::all_of(second_at_.begin(), second_at_.end(), [](const auto &at) { return at.empty(); })) return second_at_.clear();
     if (!second_in_view_ && view_ && 2 * held > view_->size()) {
         second_in_view_ = true;
-        for (std::uint32_t j : entries_) near_[j] = !afresh_[j];
+        for (std::vector<std::uint32_t> &at : second_at_) at.clear();
+        for (std::uint32_t j : entries_)
+            if (!afresh_[j]) near_[j] = 1, everywhere(j);
     } else if (!second_in_view_ && held > 0) {
         near_view_.emplace(mesh_, g_, i_, &hold);
     }
-    second_wanted_.assign(mesh_.radiating_patches, 0);
-    for (std::uint32_t j : entries_) second_wanted_[j] = near_[j] && (in_views_.empty() || in_views_[j]);
 }
 
-/// The second level: each first-level cell's quarters as cells of their own, over the near_
-/// entries, whose values and estimates they replace. The first level's row sum is the exact one
-/// where its points' factors sum to a constant (1 in a closed enclosure): the second level's
-/// change goes into correction_, back onto the other entries with phase 2's.
+/// The entries that no point of the first level saw, where the views hold everything (unseen_),
+/// take the second level over every piece, unless they are hidden from all of patch i
+/// (hidden_from_patch_i: not in the row). A proof costs about a view (the entry's shaft and the
+/// umbrae), the second level kSecondViews views per piece that no other entry splits: the proofs
+/// are tried where those would cost more, until one fails (then every piece is split anyway).
+/// A louvre slat's edge strip (50 pieces) faces 144 patches of the other slats that no point
+/// sees, and the umbrae of the slats between hide every one.
+template <class Everywhere>
+void RowIntegrator::add_unseen_to_second_level(Everywhere &&everywhere) {
+    if (unseen_.empty()) return;
+    const auto unsplit = std::count_if(second_at_.begin(), second_at_.end(), [](const auto &at) { return at.empty(); });
+    bool prove = static_cast<std::size_t>(kSecondViews * unsplit) > unseen_.size();
+    std::size_t kept = 0;
+    for (std::uint32_t j : unseen_) {
+        if (prove && hidden_from_patch_i(j)) continue;
+        prove = false;
+        enter(j);
+        near_[j] = 1, everywhere(j);
+        unseen_[kept++] = j;
+    }
+    unseen_.resize(kept);
+    if (kept == 0) return;
+    std::sort(entries_.begin(), entries_.end());
+    for (std::vector<std::uint32_t> &at : second_at_) std::sort(at.begin(), at.end());
+}
+
+/// The second level: the quarters of each piece that some entry takes it over, as cells of
+/// their own, over those entries (second_at_), whose values and estimates there they replace.
+/// The first level's row sum is the exact one where its points' factors sum to a constant (1 in
+/// a closed enclosure): the second level's change goes into correction_, back onto the other
+/// entries with phase 2's.
 void RowIntegrator::integrate_second_level() {
-    if (second_wanted_.empty()) return;  // no entry takes it
-    for (std::size_t r : first_level_) {
+    if (second_at_.empty()) return;  // no entry takes it
+    quarters_.assign(first_level_.size(), kNoQuarters);
+    second_here_.assign(mesh_.radiating_patches, 0);
+    second_wanted_.assign(mesh_.radiating_patches, 0);
+    for (std::size_t p = 0; p < first_level_.size(); ++p) {
+        const std::vector<std::uint32_t> &at = second_at_[p];
+        if (at.empty()) continue;
         check_interrupt();
-        const std::array<Region, 4> quarters = split(cells_[r].region);
+        for (std::uint32_t j : at) second_here_[j] = 1, second_wanted_[j] = in_views_.empty() || in_views_[j];
+        const std::array<Region, 4> quarters = split(cells_[first_level_[p]].region);
+        quarters_[p] = cells_.size();
         for (int k = 0; k < 4; ++k) {
             SparseRow coarse;  // the quarter's first-level rule, over the second level's entries
-            for (const auto &e : cells_[r].child_rules[k])
-                if (near_[e.first]) coarse.push_back(e);
+            for (const auto &e : cells_[first_level_[p]].child_rules[k])
+                if (second_here_[e.first]) coarse.push_back(e);
             cells_.push_back(make_cell(quarters[k], coarse, true));
             second_level_.push_back(cells_.size() - 1);
         }
+        for (std::uint32_t j : at) second_here_[j] = second_wanted_[j] = 0;
     }
-    for (std::uint32_t j : entries_)
-        if (near_[j]) correction_ -= value_[j], value_[j] = error_[j] = 0;
-    add_level(second_level_, [&](std::uint32_t j) { return near_[j] != 0; });
-    for (std::uint32_t j : entries_)
-        if (near_[j]) correction_ += value_[j];
+    for (std::uint32_t j : entries_) {
+        if (!near_[j]) continue;
+        correction_ -= value_[j];
+        value_[j] = error_[j] = 0;
+        for (std::size_t k : cells_of(j)) value_[j] += value_at(cells_[k].fine, j), error_[j] += value_at(cells_[k].error, j);
+        correction_ += value_[j];
+    }
+}
+
+/// Entry j's cells: over each piece, its quarters where j takes the second level there, else the
+/// piece's first-level cell.
+std::vector<std::size_t> RowIntegrator::cells_of(std::uint32_t j) const {
+    if (!near_[j]) return first_level_;
+    std::vector<std::size_t> out;
+    for (std::size_t p = 0; p < first_level_.size(); ++p) {
+        const std::vector<std::uint32_t> &at = second_at_[p];
+        if (quarters_[p] != kNoQuarters && std::binary_search(at.begin(), at.end(), j))
+            for (std::size_t k = 0; k < 4; ++k) out.push_back(quarters_[p] + k);
+        else
+            out.push_back(first_level_[p]);
+    }
+    return out;
 }
 
 /// The entries that the views' rules cannot resolve (find_afresh) are refined alone whatever
@@ -639,7 +765,8 @@ std::vector<RowEntry> RowIntegrator::assemble_row() {
         error_[j] = 0, state_[j] = EntryState::absent;
     }
     row.insert(row.end(), far_entry, far_.end());
-    regions_ = static_cast<int>(second_level_.empty() ? first_level_.size() : second_level_.size());
+    regions_ = 0;
+    for (std::size_t p = 0; p < first_level_.size(); ++p) regions_ += quarters_.empty() || quarters_[p] == kNoQuarters ? 1 : 4;
     return row;
 }
 

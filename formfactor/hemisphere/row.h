@@ -12,20 +12,23 @@
 //  1. Views, in two levels over the row's pieces of patch i (the whole patch, or its pieces cut
 //     along the planes of blockers standing on it, entry_geometry.h: a box resting across a
 //     floor patch hides all of A_j from the points under it and maybe little from those beside
-//     it, a jump no rule resolves). The first level gives every entry: each piece's own rule and
-//     its quarters' (20 points per piece) over everything the views hold. The second splits each
-//     piece once for the entries that need it (64 points per piece), with views that hold only
-//     those entries and the blockers in their shafts: an entry whose estimate exceeds the
-//     tolerance (absolute, per entry); one less than patch i's size away (f_j is then
-//     near-singular at the first level's scale); and one with sharp shadows (an occluder in its
-//     shaft so near patch i, compared with A_j, that its shadow's edge on patch i is narrower
-//     than half the patch). Where the views hold everything (most of what patch i faces can
-//     block), the second level runs in the first level's trees, which give only its entries
-//     (summing the others' parts was most of a view's cost among buildings), and every entry
-//     that no point of the first level saw takes it there. Elsewhere, where the second level's
-//     trees would hold most of what the first's do, every entry takes it in the first level's
-//     trees; the entries that take it whatever their estimates (near, sharp, a contact or a
-//     kink) take it also where no point of the first level saw them (light can fall between
+//     it, a jump no rule resolves; a slender patch's pieces are near squares of its width). The
+//     first level gives every entry: each piece's own rule and its quarters' (20 points per
+//     piece) over everything the views hold. The second splits a piece once for the entries
+//     that need it there (64 points per piece), with views that hold only those entries and the
+//     blockers in their shafts. Over every piece: an entry whose estimate exceeds the tolerance
+//     (absolute, per entry), or whose cells phase 2 starts from whatever its estimate (a
+//     contact, a kink). Over the pieces where it is so: an entry less than the piece's size away
+//     (f_j is then near-singular at its first level's scale), and one with sharp shadows (an
+//     occluder in its shaft so near the piece, compared with A_j, that its shadow's edge there
+//     is narrower than half the piece). Where the views hold everything (most of what patch i
+//     faces can block), the second level runs in the first level's trees, which give only its
+//     entries (summing the others' parts was most of a view's cost among buildings), and every
+//     entry that no point of the first level saw takes it there over every piece, unless the
+//     blockers' umbrae hide it from all of patch i. Elsewhere, where the second level's trees
+//     would hold most of what the first's do, every entry takes it over every piece in the first
+//     level's trees; the entries that take it whatever their estimates (near, sharp, a contact or
+//     a kink) take it also where no point of the first level saw them (light can fall between
 //     every point as shadows can), unless one convex solid hides them from all of patch i.
 //  2. Entries alone: each j whose E_j still exceeds the tolerance goes on from its cells by
 //     itself (refine_entry), its f_j computed by Receiver (receiver.h: the occluders in the
@@ -71,6 +74,12 @@
 #include <vector>
 
 namespace lambert::formfactor::hemisphere {
+
+/// A sphere about patch i or one of its pieces that holds it, and its diameter.
+struct Sphere {
+    Point3 centre;
+    double radius, diameter;
+};
 
 class RowIntegrator {
   public:
@@ -122,10 +131,17 @@ class RowIntegrator {
     bool lumped(std::uint32_t j) const { return j >= lumped_.first && j < lumped_.second; }
     bool choose_views(double tolerance);
     bool integrate_far(const Clear &c, double tolerance);
-    bool sharp_occluder(std::uint32_t j, std::uint32_t k) const;
+    /// `a`: a lower bound on the distance between the occluder and patch i or its piece.
+    bool sharp_occluder(std::uint32_t j, std::uint32_t k, const Sphere &of_i, double a) const;
+    bool sharp_occluder(std::uint32_t j, std::uint32_t k) const {
+        return sharp_occluder(j, k, patch_sphere_, separation(i_, k));
+    }
     std::optional<std::uint32_t> sharpest_occluder(std::uint32_t j, const Receiver &receiver);
     bool hidden_by_one_shell(std::uint32_t j);
-    bool second_whatever(std::uint32_t j);
+    bool hidden_from_patch_i(std::uint32_t j);
+    bool second_everywhere(std::uint32_t j) const;
+    bool near_or_sharp(std::uint32_t j);
+    void second_pieces(std::uint32_t j, std::vector<std::uint32_t> &out);
     bool sharp(std::uint32_t j);
     /// A lower bound on the distance between patches a and b, from spheres about their centroids.
     double separation(std::uint32_t a, std::uint32_t b) const;
@@ -166,9 +182,10 @@ class RowIntegrator {
     }
     void add_unseen_entries();
     void choose_second_level(double tolerance);
+    template <class Everywhere> void add_unseen_to_second_level(Everywhere &&everywhere);
     void integrate_second_level();
     void bound_singular_entries(double tolerance);
-    const std::vector<std::size_t> &cells_of(std::uint32_t j) const { return near_[j] ? second_level_ : first_level_; }
+    std::vector<std::size_t> cells_of(std::uint32_t j) const;
     bool refine_and_redistribute(double tolerance);
     std::vector<RowEntry> assemble_row();
 
@@ -183,6 +200,7 @@ class RowIntegrator {
     const PatchGeometry &g_;
     std::uint32_t i_;
     RowPatch patch_i_;
+    Sphere patch_sphere_;
     OccluderCandidates candidates_of_;
     int refined_ = 0, viewed_ = 0, regions_ = 0;
     std::pair<std::uint32_t, std::uint32_t> lumped_;  // patches given as one entry, at the first (none where first == second)
@@ -210,11 +228,15 @@ class RowIntegrator {
     // The views' levels:
     std::optional<View> view_, near_view_;   // the first level's and second's
     std::vector<std::uint8_t> near_;         // per radiating patch: an entry of the second level
-    std::vector<std::uint32_t> unseen_;      // entries no point of the first level saw, in the second level (add_unseen_entries)
+    std::vector<std::uint32_t> unseen_;      // entries no point of the first level saw, then those of them in the second level (add_unseen_to_second_level)
     bool second_in_view_ = false;            // the second level in the first level's trees (view_), not near_view_
-    std::vector<std::uint8_t> second_wanted_;  // per radiating patch: what the second level's views give (near_, in_views_)
+    std::vector<std::vector<std::uint32_t>> second_at_;  // per piece (first_level_'s order): the entries of its second level, increasing j
+    std::vector<std::uint8_t> second_here_, second_wanted_;  // per radiating patch, over the piece being split: in second_at_, and given by its views
     std::vector<Cell> cells_;                // the first level's cells, then the second level's
     std::vector<std::size_t> first_level_, second_level_;
+    std::vector<Sphere> piece_spheres_;      // per piece
+    std::vector<std::size_t> quarters_;      // per piece: its first second-level cell in cells_ (kNoQuarters: none)
+    static constexpr std::size_t kNoQuarters = ~std::size_t{0};
     std::vector<double> value_, error_;      // per radiating patch: F_j and E_j so far
     std::vector<std::uint32_t> entries_;     // the j in the row (state_ in_row or refined_alone)
     std::vector<EntryState> state_;          // per patch

@@ -341,8 +341,13 @@ std::string RowIntegrator::describe(std::uint32_t j) const {
     }
     s << (clear(j) ? "clear (no blocker in its shaft from patch i): the contour formula at each of the views' points"
                    : "in the views: the exact visible factor at each of their points");
-    s << (near_.empty() || !near_[j] ? ",\n  the first level's (each piece's 2 × 2 rule and its quarters')"
-                                     : ",\n  the second level's (each piece's quarters' 2 × 2 rules and their quarters')");
+    if (near_.empty() || !near_[j]) {
+        s << ",\n  the first level's (each piece's 2 × 2 rule and its quarters')";
+    } else {
+        const auto split = std::count_if(second_at_.begin(), second_at_.end(), [&](const auto &at) { return std::binary_search(at.begin(), at.end(), j); });
+        s << ",\n  the second level's (each piece's quarters' 2 × 2 rules and their quarters) over " << split << " of "
+          << first_level_.size() << " pieces, the first level's over the others";
+    }
     if (!row_cuts_.empty())
         s << "; patch i cut into " << pieces(patch_i_, row_cuts_).size() << " pieces along " << row_cuts_.size() << " planes of blockers standing on it";
     const auto alone = std::find_if(alone_.begin(), alone_.end(), [&](const Alone &a) { return a.j == j; });

@@ -371,8 +371,11 @@ TEST_CASE("hemisphere: kinks where a slat's edge lines up with the next slat's s
 
 TEST_CASE("hemisphere: a slat's edge face, 40 times as long as wide, stays within its estimates", "[formfactor][hemisphere]") {
     // Louvres at 0.2: the slats' edge faces are strips 0.2 × 0.005, whose views' pieces are 40
-    // squares 5 mm across. Every entry of at least 1e-3 in the rows of the near and far strips of
-    // slat 6 (toward the wall and away from it) against the 64 × 64 Gauss grid, as above.
+    // squares 5 mm across. Near and sharp are judged at a piece's scale: an entry 0.1 away is far
+    // from every piece, and most pieces keep the first level (judged at the strip's length, all
+    // 40 took the second, 160 regions). Every entry of at least 1e-5 in the rows of the near and
+    // far strips of slat 6 (toward the wall and away from it) against the 64 × 64 Gauss grid, as
+    // above.
     const PatchMesh mesh = mesh_scene(louvres(), {.max_edge = 0.2});
     const formfactor::PatchGeometry g(mesh);
     const formfactor::Options options{.method = Method::hemisphere, .tolerance = 1e-4};
@@ -383,8 +386,12 @@ TEST_CASE("hemisphere: a slat's edge face, 40 times as long as wide, stays withi
         i += 4;  // the strip's middle patch
         REQUIRE(mesh.surfaces[mesh.patches[i].surface].name == name);
         REQUIRE(mesh.patches[i].area < g.diameter[i] * g.diameter[i] / 30);  // a strip
-        for (const formfactor::RowEntry &e : formfactor::hemisphere_row(mesh, g, i, options)) {
-            if (e.F < 1e-3) continue;
+        formfactor::RowDebug debug;
+        const std::vector<formfactor::RowEntry> row = formfactor::hemisphere_row(mesh, g, i, options, &debug);
+        INFO("row " << i << ": " << debug.regions << " regions at the end of the views");
+        REQUIRE(debug.regions < 80);
+        for (const formfactor::RowEntry &e : row) {
+            if (e.F < 1e-5) continue;
             const GridReference grid = grid_reference(mesh, g, i, e.j, box_occluders(mesh, g, i, e.j));
             INFO("entry " << i << ", " << e.j << ": F " << e.F << " ± " << e.E << ", reference " << grid.value << " ± " << grid.error);
             REQUIRE(e.E <= options.tolerance);
@@ -393,7 +400,39 @@ TEST_CASE("hemisphere: a slat's edge face, 40 times as long as wide, stays withi
         }
     }
     INFO(checked << " entries checked");
-    REQUIRE(checked >= 20);
+    REQUIRE(checked >= 40);
+}
+
+TEST_CASE("hemisphere: an entry that no point saw is left out only where the blockers' umbrae hide it", "[formfactor][hemisphere]") {
+    // Louvres at 0.2: most of what a slat's face or edge faces lies behind the next slats, and no
+    // point of the views' first level sees it. Where the blockers' umbrae from patch i's
+    // corners cover it (Receiver::lit_part), it is left out of the row (before, every such entry
+    // took the second level over every piece). Each patch facing the row's patch and missing
+    // from its row must then be hidden: `adaptive` at 1e-6 gives 0 within its estimate. Rows: a
+    // top face of slat 6, a bottom face, and its near and far strips.
+    const PatchMesh mesh = mesh_scene(louvres(), {.max_edge = 0.2});
+    const formfactor::PatchGeometry g(mesh);
+    const auto quads = mesh.index_quads();
+    const RayScene rays(mesh.vertices, quads);
+    const formfactor::Options options{.method = Method::hemisphere, .tolerance = 1e-4};
+    int missing = 0;
+    for (const std::string name : {"slat6-top", "slat6-bottom", "slat6-near", "slat6-far"}) {
+        std::uint32_t i = 0;
+        while (mesh.surfaces[mesh.patches[i].surface].name != name) ++i;
+        i += 4;
+        REQUIRE(mesh.surfaces[mesh.patches[i].surface].name == name);
+        const std::vector<formfactor::RowEntry> row = formfactor::hemisphere_row(mesh, g, i, options);
+        for (std::uint32_t j = 0; j < mesh.radiating_patches; ++j) {
+            if (j == i || !formfactor::faces_each_other(mesh, g, i, j)) continue;
+            if (std::any_of(row.begin(), row.end(), [&](const formfactor::RowEntry &e) { return e.j == j; })) continue;
+            ++missing;
+            const formfactor::Estimate exact = formfactor::estimate_pair(mesh, i, j, rays, {.method = Method::adaptive, .tolerance = 1e-6});
+            INFO("row " << i << " (" << name << "), entry " << j << " missing; adaptive " << exact.value << " ± " << exact.std_error);
+            REQUIRE(exact.value <= exact.std_error + 1e-15);
+        }
+    }
+    INFO(missing << " entries left out");
+    REQUIRE(missing > 100);
 }
 
 TEST_CASE("hemisphere and adaptive: light between every point of a cell counts in the estimates", "[formfactor][hemisphere][adaptive]") {
