@@ -52,11 +52,13 @@
 // along a chord (kink_events), f_j kinks there and the rules can agree by chance, as they did
 // on a louvre wall 3.4× short of the true error: the cells the chord crosses count what the
 // kink adds to their error (kink_bound, kink_error: the jump in f_j's slope, measured across
-// the chord, times the rules' exact error on a ramp), in phase 2 too. Where most of what patch i
-// faces cannot block (PatchGeometry::blocks), the entries whose shafts hold no blocker take the
-// contour formula directly and the trees hold only the rest (choose_views): those at least
-// patch i's size away whose 2 × 2 and 3 × 3 Gauss rules agree closely are integrated alone by
-// the latter, the others at each point of the views. No random numbers.
+// the chord, times the rules' exact error on a ramp), in phase 2 too, where a cell's error is at
+// most what f_j's range allows (between 0 and the unoccluded factor: enclosing_bound). Where
+// most of what patch i faces cannot block (PatchGeometry::blocks), the entries whose shafts hold
+// no blocker take the contour formula directly and the trees hold only the rest
+// (choose_views): those at least patch i's size away whose 2 × 2 and 3 × 3 Gauss rules agree
+// closely are integrated alone by the latter, the others at each point of the views. No random
+// numbers.
 #pragma once
 
 #include "formfactor/estimators.h"
@@ -191,6 +193,7 @@ class RowIntegrator {
 
     // Entries alone (row_alone.cpp).
     double kink_bound(std::uint32_t j, const std::vector<std::size_t> &active, double tolerance);
+    double enclosing_bound(std::uint32_t j, const Region &r, double value, const Receiver &receiver);
     double slope_jump(std::uint32_t j, const Plane &h, double width, Receiver &receiver, std::span<const double> along);
     bool views_saw_shadow(const Cell &c, std::uint32_t j, Receiver &receiver);
     double unsampled_shadows(std::uint32_t j, const std::vector<std::size_t> &active);

@@ -115,6 +115,26 @@ double RowIntegrator::kink_terms(std::uint32_t j, const Region &r, Receiver &rec
     return sum;
 }
 
+/// max(value, U − value) + |Q3 − Q2| for entry j over region r, U the unoccluded factor from
+/// r's part in front of A_j's plane (3 × 3 Gauss rule, |Q3 − Q2| its error): f_j lies between 0
+/// and the unoccluded factor at every point, so the region's integral and its rules' value
+/// (positive weights) both lie in [0, U], whatever kinks and shadows f_j has there.
+double RowIntegrator::enclosing_bound(std::uint32_t j, const Region &r, double value, const Receiver &receiver) {
+    std::vector<Polygon3> parts;
+    if (cuts(plane_j(j), r.corners.span(), patch_i_.rel_eps())) front_part(r.corners.span(), plane_j(j), parts);
+    else parts.assign(1, r.corners);
+    const double whole = patch_i_.area();
+    double q[2] = {0, 0};
+    for (const Polygon3 &part : parts) {
+        const double fraction = glm::length(vector_area(part.span())) / whole;
+        for (int order : {2, 3}) {
+            quadrature::patch_rule(part.span(), order, nodes_);
+            for (const quadrature::Node &node : nodes_) q[order - 2] += node.w * fraction * analytic::contour_sum(node.x, patch_i_.normal, receiver.polygon());
+        }
+    }
+    return std::max(value, q[1] - value) + std::abs(q[1] - q[0]);
+}
+
 /// Entry j's error estimate from the views' cells where f_j has a kink that the cells' rules do
 /// not resolve: where A_j's plane cuts patch i (kinked), and not along the row's cuts, and along
 /// the occluders' kinks (kinks_of, kink_events). In a cell that A_j's plane cuts, f_j is 0 behind
@@ -135,22 +155,7 @@ double RowIntegrator::kink_bound(std::uint32_t j, const std::vector<std::size_t>
     const std::span<const Plane> kinks = kinks_of(j);
     const std::span<double> jumps = jumps_of(j);
     const std::span<const double> widths = widths_of(j);
-    std::vector<Polygon3> parts;
-    // max(value, U − value) + |Q3 − Q2| over the cell's part in front of A_j's plane.
-    auto enclosing = [&](const Cell &c, bool cut) {
-        const double value = value_at(c.fine, j);
-        if (cut) front_part(c.region.corners.span(), plane, parts);
-        else parts.assign(1, c.region.corners);
-        double q[2] = {0, 0};
-        for (const Polygon3 &part : parts) {
-            const double fraction = glm::length(vector_area(part.span())) / whole;
-            for (int order : {2, 3}) {
-                quadrature::patch_rule(part.span(), order, nodes_);
-                for (const quadrature::Node &node : nodes_) q[order - 2] += node.w * fraction * analytic::contour_sum(node.x, patch_i_.normal, receiver.polygon());
-            }
-        }
-        return std::max(value, q[1] - value) + std::abs(q[1] - q[0]);
-    };
+    auto enclosing = [&](const Cell &c) { return enclosing_bound(j, c.region, value_at(c.fine, j), receiver); };
     double bound = 0, kinked_cells = 0;
     std::vector<double> ramp(kinks.size(), 0.0);  // Σ kink_error with Δ = 1 over the cells each kink crosses
     for (std::size_t k : active) {
@@ -159,9 +164,9 @@ double RowIntegrator::kink_bound(std::uint32_t j, const std::vector<std::size_t>
         if (receiver.empty()) {
             bound += value_at(c.error, j);
         } else if (cuts(plane, corners, eps)) {
-            bound += enclosing(c, true);
+            bound += enclosing(c);
         } else if (value_at(c.fine, j) > 0 && crosses_kink(corners, kinks)) {
-            kinked_cells += enclosing(c, false);
+            kinked_cells += enclosing(c);
             for (std::size_t m = 0; m < kinks.size(); ++m)
                 if (crosses_kink(corners, kinks.subspan(m, 1))) ramp[m] += kink_error(c.region, kinks[m], 1.0, whole, nodes_);
             bound += value_at(c.error, j);
@@ -269,6 +274,17 @@ void RowIntegrator::refine_entry(std::uint32_t j, const std::vector<std::size_t>
             segment_polygon_distance(touch->a, touch->b, e.region.corners.span(), ni) <= patch_i_.scene_eps)
             e.error = std::max(e.error, e.fine);
     };
+    // The occluders' kinks add to a cell's error (kink_terms) where its shaft holds occluders (f_j
+    // is the unoccluded factor elsewhere, smooth); a cell's error is at most its enclosing bound,
+    // whatever the kinks' measured jumps say: a jump is measured at three points of its chord and
+    // taken along all of it, and where the chord runs to the foot of the table leg whose edge
+    // makes the kink, cells beside the leg counted up to 40 times their value (some with no
+    // occluder in their shafts), and an office floor patch's entries ran out of regions at
+    // estimates of 0.0128.
+    auto kinks_and_enclosing = [&](EntryCell &e) {
+        if (e.fine > 0 && !e.occluders.empty()) e.error += kink_terms(j, e.region, receiver);
+        if (e.error > e.fine) e.error = std::min(e.error, enclosing_bound(j, e.region, e.fine, receiver));
+    };
     // A new cell over region r: its fine rule (its children's rules, by Receiver) against
     // `coarse` (its own rule, computed here when not given), with the occluders of its shaft
     // among `within`; `shadowed`: whether a given coarse rule's points saw a shadow.
@@ -282,7 +298,7 @@ void RowIntegrator::refine_entry(std::uint32_t j, const std::vector<std::size_t>
         unsampled_shadow(e, shadowed);
         unsampled_light(e);
         on_contact(e);
-        if (e.fine > 0) e.error += kink_terms(j, e.region, receiver);
+        kinks_and_enclosing(e);
         return e;
     };
 
@@ -312,7 +328,7 @@ void RowIntegrator::refine_entry(std::uint32_t j, const std::vector<std::size_t>
             if (!e.occluders.empty() && e.fine > 0) unsampled_shadow(e, views_saw_shadow(c, j, receiver));
             unsampled_light(e);
             on_contact(e);
-            if (e.fine > 0) e.error += kink_terms(j, e.region, receiver);
+            kinks_and_enclosing(e);
             count(std::move(e));
         }
     }

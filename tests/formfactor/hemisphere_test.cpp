@@ -1372,3 +1372,49 @@ TEST_CASE("hemisphere: a table leg open at both ends is capped by the floor's si
         }
     }
 }
+
+TEST_CASE("hemisphere: a floor patch under a table leg and a chair leg keeps its estimates within the tolerance", "[formfactor][hemisphere]") {
+    // The office room of bench/view_factor_scenes.py, at 1/3 m: the floor patch [3.33, 3.67] ×
+    // [1.33, 1.67] has a table leg standing on it and a chair leg across its edge, 7 cut planes
+    // and 50 pieces. The legs' vertical edges line up with the walls' patches' (kinks), each
+    // kink's slope jump measured at three points of its chord and taken along all of it, and
+    // the chords run to the legs' feet: the cells beside the legs counted up to 40 times their
+    // value, some with no occluder in their shafts, and the entries to the south wall ran out of
+    // regions at estimates up to 0.0128 (0.0034039 ± 0.0128 against 0.0034051). Now a cell's
+    // error is at most what f_j's range allows (enclosing_bound), and kinks count only where the
+    // cell's shaft holds an occluder. Every entry's estimate within 3 × the tolerance (a few run
+    // out of regions a little over it), the largest ones against `adaptive` at 1e-9.
+    const Scene scene = parse_scene_json(R"({"name": "office", "materials": {"m": {"rho": 0.5}}, "surfaces": [
+      {"name": "room", "material": "m", "type": "box", "min": [0, 0, 0], "max": [6, 4, 3], "normals": "inward"},
+      {"name": "table_top", "material": "m", "type": "box", "min": [2, 1.5, 0.71], "max": [3.6, 2.4, 0.75]},
+      {"name": "leg1", "material": "m", "type": "box", "min": [2, 1.5, 0], "max": [2.05, 1.55, 0.71], "omit": ["-z", "+z"]},
+      {"name": "leg2", "material": "m", "type": "box", "min": [3.55, 1.5, 0], "max": [3.6, 1.55, 0.71], "omit": ["-z", "+z"]},
+      {"name": "leg3", "material": "m", "type": "box", "min": [2, 2.35, 0], "max": [2.05, 2.4, 0.71], "omit": ["-z", "+z"]},
+      {"name": "leg4", "material": "m", "type": "box", "min": [3.55, 2.35, 0], "max": [3.6, 2.4, 0.71], "omit": ["-z", "+z"]},
+      {"name": "seat", "material": "m", "type": "box", "min": [3, 0.9, 0.42], "max": [3.45, 1.35, 0.45]},
+      {"name": "chair_leg", "material": "m", "type": "box", "min": [3.41, 1.31, 0], "max": [3.45, 1.35, 0.42], "omit": ["-z", "+z"]},
+      {"name": "chair_back", "material": "m", "type": "box", "min": [3, 0.9, 0.45], "max": [3.45, 0.93, 0.95], "omit": ["-z"]}]})",
+                                         "office", ".");
+    const PatchMesh mesh = mesh_scene(scene, {.max_edge = 1.0 / 3});
+    const formfactor::PatchGeometry g(mesh);
+    std::uint32_t i = 0;
+    while (!(mesh.surfaces[mesh.patches[i].surface].name == "room" && glm::length(mesh.patches[i].centroid - Point3(3.5, 1.5, 0)) < 1e-6)) {
+        ++i;
+        REQUIRE(i < mesh.patches.size());
+    }
+    const formfactor::Options options{.method = Method::hemisphere, .tolerance = 1e-4};
+    std::vector<formfactor::RowEntry> row = formfactor::hemisphere_row(mesh, g, i, options);
+    std::sort(row.begin(), row.end(), [](const auto &a, const auto &b) { return a.E > b.E; });
+    INFO("row " << i << ": " << row.size() << " entries, the largest estimate " << row.front().E);
+    REQUIRE(row.size() > 500);
+    REQUIRE(row.front().E <= 3 * options.tolerance);
+    const auto quads = mesh.index_quads();
+    const RayScene rays(mesh.vertices, quads);
+    for (std::size_t k = 0; k < 6; ++k) {
+        const formfactor::RowEntry &e = row[k];
+        const formfactor::Estimate exact = formfactor::estimate_pair(mesh, i, e.j, rays, {.method = Method::adaptive, .tolerance = 1e-9});
+        INFO("entry " << i << ", " << e.j << " (" << mesh.surfaces[mesh.patches[e.j].surface].name << "): F " << e.F << " ± " << e.E << ", adaptive "
+                      << exact.value << " ± " << exact.std_error);
+        REQUIRE(std::abs(e.F - exact.value) <= e.E + exact.std_error);
+    }
+}
