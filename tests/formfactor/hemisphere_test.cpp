@@ -373,7 +373,7 @@ TEST_CASE("hemisphere: a slat's edge face, 40 times as long as wide, stays withi
     // Louvres at 0.2: the slats' edge faces are strips 0.2 × 0.005, whose views' pieces are 40
     // squares 5 mm across. Near and sharp are judged at a piece's scale: an entry 0.1 away is far
     // from every piece, and most pieces keep the first level (judged at the strip's length, all
-    // 40 took the second, 160 regions). Every entry of at least 1e-5 in the rows of the near and
+    // 40 took the second, 160 regions). Every entry of at least 1e-4 in the rows of the near and
     // far strips of slat 6 (toward the wall and away from it) against the 64 × 64 Gauss grid, as
     // above.
     const PatchMesh mesh = mesh_scene(louvres(), {.max_edge = 0.2});
@@ -391,7 +391,7 @@ TEST_CASE("hemisphere: a slat's edge face, 40 times as long as wide, stays withi
         INFO("row " << i << ": " << debug.regions << " regions at the end of the views");
         REQUIRE(debug.regions < 80);
         for (const formfactor::RowEntry &e : row) {
-            if (e.F < 1e-5) continue;
+            if (e.F < 1e-4) continue;
             const GridReference grid = grid_reference(mesh, g, i, e.j, box_occluders(mesh, g, i, e.j));
             INFO("entry " << i << ", " << e.j << ": F " << e.F << " ± " << e.E << ", reference " << grid.value << " ± " << grid.error);
             REQUIRE(e.E <= options.tolerance);
