@@ -187,6 +187,10 @@ bool RowIntegrator::hidden_by_one_shell(std::uint32_t j) {
     const Receiver receiver = receiver_of(j);
     if (receiver.empty()) return true;
     candidates_of_.of(j, receiver, candidates_);
+    return hidden_by_one_shell(receiver, candidates_);
+}
+
+bool RowIntegrator::hidden_by_one_shell(const Receiver &receiver, std::span<const std::uint32_t> candidates) const {
     const double eps = patch_i_.scene_eps;
     auto crosses = [&](const std::vector<Plane> &solid, const Point3 &a, const Point3 &b) {
         auto outside = [&](const Point3 &p) { return std::any_of(solid.begin(), solid.end(), [&](const Plane &h) { return h.side(p) > eps; }); };
@@ -201,7 +205,7 @@ bool RowIntegrator::hidden_by_one_shell(std::uint32_t j) {
         return t0 < t1;
     };
     int tried = -1;
-    for (std::uint32_t k : candidates_) {
+    for (std::uint32_t k : candidates) {
         const int s = g_.shell[k];
         if (s < 0 || s == tried || g_.shell_planes[s].empty()) continue;
         tried = s;  // a shell's patches come one after another more often than not
@@ -219,11 +223,10 @@ bool RowIntegrator::hidden_by_one_shell(std::uint32_t j) {
 /// solid (hidden_by_one_shell), or by the blockers in its shaft one by one, nothing being left of
 /// it outside their umbrae from patch i's corners (Receiver::lit_part). F_ij = 0 exactly.
 bool RowIntegrator::hidden_from_patch_i(std::uint32_t j) {
-    if (hidden_by_one_shell(j)) return true;
     Receiver receiver = receiver_of(j);
     if (receiver.empty()) return true;
     candidates_of_.of(j, receiver, candidates_);
-    return !receiver.lit_part(patch_i_.polygon, candidates_, g_);
+    return hidden_by_one_shell(receiver, candidates_) || !receiver.lit_part(patch_i_.polygon, candidates_, g_);
 }
 
 /// Whether entry j takes the views' second level over every piece whatever its estimate: it

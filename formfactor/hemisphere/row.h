@@ -140,6 +140,8 @@ class RowIntegrator {
     }
     std::optional<std::uint32_t> sharpest_occluder(std::uint32_t j, const Receiver &receiver);
     bool hidden_by_one_shell(std::uint32_t j);
+    /// The same for A_j's part in front of patch i and the occluders in its shaft.
+    bool hidden_by_one_shell(const Receiver &receiver, std::span<const std::uint32_t> candidates) const;
     bool hidden_from_patch_i(std::uint32_t j);
     bool second_everywhere(std::uint32_t j) const;
     bool near_or_sharp(std::uint32_t j);
